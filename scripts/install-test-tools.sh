@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs the independent tools the test suite checks our outputs with.
+# Idempotent: re-running skips what is already present.
+#   - Debian: OpenVDB 10 (vdb_print, vdb_tool, pyopenvdb for /usr/bin/python3),
+#     OpenImageIO tools, python3-venv.
+#   - PyPI, in .tools/venv: trimesh, usd-core, libigl, numpy (kept apart from
+#     Debian's numpy 1.24 that pyopenvdb needs; see ../shared/reference/validators.md).
+#   - npm, in .tools/node: gltf-validator.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+tools="$root/.tools"
+mkdir -p "$tools"
+
+need_apt=0
+command -v vdb_print >/dev/null 2>&1 || need_apt=1
+/usr/bin/python3 -c 'import pyopenvdb' >/dev/null 2>&1 || need_apt=1
+/usr/bin/python3 -c 'import venv, ensurepip' >/dev/null 2>&1 || need_apt=1
+command -v oiiotool >/dev/null 2>&1 || need_apt=1
+if [ "$need_apt" = 1 ]; then
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq libopenvdb-tools python3-openvdb python3-venv python3-numpy openimageio-tools >/dev/null
+fi
+
+venv="$tools/venv"
+if [ ! -x "$venv/bin/python" ]; then
+  /usr/bin/python3 -m venv "$venv"
+fi
+if ! "$venv/bin/python" -c 'import trimesh, pxr, igl, numpy' >/dev/null 2>&1; then
+  "$venv/bin/pip" install -q --disable-pip-version-check \
+    'numpy>=1.26' 'trimesh>=4' 'usd-core' 'libigl' 'scipy'
+fi
+
+node_dir="$tools/node"
+if [ ! -d "$node_dir/node_modules/gltf-validator" ]; then
+  mkdir -p "$node_dir"
+  (cd "$node_dir" && npm init -y >/dev/null 2>&1 && npm install --silent --no-audit --no-fund gltf-validator >/dev/null)
+fi
+echo "test tools ready in $tools"

@@ -1,0 +1,12 @@
+//! stoneweather: weathered stone for VFX and games asset pipelines.
+//!
+//! The crate follows the pipeline of Dorsey et al. 1999, "Modeling and Rendering
+//! of Weathered Stone": mesh in, slabs, quarry, exposure, simulation, volumes and
+//! surfaces out. See ARCHITECTURE.md for the code map and the invariants.
+//!
+//! Only [`io`] and [`pipeline`] touch files; every other module is pure and
+//! deterministic.
+
+pub mod io;
+pub mod mesh;
+pub mod pipeline;

@@ -1,0 +1,178 @@
+//! The in-memory triangle mesh every stage of the pipeline starts from.
+//!
+//! Positions are in meters (the reader applies the file's meters-per-unit) and
+//! stored as `f64`, so that assets placed far from the origin (1e6 m) keep
+//! sub-millimeter precision. Topology is by vertex index, exactly as the file
+//! stores it: vertices are never merged or dropped, so unreferenced vertices stay
+//! and are counted.
+
+mod topology;
+mod triangulate;
+
+pub use triangulate::{newell_normal, triangulate_polygon};
+
+pub use topology::{Topology, TopologyStats};
+
+use glam::DVec3;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// The axis that points up in the source file's convention.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum UpAxis {
+    #[serde(rename = "Y")]
+    Y,
+    #[serde(rename = "Z")]
+    Z,
+}
+
+impl UpAxis {
+    /// The unit vector of the axis, in the file's own frame.
+    pub fn vector(self) -> DVec3 {
+        match self {
+            UpAxis::Y => DVec3::Y,
+            UpAxis::Z => DVec3::Z,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            UpAxis::Y => "Y",
+            UpAxis::Z => "Z",
+        }
+    }
+}
+
+/// The file formats the readers understand.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MeshFormat {
+    Obj,
+    Ply,
+    Gltf,
+    Glb,
+    Usda,
+    Usdc,
+    Usdz,
+}
+
+impl MeshFormat {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MeshFormat::Obj => "obj",
+            MeshFormat::Ply => "ply",
+            MeshFormat::Gltf => "gltf",
+            MeshFormat::Glb => "glb",
+            MeshFormat::Usda => "usda",
+            MeshFormat::Usdc => "usdc",
+            MeshFormat::Usdz => "usdz",
+        }
+    }
+}
+
+/// Where a mesh came from and in which convention, so that outputs can be
+/// written back in the same one.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Provenance {
+    /// The file the mesh was read from (or a label such as `<embedded demo>`).
+    pub source: PathBuf,
+    pub format: MeshFormat,
+    /// Up axis of the source. OBJ, PLY and glTF have no such metadata: glTF is
+    /// Y-up by specification, OBJ and PLY are taken as Y-up by convention.
+    pub up_axis: UpAxis,
+    /// Meters per file unit, already applied to [`Mesh::positions`].
+    pub meters_per_unit: f64,
+}
+
+/// A triangle mesh with optional per-vertex data.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    /// Vertex positions in meters, every vertex the file stores.
+    pub positions: Vec<DVec3>,
+    /// Triangles as indices into `positions`, counter-clockwise seen from outside
+    /// where the file is consistently oriented.
+    pub triangles: Vec<[u32; 3]>,
+    /// Optional per-vertex normals (unit length where the file gives them so).
+    pub normals: Option<Vec<glam::Vec3>>,
+    /// Optional per-vertex colors, RGB in [0, 1] as stored (no color-space change).
+    pub colors: Option<Vec<glam::Vec3>>,
+    /// Named per-vertex scalar attributes (wetness, deposits, anything the file
+    /// carries). Each has one value per entry of `positions`.
+    pub attributes: BTreeMap<String, Vec<f32>>,
+    /// Number of polygons in the source before triangulation.
+    pub source_polygons: usize,
+    pub provenance: Provenance,
+}
+
+impl Mesh {
+    /// Axis-aligned bounds of the referenced vertices, `None` for an empty mesh.
+    pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
+        let mut used = vec![false; self.positions.len()];
+        for t in &self.triangles {
+            for &i in t {
+                used[i as usize] = true;
+            }
+        }
+        let mut it = self
+            .positions
+            .iter()
+            .zip(&used)
+            .filter(|(_, &u)| u)
+            .map(|(p, _)| *p);
+        let first = it.next()?;
+        Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+    }
+
+    /// Checks the invariants every reader guarantees: indices in range, finite
+    /// positions, per-vertex arrays of the right length. Returns a description
+    /// of the first violation.
+    pub fn validate(&self) -> Result<(), String> {
+        let n = self.positions.len();
+        if self.triangles.is_empty() {
+            return Err("the mesh has no triangles".into());
+        }
+        if let Some((i, p)) = self
+            .positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.is_finite())
+        {
+            return Err(format!("vertex {i} has a non-finite position {p}"));
+        }
+        if let Some((t, tri)) = self
+            .triangles
+            .iter()
+            .enumerate()
+            .find(|(_, t)| t.iter().any(|&i| i as usize >= n))
+        {
+            return Err(format!(
+                "triangle {t} has index out of range {tri:?} (vertices: {n})"
+            ));
+        }
+        if let Some(nrm) = &self.normals {
+            if nrm.len() != n {
+                return Err(format!("{} normals for {n} vertices", nrm.len()));
+            }
+        }
+        if let Some(c) = &self.colors {
+            if c.len() != n {
+                return Err(format!("{} colors for {n} vertices", c.len()));
+            }
+        }
+        for (name, a) in &self.attributes {
+            if a.len() != n {
+                return Err(format!(
+                    "attribute {name} has {} values for {n} vertices",
+                    a.len()
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Topology figures: boundary and non-manifold edges, components, and more.
+    pub fn topology(&self) -> TopologyStats {
+        Topology::new(self).stats(self)
+    }
+}

@@ -1,0 +1,81 @@
+//! `stoneweather demo`: the whole pipeline, as far as it exists, on an embedded
+//! default mesh (fixtures/demo/column.obj: a fluted column on a plinth).
+//!
+//! Stages today: read the embedded mesh through the OBJ reader, inspect it, and
+//! write `inspect.json` to the output folder. Each later stage appends itself
+//! here, so `stoneweather demo` always runs the full pipeline.
+
+use crate::io::{self, ReadError};
+use crate::pipeline::inspect::MeshReport;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// The embedded default mesh, as OBJ text.
+pub const DEMO_OBJ: &[u8] = include_bytes!("../../fixtures/demo/column.obj");
+
+/// What the demo did, for the person who ran it.
+#[derive(Debug)]
+pub struct DemoSummary {
+    pub out: PathBuf,
+    pub report: MeshReport,
+    pub files: Vec<PathBuf>,
+}
+
+impl fmt::Display for DemoSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "stoneweather demo: fluted column on a plinth (embedded)")?;
+        writeln!(f, "{}", self.report)?;
+        write!(f, "wrote:")?;
+        for file in &self.files {
+            write!(f, "\n  {}", file.display())?;
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum DemoError {
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    #[error("{}: cannot write: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Runs the demo, writing into `out` (created if missing).
+pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
+    let label = Path::new("<embedded demo>/column.obj");
+    let mesh = io::check(io::obj::parse(DEMO_OBJ, label)?, label)?;
+    let report = MeshReport::new(&mesh);
+    std::fs::create_dir_all(out).map_err(|source| DemoError::Write {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let inspect_path = out.join("inspect.json");
+    let json = serde_json::to_vec_pretty(&report).expect("a report always serializes");
+    io::write_atomic(&inspect_path, &json).map_err(|source| DemoError::Write {
+        path: inspect_path.clone(),
+        source,
+    })?;
+    Ok(DemoSummary {
+        out: out.to_path_buf(),
+        report,
+        files: vec![inspect_path],
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn embedded_mesh_is_three_closed_parts() {
+        let dir = tempfile::tempdir().unwrap();
+        let s = super::run(dir.path()).unwrap();
+        assert_eq!(s.report.components, 3);
+        assert!(s.report.watertight);
+        assert_eq!(s.report.polygons, 6 + 40 * 96 + 2 + 6);
+        assert!(dir.path().join("inspect.json").exists());
+    }
+}

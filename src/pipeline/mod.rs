@@ -1,0 +1,5 @@
+//! The jobs behind the subcommands: each reads through [`crate::io`], runs the
+//! pure stages and writes through [`crate::io`].
+
+pub mod demo;
+pub mod inspect;

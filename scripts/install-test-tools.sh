@@ -26,9 +26,9 @@ venv="$tools/venv"
 if [ ! -x "$venv/bin/python" ]; then
   /usr/bin/python3 -m venv "$venv"
 fi
-if ! "$venv/bin/python" -c 'import trimesh, pxr, igl, numpy' >/dev/null 2>&1; then
+if ! "$venv/bin/python" -c 'import trimesh, pxr, igl, numpy, PIL, jsonschema' >/dev/null 2>&1; then
   "$venv/bin/pip" install -q --disable-pip-version-check \
-    'numpy>=1.26' 'trimesh>=4' 'usd-core' 'libigl' 'scipy'
+    'numpy>=1.26' 'trimesh>=4' 'usd-core' 'libigl' 'scipy' 'pillow' 'jsonschema'
 fi
 
 node_dir="$tools/node"

@@ -13,17 +13,35 @@ fn refused(dir: &Path, name: &str, bytes: &[u8]) -> String {
     std::fs::write(&path, bytes).unwrap();
     let out = stoneweather(&[&"inspect", &path]);
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(!out.status.success(), "{name}: accepted, stdout {}", String::from_utf8_lossy(&out.stdout));
-    assert_eq!(out.status.code(), Some(1), "{name}: exit code (a panic exits 101)");
+    assert!(
+        !out.status.success(),
+        "{name}: accepted, stdout {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{name}: exit code (a panic exits 101)"
+    );
     assert!(!err.contains("panicked"), "{name}: {err}");
-    assert!(err.contains(&path.display().to_string()), "{name}: message does not name the file: {err}");
-    assert_eq!(err.trim().lines().count(), 1, "{name}: one message, got {err}");
+    assert!(
+        err.contains(&path.display().to_string()),
+        "{name}: message does not name the file: {err}"
+    );
+    assert_eq!(
+        err.trim().lines().count(),
+        1,
+        "{name}: one message, got {err}"
+    );
     err
 }
 
 fn expect(err: &str, parts: &[&str]) {
     for p in parts {
-        assert!(err.to_lowercase().contains(&p.to_lowercase()), "expected {p:?} in {err}");
+        assert!(
+            err.to_lowercase().contains(&p.to_lowercase()),
+            "expected {p:?} in {err}"
+        );
     }
 }
 
@@ -32,7 +50,10 @@ fn missing_file_and_unknown_extension() {
     let dir = tempfile::tempdir().unwrap();
     let out = stoneweather(&[&"inspect", &dir.path().join("nothing.obj")]);
     assert_eq!(out.status.code(), Some(1));
-    expect(&String::from_utf8_lossy(&out.stderr), &["nothing.obj", "cannot read"]);
+    expect(
+        &String::from_utf8_lossy(&out.stderr),
+        &["nothing.obj", "cannot read"],
+    );
     let err = refused(dir.path(), "mesh.stl", b"solid x\n");
     expect(&err, &["unknown mesh extension"]);
 }
@@ -41,11 +62,27 @@ fn missing_file_and_unknown_extension() {
 fn obj_problems_name_the_line() {
     let dir = tempfile::tempdir().unwrap();
     let cases: [(&str, &[u8], &[&str]); 5] = [
-        ("range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n", &["line 4", "vertex 7"]),
-        ("nan.obj", b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n", &["line 2", "not finite"]),
-        ("inf.obj", b"v 0 0 0\nv 1 0 0\nv 0 -inf 0\nf 1 2 3\n", &["line 3", "not finite"]),
+        (
+            "range.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n",
+            &["line 4", "vertex 7"],
+        ),
+        (
+            "nan.obj",
+            b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n",
+            &["line 2", "not finite"],
+        ),
+        (
+            "inf.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 -inf 0\nf 1 2 3\n",
+            &["line 3", "not finite"],
+        ),
         ("empty.obj", b"", &["file", "no triangles"]),
-        ("truncated.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nv 1 2", &["line 5"]),
+        (
+            "truncated.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nv 1 2",
+            &["line 5"],
+        ),
     ];
     for (name, bytes, parts) in cases {
         expect(&refused(dir.path(), name, bytes), parts);
@@ -74,14 +111,34 @@ fn gltf_problems() {
       "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}],
       "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}],"scene":0}"#;
     expect(&refused(dir.path(), "missing.gltf", missing), &["gone.bin"]);
-    expect(&refused(dir.path(), "garbage.glb", b"glTF\x02\x00\x00\x00\xff\xff"), &["garbage.glb"]);
+    expect(
+        &refused(dir.path(), "garbage.glb", b"glTF\x02\x00\x00\x00\xff\xff"),
+        &["garbage.glb"],
+    );
 }
 
 #[test]
 fn usd_problems() {
     let dir = tempfile::tempdir().unwrap();
     let no_mesh = b"#usda 1.0\n(\n    upAxis = \"Y\"\n)\n\ndef Xform \"World\"\n{\n}\n";
-    expect(&refused(dir.path(), "empty-stage.usda", no_mesh), &["no UsdGeomMesh"]);
-    expect(&refused(dir.path(), "broken.usda", b"#usda 1.0\ndef Mesh \"M\" {\n  point3f[] points = [(0,0,0),\n"), &["broken.usda"]);
-    expect(&refused(dir.path(), "broken.usdc", b"PXR-USDC\x00\x00\x00\x00\x00\x00\x00\x00"), &["broken.usdc"]);
+    expect(
+        &refused(dir.path(), "empty-stage.usda", no_mesh),
+        &["no UsdGeomMesh"],
+    );
+    expect(
+        &refused(
+            dir.path(),
+            "broken.usda",
+            b"#usda 1.0\ndef Mesh \"M\" {\n  point3f[] points = [(0,0,0),\n",
+        ),
+        &["broken.usda"],
+    );
+    expect(
+        &refused(
+            dir.path(),
+            "broken.usdc",
+            b"PXR-USDC\x00\x00\x00\x00\x00\x00\x00\x00",
+        ),
+        &["broken.usdc"],
+    );
 }

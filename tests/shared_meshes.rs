@@ -34,7 +34,13 @@ const KEYS: [&str; 14] = [
     "up_axis",
 ];
 
-fn check(name: &str, format: &str, vertices: u64, triangles: u64, watertight: Option<bool>) -> Value {
+fn check(
+    name: &str,
+    format: &str,
+    vertices: u64,
+    triangles: u64,
+    watertight: Option<bool>,
+) -> Value {
     let r = inspect(name);
     for k in KEYS {
         assert!(r.get(k).is_some(), "{name}: key {k} missing in {r}");
@@ -44,7 +50,11 @@ fn check(name: &str, format: &str, vertices: u64, triangles: u64, watertight: Op
     assert_eq!(r["triangles"], triangles, "{name}");
     if let Some(w) = watertight {
         assert_eq!(r["watertight"], w, "{name}");
-        assert_eq!(r["boundary_edges"].as_u64().unwrap() == 0, w, "{name}: boundary edges vs watertight");
+        assert_eq!(
+            r["boundary_edges"].as_u64().unwrap() == 0,
+            w,
+            "{name}: boundary edges vs watertight"
+        );
     }
     r
 }
@@ -101,13 +111,27 @@ fn utah_teapot_usda() {
 #[test]
 fn positions_agree_with_trimesh() {
     let dir = tempfile::tempdir().unwrap();
-    for name in ["stanford-bunny.obj", "stanford-bunny.glb", "teapot.obj", "fandisk.obj", "spot.obj"] {
+    for name in [
+        "stanford-bunny.obj",
+        "stanford-bunny.glb",
+        "teapot.obj",
+        "fandisk.obj",
+        "spot.obj",
+    ] {
         let path = shared_mesh(name);
         let dump = dir.path().join(format!("{name}.bin"));
-        run_python(&tools_python(), &script("trimesh_corners.py"), &[&path, &dump]);
+        run_python(
+            &tools_python(),
+            &script("trimesh_corners.py"),
+            &[&path, &dump],
+        );
         let theirs = read_f64s(&dump);
         let mesh = stoneweather::io::read_mesh(&path).unwrap();
-        assert_eq!(theirs.len(), mesh.triangles.len() * 9, "{name}: triangle count vs trimesh");
+        assert_eq!(
+            theirs.len(),
+            mesh.triangles.len() * 9,
+            "{name}: triangle count vs trimesh"
+        );
         let mut worst = 0.0f64;
         for (t, chunk) in mesh.triangles.iter().zip(theirs.chunks_exact(9)) {
             for (k, &i) in t.iter().enumerate() {
@@ -118,8 +142,14 @@ fn positions_agree_with_trimesh() {
             }
         }
         // glb stores f32: allow its rounding, nothing more.
-        let scale = mesh.bounds().map(|(lo, hi)| (hi - lo).max_element()).unwrap();
-        assert!(worst <= 1e-6 * scale.max(1.0), "{name}: corners differ from trimesh by {worst}");
+        let scale = mesh
+            .bounds()
+            .map(|(lo, hi)| (hi - lo).max_element())
+            .unwrap();
+        assert!(
+            worst <= 1e-6 * scale.max(1.0),
+            "{name}: corners differ from trimesh by {worst}"
+        );
     }
 }
 

@@ -6,10 +6,15 @@
 //! stores it: vertices are never merged or dropped, so unreferenced vertices stay
 //! and are counted.
 
+pub mod bvh;
+pub mod closest;
 mod topology;
 mod triangulate;
+pub mod winding;
 
+pub use bvh::{Bvh, ClosestHit, TriangleSource};
 pub use triangulate::{newell_normal, triangulate_polygon};
+pub use winding::WindingNumber;
 
 pub use topology::{Topology, TopologyStats};
 

@@ -44,7 +44,9 @@ pub fn run_python(python: &Path, script: &Path, args: &[&dyn AsRef<std::ffi::OsS
     for a in args {
         cmd.arg(a.as_ref());
     }
-    let out = cmd.output().unwrap_or_else(|e| panic!("cannot run {}: {e}", python.display()));
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {}: {e}", python.display()));
     assert!(
         out.status.success(),
         "{} {} failed:\n{}\n{}",
@@ -68,5 +70,8 @@ pub fn stoneweather(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
 /// Reads a file of little-endian f64 values.
 pub fn read_f64s(path: &Path) -> Vec<f64> {
     let bytes = std::fs::read(path).unwrap();
-    bytes.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect()
+    bytes
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect()
 }

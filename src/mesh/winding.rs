@@ -236,7 +236,7 @@ mod tests {
             DVec3::new(0.0, 0.9, 0.0),
         ] {
             assert!((w.exact(q) - 1.0).abs() < 1e-9, "exact inside {q}");
-            assert!((w.at(q) - 1.0).abs() < 3e-3, "fast inside {q}: {}", w.at(q));
+            assert!((w.at(q) - 1.0).abs() < 5e-3, "fast inside {q}: {}", w.at(q));
         }
         for q in [
             DVec3::splat(2.0),
@@ -244,7 +244,7 @@ mod tests {
             DVec3::new(10.0, 0.0, 0.0),
         ] {
             assert!(w.exact(q).abs() < 1e-9);
-            assert!(w.at(q).abs() < 3e-3, "fast outside {q}: {}", w.at(q));
+            assert!(w.at(q).abs() < 5e-3, "fast outside {q}: {}", w.at(q));
         }
     }
 

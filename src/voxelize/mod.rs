@@ -184,3 +184,208 @@ pub fn level_set(mesh: &Mesh, options: &Options) -> Result<LevelSet, VoxelizeErr
         sign,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{MeshFormat, Provenance, UpAxis};
+
+    fn mesh(positions: Vec<DVec3>, triangles: Vec<[u32; 3]>) -> Mesh {
+        Mesh {
+            positions,
+            triangles,
+            normals: None,
+            colors: None,
+            attributes: Default::default(),
+            source_polygons: 0,
+            provenance: Provenance {
+                source: "test".into(),
+                format: MeshFormat::Obj,
+                up_axis: UpAxis::Y,
+                meters_per_unit: 1.0,
+            },
+        }
+    }
+
+    /// A closed unit cube (12 outward triangles) at `offset`.
+    fn cube(offset: DVec3) -> Mesh {
+        let p: Vec<DVec3> = (0..8)
+            .map(|i| {
+                DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64) + offset
+            })
+            .collect();
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let mut t = Vec::new();
+        for q in quads {
+            t.push([q[0], q[1], q[2]]);
+            t.push([q[0], q[2], q[3]]);
+        }
+        mesh(p, t)
+    }
+
+    fn opts(vs: f64) -> Options {
+        Options {
+            voxel_size: vs,
+            half_width: 3.0,
+            fill_interior: false,
+        }
+    }
+
+    /// Exact distance to the unit cube [o, o+1]³, signed.
+    fn cube_sdf(p: DVec3, o: DVec3) -> f64 {
+        let q = (p - o - DVec3::splat(0.5)).abs() - DVec3::splat(0.5);
+        q.max(DVec3::ZERO).length() + q.max_element().min(0.0)
+    }
+
+    #[test]
+    fn cube_band_is_exact_and_signed() {
+        // Offset so that no voxel centre lies on a face (where the sign is moot).
+        let o = DVec3::new(0.013, 0.027, 0.041);
+        let m = cube(o);
+        let ls = level_set(&m, &opts(0.1)).unwrap();
+        assert_eq!(ls.sign.leaves_rechecked, 0);
+        assert_eq!(
+            ls.sign.by_winding_number, 0,
+            "a closed cube needs no winding query of its own"
+        );
+        for (ijk, v) in ls.active() {
+            let p = DVec3::new(ijk[0] as f64, ijk[1] as f64, ijk[2] as f64) * 0.1;
+            let e = cube_sdf(p, o);
+            assert!((v as f64 - e).abs() < 1e-6, "{ijk:?}: {v} vs {e}");
+            assert!(e.abs() < 0.3);
+        }
+        // Every voxel strictly within the band is active.
+        let n_expected = (-5..16)
+            .flat_map(|x| (-5..16).flat_map(move |y| (-5..16).map(move |z| (x, y, z))))
+            .filter(|&(x, y, z)| {
+                cube_sdf(DVec3::new(x as f64, y as f64, z as f64) * 0.1, o).abs() < 0.3
+            })
+            .count() as u64;
+        assert_eq!(ls.active_voxels(), n_expected);
+    }
+
+    #[test]
+    fn degenerate_triangles_and_duplicate_vertices_do_not_change_the_field() {
+        let clean = level_set(&cube(DVec3::ZERO), &opts(0.125)).unwrap();
+        let mut m = cube(DVec3::ZERO);
+        // Zero-area slivers and a triangle on a duplicated vertex.
+        m.positions.push(m.positions[0]);
+        let dup = (m.positions.len() - 1) as u32;
+        m.triangles.push([0, 0, 1]);
+        m.triangles.push([0, 1, dup]);
+        let dirty = level_set(&m, &opts(0.125)).unwrap();
+        let a: Vec<_> = clean.active().collect();
+        let b: Vec<_> = dirty.active().collect();
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x.0, y.0);
+            assert!((x.1 - y.1).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn single_triangle_gives_an_unsigned_sheet() {
+        let m = mesh(vec![DVec3::ZERO, DVec3::X, DVec3::Y], vec![[0, 1, 2]]);
+        let ls = level_set(&m, &opts(0.05)).unwrap();
+        assert!(ls.active_voxels() > 1000);
+        // An open sheet has winding number at most 0.5 in magnitude off its
+        // plane: nothing is inside.
+        assert!(ls.active().all(|(_, v)| v >= 0.0));
+    }
+
+    #[test]
+    fn far_from_the_origin_keeps_precision() {
+        let o = DVec3::new(1.0e6, -1.0e6, 1.0e6);
+        let ls = level_set(&cube(o), &opts(0.1)).unwrap();
+        let near = level_set(&cube(DVec3::ZERO), &opts(0.1)).unwrap();
+        assert_eq!(ls.active_voxels(), near.active_voxels());
+        for (ijk, v) in ls.active() {
+            let p = DVec3::new(ijk[0] as f64, ijk[1] as f64, ijk[2] as f64) * 0.1;
+            assert!((v as f64 - cube_sdf(p, o)).abs() < 1e-5, "{ijk:?}");
+        }
+    }
+
+    #[test]
+    fn bad_options_are_refused() {
+        let m = cube(DVec3::ZERO);
+        assert_eq!(
+            level_set(&m, &opts(0.0)),
+            Err(VoxelizeError::VoxelSize(0.0))
+        );
+        assert!(matches!(
+            level_set(&m, &opts(f64::NAN)),
+            Err(VoxelizeError::VoxelSize(_))
+        ));
+        assert!(matches!(
+            level_set(&m, &opts(1e-5)),
+            Err(VoxelizeError::TooFine { .. })
+        ));
+        let far = cube(DVec3::splat(1e9));
+        assert!(matches!(
+            level_set(&far, &opts(0.1)),
+            Err(VoxelizeError::IndexRange(_))
+        ));
+        let hw = Options {
+            half_width: 0.5,
+            ..opts(0.1)
+        };
+        assert_eq!(level_set(&m, &hw), Err(VoxelizeError::HalfWidth(0.5)));
+    }
+
+    #[test]
+    fn fill_interior_activates_every_inside_voxel_with_exact_distance() {
+        let o = DVec3::new(0.013, 0.027, 0.041);
+        let m = cube(o);
+        let ls = level_set(
+            &m,
+            &Options {
+                fill_interior: true,
+                ..opts(0.05)
+            },
+        )
+        .unwrap();
+        let inside = ls.active().filter(|(_, v)| *v < 0.0).count();
+        // Voxel centres inside [o, o+1]³ at 0.05: 20 along each axis.
+        assert_eq!(inside, 20 * 20 * 20, "{:?}", ls.sign);
+        for (ijk, v) in ls.active() {
+            let p = DVec3::new(ijk[0] as f64, ijk[1] as f64, ijk[2] as f64) * 0.05;
+            assert!((v as f64 - cube_sdf(p, o)).abs() < 1e-6);
+        }
+        let fog = ls.to_fog();
+        let ones = fog
+            .iter()
+            .flat_map(|l| l.active())
+            .filter(|(_, d)| *d == 1.0)
+            .count();
+        assert!(
+            ones > 0
+                && fog
+                    .iter()
+                    .flat_map(|l| l.active())
+                    .all(|(_, d)| d > 0.0 && d <= 1.0)
+        );
+    }
+
+    #[test]
+    fn same_bytes_whatever_the_thread_count() {
+        let m = cube(DVec3::new(0.3, 0.1, -0.2));
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let two = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let a = one.install(|| level_set(&m, &opts(0.04)).unwrap());
+        let b = two.install(|| level_set(&m, &opts(0.04)).unwrap());
+        assert_eq!(a, b);
+    }
+}

@@ -53,6 +53,11 @@ fn agree(mesh: &stoneweather::mesh::Mesh, verts: &Path, faces: Option<&Path>) ->
             worst = worst.max((p[k] - q[k]).abs());
         }
     }
+    eprintln!(
+        "{}: {} vertices, largest difference from trimesh {worst:e} m",
+        verts.display(),
+        theirs.len()
+    );
     assert!(worst <= 1e-6, "positions differ from trimesh by {worst}");
     if let Some(faces) = faces {
         let theirs: Vec<[u32; 3]> = rows(faces)
@@ -101,6 +106,7 @@ fn ply_written_by_trimesh_reads_as_trimesh_reads_it() {
             .zip(&obj.positions)
             .map(|(a, b)| (*a - *b).abs().max_element())
             .fold(0.0, f64::max);
+        eprintln!("{name}.ply vs our OBJ reader: largest difference {worst:e} m");
         assert!(worst <= 1e-6, "{name}.ply vs OBJ: {worst}");
     }
 }

@@ -282,7 +282,7 @@ impl Builder {
             }
             None => (0..n as u32).collect(),
         };
-        if mode == Mode::Triangles && indices.len() % 3 != 0 {
+        if mode == Mode::Triangles && !indices.len().is_multiple_of(3) {
             let at = prim
                 .indices()
                 .map_or(Location::Accessor(pos_acc.index()), |a| {

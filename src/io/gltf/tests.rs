@@ -16,7 +16,7 @@ struct Bin {
 impl Bin {
     /// Adds a view holding `data` and an accessor over all of it.
     fn add(&mut self, data: &[u8], component: u32, ty: &str, count: usize, extra: Value) -> usize {
-        while self.bytes.len() % 4 != 0 {
+        while !self.bytes.len().is_multiple_of(4) {
             self.bytes.push(0);
         }
         self.views.push(json!({
@@ -87,11 +87,11 @@ impl Bin {
     /// A GLB container (section 4 of the specification) of `json` and these bytes.
     fn glb(&self, json: &Value) -> Vec<u8> {
         let mut j = serde_json::to_vec(json).unwrap();
-        while j.len() % 4 != 0 {
+        while !j.len().is_multiple_of(4) {
             j.push(b' ');
         }
         let mut b = self.bytes.clone();
-        while b.len() % 4 != 0 {
+        while !b.len().is_multiple_of(4) {
             b.push(0);
         }
         let total = 12 + 8 + j.len() + 8 + b.len();
@@ -350,6 +350,16 @@ fn errors_name_the_buffer_or_accessor() {
     j["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
     j["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
     cases.push((j, "file", "KHR_draco_mesh_compression"));
+    let mut j = good.clone();
+    j["accessors"][1]["sparse"] = json!({
+        "count": 1,
+        "indices": {"bufferView": 2, "componentType": 5123},
+        "values": {"bufferView": 1}
+    });
+    cases.push((j, "accessor 1", "sparse accessors are not read"));
+    let mut j = good.clone();
+    j["nodes"][1]["children"] = json!([0]);
+    cases.push((j, "node", "cycle"));
     for (j, place, what) in cases {
         let e = err_of(parse_json(&j, &path));
         assert!(

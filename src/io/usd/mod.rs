@@ -1,0 +1,716 @@
+//! USD reader: every UsdGeomMesh of a composed stage, in world space, merged.
+//!
+//! Built on the pure-Rust `openusd` crate (0.6), which reads `.usda` text,
+//! `.usdc` crate and `.usdz` package layers and composes the stage
+//! (sublayers, references, payloads, variants, inherits). A `.usd` file may be
+//! either encoding; it is told apart by content (`PXR-USDC` magic or a
+//! `#usda` header) and [`Provenance::format`] records what the file really is.
+//!
+//! What is read, following the UsdGeom schemas
+//! (<https://openusd.org/release/api/usd_geom_page_front.html>):
+//!
+//! - **Prims**: the default traversal of the composed stage (active, loaded,
+//!   defined, non-abstract prims, so inactive prims, `class` prims and
+//!   `over`-only prims are skipped), keeping those of type `Mesh`. Traversal
+//!   stops at instance prims as in C++ USD's default predicate: instanced
+//!   content (prototypes, instance proxies) is not read, and a warning is
+//!   logged for each instance met. Invisible meshes and all purposes (render,
+//!   proxy, guide) are read.
+//! - **Transforms**: each mesh's points are taken to world space with the
+//!   xformOp stacks composed down the hierarchy (see [`xform`]), then scaled
+//!   by the stage's `metersPerUnit`, so [`Mesh::positions`] is in meters.
+//! - **Time**: every attribute is read at its default value, else at its
+//!   earliest time sample (see [`values`]).
+//! - **Topology**: `points`, `faceVertexCounts` and `faceVertexIndices`.
+//!   Faces are triangulated with [`triangulate_polygon`]. Subdivision
+//!   surfaces (`subdivisionScheme` other than `none`) are read as their
+//!   control cage. Faces listed in `holeIndices` give no triangles and are
+//!   **not** counted in [`Mesh::source_polygons`] (which counts the faces
+//!   that were triangulated); [`PrimSummary`] reports faces and holes apart.
+//! - **Winding**: triangles follow the face's vertex order, reversed when
+//!   `orientation = "leftHanded"`, and reversed (again) when the world
+//!   matrix mirrors (negative determinant), as Hydra does, so that faces that
+//!   USD shows as front-facing are counter-clockwise in our mesh.
+//! - **Colors**: `primvars:displayColor` (indexed or not) as vertex colors:
+//!   `vertex`/`varying` as they are, `constant` broadcast to every point,
+//!   `uniform` (per face) and `faceVarying` (per face corner) averaged over
+//!   the faces, or corners, that use each point. Points no face uses, and the
+//!   points of merged meshes without displayColor, are white (1, 1, 1).
+//! - **Normals**: `primvars:normals`, else `normals` (whose interpolation
+//!   falls back to `vertex`), taken to world space by the inverse transpose
+//!   of the world matrix and normalized. `vertex`/`varying` normals are kept
+//!   per point; `uniform` and `faceVarying` normals are summed per point and
+//!   normalized, as the OBJ reader does. Merged meshes without normals give
+//!   zero vectors.
+//! - **Other primvars**: every other floating-point `primvars:*` of
+//!   `vertex` or `varying` interpolation and `elementSize` 1 becomes a named
+//!   attribute without the `primvars:` prefix: a scalar primvar keeps its
+//!   name (`primvars:wetness` → `wetness`), a vector primvar gives one
+//!   attribute per component (`primvars:rest` → `rest.x`, `rest.y`,
+//!   `rest.z`, `.w` for a fourth). Primvars of other interpolations or
+//!   element sizes are skipped (logged at debug/warn). Merged meshes without
+//!   the attribute give 0.
+//! - **Stage metadata**: `metersPerUnit`, with USD's fallback 0.01
+//!   (centimeters) when the layer does not author it (UsdGeom "Linear
+//!   Units": `UsdGeomLinearUnits::centimeters` is the schema fallback), and
+//!   `upAxis` ("Y" or "Z", fallback "Y") into [`Provenance::up_axis`]. Points
+//!   are not rotated to match the up axis.
+//!
+//! Several meshes are merged into one [`Mesh`] in traversal order, with their
+//! indices offset.
+//!
+//! Errors: a file that fails to open or parse, or that openusd cannot
+//! compose, is [`Location::File`]; so is a stage without any Mesh prim. A
+//! mesh with missing or mistyped topology, face counts below 3, counts that
+//! do not sum to the index count, indices or hole indices out of range,
+//! non-finite points or transforms, or primvars with the wrong number of
+//! values is reported at [`Location::Prim`] with the prim path. openusd may
+//! panic on corrupt crate files: the whole read runs under
+//! [`std::panic::catch_unwind`] and a panic becomes a [`ReadError`] (the
+//! panic message is still printed by the process's panic hook).
+
+mod values;
+mod xform;
+
+use crate::io::{Location, ReadError};
+use crate::mesh::{triangulate_polygon, Mesh, MeshFormat, Provenance, UpAxis};
+use glam::{DMat3, DMat4, DVec3, Vec3};
+use openusd::sdf;
+use openusd::usd::{PrimPredicate, Stage};
+use serde::Serialize;
+use std::collections::{BTreeMap, HashMap};
+use std::io::Read;
+use std::path::Path;
+use values::{Ctx, Interpolation, Primvar};
+
+/// USD's `metersPerUnit` when the stage does not author one (centimeters).
+pub const FALLBACK_METERS_PER_UNIT: f64 = 0.01;
+
+/// What the reader found in one Mesh prim.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PrimSummary {
+    /// The prim path, e.g. `/Rook/Geom/Render`.
+    pub path: String,
+    /// Points of the prim (all of them, used or not).
+    pub points: usize,
+    /// Faces in `faceVertexCounts`, holes included.
+    pub faces: usize,
+    /// Faces listed in `holeIndices` (not triangulated).
+    pub holes: usize,
+    /// Triangles this prim contributed.
+    pub triangles: usize,
+    /// The prim's `subdivisionScheme` (fallback `catmullClark`).
+    pub subdivision_scheme: String,
+    /// Whether the triangles were reversed (leftHanded xor mirrored).
+    pub flipped: bool,
+    /// Index of the prim's first point in the merged [`Mesh::positions`].
+    pub first_vertex: usize,
+}
+
+/// Reads every Mesh prim of the stage at `path`, merged into one mesh.
+pub fn read(path: &Path) -> Result<Mesh, ReadError> {
+    read_with_prims(path).map(|(mesh, _)| mesh)
+}
+
+/// Like [`read`], also returning one [`PrimSummary`] per Mesh prim, in
+/// traversal order. The mesh has passed [`Mesh::validate`].
+pub fn read_with_prims(path: &Path) -> Result<(Mesh, Vec<PrimSummary>), ReadError> {
+    let format = sniff(path)?;
+    let name = path.to_str().ok_or_else(|| {
+        ReadError::unsupported(path, Location::File, "the path is not valid UTF-8")
+    })?;
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        read_stage(path, name, format)
+    }));
+    let (mesh, prims) = match outcome {
+        Ok(result) => result?,
+        Err(payload) => {
+            let msg = payload
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| payload.downcast_ref::<&str>().copied())
+                .unwrap_or("(no message)");
+            return Err(ReadError::malformed(
+                path,
+                Location::File,
+                format!("the USD library failed (panicked) reading this file: {msg}"),
+            ));
+        }
+    };
+    Ok((crate::io::check(mesh, path)?, prims))
+}
+
+/// The encoding of the file, from its first bytes: `PXR-USDC` (crate),
+/// `#usda` (text) or a zip local header (`.usdz` package).
+pub fn sniff(path: &Path) -> Result<MeshFormat, ReadError> {
+    let mut head = [0u8; 8];
+    let mut n = 0;
+    let mut f = std::fs::File::open(path).map_err(|e| ReadError::io(path, e))?;
+    while n < head.len() {
+        match f.read(&mut head[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(ReadError::io(path, e)),
+        }
+    }
+    let head = &head[..n];
+    if head.starts_with(b"PXR-USDC") {
+        Ok(MeshFormat::Usdc)
+    } else if head.starts_with(b"#usda") {
+        Ok(MeshFormat::Usda)
+    } else if head.starts_with(b"PK\x03\x04") {
+        Ok(MeshFormat::Usdz)
+    } else {
+        Err(ReadError::malformed(
+            path,
+            Location::Byte(0),
+            format!(
+                "not a USD file: it starts with {:?}, not \"#usda\", \"PXR-USDC\" or a zip (usdz) header",
+                String::from_utf8_lossy(head)
+            ),
+        ))
+    }
+}
+
+/// One Mesh prim, read and taken to world space (meters).
+struct Part {
+    positions: Vec<DVec3>,
+    triangles: Vec<[u32; 3]>,
+    normals: Option<Vec<Vec3>>,
+    colors: Option<Vec<Vec3>>,
+    attributes: BTreeMap<String, Vec<f32>>,
+    polygons: usize,
+    summary: PrimSummary,
+}
+
+fn read_stage(
+    path: &Path,
+    name: &str,
+    format: MeshFormat,
+) -> Result<(Mesh, Vec<PrimSummary>), ReadError> {
+    let file_err = |msg: String| ReadError::malformed(path, Location::File, msg);
+    let stage =
+        Stage::open(name).map_err(|e| file_err(format!("cannot open the USD stage: {e:#}")))?;
+    for err in stage.composition_errors() {
+        tracing::warn!("{}: composition: {err}", path.display());
+    }
+    let meters_per_unit = match stage
+        .stage_metadata("metersPerUnit")
+        .map_err(|e| file_err(format!("cannot read metersPerUnit: {e:#}")))?
+    {
+        None => FALLBACK_METERS_PER_UNIT,
+        Some(v) => match values::scalar(&v) {
+            Some(m) if m.is_finite() && m > 0.0 => m,
+            _ => {
+                return Err(file_err(format!(
+                    "metersPerUnit is {v:?}, not a positive number"
+                )))
+            }
+        },
+    };
+    let up_axis = match stage
+        .stage_metadata("upAxis")
+        .map_err(|e| file_err(format!("cannot read upAxis: {e:#}")))?
+        .as_ref()
+        .map(|v| values::text(v).ok_or_else(|| format!("{v:?}")))
+    {
+        None => UpAxis::Y,
+        Some(Ok(t)) if t == "Y" => UpAxis::Y,
+        Some(Ok(t)) if t == "Z" => UpAxis::Z,
+        Some(Ok(t)) | Some(Err(t)) => {
+            return Err(file_err(format!(
+                "upAxis is {t:?}, expected \"Y\" or \"Z\""
+            )))
+        }
+    };
+
+    let mut paths = Vec::new();
+    stage
+        .traverse(PrimPredicate::DEFAULT, |p| paths.push(p.clone()))
+        .map_err(|e| file_err(format!("cannot traverse the stage: {e:#}")))?;
+
+    let mut worlds: HashMap<String, DMat4> = HashMap::new();
+    let mut parts = Vec::new();
+    let mut first_vertex = 0usize;
+    for prim_path in &paths {
+        let ctx = Ctx {
+            file: path,
+            prim: prim_path.as_str().to_string(),
+        };
+        let prim = stage.prim(prim_path.clone());
+        let type_name = type_name_of(&stage, prim_path, &ctx)?;
+        if prim.is_instance().unwrap_or(false) {
+            tracing::warn!(
+                "{}: {}: instanced prim; its instanced content is not read",
+                path.display(),
+                ctx.prim
+            );
+        }
+        if type_name != "Mesh" {
+            continue;
+        }
+        let world = world_matrix(&stage, prim_path, &mut worlds, path)?;
+        let part = read_mesh_prim(&prim, &ctx, world, meters_per_unit, first_vertex)?;
+        first_vertex += part.positions.len();
+        parts.push(part);
+    }
+    if parts.is_empty() {
+        return Err(file_err("no UsdGeomMesh prim in the stage".into()));
+    }
+    if first_vertex > u32::MAX as usize {
+        return Err(ReadError::unsupported(
+            path,
+            Location::File,
+            format!("{first_vertex} points in all; at most 2^32 - 1 are supported"),
+        ));
+    }
+    Ok(merge(parts, path, format, up_axis, meters_per_unit))
+}
+
+fn type_name_of(stage: &Stage, prim: &sdf::Path, ctx: &Ctx) -> Result<String, ReadError> {
+    Ok(stage
+        .prim(prim.clone())
+        .type_name()
+        .map_err(|e| ctx.malformed(format!("cannot read the prim type: {e:#}")))?
+        .map(|t| t.as_str().to_string())
+        .unwrap_or_default())
+}
+
+/// The local-to-world matrix of `prim`, from the root down, memoized.
+fn world_matrix(
+    stage: &Stage,
+    prim: &sdf::Path,
+    cache: &mut HashMap<String, DMat4>,
+    file: &Path,
+) -> Result<DMat4, ReadError> {
+    if *prim == sdf::Path::abs_root() {
+        return Ok(DMat4::IDENTITY);
+    }
+    if let Some(m) = cache.get(prim.as_str()) {
+        return Ok(*m);
+    }
+    let ctx = Ctx {
+        file,
+        prim: prim.as_str().to_string(),
+    };
+    let type_name = type_name_of(stage, prim, &ctx)?;
+    let (local, reset) = xform::local(&stage.prim(prim.clone()), &type_name, &ctx)?;
+    let world = if reset {
+        local
+    } else {
+        let parent = prim.parent().unwrap_or_else(sdf::Path::abs_root);
+        world_matrix(stage, &parent, cache, file)? * local
+    };
+    cache.insert(prim.as_str().to_string(), world);
+    Ok(world)
+}
+
+fn read_mesh_prim(
+    prim: &openusd::usd::Prim,
+    ctx: &Ctx,
+    world: DMat4,
+    meters_per_unit: f64,
+    first_vertex: usize,
+) -> Result<Part, ReadError> {
+    let required = |name: &str| -> Result<sdf::Value, ReadError> {
+        values::resolved(&prim.attribute(name), ctx)?
+            .ok_or_else(|| ctx.malformed(format!("the mesh has no {name}")))
+    };
+    let points = required("points")?;
+    let points = values::vec3_array(&points).ok_or_else(|| {
+        ctx.malformed(format!(
+            "points is {}, expected point3f[]",
+            values::type_of(&points)
+        ))
+    })?;
+    let counts = required("faceVertexCounts")?;
+    let counts = values::int_array(&counts).ok_or_else(|| {
+        ctx.malformed(format!(
+            "faceVertexCounts is {}, expected int[]",
+            values::type_of(&counts)
+        ))
+    })?;
+    let indices = required("faceVertexIndices")?;
+    let indices = values::int_array(&indices).ok_or_else(|| {
+        ctx.malformed(format!(
+            "faceVertexIndices is {}, expected int[]",
+            values::type_of(&indices)
+        ))
+    })?;
+
+    let np = points.len();
+    if let Some((i, p)) = points
+        .iter()
+        .enumerate()
+        .find(|(_, p)| !p.iter().all(|c| c.is_finite()))
+    {
+        return Err(ctx.malformed(format!("point {i} is not finite: {p:?}")));
+    }
+    if let Some((f, &c)) = counts.iter().enumerate().find(|(_, &c)| c < 3) {
+        return Err(ctx.malformed(format!(
+            "face {f} has {c} vertices in faceVertexCounts; at least 3 needed"
+        )));
+    }
+    let total: i64 = counts.iter().sum();
+    if total != indices.len() as i64 {
+        return Err(ctx.malformed(format!(
+            "faceVertexCounts sum to {total} but faceVertexIndices has {} entries",
+            indices.len()
+        )));
+    }
+    if let Some((k, &i)) = indices
+        .iter()
+        .enumerate()
+        .find(|(_, &i)| i < 0 || i as usize >= np)
+    {
+        return Err(ctx.malformed(format!(
+            "faceVertexIndices[{k}] = {i} is out of range for {np} points"
+        )));
+    }
+    let nf = counts.len();
+    let mut hole = vec![false; nf];
+    if let Some(h) = values::resolved(&prim.attribute("holeIndices"), ctx)? {
+        let h = values::int_array(&h).ok_or_else(|| {
+            ctx.malformed(format!(
+                "holeIndices is {}, expected int[]",
+                values::type_of(&h)
+            ))
+        })?;
+        for (k, &f) in h.iter().enumerate() {
+            if f < 0 || f as usize >= nf {
+                return Err(ctx.malformed(format!(
+                    "holeIndices[{k}] = {f} is out of range for {nf} faces"
+                )));
+            }
+            hole[f as usize] = true;
+        }
+    }
+    let token = |name: &str, fallback: &str| -> Result<String, ReadError> {
+        Ok(values::resolved(&prim.attribute(name), ctx)?
+            .as_ref()
+            .and_then(values::text)
+            .unwrap_or_else(|| fallback.to_string()))
+    };
+    let left_handed = match token("orientation", "rightHanded")?.as_str() {
+        "rightHanded" => false,
+        "leftHanded" => true,
+        other => {
+            return Err(ctx.malformed(format!(
+                "orientation is {other:?}, expected \"rightHanded\" or \"leftHanded\""
+            )))
+        }
+    };
+    let subdivision_scheme = token("subdivisionScheme", "catmullClark")?;
+    let flipped = left_handed ^ (world.determinant() < 0.0);
+
+    let positions: Vec<DVec3> = points
+        .iter()
+        .map(|p| world.transform_point3(DVec3::from_array(*p)) * meters_per_unit)
+        .collect();
+    if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
+        return Err(ctx.malformed(format!(
+            "point {i} is not finite in world space ({p}); the transform overflows"
+        )));
+    }
+
+    // Faces as (start, count) runs of `indices`, all checked above.
+    let faces: Vec<(usize, usize)> = counts
+        .iter()
+        .scan(0usize, |start, &c| {
+            let run = (*start, c as usize);
+            *start += c as usize;
+            Some(run)
+        })
+        .collect();
+    let mut triangles = Vec::with_capacity(indices.len().saturating_sub(2 * nf));
+    let mut corners = Vec::new();
+    let mut polygons = 0;
+    for (f, &(start, count)) in faces.iter().enumerate() {
+        if hole[f] {
+            continue;
+        }
+        corners.clear();
+        corners.extend(indices[start..start + count].iter().map(|&i| i as u32));
+        let before = triangles.len();
+        triangulate_polygon(&positions, &corners, &mut triangles);
+        if flipped {
+            for t in &mut triangles[before..] {
+                t.swap(1, 2);
+            }
+        }
+        polygons += 1;
+    }
+    // Local indices become merged ones in `merge`.
+    let topo = Topo {
+        np,
+        faces: &faces,
+        indices: &indices,
+    };
+
+    let colors = match values::primvar(prim, "primvars:displayColor", Interpolation::Constant, ctx)?
+    {
+        None => None,
+        Some(pv) => {
+            check_primvar(&pv, "primvars:displayColor", 3, &topo, ctx)?;
+            to_vertices(&pv, &topo).map(|v| {
+                v.into_iter()
+                    .map(|c| c.map_or(Vec3::ONE, |c| Vec3::new(c[0], c[1], c[2]) / c[3]))
+                    .collect()
+            })
+        }
+    };
+
+    let normal_matrix = DMat3::from_mat4(world).inverse().transpose();
+    let mut normals = None;
+    for (name, fallback) in [
+        ("primvars:normals", Interpolation::Constant),
+        ("normals", Interpolation::Vertex),
+    ] {
+        if let Some(pv) = values::primvar(prim, name, fallback, ctx)? {
+            check_primvar(&pv, name, 3, &topo, ctx)?;
+            normals = to_vertices(&pv, &topo).map(|v| {
+                v.into_iter()
+                    .map(|n| {
+                        let n = n.unwrap_or([0.0; 4]);
+                        let w = normal_matrix * DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
+                        w.normalize_or_zero().as_vec3()
+                    })
+                    .collect()
+            });
+            break;
+        }
+    }
+
+    let attributes = other_primvars(prim, &topo, ctx)?;
+
+    let summary = PrimSummary {
+        path: ctx.prim.clone(),
+        points: np,
+        faces: nf,
+        holes: hole.iter().filter(|&&h| h).count(),
+        triangles: triangles.len(),
+        subdivision_scheme,
+        flipped,
+        first_vertex,
+    };
+    Ok(Part {
+        positions,
+        triangles,
+        normals,
+        colors,
+        attributes,
+        polygons,
+        summary,
+    })
+}
+
+/// The face structure primvars are mapped over.
+struct Topo<'a> {
+    np: usize,
+    faces: &'a [(usize, usize)],
+    indices: &'a [i64],
+}
+
+/// Checks that a primvar has `width` floats per element, element size 1 and
+/// as many elements as its interpolation needs.
+fn check_primvar(
+    pv: &Primvar,
+    name: &str,
+    width: usize,
+    topo: &Topo,
+    ctx: &Ctx,
+) -> Result<(), ReadError> {
+    if pv.width != width {
+        return Err(ctx.malformed(format!(
+            "{name} has {} components per value, expected {width}",
+            pv.width
+        )));
+    }
+    if pv.element_size != 1 {
+        return Err(ctx.unsupported(format!(
+            "{name} has elementSize {} (only 1 is read)",
+            pv.element_size
+        )));
+    }
+    let (need, what) = match pv.interpolation {
+        Interpolation::Constant => (pv.len().max(1), "constant"),
+        Interpolation::Uniform => (topo.faces.len(), "uniform (one per face)"),
+        Interpolation::Vertex | Interpolation::Varying => (topo.np, "vertex (one per point)"),
+        Interpolation::FaceVarying => (topo.indices.len(), "faceVarying (one per face corner)"),
+    };
+    if pv.len() != need {
+        return Err(ctx.malformed(format!(
+            "{name} has {} values; {what} interpolation needs {need}",
+            pv.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Maps a checked primvar of up to 3 components onto the points: returns per
+/// point `Some([sum0, sum1, sum2, weight])` (divide by the weight for the
+/// mean) or `None` for a point no face or value reaches. `None` overall for a
+/// constant primvar with no value.
+fn to_vertices(pv: &Primvar, topo: &Topo) -> Option<Vec<Option<[f32; 4]>>> {
+    let mut acc = vec![[0f32; 4]; topo.np];
+    let mut add = |v: usize, e: &[f32]| {
+        for (a, x) in acc[v].iter_mut().zip(e) {
+            *a += x;
+        }
+        acc[v][3] += 1.0;
+    };
+    match pv.interpolation {
+        Interpolation::Constant => {
+            if pv.len() == 0 {
+                return None;
+            }
+            for v in 0..topo.np {
+                add(v, pv.element(0));
+            }
+        }
+        Interpolation::Vertex | Interpolation::Varying => {
+            for v in 0..topo.np {
+                add(v, pv.element(v));
+            }
+        }
+        Interpolation::Uniform => {
+            for (f, &(start, count)) in topo.faces.iter().enumerate() {
+                for &v in &topo.indices[start..start + count] {
+                    add(v as usize, pv.element(f));
+                }
+            }
+        }
+        Interpolation::FaceVarying => {
+            for (k, &v) in topo.indices.iter().enumerate() {
+                add(v as usize, pv.element(k));
+            }
+        }
+    }
+    Some(acc.into_iter().map(|a| (a[3] > 0.0).then_some(a)).collect())
+}
+
+/// Float primvars of vertex/varying interpolation other than displayColor
+/// and normals, as named per-point attributes.
+fn other_primvars(
+    prim: &openusd::usd::Prim,
+    topo: &Topo,
+    ctx: &Ctx,
+) -> Result<BTreeMap<String, Vec<f32>>, ReadError> {
+    let mut out = BTreeMap::new();
+    let names = prim
+        .property_names()
+        .map_err(|e| ctx.malformed(format!("cannot list the properties: {e:#}")))?;
+    for name in names {
+        let name = name.as_str();
+        let Some(short) = name.strip_prefix("primvars:") else {
+            continue;
+        };
+        if name.ends_with(":indices") || short == "displayColor" || short == "normals" {
+            continue;
+        }
+        let Some(pv) = values::primvar(prim, name, Interpolation::Constant, ctx)? else {
+            continue;
+        };
+        if !matches!(
+            pv.interpolation,
+            Interpolation::Vertex | Interpolation::Varying
+        ) {
+            tracing::debug!(
+                "{}: skipping {name}: {:?} interpolation",
+                ctx.prim,
+                pv.interpolation
+            );
+            continue;
+        }
+        if pv.element_size != 1 {
+            tracing::warn!(
+                "{}: skipping {name}: elementSize {} (only 1 is read)",
+                ctx.prim,
+                pv.element_size
+            );
+            continue;
+        }
+        check_primvar(&pv, name, pv.width, topo, ctx)?;
+        if pv.width == 1 {
+            out.insert(short.to_string(), pv.values);
+        } else {
+            for c in 0..pv.width.min(4) {
+                let comp = ["x", "y", "z", "w"][c];
+                let vals = (0..pv.len()).map(|i| pv.element(i)[c]).collect();
+                out.insert(format!("{short}.{comp}"), vals);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Concatenates the parts, offsetting indices, filling per-point data a part
+/// lacks (white colors, zero normals, zero attributes).
+fn merge(
+    parts: Vec<Part>,
+    path: &Path,
+    format: MeshFormat,
+    up_axis: UpAxis,
+    meters_per_unit: f64,
+) -> (Mesh, Vec<PrimSummary>) {
+    let total: usize = parts.iter().map(|p| p.positions.len()).sum();
+    let any_normals = parts.iter().any(|p| p.normals.is_some());
+    let any_colors = parts.iter().any(|p| p.colors.is_some());
+    let names: std::collections::BTreeSet<String> = parts
+        .iter()
+        .flat_map(|p| p.attributes.keys().cloned())
+        .collect();
+    let mut positions = Vec::with_capacity(total);
+    let mut triangles = Vec::new();
+    let mut normals = any_normals.then(|| Vec::with_capacity(total));
+    let mut colors = any_colors.then(|| Vec::with_capacity(total));
+    let mut attributes: BTreeMap<String, Vec<f32>> = names
+        .iter()
+        .map(|n| (n.clone(), Vec::with_capacity(total)))
+        .collect();
+    let mut polygons = 0;
+    let mut summaries = Vec::with_capacity(parts.len());
+    for part in parts {
+        let n = part.positions.len();
+        let offset = positions.len() as u32;
+        triangles.extend(part.triangles.iter().map(|t| t.map(|i| i + offset)));
+        positions.extend(part.positions);
+        if let Some(all) = &mut normals {
+            match part.normals {
+                Some(v) => all.extend(v),
+                None => all.extend(std::iter::repeat_n(Vec3::ZERO, n)),
+            }
+        }
+        if let Some(all) = &mut colors {
+            match part.colors {
+                Some(v) => all.extend(v),
+                None => all.extend(std::iter::repeat_n(Vec3::ONE, n)),
+            }
+        }
+        let mut own = part.attributes;
+        for (name, all) in &mut attributes {
+            match own.remove(name) {
+                Some(v) => all.extend(v),
+                None => all.extend(std::iter::repeat_n(0.0, n)),
+            }
+        }
+        polygons += part.polygons;
+        summaries.push(part.summary);
+    }
+    let mesh = Mesh {
+        positions,
+        triangles,
+        normals,
+        colors,
+        attributes,
+        source_polygons: polygons,
+        provenance: Provenance {
+            source: path.to_path_buf(),
+            format,
+            up_axis,
+            meters_per_unit,
+        },
+    };
+    (mesh, summaries)
+}

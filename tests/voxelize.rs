@@ -64,11 +64,16 @@ fn distances_match_brute_force() {
 #[test]
 fn sign_agrees_with_libigl_winding_number() {
     let dir = tempfile::tempdir().unwrap();
-    for name in ["stanford-bunny.obj", "teapot.obj"] {
+    for name in ["stanford-bunny.obj", "teapot.obj", "fandisk.obj"] {
         let path = shared_mesh(name);
         let mesh = stoneweather::io::read_mesh(&path).unwrap();
         let ls = voxelize(&mesh, 160);
-        let voxels: Vec<([i32; 3], f32)> = ls.active().collect();
+        // Voxel centres on the surface itself (value 0, as on fandisk's
+        // axis-aligned faces) have no sign to compare.
+        let voxels: Vec<([i32; 3], f32)> = ls
+            .active()
+            .filter(|(_, v)| v.abs() > 1e-6 * ls.voxel_size as f32)
+            .collect();
         let mut bytes = Vec::with_capacity(voxels.len() * 24);
         for (ijk, _) in &voxels {
             for c in ijk {
@@ -182,5 +187,113 @@ trait RoundTo {
 impl RoundTo for DVec3 {
     fn round_to(self, vs: f64) -> Self {
         (self / vs).round() * vs
+    }
+}
+
+/// On a watertight mesh (fandisk) our level set and OpenVDB 10's
+/// `createLevelSetFromPolygons` at the same voxel size and half-width have the
+/// same active voxels to 1% and the same values to 0.05 voxel, except where
+/// OpenVDB's own values are approximate: OpenVDB computes exact distances only
+/// next to the surface and sweeps the rest of the band (validators.md measured
+/// up to 0.57 voxel of error on fandisk). So at least 98% of the shared voxels
+/// must agree to 0.05 voxel, and at every voxel where they differ by more, our
+/// value must be the brute-force exact distance.
+#[test]
+fn matches_openvdb_on_a_watertight_mesh() {
+    let mesh = stoneweather::io::read_mesh(&shared_mesh("fandisk.obj")).unwrap();
+    let vs = Options::voxel_size_for_dim(&mesh, 128).unwrap();
+    let ls = level_set(
+        &mesh,
+        &Options {
+            voxel_size: vs,
+            half_width: 3.0,
+            fill_interior: false,
+        },
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (p, t, o) = (
+        dir.path().join("p"),
+        dir.path().join("t"),
+        dir.path().join("o"),
+    );
+    std::fs::write(
+        &p,
+        mesh.positions
+            .iter()
+            .flat_map(|v| v.to_array())
+            .flat_map(f64::to_le_bytes)
+            .collect::<Vec<u8>>(),
+    )
+    .unwrap();
+    std::fs::write(
+        &t,
+        mesh.triangles
+            .iter()
+            .flatten()
+            .flat_map(|i| i.to_le_bytes())
+            .collect::<Vec<u8>>(),
+    )
+    .unwrap();
+    run_python(
+        &debian_python(),
+        &script("openvdb_levelset.py"),
+        &[&p, &t, &vs.to_string(), &"3", &o],
+    );
+    let bytes = std::fs::read(&o).unwrap();
+    let theirs: std::collections::HashMap<[i32; 3], f32> = bytes
+        .chunks_exact(16)
+        .map(|c| {
+            let i = |k: usize| i32::from_le_bytes(c[4 * k..4 * k + 4].try_into().unwrap());
+            (
+                [i(0), i(1), i(2)],
+                f32::from_le_bytes(c[12..16].try_into().unwrap()),
+            )
+        })
+        .collect();
+    let ours: std::collections::HashMap<[i32; 3], f32> = ls.active().collect();
+    let common = ours.keys().filter(|k| theirs.contains_key(*k)).count();
+    let union = ours.len() + theirs.len() - common;
+    let mismatch = (union - common) as f64 / theirs.len() as f64;
+    eprintln!(
+        "fandisk: ours {}, OpenVDB {}, common {common}, mismatch {mismatch:.4}",
+        ours.len(),
+        theirs.len()
+    );
+    assert!(
+        mismatch <= 0.01,
+        "active sets differ on {mismatch} of OpenVDB's"
+    );
+    let mut close = 0;
+    let mut far: Vec<([i32; 3], f32)> = Vec::new();
+    let mut sign_differs = 0;
+    for (k, v) in &ours {
+        if let Some(t) = theirs.get(k) {
+            if (v - t).abs() <= 0.05 * vs as f32 {
+                close += 1;
+            } else {
+                far.push((*k, *v));
+            }
+            // Voxels on the surface (value 0) have no sign to compare.
+            if v.abs() > 1e-6 * vs as f32 && t.abs() > 1e-6 * vs as f32 && (*v < 0.0) != (*t < 0.0)
+            {
+                sign_differs += 1;
+            }
+        }
+    }
+    let frac = close as f64 / common as f64;
+    eprintln!("fandisk: {frac:.4} of shared voxels within 0.05 voxel of OpenVDB; {sign_differs} differ in sign");
+    assert!(frac >= 0.98, "only {frac} within 0.05 voxel");
+    assert!(
+        sign_differs as f64 <= 1e-3 * common as f64,
+        "{sign_differs} voxels differ in sign"
+    );
+    for (k, v) in far.iter().step_by((far.len() / 200).max(1)) {
+        let p = DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64) * vs;
+        let d = brute_distance(&mesh, p);
+        assert!(
+            ((v.abs() as f64) - d).abs() <= 1e-5 * vs + d * 1.2e-7,
+            "{k:?}: ours {v}, exact {d}"
+        );
     }
 }

@@ -10,3 +10,4 @@
 pub mod io;
 pub mod mesh;
 pub mod pipeline;
+pub mod volume;

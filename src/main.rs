@@ -21,13 +21,30 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Describe a mesh file: counts, bounds, topology, units and up axis.
+    /// Describe a mesh file (counts, bounds, topology, units, up axis) or,
+    /// for .vdb, each grid of an OpenVDB file.
     Inspect {
-        /// A mesh: .obj, .ply, .gltf, .glb, .usd, .usda, .usdc or .usdz.
+        /// A mesh (.obj, .ply, .gltf, .glb, .usd, .usda, .usdc, .usdz) or a .vdb.
         file: PathBuf,
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
+    },
+    /// Read every grid of an OpenVDB file and write it again with our writer.
+    Convert {
+        /// The .vdb to read.
+        input: PathBuf,
+        /// The .vdb to write (atomically).
+        output: PathBuf,
+        /// Codec of the value arrays.
+        #[arg(long, value_enum, default_value = "blosc")]
+        codec: CodecArg,
+        /// Store only active values (OpenVDB's active-mask compression).
+        #[arg(long)]
+        active_mask: bool,
+        /// Store values as 16-bit halves.
+        #[arg(long)]
+        half: bool,
     },
     /// Run the whole pipeline, as far as it exists, on an embedded default mesh.
     Demo {
@@ -35,6 +52,13 @@ enum Command {
         #[arg(long, default_value = "stoneweather-demo")]
         out: PathBuf,
     },
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum CodecArg {
+    None,
+    Zip,
+    Blosc,
 }
 
 fn main() -> ExitCode {
@@ -56,6 +80,35 @@ fn main() -> ExitCode {
 
 fn run(command: Command) -> Result<()> {
     match command {
+        Command::Inspect { file, json } if is_vdb(&file) => {
+            let grids = stoneweather::io::vdb::read_vdb(&file)?;
+            let report = stoneweather::pipeline::inspect_vdb::VdbReport::new(&grids);
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}\n{report}", file.display());
+            }
+        }
+        Command::Convert {
+            input,
+            output,
+            codec,
+            active_mask,
+            half,
+        } => {
+            use stoneweather::io::vdb::{Codec, WriteOptions};
+            let opts = WriteOptions {
+                codec: match codec {
+                    CodecArg::None => Codec::None,
+                    CodecArg::Zip => Codec::Zip,
+                    CodecArg::Blosc => Codec::Blosc,
+                },
+                active_mask,
+                half,
+            };
+            let summary = stoneweather::pipeline::convert::run(&input, &output, &opts)?;
+            println!("{}: {summary}", output.display());
+        }
         Command::Inspect { file, json } => {
             let mesh = stoneweather::io::read_mesh(&file)?;
             let report = stoneweather::pipeline::inspect::MeshReport::new(&mesh);
@@ -71,4 +124,10 @@ fn run(command: Command) -> Result<()> {
         }
     }
     Ok(())
+}
+
+fn is_vdb(path: &std::path::Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("vdb"))
 }

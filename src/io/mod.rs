@@ -9,6 +9,7 @@ pub mod gltf;
 pub mod obj;
 pub mod ply;
 pub mod usd;
+pub mod vdb;
 
 use crate::mesh::{Mesh, MeshFormat};
 use std::fmt;

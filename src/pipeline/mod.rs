@@ -1,5 +1,7 @@
 //! The jobs behind the subcommands: each reads through [`crate::io`], runs the
 //! pure stages and writes through [`crate::io`].
 
+pub mod convert;
 pub mod demo;
 pub mod inspect;
+pub mod inspect_vdb;

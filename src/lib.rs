@@ -10,4 +10,5 @@
 pub mod io;
 pub mod mesh;
 pub mod pipeline;
+pub mod volume;
 pub mod voxelize;

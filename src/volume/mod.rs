@@ -11,6 +11,7 @@
 //! Coordinates are integer index space (`[i32; 3]`); a [`Transform`] maps them
 //! to world space (metres unless the caller says otherwise). Pure: no file IO.
 
+pub mod build;
 pub mod grid;
 pub mod sample;
 pub mod stats;

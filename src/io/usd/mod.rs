@@ -68,7 +68,17 @@
 //! panic on corrupt crate files: the whole read runs under
 //! [`std::panic::catch_unwind`] and a panic becomes a [`ReadError`] (the
 //! panic message is still printed by the process's panic hook).
+//!
+//! openusd 0.6 also sizes buffers by unchecked counts from crate files, and a
+//! failed allocation aborts the process (no unwinding). A `.usdc` file (also
+//! `.usd` with crate content) is therefore first checked by [`crate_guard`],
+//! which rejects structural counts, section sizes and value lengths (arrays,
+//! vectors, dictionaries, list ops) that the file cannot hold. Not covered:
+//! values nested in time samples, crate layers inside a
+//! `.usdz` package, and crate layers reached through sublayers, references or
+//! payloads; a corrupt count there can still abort the process.
 
+mod crate_guard;
 mod values;
 mod xform;
 
@@ -116,10 +126,16 @@ pub fn read(path: &Path) -> Result<Mesh, ReadError> {
 /// traversal order. The mesh has passed [`Mesh::validate`].
 pub fn read_with_prims(path: &Path) -> Result<(Mesh, Vec<PrimSummary>), ReadError> {
     let format = sniff(path)?;
+    if format == MeshFormat::Usdc {
+        crate_guard::check(&crate::io::read_bytes(path)?, path)?;
+    }
     let name = path.to_str().ok_or_else(|| {
         ReadError::unsupported(path, Location::File, "the path is not valid UTF-8")
     })?;
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        if format == MeshFormat::Usdc {
+            crate_guard::check_values(&crate::io::read_bytes(path)?, path)?;
+        }
         read_stage(path, name, format)
     }));
     let (mesh, prims) = match outcome {

@@ -38,10 +38,29 @@ pub fn resolved(attr: &Attribute, ctx: &Ctx) -> Result<Option<Value>, ReadError>
     if let Some(v) = default.filter(is_value) {
         return Ok(Some(v));
     }
+    // The composed sample map, searched for its smallest time: openusd 0.6
+    // keeps `.usda` samples in authored order (unsorted), so its own
+    // "earliest" query and `time_sample_times().first()` can be wrong.
+    let samples = attr
+        .time_samples()
+        .map_err(|e| ctx.malformed(format!("{name}: cannot read the time samples: {e:#}")))?;
+    if let Some(samples) = samples {
+        return Ok(samples
+            .into_iter()
+            .filter(|(t, _)| !t.is_nan())
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, v)| v)
+            .filter(is_value));
+    }
+    // Samples reached some other way (value clips): the smallest listed time.
     let times = attr
         .time_sample_times()
         .map_err(|e| ctx.malformed(format!("{name}: cannot read the time samples: {e:#}")))?;
-    let Some(&first) = times.first() else {
+    let Some(first) = times
+        .into_iter()
+        .filter(|t| !t.is_nan())
+        .min_by(f64::total_cmp)
+    else {
         return Ok(None);
     };
     let v = attr.get_at::<Value>(TimeCode::new(first)).map_err(|e| {

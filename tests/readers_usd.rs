@@ -101,7 +101,8 @@ fn pxr_dump(files: &[&Path], earliest: bool) -> Vec<PxrStage> {
 /// Asserts that our mesh and prim list agree with pxr: same prims in the same
 /// order, same counts, and every world-space point within 1e-6 relative
 /// (|ours - pxr| <= 1e-6 |pxr| + 1e-12 * the largest |pxr| of the stage).
-/// Returns the largest relative difference seen.
+/// Returns the largest relative difference seen (relative to
+/// max(|pxr|, 1e-6 * stage size)).
 fn assert_agrees(mesh: &Mesh, prims: &[PrimSummary], pxr: &PxrStage) -> f64 {
     assert_eq!(mesh.provenance.meters_per_unit, pxr.meters_per_unit);
     assert_eq!(mesh.provenance.up_axis.as_str(), pxr.up_axis);
@@ -134,9 +135,9 @@ fn assert_agrees(mesh: &Mesh, prims: &[PrimSummary], pxr: &PxrStage) -> f64 {
                 "{} point {i}: ours {p}, pxr {w}",
                 ours.path
             );
-            if w.length() > 0.0 {
-                worst = worst.max(d / w.length());
-            }
+            // Relative to the point, or to a millionth of the stage's size
+            // for points at (or rounded near) the origin.
+            worst = worst.max(d / w.length().max(1e-6 * scale));
         }
     }
     assert_eq!(

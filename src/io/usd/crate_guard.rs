@@ -280,3 +280,77 @@ fn check_rep(bytes: &[u8], rep: u64, minor: u8) -> Result<(), (usize, String)> {
         _ => Ok(()),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A crate header whose TOC at `toc` lists one section.
+    fn crate_with(name: &str, start: u64, size: u64, body: &[u8]) -> Vec<u8> {
+        let mut b = b"PXR-USDC".to_vec();
+        b.extend([0, 8, 0, 0, 0, 0, 0, 0]);
+        let toc = (BOOTSTRAP + body.len()) as u64;
+        b.extend(toc.to_le_bytes());
+        b.resize(BOOTSTRAP, 0);
+        b.extend(body);
+        b.extend(1u64.to_le_bytes());
+        let mut n = [0u8; 16];
+        n[..name.len()].copy_from_slice(name.as_bytes());
+        b.extend(n);
+        b.extend(start.to_le_bytes());
+        b.extend(size.to_le_bytes());
+        b
+    }
+
+    fn err(bytes: &[u8]) -> String {
+        check(bytes, Path::new("t.usdc")).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn sound_structure_passes() {
+        // FIELDSETS: count 2, one block of 3 bytes.
+        let mut body = 2u64.to_le_bytes().to_vec();
+        body.extend(3u64.to_le_bytes());
+        body.extend([1, 2, 3]);
+        let b = crate_with("FIELDSETS", BOOTSTRAP as u64, body.len() as u64, &body);
+        assert!(check(&b, Path::new("t.usdc")).is_ok());
+    }
+
+    #[test]
+    fn counts_and_sizes_beyond_the_file_are_refused() {
+        assert!(err(b"PXR-USDC").contains("shorter than its 88-byte header"));
+        let b = crate_with("SPECS", 0, 1 << 40, &[]);
+        assert!(err(&b).contains("lies outside the file"), "{}", err(&b));
+        // A spec count of 2^40 in a 16-byte section.
+        let mut body = (1u64 << 40).to_le_bytes().to_vec();
+        body.extend(0u64.to_le_bytes());
+        let b = crate_with("SPECS", BOOTSTRAP as u64, 16, &body);
+        assert!(err(&b).contains("spec count 1099511627776"), "{}", err(&b));
+        assert!(err(&b).contains("byte 88"), "{}", err(&b));
+        // A compressed block longer than the section.
+        let mut body = 1u64.to_le_bytes().to_vec();
+        body.extend(100u64.to_le_bytes());
+        let b = crate_with("FIELDSETS", BOOTSTRAP as u64, 16, &body);
+        assert!(err(&b).contains("overruns the section"), "{}", err(&b));
+        // 2^40 strings of 4 bytes.
+        let body = (1u64 << 40).to_le_bytes();
+        let b = crate_with("STRINGS", BOOTSTRAP as u64, 8, &body);
+        assert!(err(&b).contains("more than"), "{}", err(&b));
+    }
+
+    #[test]
+    fn value_lengths_are_bounded_by_the_bytes_after_them() {
+        let mut bytes = vec![0u8; 64];
+        bytes[16..24].copy_from_slice(&(1u64 << 40).to_le_bytes());
+        let token_vector = (41u64 << 48) | 16;
+        assert!(check_rep(&bytes, token_vector, 8).is_err());
+        bytes[16..24].copy_from_slice(&10u64.to_le_bytes());
+        assert!(check_rep(&bytes, token_vector, 8).is_ok());
+        // An uncompressed float array (type 8) of 2^40 elements at byte 16.
+        let array = (1u64 << 63) | (8u64 << 48) | 16;
+        bytes[16..24].copy_from_slice(&(1u64 << 40).to_le_bytes());
+        assert!(check_rep(&bytes, array, 8).is_err());
+        // Inlined values carry no length.
+        assert!(check_rep(&bytes, array | (1 << 62), 8).is_ok());
+    }
+}

@@ -17,10 +17,10 @@
 //!   logged for each instance met. Invisible meshes and all purposes (render,
 //!   proxy, guide) are read.
 //! - **Transforms**: each mesh's points are taken to world space with the
-//!   xformOp stacks composed down the hierarchy (see [`xform`]), then scaled
+//!   xformOp stacks composed down the hierarchy (see `xform`), then scaled
 //!   by the stage's `metersPerUnit`, so [`Mesh::positions`] is in meters.
 //! - **Time**: every attribute is read at its default value, else at its
-//!   earliest time sample (see [`values`]).
+//!   earliest time sample (see `values`).
 //! - **Topology**: `points`, `faceVertexCounts` and `faceVertexIndices`.
 //!   Faces are triangulated with [`triangulate_polygon`]. Subdivision
 //!   surfaces (`subdivisionScheme` other than `none`) are read as their
@@ -71,7 +71,7 @@
 //!
 //! openusd 0.6 also sizes buffers by unchecked counts from crate files, and a
 //! failed allocation aborts the process (no unwinding). A `.usdc` file (also
-//! `.usd` with crate content) is therefore first checked by [`crate_guard`],
+//! `.usd` with crate content) is therefore first checked by `crate_guard`,
 //! which rejects structural counts, section sizes and value lengths (arrays,
 //! vectors, dictionaries, list ops) that the file cannot hold. Not covered:
 //! values nested in time samples, crate layers inside a

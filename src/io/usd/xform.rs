@@ -15,7 +15,7 @@
 //! normalized here) and `transform` (a `matrix4d`, stored by USD row-major in
 //! row-vector convention, i.e. the transpose of our column-vector matrix).
 //! An op may carry a suffix (`xformOp:translate:pivot`). Values are resolved
-//! with the time policy of [`super::values`] (default, else earliest sample).
+//! with the time policy of `super::values` (default, else earliest sample).
 //!
 //! As in C++ USD, only Xformable prims contribute: authored ops on prims of
 //! the non-Xformable types `Scope`, `Material`, `Shader`, `NodeGraph`,

@@ -46,6 +46,37 @@ enum Command {
         #[arg(long)]
         half: bool,
     },
+    /// Turn a mesh into an OpenVDB narrow-band level set (grid `surface`) or
+    /// fog volume (grid `density`), signed by the generalized winding number so
+    /// that open scans come out right.
+    Voxelize {
+        /// The mesh to voxelize.
+        mesh: PathBuf,
+        /// The .vdb to write (atomically).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Edge of a voxel in meters.
+        #[arg(long, conflicts_with = "dim")]
+        voxel_size: Option<f64>,
+        /// Voxels along the longest side of the bounding box (default 256).
+        #[arg(long)]
+        dim: Option<u32>,
+        /// Half-width of the narrow band in voxels.
+        #[arg(long, default_value_t = 3.0)]
+        half_width: f64,
+        /// Also activate every voxel inside the mesh, with its exact distance.
+        #[arg(long)]
+        fill_interior: bool,
+        /// Write a fog volume: density 1 inside, ramping to 0 across the inner band.
+        #[arg(long)]
+        fog: bool,
+        /// Store values as 16-bit halves.
+        #[arg(long)]
+        half: bool,
+        /// Print a JSON summary.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run the whole pipeline, as far as it exists, on an embedded default mesh.
     Demo {
         /// Where to write the outputs.
@@ -116,6 +147,42 @@ fn run(command: Command) -> Result<()> {
                 println!("{}", serde_json::to_string_pretty(&report)?);
             } else {
                 println!("{}\n{report}", file.display());
+            }
+        }
+        Command::Voxelize {
+            mesh,
+            output,
+            voxel_size,
+            dim,
+            half_width,
+            fill_interior,
+            fog,
+            half,
+            json,
+        } => {
+            use stoneweather::pipeline::voxelize::{run, Job, Resolution};
+            let resolution = match voxel_size {
+                Some(s) => Resolution::VoxelSize(s),
+                None => Resolution::Dim(dim.unwrap_or(256)),
+            };
+            let write = stoneweather::io::vdb::WriteOptions {
+                half,
+                ..Default::default()
+            };
+            let job = Job {
+                input: mesh,
+                output,
+                resolution,
+                half_width,
+                fill_interior,
+                fog,
+                write,
+            };
+            let summary = run(&job)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&summary)?);
+            } else {
+                println!("{summary}");
             }
         }
         Command::Demo { out } => {

@@ -5,3 +5,4 @@ pub mod convert;
 pub mod demo;
 pub mod inspect;
 pub mod inspect_vdb;
+pub mod voxelize;

@@ -26,17 +26,24 @@ impl<T: VoxelValue> Tree<T> {
     fn lower_mut(&mut self, ijk: Coord) -> &mut Lower<T> {
         let key = align(ijk, 12);
         let bg = self.background;
-        let entry = self.root.entry(key).or_insert(RootEntry::Tile { value: bg, active: false });
+        let entry = self.root.entry(key).or_insert(RootEntry::Tile {
+            value: bg,
+            active: false,
+        });
         if let RootEntry::Tile { value, active } = *entry {
             *entry = RootEntry::Child(Box::new(Upper::filled(key, value, active)));
         }
-        let RootEntry::Child(upper) = entry else { unreachable!("just made a child") };
+        let RootEntry::Child(upper) = entry else {
+            unreachable!("just made a child")
+        };
         let n = slot(ijk, 5, 7);
         if !upper.is_child(n) {
             let (v, a) = (upper.tiles[n], upper.is_value_on(n));
             upper.set_child(n, Internal::filled(align(ijk, 7), v, a));
         }
-        upper.children[n].as_deref_mut().expect("child slot set above")
+        upper.children[n]
+            .as_deref_mut()
+            .expect("child slot set above")
     }
 
     /// Puts a whole leaf in the tree, replacing whatever was at its place.

@@ -59,6 +59,15 @@ impl Leaf {
             .filter(|&n| self.is_active(n))
             .map(|n| (self.coord(n), self.values[n]))
     }
+
+    /// The same block as a leaf of [`crate::volume::Tree`] (same voxel order).
+    pub fn to_volume_leaf(&self) -> crate::volume::Leaf<f32> {
+        crate::volume::Leaf {
+            origin: self.origin,
+            value_mask: self.mask,
+            values: self.values.to_vec(),
+        }
+    }
 }
 
 fn leaf_key(i: IVec3) -> IVec3 {
@@ -249,94 +258,181 @@ fn leaf_band(
         let d = dist2[n].sqrt() * voxel_size;
         leaf.set(n, if inside { -d as f32 } else { d as f32 });
     }
+    flood_fill_signs(&mut leaf, (w * voxel_size) as f32);
     (Some(leaf), stats)
 }
 
-/// Activates every voxel inside the mesh that the band did not reach, with
-/// its exact distance (negative). Leaves inside the bounds but away from the
-/// band are classified by the winding number at their centre, voxel by voxel
-/// where the centre's value is within 0.25 of the threshold.
-pub fn fill_interior(
-    leaves: &mut Vec<Leaf>,
+/// Gives every inactive voxel of a band leaf the value ±background with the
+/// sign of the nearest active voxel, found line by line: along z within its
+/// line, else from the nearest line (in y) of its x-plane that has one, else
+/// from the nearest such plane (in x). Inactive voxels are at least a
+/// half-width from the surface, so no surface lies between them and the
+/// voxel they copy; OpenVDB's `signedFloodFill` gives the same result.
+pub fn flood_fill_signs(leaf: &mut Leaf, background: f32) {
+    let idx = |x: usize, y: usize, z: usize| (x << 6) | (y << 3) | z;
+    // sign[x][y][z]: Some(negative) once known.
+    let mut sign = [[[None::<bool>; 8]; 8]; 8];
+    for x in 0..8 {
+        for y in 0..8 {
+            let actives: Vec<(usize, bool)> = (0..8)
+                .filter(|&z| leaf.is_active(idx(x, y, z)))
+                .map(|z| (z, leaf.values[idx(x, y, z)] < 0.0))
+                .collect();
+            if actives.is_empty() {
+                continue;
+            }
+            for z in 0..8 {
+                let nearest = actives
+                    .iter()
+                    .min_by_key(|(az, _)| (*az as i32 - z as i32).abs())
+                    .map(|a| a.1);
+                sign[x][y][z] = nearest;
+            }
+        }
+        for y in 0..8 {
+            if sign[x][y][0].is_some() {
+                continue;
+            }
+            if let Some(src) = (0..8)
+                .filter(|&yy| sign[x][yy][0].is_some())
+                .min_by_key(|&yy| (yy as i32 - y as i32).abs())
+            {
+                sign[x][y] = sign[x][src];
+            }
+        }
+    }
+    for x in 0..8 {
+        if sign[x][0][0].is_some() {
+            continue;
+        }
+        if let Some(src) = (0..8)
+            .filter(|&xx| sign[xx][0][0].is_some())
+            .min_by_key(|&xx| (xx as i32 - x as i32).abs())
+        {
+            sign[x] = sign[src];
+        }
+    }
+    for x in 0..8 {
+        for y in 0..8 {
+            for z in 0..8 {
+                let n = idx(x, y, z);
+                if !leaf.is_active(n) {
+                    leaf.values[n] = if sign[x][y][z] == Some(true) {
+                        -background
+                    } else {
+                        background
+                    };
+                }
+            }
+        }
+    }
+}
+
+/// Origins (sorted) of the 8³ blocks inside the mesh that hold no band voxel.
+/// Blocks are classified in groups of 4³ where the group's centre is farther
+/// from the surface than the group's half-diagonal (one winding query for 64
+/// blocks), else one by one by the winding number at the block's centre.
+pub fn interior_blocks(
+    leaves: &[Leaf],
     bvh: &Bvh,
     winding: &WindingNumber,
     w: f64,
-    voxel_size: f64,
-) {
+) -> Vec<[i32; 3]> {
     let Some(root) = bvh.nodes.first() else {
-        return;
+        return Vec::new();
     };
-    // Band leaves reach w voxels past the mesh bounds.
+    let band: std::collections::HashSet<[i32; 3]> = leaves.iter().map(|l| l.origin).collect();
     let reach = DVec3::splat(w + 1.0);
     let (klo, khi) = (
         leaf_key((root.lo - reach).floor().as_ivec3()),
         leaf_key((root.hi + reach).ceil().as_ivec3()),
     );
-    let bg = (w * voxel_size) as f32;
-    let existing: std::collections::HashMap<[i32; 3], usize> = leaves
-        .iter()
-        .enumerate()
-        .map(|(i, l)| (l.origin, i))
-        .collect();
-    let mut keys = Vec::new();
-    for x in klo.x..=khi.x {
-        for y in klo.y..=khi.y {
-            for z in klo.z..=khi.z {
-                keys.push(IVec3::new(x, y, z) * LEAF_DIM);
+    const G: i32 = 4;
+    let (glo, ghi) = (
+        IVec3::new(
+            klo.x.div_euclid(G),
+            klo.y.div_euclid(G),
+            klo.z.div_euclid(G),
+        ),
+        IVec3::new(
+            khi.x.div_euclid(G),
+            khi.y.div_euclid(G),
+            khi.z.div_euclid(G),
+        ),
+    );
+    let mut groups = Vec::new();
+    for x in glo.x..=ghi.x {
+        for y in glo.y..=ghi.y {
+            for z in glo.z..=ghi.z {
+                groups.push(IVec3::new(x, y, z));
             }
         }
     }
-    let fill_voxel = |p: DVec3| -> Option<f32> {
-        (winding.at(p) > 0.5).then(|| {
-            bvh.closest(p)
-                .map(|h| -(h.distance * voxel_size) as f32)
-                .unwrap_or(-bg)
-        })
-    };
-    let new_leaves: Vec<(usize, Leaf)> = keys
+    let half_diag = (3.0f64).sqrt() * (G * LEAF_DIM) as f64 / 2.0;
+    let mut out: Vec<[i32; 3]> = groups
         .par_iter()
-        .enumerate()
-        .filter_map(|(order, origin)| {
-            let pos = |n: usize| {
-                DVec3::new(
-                    (origin.x + (n >> 6) as i32) as f64,
-                    (origin.y + ((n >> 3) & 7) as i32) as f64,
-                    (origin.z + (n & 7) as i32) as f64,
-                )
-            };
-            let mut leaf = match existing.get(&origin.to_array()) {
-                Some(&i) => leaves[i].clone(),
-                None => {
-                    let centre = origin.as_dvec3() + DVec3::splat(3.5);
-                    let wc = winding.at(centre);
-                    if wc < 0.25 {
-                        return None;
-                    }
-                    let mut leaf = Leaf::new(origin.to_array(), bg);
-                    if wc > 0.75 {
-                        for n in 0..LEAF_VOXELS {
-                            let d = bvh
-                                .closest(pos(n))
-                                .map(|h| h.distance * voxel_size)
-                                .unwrap_or(w * voxel_size);
-                            leaf.set(n, -d as f32);
-                        }
-                        return Some((order, leaf));
-                    }
-                    leaf
+        .flat_map_iter(|g| {
+            let keys: Vec<IVec3> = (0..G * G * G)
+                .map(|n| *g * G + IVec3::new(n / (G * G), (n / G) % G, n % G))
+                .filter(|k| k.cmpge(klo).all() && k.cmple(khi).all())
+                .filter(|k| !band.contains(&(*k * LEAF_DIM).to_array()))
+                .collect();
+            let centre =
+                (*g * G * LEAF_DIM).as_dvec3() + DVec3::splat((G * LEAF_DIM) as f64 / 2.0 - 0.5);
+            let clear = bvh.closest_within(centre, half_diag + 1.0).is_none();
+            let inside: Vec<[i32; 3]> = if clear {
+                if winding.at(centre) > 0.5 {
+                    keys.iter().map(|k| (*k * LEAF_DIM).to_array()).collect()
+                } else {
+                    Vec::new()
                 }
+            } else {
+                keys.iter()
+                    .filter(|k| winding.at((**k * LEAF_DIM).as_dvec3() + DVec3::splat(3.5)) > 0.5)
+                    .map(|k| (*k * LEAF_DIM).to_array())
+                    .collect()
             };
-            let mut changed = false;
-            for n in 0..LEAF_VOXELS {
-                if !leaf.is_active(n) {
-                    if let Some(v) = fill_voxel(pos(n)) {
-                        leaf.set(n, v);
-                        changed = true;
-                    }
-                }
-            }
-            (changed || existing.contains_key(&origin.to_array())).then_some((order, leaf))
+            inside
         })
         .collect();
-    *leaves = new_leaves.into_iter().map(|(_, l)| l).collect();
+    out.sort_unstable();
+    out
+}
+
+/// Activates every voxel inside the mesh with its exact distance (negative):
+/// the inside voxels of band leaves beyond the band, and every voxel of the
+/// interior blocks, which become leaves. Leaves stay sorted by origin.
+pub fn fill_interior(leaves: &mut Vec<Leaf>, interior: &[[i32; 3]], bvh: &Bvh, voxel_size: f64) {
+    let exact = |p: DVec3| {
+        bvh.closest(p)
+            .map(|h| -(h.distance * voxel_size) as f32)
+            .unwrap_or(0.0)
+    };
+    let pos = |o: [i32; 3], n: usize| {
+        DVec3::new(
+            (o[0] + (n >> 6) as i32) as f64,
+            (o[1] + ((n >> 3) & 7) as i32) as f64,
+            (o[2] + (n & 7) as i32) as f64,
+        )
+    };
+    leaves.par_iter_mut().for_each(|leaf| {
+        for n in 0..LEAF_VOXELS {
+            if !leaf.is_active(n) && leaf.values[n] < 0.0 {
+                let v = exact(pos(leaf.origin, n));
+                leaf.set(n, v);
+            }
+        }
+    });
+    let filled: Vec<Leaf> = interior
+        .par_iter()
+        .map(|&o| {
+            let mut leaf = Leaf::new(o, 0.0);
+            for n in 0..LEAF_VOXELS {
+                leaf.set(n, exact(pos(o, n)));
+            }
+            leaf
+        })
+        .collect();
+    leaves.extend(filled);
+    leaves.sort_unstable_by_key(|l| l.origin);
 }

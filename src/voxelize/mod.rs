@@ -31,6 +31,7 @@ mod pseudo_normal;
 pub use band::{Leaf, LEAF_DIM, LEAF_VOXELS};
 
 use crate::mesh::{Bvh, Mesh, WindingNumber};
+use crate::volume::{Grid, GridClass, GridData, Transform};
 use glam::DVec3;
 
 /// Most voxels (summed over triangle bounds) a call may touch: about 16 GB of
@@ -92,6 +93,10 @@ pub struct LevelSet {
     /// Value of inactive voxels outside: half_width · voxel_size.
     pub background: f32,
     pub leaves: Vec<Leaf>,
+    /// Origins of the 8³ blocks wholly inside the mesh and beyond the band:
+    /// inactive tiles of value -background in the grid (empty when the
+    /// interior is filled, since those blocks are then leaves).
+    pub interior_tiles: Vec<[i32; 3]>,
     pub sign: SignStats,
 }
 
@@ -103,6 +108,39 @@ impl LevelSet {
     /// Every active voxel as (index, value), leaf by leaf in origin order.
     pub fn active(&self) -> impl Iterator<Item = ([i32; 3], f32)> + '_ {
         self.leaves.iter().flat_map(|l| l.active())
+    }
+
+    /// The level set as an OpenVDB grid of class `level set`: the band as
+    /// leaves (inactive voxels ±background by sign), the interior blocks as
+    /// inactive tiles of -background, index (0,0,0) at the world origin.
+    pub fn to_grid(&self, name: &str) -> Grid {
+        let transform = Transform::new(self.voxel_size, [0.0; 3]);
+        let mut grid = Grid::new_float(name, GridClass::LevelSet, transform, self.background);
+        if let GridData::Float(tree) = &mut grid.data {
+            for leaf in &self.leaves {
+                tree.insert_leaf(leaf.to_volume_leaf());
+            }
+            for &o in &self.interior_tiles {
+                tree.set_leaf_tile(o, -self.background, false);
+            }
+        }
+        grid
+    }
+
+    /// The fog volume ([`LevelSet::to_fog`]) as an OpenVDB grid of class
+    /// `fog volume`, background 0, interior blocks as active tiles of 1.
+    pub fn to_fog_grid(&self, name: &str) -> Grid {
+        let transform = Transform::new(self.voxel_size, [0.0; 3]);
+        let mut grid = Grid::new_float(name, GridClass::FogVolume, transform, 0.0);
+        if let GridData::Float(tree) = &mut grid.data {
+            for leaf in self.to_fog() {
+                tree.insert_leaf(leaf.to_volume_leaf());
+            }
+            for &o in &self.interior_tiles {
+                tree.set_leaf_tile(o, 1.0, true);
+            }
+        }
+        grid
     }
 
     /// Fog volume by OpenVDB's `sdfToFogVolume` rule: density
@@ -173,14 +211,17 @@ pub fn level_set(mesh: &Mesh, options: &Options) -> Result<LevelSet, VoxelizeErr
     let normals =
         pseudo_normal::PseudoNormals::new(&tris[..], &mesh.triangles, mesh.positions.len());
     let (mut leaves, sign) = band::signed_band(&tris, &mesh.triangles, w, vs, &normals, &winding);
+    let mut interior_tiles = band::interior_blocks(&leaves, &bvh, &winding, w);
     if options.fill_interior {
-        band::fill_interior(&mut leaves, &bvh, &winding, w, vs);
+        band::fill_interior(&mut leaves, &interior_tiles, &bvh, vs);
+        interior_tiles.clear();
     }
     Ok(LevelSet {
         voxel_size: vs,
         half_width: w,
         background: (w * vs) as f32,
         leaves,
+        interior_tiles,
         sign,
     })
 }

@@ -1,0 +1,131 @@
+//! `stoneweather voxelize`: a mesh to an OpenVDB level set or fog volume.
+
+use crate::io::vdb::{write_vdb, VdbError, WriteOptions};
+use crate::io::{read_mesh, ReadError};
+use crate::voxelize::{level_set, Options, VoxelizeError};
+use serde::Serialize;
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// How the voxel size is given.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Resolution {
+    /// Edge of a voxel, meters.
+    VoxelSize(f64),
+    /// Voxels along the longest side of the mesh bounds.
+    Dim(u32),
+}
+
+#[derive(Clone, Debug)]
+pub struct Job {
+    pub input: PathBuf,
+    pub output: PathBuf,
+    pub resolution: Resolution,
+    pub half_width: f64,
+    pub fill_interior: bool,
+    /// Write a fog volume (grid `density`) instead of a level set (grid `surface`).
+    pub fog: bool,
+    pub write: WriteOptions,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum VoxelizeJobError {
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    #[error("{}: {source}", path.display())]
+    Voxelize {
+        path: PathBuf,
+        #[source]
+        source: VoxelizeError,
+    },
+    #[error(transparent)]
+    Write(#[from] VdbError),
+}
+
+/// What was written, as `--json` prints it.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub output: PathBuf,
+    pub grid: String,
+    pub class: &'static str,
+    pub voxel_size: f64,
+    pub half_width: f64,
+    pub active_voxels: u64,
+    pub interior_tiles: usize,
+    pub voxels_signed_by_winding_number: u64,
+    pub seconds: f64,
+}
+
+impl fmt::Display for Summary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: grid {:?} ({}), voxel size {} m, {} active voxels, {:.3} s",
+            self.output.display(),
+            self.grid,
+            self.class,
+            self.voxel_size,
+            self.active_voxels,
+            self.seconds
+        )
+    }
+}
+
+pub fn run(job: &Job) -> Result<Summary, VoxelizeJobError> {
+    let start = Instant::now();
+    let mesh = read_mesh(&job.input)?;
+    let bad = |source| VoxelizeJobError::Voxelize {
+        path: job.input.clone(),
+        source,
+    };
+    let voxel_size = match job.resolution {
+        Resolution::VoxelSize(s) => s,
+        Resolution::Dim(n) => {
+            Options::voxel_size_for_dim(&mesh, n).ok_or(bad(VoxelizeError::VoxelSize(0.0)))?
+        }
+    };
+    let options = Options {
+        voxel_size,
+        half_width: job.half_width,
+        fill_interior: job.fill_interior,
+    };
+    let ls = level_set(&mesh, &options).map_err(bad)?;
+    let (grid, class) = if job.fog {
+        (ls.to_fog_grid("density"), "fog volume")
+    } else {
+        (ls.to_grid("surface"), "level set")
+    };
+    let active = grid.stats().active_voxels;
+    write_vdb(&job.output, std::slice::from_ref(&grid), &job.write)?;
+    Ok(Summary {
+        output: job.output.clone(),
+        grid: grid.name.clone(),
+        class,
+        voxel_size,
+        half_width: job.half_width,
+        active_voxels: active,
+        interior_tiles: ls.interior_tiles.len(),
+        voxels_signed_by_winding_number: ls.sign.by_winding_number,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Writes the level set of an in-memory mesh (for the demo).
+pub fn write_level_set(
+    mesh: &crate::mesh::Mesh,
+    options: &Options,
+    output: &Path,
+) -> Result<u64, VoxelizeJobError> {
+    let ls = level_set(mesh, options).map_err(|source| VoxelizeJobError::Voxelize {
+        path: mesh.provenance.source.clone(),
+        source,
+    })?;
+    let grid = ls.to_grid("surface");
+    write_vdb(
+        output,
+        std::slice::from_ref(&grid),
+        &WriteOptions::default(),
+    )?;
+    Ok(ls.active_voxels())
+}

@@ -1,8 +1,9 @@
 //! `stoneweather demo`: the whole pipeline, as far as it exists, on an embedded
 //! default mesh (fixtures/demo/column.obj: a fluted column on a plinth).
 //!
-//! Stages today: read the embedded mesh through the OBJ reader, inspect it, and
-//! write `inspect.json` to the output folder. Each later stage appends itself
+//! Stages today: read the embedded mesh through the OBJ reader, inspect it
+//! (`inspect.json`), and voxelize it into an OpenVDB level set
+//! (`column.vdb`, grid `surface`, 5 mm voxels). Each later stage appends itself
 //! here, so `stoneweather demo` always runs the full pipeline.
 
 use crate::io::{self, ReadError};
@@ -37,6 +38,8 @@ impl fmt::Display for DemoSummary {
 pub enum DemoError {
     #[error(transparent)]
     Read(#[from] ReadError),
+    #[error(transparent)]
+    Voxelize(#[from] crate::pipeline::voxelize::VoxelizeJobError),
     #[error("{}: cannot write: {source}", path.display())]
     Write {
         path: PathBuf,
@@ -60,10 +63,17 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
         path: inspect_path.clone(),
         source,
     })?;
+    let vdb_path = out.join("column.vdb");
+    let options = crate::voxelize::Options {
+        voxel_size: 0.005,
+        half_width: 3.0,
+        fill_interior: false,
+    };
+    crate::pipeline::voxelize::write_level_set(&mesh, &options, &vdb_path)?;
     Ok(DemoSummary {
         out: out.to_path_buf(),
         report,
-        files: vec![inspect_path],
+        files: vec![inspect_path, vdb_path],
     })
 }
 
@@ -77,5 +87,7 @@ mod tests {
         assert!(s.report.watertight);
         assert_eq!(s.report.polygons, 6 + 40 * 96 + 2 + 6);
         assert!(dir.path().join("inspect.json").exists());
+        let grids = crate::io::vdb::read_vdb(&dir.path().join("column.vdb")).unwrap();
+        assert_eq!(grids.len(), 1);
     }
 }

@@ -298,7 +298,7 @@ mod tests {
 
     fn sample_bytes(n: usize) -> Vec<u8> {
         (0..n / 4)
-            .flat_map(|i| ((i as f32 * 0.01).sin() * 0.3).to_le_bytes())
+            .flat_map(|i| (((i % 7) as f32) * 0.3 + (i / 64) as f32).to_le_bytes())
             .chain((0..n % 4).map(|i| i as u8))
             .collect()
     }

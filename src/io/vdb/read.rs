@@ -560,3 +560,127 @@ fn read_chunk(c: &mut Cursor, nbytes: usize, flags: u32) -> R<Vec<u8>> {
         c.fail(m)
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::vdb::{encode, WriteOptions};
+
+    fn file(opts: WriteOptions) -> Vec<u8> {
+        let g = Grid::level_set_sphere("ls", 1.0, [0.0; 3], 0.1, 3.0);
+        encode(&[g], &opts).unwrap()
+    }
+
+    fn err(bytes: &[u8]) -> String {
+        match decode(bytes, Path::new("x.vdb")) {
+            Ok(_) => panic!("corrupt input accepted"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    /// Byte offset of the first occurrence of `needle`.
+    fn find(hay: &[u8], needle: &[u8]) -> usize {
+        hay.windows(needle.len()).position(|w| w == needle).unwrap()
+    }
+
+    #[test]
+    fn truncation_anywhere_is_an_error_naming_the_offset() {
+        let good = file(WriteOptions::default());
+        assert!(decode(&good, Path::new("x.vdb")).is_ok());
+        for cut in (0..good.len()).step_by(97) {
+            let e = err(&good[..cut]);
+            assert!(e.starts_with("x.vdb: byte "), "{e}");
+        }
+    }
+
+    #[test]
+    fn wrong_magic_and_version() {
+        let mut b = file(WriteOptions::default());
+        b[1] = 0;
+        assert!(err(&b).contains("not an OpenVDB file"));
+        let mut b = file(WriteOptions::default());
+        b[8] = 200;
+        assert!(err(&b).contains("unsupported: file format version 200"));
+    }
+
+    #[test]
+    fn impossible_counts_are_refused_before_allocating() {
+        let good = file(WriteOptions::default());
+        // Header: magic, version, library version (20 bytes), offsets flag, UUID
+        // (36), file metadata count, then the grid count at byte 61.
+        let mut b = good.clone();
+        b[61..65].copy_from_slice(&u32::MAX.to_le_bytes());
+        assert!(err(&b).contains("grids cannot fit"), "{}", err(&b));
+        // Root tile and child counts follow the background after "UniformScaleMap" + 120 bytes + 4 + 4.
+        let at = find(&good, b"UniformScaleMap") + 15 + 120 + 8;
+        let mut b = good.clone();
+        b[at..at + 4].copy_from_slice(&0x4000_0000u32.to_le_bytes());
+        let e = err(&b);
+        assert!(e.contains("root tiles") && e.contains("grid \"ls\""), "{e}");
+        let mut b = good.clone();
+        b[at + 4..at + 8].copy_from_slice(&0x4000_0000u32.to_le_bytes());
+        assert!(err(&b).contains("root children"));
+    }
+
+    #[test]
+    fn bad_compressed_sizes_and_data_are_errors() {
+        let opts = WriteOptions {
+            half: false,
+            ..WriteOptions::default()
+        };
+        let good = file(opts);
+        let block = i64::from_le_bytes(good[103..111].try_into().unwrap()) as usize;
+        // First leaf buffer: 64-byte mask, mode byte, then the i64 size.
+        let size_at = block + 64 + 1;
+        let mut b = good.clone();
+        b[size_at..size_at + 8].copy_from_slice(&(1i64 << 40).to_le_bytes());
+        assert!(err(&b).contains("exceeds the"), "{}", err(&b));
+        let mut b = good.clone();
+        b[size_at..size_at + 8].copy_from_slice(&(-5i64).to_le_bytes());
+        assert!(err(&b).contains("expected"));
+        // Garbage inside a blosc frame: find one by its header (version 2,
+        // LZ4 version 1, LZ4 format, type size 4, preceded by its i64 size).
+        let frame = (block + 8..good.len() - 16)
+            .find(|&p| {
+                good[p] == 2
+                    && good[p + 1] == 1
+                    && good[p + 2] >> 5 == 1
+                    && good[p + 3] == 4
+                    && i64::from_le_bytes(good[p - 8..p].try_into().unwrap())
+                        == u32::from_le_bytes(good[p + 12..p + 16].try_into().unwrap()) as i64
+            })
+            .expect("a blosc frame");
+        let mut b = good.clone();
+        for x in &mut b[frame + 20..frame + 40] {
+            *x = 0xee;
+        }
+        assert!(err(&b).contains("blosc"), "{}", err(&b));
+        // A zip stream with garbage.
+        let zip = file(WriteOptions {
+            codec: crate::io::vdb::Codec::Zip,
+            ..opts
+        });
+        let zblock = i64::from_le_bytes(zip[103..111].try_into().unwrap()) as usize;
+        let z = (zblock + 8..zip.len() - 2)
+            .find(|&p| {
+                zip[p] == 0x78
+                    && zip[p + 1] == 0x9c
+                    && (1..4096).contains(&i64::from_le_bytes(zip[p - 8..p].try_into().unwrap()))
+            })
+            .expect("a zlib stream");
+        let mut b = zip.clone();
+        for x in &mut b[z + 2..z + 14] {
+            *x = 0x55;
+        }
+        assert!(err(&b).contains("zip"), "{}", err(&b));
+    }
+
+    #[test]
+    fn bad_mode_byte() {
+        let good = file(WriteOptions::default());
+        let block = i64::from_le_bytes(good[103..111].try_into().unwrap()) as usize;
+        let mut b = good.clone();
+        b[block + 64] = 9;
+        assert!(err(&b).contains("value array mode 9"));
+    }
+}

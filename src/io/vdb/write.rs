@@ -478,3 +478,143 @@ fn write_values<T: VoxelValue>(
     }
     write_chunk(out, &raw, ctx.codec);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::vdb::decode;
+    use crate::volume::Transform;
+
+    fn sample_grids() -> Vec<Grid> {
+        let ls = Grid::level_set_sphere("ls", 1.0, [-0.5, 0.25, 0.0], 0.1, 3.0);
+        let mut fog = Grid::new_float(
+            "fog",
+            GridClass::FogVolume,
+            Transform::new(0.5, [1.0, 2.0, -3.0]),
+            0.0,
+        );
+        let mut cd = Grid::new_vec3("Cd", GridClass::Unknown, Transform::default(), [0.0; 3]);
+        if let (GridData::Float(t), GridData::Vec3(c)) = (&mut fog.data, &mut cd.data) {
+            for i in -12..9 {
+                for j in -3..4 {
+                    t.set([i * 3, j, 5000 - i], (i * j) as f32 * 0.1);
+                    c.set([i, -j * 700, 3], [i as f32, j as f32, 0.5]);
+                }
+            }
+            // Inactive values of several kinds, to exercise modes 2 to 6.
+            t.set_value([0, 0, 5000], 0.75, false);
+            t.set_value([0, 1, 5000], -0.0, false);
+            t.set_value([0, 2, 5000], 9.0, false);
+            c.set_value([1, 1, 3], [1.0, 2.0, 3.0], false);
+        }
+        vec![ls, fog, cd]
+    }
+
+    fn all_options() -> Vec<WriteOptions> {
+        let mut v = Vec::new();
+        for codec in [Codec::None, Codec::Zip, Codec::Blosc] {
+            for active_mask in [false, true] {
+                for half in [false, true] {
+                    v.push(WriteOptions {
+                        codec,
+                        active_mask,
+                        half,
+                    });
+                }
+            }
+        }
+        v
+    }
+
+    fn same_tree<T: VoxelValue>(a: &Tree<T>, b: &Tree<T>, half: bool) {
+        let h = |v: T| if half { v.to_half_precision() } else { v };
+        assert_eq!(h(a.background), b.background);
+        assert_eq!(a.active_voxel_count(), b.active_voxel_count());
+        let (la, lb) = (a.leaves(), b.leaves());
+        assert_eq!(la.len(), lb.len());
+        for (x, y) in la.iter().zip(&lb) {
+            assert_eq!(x.origin, y.origin);
+            assert_eq!(x.value_mask, y.value_mask);
+            for n in 0..512 {
+                assert_eq!(h(x.values[n]), y.values[n], "leaf {:?} voxel {n}", x.origin);
+            }
+        }
+    }
+
+    #[test]
+    fn every_option_round_trips_through_our_reader() {
+        let grids = sample_grids();
+        for opts in all_options() {
+            let bytes = encode(&grids, &opts).unwrap();
+            let back = decode(&bytes, Path::new("mem.vdb")).unwrap();
+            assert_eq!(back.len(), 3);
+            for (g, r) in grids.iter().zip(&back) {
+                assert_eq!(r.grid.name, g.name);
+                assert_eq!(r.grid.class, g.class);
+                assert_eq!(r.grid.transform, g.transform);
+                assert_eq!(r.half, opts.half);
+                assert_eq!(r.compression, opts.flags());
+                match (&g.data, &r.grid.data) {
+                    (GridData::Float(a), GridData::Float(b)) => same_tree(a, b, opts.half),
+                    (GridData::Vec3(a), GridData::Vec3(b)) => same_tree(a, b, opts.half),
+                    _ => panic!("value type changed"),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn output_is_deterministic_across_thread_counts() {
+        let grids = sample_grids();
+        let opts = WriteOptions::default();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let four = rayon::ThreadPoolBuilder::new()
+            .num_threads(4)
+            .build()
+            .unwrap();
+        let a = one.install(|| encode(&grids, &opts).unwrap());
+        let b = four.install(|| encode(&grids, &opts).unwrap());
+        assert_eq!(a, b);
+        // The UUID is 36 characters of hex and dashes at byte 21.
+        let uuid = std::str::from_utf8(&a[21..57]).unwrap();
+        assert_eq!(uuid.matches('-').count(), 4);
+        assert!(uuid.chars().all(|c| c == '-' || c.is_ascii_hexdigit()));
+    }
+
+    #[test]
+    fn active_mask_and_codecs_shrink_a_level_set() {
+        let grids = vec![Grid::level_set_sphere("ls", 2.0, [0.0; 3], 0.1, 3.0)];
+        let size = |codec, active_mask| {
+            encode(
+                &grids,
+                &WriteOptions {
+                    codec,
+                    active_mask,
+                    half: false,
+                },
+            )
+            .unwrap()
+            .len()
+        };
+        let raw = size(Codec::None, false);
+        assert!(size(Codec::None, true) < raw * 2 / 3);
+        assert!(size(Codec::Zip, true) < size(Codec::None, true));
+        assert!(size(Codec::Blosc, true) < size(Codec::None, true));
+    }
+
+    #[test]
+    fn invalid_grids_are_refused() {
+        let g = Grid::new_float("a", GridClass::Unknown, Transform::default(), 0.0);
+        let err = encode(&[g.clone(), g.clone()], &WriteOptions::default()).unwrap_err();
+        assert!(err.1.contains("two grids"));
+        let mut bad = g.clone();
+        bad.transform.voxel_size = 0.0;
+        assert!(encode(&[bad], &WriteOptions::default()).is_err());
+        let mut unnamed = g;
+        unnamed.name.clear();
+        assert!(encode(&[unnamed], &WriteOptions::default()).is_err());
+    }
+}

@@ -366,6 +366,71 @@ impl<T: VoxelValue> Tree<T> {
             .sum()
     }
 
+    /// Active voxel count and inclusive index bounds (`None` when empty),
+    /// without visiting voxels one by one: leaves are bounded from their
+    /// mask words (word x holds row x; byte y of a word holds row y).
+    pub fn active_bbox(&self) -> (u64, Option<(Coord, Coord)>) {
+        // (count, lo, hi)
+        let mut acc = (0u64, [i32::MAX; 3], [i32::MIN; 3]);
+        fn grow(acc: &mut (u64, Coord, Coord), n: u64, a: Coord, b: Coord) {
+            acc.0 += n;
+            for i in 0..3 {
+                acc.1[i] = acc.1[i].min(a[i]);
+                acc.2[i] = acc.2[i].max(b[i]);
+            }
+        }
+        fn visit_tile(acc: &mut (u64, Coord, Coord), o: Coord, side: u32) {
+            let s = side as i32 - 1;
+            grow(acc, (side as u64).pow(3), o, [o[0] + s, o[1] + s, o[2] + s]);
+        }
+        for (key, e) in &self.root {
+            let u = match e {
+                RootEntry::Child(u) => u,
+                RootEntry::Tile { active: true, .. } => {
+                    visit_tile(&mut acc, *key, 4096);
+                    continue;
+                }
+                RootEntry::Tile { .. } => continue,
+            };
+            for n in 0..Upper::<T>::NUM {
+                if !u.is_child(n) && u.is_value_on(n) {
+                    visit_tile(&mut acc, cell_origin(u.origin, n, 5, 7), 128);
+                }
+            }
+            for (_, l) in u.iter_children() {
+                for n in 0..Lower::<T>::NUM {
+                    if !l.is_child(n) && l.is_value_on(n) {
+                        visit_tile(&mut acc, cell_origin(l.origin, n, 4, 3), 8);
+                    }
+                }
+                for (_, leaf) in l.iter_children() {
+                    let m = &leaf.value_mask;
+                    let any = m.iter().fold(0u64, |a, w| a | w);
+                    if any == 0 {
+                        continue;
+                    }
+                    let xs = (0..8).filter(|&x| m[x] != 0);
+                    let x0 = xs.clone().next().unwrap_or(0) as i32;
+                    let x1 = xs.last().unwrap_or(0) as i32;
+                    let ys = (0..8).filter(|&y| (any >> (8 * y)) & 0xff != 0);
+                    let y0 = ys.clone().next().unwrap_or(0) as i32;
+                    let y1 = ys.last().unwrap_or(0) as i32;
+                    let zb = (0..8).fold(0u64, |a, y| a | ((any >> (8 * y)) & 0xff));
+                    let z0 = zb.trailing_zeros() as i32;
+                    let z1 = 63 - zb.leading_zeros() as i32;
+                    let o = leaf.origin;
+                    grow(
+                        &mut acc,
+                        leaf.active_voxels() as u64,
+                        [o[0] + x0, o[1] + y0, o[2] + z0],
+                        [o[0] + x1, o[1] + y1, o[2] + z1],
+                    );
+                }
+            }
+        }
+        (acc.0, (acc.0 > 0).then_some((acc.1, acc.2)))
+    }
+
     /// Calls `f(min corner, side, value)` for every active voxel (side 1) and
     /// active tile (side 8^k), in tree order.
     pub fn for_each_active(&self, mut f: impl FnMut(Coord, u32, T)) {
@@ -457,6 +522,26 @@ mod tests {
             vec![([-3, 2, 1], 2.0), ([3, 2, 1], 1.0), ([3, 2, 2], 3.0)]
         );
         assert_eq!(t.probe([5, 5, 5]), (9.0, false));
+    }
+
+    #[test]
+    fn fast_bbox_agrees_with_voxel_walk() {
+        let mut t = Tree::new(0.0f32);
+        for (i, p) in [
+            [3, 9, -2],
+            [-40, 7, 7],
+            [100, -300, 5],
+            [8, 8, 8],
+            [15, 0, 1],
+        ]
+        .iter()
+        .enumerate()
+        {
+            t.set(*p, i as f32);
+        }
+        let s = crate::volume::Stats::of(&t);
+        assert_eq!(t.active_bbox(), (s.active_voxels, s.bbox));
+        assert_eq!(t.active_bbox().1, Some(([-40, -300, -2], [100, 9, 8])));
     }
 
     #[test]

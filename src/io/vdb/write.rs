@@ -182,8 +182,11 @@ fn write_grid(out: &mut Vec<u8>, g: &Grid, opts: &WriteOptions) {
 }
 
 fn write_metadata(out: &mut Vec<u8>, g: &Grid, opts: &WriteOptions) {
-    let stats = g.stats();
-    let (lo, hi) = stats.bbox.unwrap_or(([i32::MAX; 3], [i32::MIN; 3]));
+    let (active_voxels, bbox) = match &g.data {
+        GridData::Float(t) => t.active_bbox(),
+        GridData::Vec3(t) => t.active_bbox(),
+    };
+    let (lo, hi) = bbox.unwrap_or(([i32::MAX; 3], [i32::MIN; 3]));
     let vec3i = |v: [i32; 3]| v.iter().flat_map(|c| c.to_le_bytes()).collect::<Vec<u8>>();
     let mut entries: Vec<(String, &str, Vec<u8>)> = vec![
         ("file_bbox_min".into(), "vec3i", vec3i(lo)),
@@ -201,7 +204,7 @@ fn write_metadata(out: &mut Vec<u8>, g: &Grid, opts: &WriteOptions) {
         (
             "file_voxel_count".into(),
             "int64",
-            (stats.active_voxels as i64).to_le_bytes().to_vec(),
+            (active_voxels as i64).to_le_bytes().to_vec(),
         ),
         (
             "is_saved_as_half_float".into(),

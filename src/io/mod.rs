@@ -154,7 +154,9 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>, ReadError> {
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a
-/// rename, so that a failure never leaves a partial output file behind.
+/// rename, so that a failure never leaves a partial output file behind. (No
+/// fsync: the rename is atomic against a failing or killed process, which is
+/// what a batch pipeline meets; it is not a guarantee against power loss.)
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
     let dir = path
@@ -169,7 +171,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
         std::fs::rename(&tmp, path)
     })();
     if result.is_err() {

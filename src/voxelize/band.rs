@@ -3,9 +3,11 @@
 //! values written in meters.
 
 use super::pseudo_normal::PseudoNormals;
+use super::risk::Risk;
 use super::SignStats;
 use crate::mesh::bvh::Bvh;
 use crate::mesh::closest::closest_on_triangle;
+use crate::mesh::closest::Feature;
 use crate::mesh::WindingNumber;
 use glam::{DVec3, IVec3};
 use rayon::prelude::*;
@@ -127,11 +129,21 @@ pub fn signed_band(
     voxel_size: f64,
     normals: &PseudoNormals,
     winding: &WindingNumber,
+    risk: &Risk,
 ) -> (Vec<Leaf>, SignStats) {
     let bins = bin(tris, w);
+    let ctx = Ctx {
+        tris,
+        indices,
+        w,
+        voxel_size,
+        normals,
+        winding,
+        risk,
+    };
     let results: Vec<(Option<Leaf>, SignStats)> = bins
         .par_iter()
-        .map(|(key, list)| leaf_band(*key, list, tris, indices, w, voxel_size, normals, winding))
+        .map(|(key, list)| leaf_band(*key, list, &ctx))
         .collect();
     let mut stats = SignStats::default();
     let mut leaves = Vec::with_capacity(results.len());
@@ -144,21 +156,24 @@ pub fn signed_band(
     (leaves, stats)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn leaf_band(
-    key: IVec3,
-    list: &[u32],
-    tris: &[[DVec3; 3]],
-    indices: &[[u32; 3]],
+struct Ctx<'a> {
+    tris: &'a [[DVec3; 3]],
+    indices: &'a [[u32; 3]],
     w: f64,
     voxel_size: f64,
-    normals: &PseudoNormals,
-    winding: &WindingNumber,
-) -> (Option<Leaf>, SignStats) {
+    normals: &'a PseudoNormals,
+    winding: &'a WindingNumber<'a>,
+    risk: &'a Risk,
+}
+
+fn leaf_band(key: IVec3, list: &[u32], ctx: &Ctx) -> (Option<Leaf>, SignStats) {
+    let (tris, w) = (ctx.tris, ctx.w);
     let origin = key * LEAF_DIM;
     let w2 = w * w;
     let mut dist2 = [f64::INFINITY; LEAF_VOXELS];
     let mut best = [u32::MAX; LEAF_VOXELS];
+    let mut feature = [Feature::Face; LEAF_VOXELS];
+    let mut offset = [DVec3::ZERO; LEAF_VOXELS];
     for &ti in list {
         let t = &tris[ti as usize];
         let (lo, hi) = voxel_range(t, w);
@@ -166,17 +181,25 @@ fn leaf_band(
         let hi = hi.min(origin + IVec3::splat(LEAF_DIM - 1));
         let n = (t[1] - t[0]).cross(t[2] - t[0]);
         let n_len = n.length();
+        let nh = if n_len > 0.0 { n / n_len } else { DVec3::ZERO };
         for x in lo.x..=hi.x {
             for y in lo.y..=hi.y {
-                for z in lo.z..=hi.z {
-                    let p = DVec3::new(x as f64, y as f64, z as f64);
-                    // The distance to the plane bounds the distance below.
-                    if n_len > 0.0 {
-                        let h = (p - t[0]).dot(n) / n_len;
-                        if h * h >= w2 {
-                            continue;
-                        }
+                // The distance to the plane bounds the distance from below:
+                // only z with |h0 + z nz| < w can be in the band.
+                let (mut z0, mut z1) = (lo.z, hi.z);
+                if n_len > 0.0 {
+                    let h0 = (DVec3::new(x as f64, y as f64, 0.0) - t[0]).dot(nh);
+                    if nh.z.abs() > 1e-12 {
+                        let (a, b) = ((-w - h0) / nh.z, (w - h0) / nh.z);
+                        let (a, b) = (a.min(b), a.max(b));
+                        z0 = z0.max(a.floor() as i32);
+                        z1 = z1.min(b.ceil() as i32);
+                    } else if h0.abs() >= w {
+                        continue;
                     }
+                }
+                for z in z0..=z1 {
+                    let p = DVec3::new(x as f64, y as f64, z as f64);
                     let idx =
                         (((x - origin.x) << 6) | ((y - origin.y) << 3) | (z - origin.z)) as usize;
                     let c = closest_on_triangle(p, t[0], t[1], t[2]);
@@ -186,17 +209,13 @@ fn leaf_band(
                     if d2 < dist2[idx] && d2 < w2 {
                         dist2[idx] = d2;
                         best[idx] = ti;
+                        feature[idx] = c.feature;
+                        offset[idx] = p - c.point;
                     }
                 }
             }
         }
     }
-    let mut stats = SignStats::default();
-    // Local signs from pseudo-normals; None where the winding number must decide.
-    let mut local: [Option<bool>; LEAF_VOXELS] = [None; LEAF_VOXELS];
-    // Per octant (4³ sub-block) and local sign, the voxel farthest from the
-    // surface: where the winding number is checked.
-    let mut deepest: [[Option<(f64, usize)>; 2]; 8] = [[None; 2]; 8];
     let pos = |n: usize| {
         DVec3::new(
             (origin.x + (n >> 6) as i32) as f64,
@@ -204,6 +223,14 @@ fn leaf_band(
             (origin.z + (n & 7) as i32) as f64,
         )
     };
+    let risky = ctx.risk.risky(origin.as_dvec3() + DVec3::splat(3.5), list);
+    let mut stats = SignStats::default();
+    // Local signs from pseudo-normals; None where the winding number must
+    // decide. Per octant (one octant for the whole leaf when not risky) and
+    // local sign, the voxel farthest from the surface: where the winding
+    // number checks the local sign.
+    let mut local: [Option<bool>; LEAF_VOXELS] = [None; LEAF_VOXELS];
+    let mut deepest: [[Option<(f64, usize)>; 2]; 8] = [[None; 2]; 8];
     let mut any = false;
     for n in 0..LEAF_VOXELS {
         let ti = best[n];
@@ -211,19 +238,21 @@ fn leaf_band(
             continue;
         }
         any = true;
-        let p = pos(n);
-        let t = &tris[ti as usize];
-        let c = closest_on_triangle(p, t[0], t[1], t[2]);
-        let offset = p - c.point;
-        let inside = normals
-            .at(ti, &indices[ti as usize], c.feature)
+        let off = offset[n];
+        let inside = ctx
+            .normals
+            .at(ti, &ctx.indices[ti as usize], feature[n])
             .and_then(|nrm| {
-                let s = offset.dot(nrm);
-                (s.abs() > 1e-9 * offset.length().max(1e-300)).then_some(s < 0.0)
+                let s = off.dot(nrm);
+                (s.abs() > 1e-9 * off.length().max(1e-300)).then_some(s < 0.0)
             });
         local[n] = inside;
         if let Some(side) = inside {
-            let octant = ((n >> 8) & 1) << 2 | ((n >> 5) & 1) << 1 | ((n >> 2) & 1);
+            let octant = if risky {
+                ((n >> 8) & 1) << 2 | ((n >> 5) & 1) << 1 | ((n >> 2) & 1)
+            } else {
+                0
+            };
             let slot = &mut deepest[octant][side as usize];
             if slot.is_none_or(|(bd, _)| dist2[n] > bd) {
                 *slot = Some((dist2[n], n));
@@ -233,6 +262,7 @@ fn leaf_band(
     if !any {
         return (None, stats);
     }
+    let winding = ctx.winding;
     let consistent = deepest.iter().all(|sides| {
         sides[0].is_none_or(|(_, n)| winding.at(pos(n)) <= 0.5)
             && sides[1].is_none_or(|(_, n)| winding.at(pos(n)) > 0.5)
@@ -240,7 +270,7 @@ fn leaf_band(
     if !consistent {
         stats.leaves_rechecked = 1;
     }
-    let mut leaf = Leaf::new(origin.to_array(), (w * voxel_size) as f32);
+    let mut leaf = Leaf::new(origin.to_array(), (w * ctx.voxel_size) as f32);
     for n in 0..LEAF_VOXELS {
         if best[n] == u32::MAX {
             continue;
@@ -255,10 +285,10 @@ fn leaf_band(
                 winding.at(pos(n)) > 0.5
             }
         };
-        let d = dist2[n].sqrt() * voxel_size;
+        let d = dist2[n].sqrt() * ctx.voxel_size;
         leaf.set(n, if inside { -d as f32 } else { d as f32 });
     }
-    flood_fill_signs(&mut leaf, (w * voxel_size) as f32);
+    flood_fill_signs(&mut leaf, (w * ctx.voxel_size) as f32);
     (Some(leaf), stats)
 }
 

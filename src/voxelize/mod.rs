@@ -27,6 +27,7 @@
 
 mod band;
 mod pseudo_normal;
+mod risk;
 
 pub use band::{Leaf, LEAF_DIM, LEAF_VOXELS};
 
@@ -210,7 +211,9 @@ pub fn level_set(mesh: &Mesh, options: &Options) -> Result<LevelSet, VoxelizeErr
     let winding = WindingNumber::new(&bvh);
     let normals =
         pseudo_normal::PseudoNormals::new(&tris[..], &mesh.triangles, mesh.positions.len());
-    let (mut leaves, sign) = band::signed_band(&tris, &mesh.triangles, w, vs, &normals, &winding);
+    let risk = risk::Risk::new(&tris, &mesh.triangles, mesh.positions.len(), w);
+    let (mut leaves, sign) =
+        band::signed_band(&tris, &mesh.triangles, w, vs, &normals, &winding, &risk);
     let mut interior_tiles = band::interior_blocks(&leaves, &bvh, &winding, w);
     if options.fill_interior {
         band::fill_interior(&mut leaves, &interior_tiles, &bvh, vs);

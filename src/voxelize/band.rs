@@ -182,6 +182,11 @@ fn leaf_band(key: IVec3, list: &[u32], ctx: &Ctx) -> (Option<Leaf>, SignStats) {
         let n = (t[1] - t[0]).cross(t[2] - t[0]);
         let n_len = n.length();
         let nh = if n_len > 0.0 { n / n_len } else { DVec3::ZERO };
+        // Bounding sphere of the triangle: a voxel farther than w from it
+        // cannot be within w of the triangle.
+        let centre = (t[0] + t[1] + t[2]) / 3.0;
+        let radius = t.iter().map(|v| v.distance(centre)).fold(0.0, f64::max);
+        let reach2 = (radius + w) * (radius + w);
         for x in lo.x..=hi.x {
             for y in lo.y..=hi.y {
                 // The distance to the plane bounds the distance from below:
@@ -200,6 +205,9 @@ fn leaf_band(key: IVec3, list: &[u32], ctx: &Ctx) -> (Option<Leaf>, SignStats) {
                 }
                 for z in z0..=z1 {
                     let p = DVec3::new(x as f64, y as f64, z as f64);
+                    if p.distance_squared(centre) >= reach2 {
+                        continue;
+                    }
                     let idx =
                         (((x - origin.x) << 6) | ((y - origin.y) << 3) | (z - origin.z)) as usize;
                     let c = closest_on_triangle(p, t[0], t[1], t[2]);
@@ -263,10 +271,11 @@ fn leaf_band(key: IVec3, list: &[u32], ctx: &Ctx) -> (Option<Leaf>, SignStats) {
         return (None, stats);
     }
     let winding = ctx.winding;
-    let consistent = deepest.iter().all(|sides| {
-        sides[0].is_none_or(|(_, n)| winding.at(pos(n)) <= 0.5)
-            && sides[1].is_none_or(|(_, n)| winding.at(pos(n)) > 0.5)
-    });
+    let consistent = !risky
+        || deepest.iter().all(|sides| {
+            sides[0].is_none_or(|(_, n)| winding.at(pos(n)) <= 0.5)
+                && sides[1].is_none_or(|(_, n)| winding.at(pos(n)) > 0.5)
+        });
     if !consistent {
         stats.leaves_rechecked = 1;
     }

@@ -26,6 +26,7 @@
 //! |d| < background are active.
 
 mod band;
+mod edges;
 mod pseudo_normal;
 mod risk;
 
@@ -209,9 +210,10 @@ pub fn level_set(mesh: &Mesh, options: &Options) -> Result<LevelSet, VoxelizeErr
 
     let bvh = Bvh::new(&tris[..]);
     let winding = WindingNumber::new(&bvh);
+    let edges = edges::Edges::new(&mesh.triangles);
     let normals =
-        pseudo_normal::PseudoNormals::new(&tris[..], &mesh.triangles, mesh.positions.len());
-    let risk = risk::Risk::new(&tris, &mesh.triangles, mesh.positions.len(), w);
+        pseudo_normal::PseudoNormals::new(&tris[..], &mesh.triangles, mesh.positions.len(), &edges);
+    let risk = risk::Risk::new(&tris, &mesh.triangles, mesh.positions.len(), w, &edges);
     let (mut leaves, sign) =
         band::signed_band(&tris, &mesh.triangles, w, vs, &normals, &winding, &risk);
     let mut interior_tiles = band::interior_blocks(&leaves, &bvh, &winding, w);

@@ -8,10 +8,10 @@
 //! feature, there is no pseudo-normal and the caller falls back to the winding
 //! number.
 
+use super::edges::Edges;
 use crate::mesh::closest::Feature;
 use crate::mesh::TriangleSource;
 use glam::DVec3;
-use std::collections::HashMap;
 
 pub struct PseudoNormals {
     face: Vec<DVec3>,
@@ -30,6 +30,7 @@ impl PseudoNormals {
         source: &S,
         triangles: &[[u32; 3]],
         vertex_count: usize,
+        edges: &Edges,
     ) -> Self {
         let face: Vec<DVec3> = (0..triangles.len())
             .map(|t| {
@@ -37,28 +38,6 @@ impl PseudoNormals {
                 (b - a).cross(c - a).normalize_or_zero()
             })
             .collect();
-        // Directed edge uses: a consistent manifold edge is used once in each
-        // direction.
-        let mut uses: HashMap<(u32, u32), (u32, u32)> = HashMap::with_capacity(triangles.len() * 3);
-        for t in triangles {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                let key = (a.min(b), a.max(b));
-                let e = uses.entry(key).or_insert((0, 0));
-                if a < b {
-                    e.0 += 1
-                } else {
-                    e.1 += 1
-                }
-            }
-        }
-        let mut edge_sum: HashMap<(u32, u32), DVec3> = HashMap::with_capacity(uses.len());
-        for (ti, t) in triangles.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                *edge_sum.entry((a.min(b), a.max(b))).or_insert(DVec3::ZERO) += face[ti];
-            }
-        }
         let mut vertex_sum = vec![DVec3::ZERO; vertex_count];
         let mut vertex_ok = vec![true; vertex_count];
         let mut edge = Vec::with_capacity(triangles.len());
@@ -66,14 +45,12 @@ impl PseudoNormals {
             let corners = source.triangle(ti);
             let mut per_edge = [None; 3];
             for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                let key = (a.min(b), a.max(b));
-                let manifold = uses.get(&key) == Some(&(1, 1));
-                if manifold {
-                    per_edge[k] = edge_sum.get(&key).copied();
-                } else {
-                    vertex_ok[a as usize] = false;
-                    vertex_ok[b as usize] = false;
+                match edges.across[ti][k] {
+                    Some(other) => per_edge[k] = Some(face[ti] + face[other as usize]),
+                    None => {
+                        vertex_ok[t[k] as usize] = false;
+                        vertex_ok[t[(k + 1) % 3] as usize] = false;
+                    }
                 }
                 // Angle at corner k.
                 let p = corners[k];

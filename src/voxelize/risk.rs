@@ -11,53 +11,54 @@
 //!   0.25 once D > 1.155 R, so beyond it the closed-mesh sign stands;
 //! * triangles of more than one connected component reach the leaf (parts
 //!   may overlap, as the teapot's lid sits in its body).
+//! * a closed component is inside out (negative signed volume): the winding
+//!   number, not its normals, decides there.
 //! Risky leaves check the winding number at the deepest voxel of each sign in
-//! each of their 4³ octants; other leaves check it at their deepest inside and
-//! outside voxel only (which still catches an inside-out component).
+//! each of their 4³ octants; other leaves take the pseudo-normal sign as it is.
 
+use super::edges::Edges;
 use glam::DVec3;
 use std::collections::HashMap;
 
 pub struct Risk {
     global: bool,
     component: Vec<u32>,
+    inside_out: std::collections::HashSet<u32>,
     /// Boundary loops as (centre, radius) in index space.
     holes: Vec<(DVec3, f64)>,
     reach_extra: f64,
 }
 
 impl Risk {
-    pub fn new(tris: &[[DVec3; 3]], indices: &[[u32; 3]], vertex_count: usize, w: f64) -> Self {
-        let mut uses: HashMap<(u32, u32), (u32, u32)> = HashMap::with_capacity(indices.len() * 3);
-        for t in indices {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                let e = uses.entry((a.min(b), a.max(b))).or_insert((0, 0));
-                if a < b {
-                    e.0 += 1
-                } else {
-                    e.1 += 1
-                }
-            }
-        }
-        let global = uses
-            .values()
-            .any(|&(f, b)| f + b > 2 || (f + b == 2 && f != 1));
+    pub fn new(
+        tris: &[[DVec3; 3]],
+        indices: &[[u32; 3]],
+        vertex_count: usize,
+        w: f64,
+        edges: &Edges,
+    ) -> Self {
+        let global = edges.defective;
         // Components of triangles (through shared vertices) and of boundary loops.
         let mut dsu = Dsu::new(vertex_count);
         for t in indices {
             dsu.union(t[0], t[1]);
             dsu.union(t[1], t[2]);
         }
-        let component = indices.iter().map(|t| dsu.find(t[0])).collect();
-        let mut loops = Dsu::new(vertex_count);
-        let mut boundary: Vec<(u32, u32)> = uses
+        let component: Vec<u32> = indices.iter().map(|t| dsu.find(t[0])).collect();
+        // Signed volume per component (divergence theorem); only meaningful
+        // for closed ones, and open ones are handled as holes below.
+        let mut volume: HashMap<u32, f64> = HashMap::new();
+        for (c, t) in component.iter().zip(tris) {
+            *volume.entry(*c).or_insert(0.0) += t[0].dot(t[1].cross(t[2])) / 6.0;
+        }
+        let inside_out: std::collections::HashSet<u32> = volume
             .iter()
-            .filter(|(_, &(f, b))| f + b == 1)
-            .map(|(&e, _)| e)
+            .filter(|(_, &v)| v < 0.0)
+            .map(|(&c, _)| c)
             .collect();
-        boundary.sort_unstable();
-        for &(a, b) in &boundary {
+        let mut loops = Dsu::new(vertex_count);
+        let boundary = &edges.boundary;
+        for &(a, b) in boundary {
             loops.union(a, b);
         }
         // Vertex positions in index space, from the triangles.
@@ -68,7 +69,7 @@ impl Risk {
             }
         }
         let mut groups: std::collections::BTreeMap<u32, (DVec3, DVec3)> = Default::default();
-        for &(a, b) in &boundary {
+        for &(a, b) in boundary {
             let root = loops.find(a);
             let g = groups
                 .entry(root)
@@ -85,6 +86,7 @@ impl Risk {
         Risk {
             global,
             component,
+            inside_out,
             holes,
             reach_extra: 3f64.sqrt() * 4.0 + w,
         }
@@ -97,7 +99,8 @@ impl Risk {
         }
         if let Some(&first) = list.first() {
             let c = self.component[first as usize];
-            if list.iter().any(|&t| self.component[t as usize] != c) {
+            if self.inside_out.contains(&c) || list.iter().any(|&t| self.component[t as usize] != c)
+            {
                 return true;
             }
         }

@@ -337,6 +337,20 @@ mod tests {
     }
 
     #[test]
+    fn an_inside_out_cube_has_no_inside() {
+        // w = -1 inside a cube whose triangles all face inwards: by the
+        // winding-number rule nothing is inside, and the pseudo-normals
+        // (which would say the opposite) must not win.
+        let mut m = cube(DVec3::new(0.013, 0.027, 0.041));
+        for t in &mut m.triangles {
+            t.swap(1, 2);
+        }
+        let ls = level_set(&m, &opts(0.1)).unwrap();
+        assert!(ls.active().all(|(_, v)| v >= 0.0));
+        assert!(ls.interior_tiles.is_empty());
+    }
+
+    #[test]
     fn single_triangle_gives_an_unsigned_sheet() {
         let m = mesh(vec![DVec3::ZERO, DVec3::X, DVec3::Y], vec![[0, 1, 2]]);
         let ls = level_set(&m, &opts(0.05)).unwrap();

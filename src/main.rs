@@ -141,8 +141,7 @@ fn run(command: Command) -> Result<()> {
             println!("{}: {summary}", output.display());
         }
         Command::Inspect { file, json } => {
-            let mesh = stoneweather::io::read_mesh(&file)?;
-            let report = stoneweather::pipeline::inspect::MeshReport::new(&mesh);
+            let report = stoneweather::pipeline::inspect::MeshReport::of_file(&file)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);
             } else {

@@ -94,6 +94,10 @@ fn spot_obj() {
 fn chess_rook_usdc() {
     let r = check("chess-rook.usdc", "usdc", 15_270, 30_528, None);
     assert_eq!(r["polygons"], 15_264);
+    assert_eq!(r["prims"].as_array().unwrap().len(), 1);
+    assert_eq!(r["prims"][0]["path"], "/Rook/Geom/Render");
+    assert_eq!(r["prims"][0]["points"], 15_270);
+    assert_eq!(r["prims"][0]["faces"], 15_264);
     assert_eq!(r["up_axis"], "Y");
     assert_eq!(r["meters_per_unit"], 1.0);
 }
@@ -102,6 +106,8 @@ fn chess_rook_usdc() {
 fn utah_teapot_usda() {
     let r = check("utah-teapot.usda", "usda", 1_286, 2_472, None);
     assert_eq!(r["polygons"], 1_236);
+    assert_eq!(r["prims"][0]["path"], "/UtahTeapot/Geometry");
+    assert_eq!(r["prims"][0]["faces"], 1_236);
     assert_eq!(r["up_axis"], "Y");
 }
 

@@ -25,9 +25,56 @@ pub struct MeshReport {
     pub up_axis: &'static str,
     /// Optional per-vertex data present: "normals", "colors" and attribute names.
     pub vertex_data: Vec<String>,
+    /// USD only: the Mesh prims read, in stage order.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prims: Option<Vec<PrimReport>>,
+}
+
+/// One USD Mesh prim as `inspect` reports it.
+#[derive(Clone, Debug, Serialize)]
+pub struct PrimReport {
+    pub path: String,
+    pub points: usize,
+    pub faces: usize,
+    pub holes: usize,
+    pub triangles: usize,
+    pub subdivision_scheme: String,
+}
+
+impl PrimReport {
+    pub fn from_summaries(prims: &[crate::io::usd::PrimSummary]) -> Vec<PrimReport> {
+        prims
+            .iter()
+            .map(|p| PrimReport {
+                path: p.path.clone(),
+                points: p.points,
+                faces: p.faces,
+                holes: p.holes,
+                triangles: p.triangles,
+                subdivision_scheme: p.subdivision_scheme.clone(),
+            })
+            .collect()
+    }
 }
 
 impl MeshReport {
+    /// Reads `path` and reports on it (with the prim list for USD files).
+    pub fn of_file(path: &std::path::Path) -> Result<Self, crate::io::ReadError> {
+        match crate::io::mesh_format_of(path)? {
+            crate::mesh::MeshFormat::Usda
+            | crate::mesh::MeshFormat::Usdc
+            | crate::mesh::MeshFormat::Usdz => {
+                let (mesh, prims) = crate::io::usd::read_with_prims(path)?;
+                let mesh = crate::io::check(mesh, path)?;
+                Ok(MeshReport {
+                    prims: Some(PrimReport::from_summaries(&prims)),
+                    ..MeshReport::new(&mesh)
+                })
+            }
+            _ => Ok(MeshReport::new(&crate::io::read_mesh(path)?)),
+        }
+    }
+
     pub fn new(mesh: &Mesh) -> Self {
         let t = mesh.topology();
         let (lo, hi) = mesh.bounds().unwrap_or_default();
@@ -55,6 +102,7 @@ impl MeshReport {
             meters_per_unit: mesh.provenance.meters_per_unit,
             up_axis: mesh.provenance.up_axis.as_str(),
             vertex_data,
+            prims: None,
         }
     }
 }
@@ -95,6 +143,14 @@ impl fmt::Display for MeshReport {
         } else {
             self.vertex_data.join(", ")
         };
-        write!(f, "vertex data:           {data}")
+        write!(f, "vertex data:           {data}")?;
+        for p in self.prims.iter().flatten() {
+            write!(
+                f,
+                "\nprim {}: {} points, {} faces ({} holes), {} triangles, subdivision {}",
+                p.path, p.points, p.faces, p.holes, p.triangles, p.subdivision_scheme
+            )?;
+        }
+        Ok(())
     }
 }

@@ -1,0 +1,54 @@
+//! The command line a user meets first: --help, --version, and the demo.
+
+mod common;
+
+use common::*;
+
+#[test]
+fn help_lists_the_subcommands_and_version_matches_the_crate() {
+    let out = stoneweather(&[&"--help"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for cmd in ["inspect", "convert", "voxelize", "demo"] {
+        assert!(text.contains(cmd), "--help does not list {cmd}:\n{text}");
+    }
+    let out = stoneweather(&[&"--version"]);
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout).trim(),
+        format!("stoneweather {}", env!("CARGO_PKG_VERSION"))
+    );
+    let out = stoneweather(&[&"frobnicate"]);
+    assert_eq!(out.status.code(), Some(2), "clap's usage error");
+}
+
+/// `stoneweather demo` with no arguments writes into ./stoneweather-demo, and
+/// OpenVDB reads what it wrote.
+#[test]
+fn demo_runs_with_no_arguments() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_stoneweather"))
+        .arg("demo")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let demo = dir.path().join("stoneweather-demo");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(demo.join("inspect.json")).unwrap()).unwrap();
+    assert_eq!(report["watertight"], true);
+    let listing = std::process::Command::new("vdb_print")
+        .arg("-l")
+        .arg(demo.join("column.vdb"))
+        .output()
+        .unwrap();
+    assert!(
+        listing.status.success(),
+        "{}",
+        String::from_utf8_lossy(&listing.stderr)
+    );
+    assert!(String::from_utf8_lossy(&listing.stdout).contains("class: level set"));
+}

@@ -111,6 +111,25 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// A mesh with only positions and triangles, made in memory (provenance
+    /// `<memory>`, meters, Y up). For generated geometry and tests.
+    pub fn from_triangles(positions: Vec<DVec3>, triangles: Vec<[u32; 3]>) -> Self {
+        Mesh {
+            positions,
+            triangles,
+            normals: None,
+            colors: None,
+            attributes: BTreeMap::new(),
+            source_polygons: 0,
+            provenance: Provenance {
+                source: PathBuf::from("<memory>"),
+                format: MeshFormat::Obj,
+                up_axis: UpAxis::Y,
+                meters_per_unit: 1.0,
+            },
+        }
+    }
+
     /// Axis-aligned bounds of the referenced vertices, `None` for an empty mesh.
     pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
         let mut used = vec![false; self.positions.len()];

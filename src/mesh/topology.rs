@@ -145,24 +145,10 @@ impl DisjointSets {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::{MeshFormat, Provenance, UpAxis};
     use glam::DVec3;
 
     fn mesh(positions: Vec<DVec3>, triangles: Vec<[u32; 3]>) -> Mesh {
-        Mesh {
-            positions,
-            triangles,
-            normals: None,
-            colors: None,
-            attributes: Default::default(),
-            source_polygons: 0,
-            provenance: Provenance {
-                source: "test".into(),
-                format: MeshFormat::Obj,
-                up_axis: UpAxis::Y,
-                meters_per_unit: 1.0,
-            },
-        }
+        Mesh::from_triangles(positions, triangles)
     }
 
     fn tetrahedron() -> Mesh {

@@ -27,34 +27,7 @@ pub struct MeshReport {
     pub vertex_data: Vec<String>,
     /// USD only: the Mesh prims read, in stage order.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub prims: Option<Vec<PrimReport>>,
-}
-
-/// One USD Mesh prim as `inspect` reports it.
-#[derive(Clone, Debug, Serialize)]
-pub struct PrimReport {
-    pub path: String,
-    pub points: usize,
-    pub faces: usize,
-    pub holes: usize,
-    pub triangles: usize,
-    pub subdivision_scheme: String,
-}
-
-impl PrimReport {
-    pub fn from_summaries(prims: &[crate::io::usd::PrimSummary]) -> Vec<PrimReport> {
-        prims
-            .iter()
-            .map(|p| PrimReport {
-                path: p.path.clone(),
-                points: p.points,
-                faces: p.faces,
-                holes: p.holes,
-                triangles: p.triangles,
-                subdivision_scheme: p.subdivision_scheme.clone(),
-            })
-            .collect()
-    }
+    pub prims: Option<Vec<crate::io::usd::PrimSummary>>,
 }
 
 impl MeshReport {
@@ -67,7 +40,7 @@ impl MeshReport {
                 let (mesh, prims) = crate::io::usd::read_with_prims(path)?;
                 let mesh = crate::io::check(mesh, path)?;
                 Ok(MeshReport {
-                    prims: Some(PrimReport::from_summaries(&prims)),
+                    prims: Some(prims),
                     ..MeshReport::new(&mesh)
                 })
             }

@@ -1,0 +1,10 @@
+//! Slabs (Dorsey et al. 1999, section 4.1): a thick skin of trilinear volumes
+//! around the surface, where weathering happens.
+//!
+//! * [`geometry`]: one slab, its forward map, Jacobian and inverse.
+//! * [`laplacian`]: the 13-point Laplacian on the distorted lattice, and the gradient.
+
+pub mod geometry;
+pub mod laplacian;
+
+pub use geometry::{Inverse, Slab};

@@ -77,6 +77,41 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Build the cage of slabs around a mesh (section 4.1 of Dorsey et al.
+    /// 1999): automatic, or an artist's quad mesh given with --cage, and write
+    /// it (outer shell, inner shell, walls) as .obj or .usda.
+    Slabs {
+        /// The mesh to wrap.
+        mesh: PathBuf,
+        /// The cage to write (.obj or .usda), atomically.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// About this many slabs (default 300).
+        #[arg(long, conflicts_with = "slab_size")]
+        slabs: Option<u32>,
+        /// Slabs about this wide along the surface, meters.
+        #[arg(long)]
+        slab_size: Option<f64>,
+        /// Inner depth below the surface: meters, or a percentage of the
+        /// bounding-box diagonal (3%).
+        #[arg(long, default_value = "3%", value_parser = stoneweather::pipeline::slabs::parse_length)]
+        depth: stoneweather::slab::cage::Length,
+        /// Outer margin above the surface: meters or a percentage (1.5%).
+        #[arg(long, default_value = "1.5%", value_parser = stoneweather::pipeline::slabs::parse_length)]
+        margin: stoneweather::slab::cage::Length,
+        /// Voxels per slab along the surface (u and v).
+        #[arg(long, default_value_t = 32)]
+        resolution: u32,
+        /// Voxels per slab across the surface (w); default: --resolution.
+        #[arg(long)]
+        normal_resolution: Option<u32>,
+        /// An artist's cage: an all-quad mesh (.obj, .usda, ...) to extrude.
+        #[arg(long)]
+        cage: Option<PathBuf>,
+        /// Print the measures as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run the whole pipeline, as far as it exists, on an embedded default mesh.
     Demo {
         /// Where to write the outputs.
@@ -177,6 +212,40 @@ fn run(command: Command) -> Result<()> {
                 fill_interior,
                 fog,
                 write,
+            };
+            let summary = run(&job)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&summary)?);
+            } else {
+                println!("{summary}");
+            }
+        }
+        Command::Slabs {
+            mesh,
+            output,
+            slabs,
+            slab_size,
+            depth,
+            margin,
+            resolution,
+            normal_resolution,
+            cage,
+            json,
+        } => {
+            use stoneweather::pipeline::slabs::{run, Job};
+            use stoneweather::slab::cage::Target;
+            let target = match slab_size {
+                Some(s) => Target::Size(s),
+                None => Target::Count(slabs.unwrap_or(300)),
+            };
+            let job = Job {
+                input: mesh,
+                output,
+                target,
+                depth,
+                margin,
+                resolution: [resolution, normal_resolution.unwrap_or(resolution)],
+                cage,
             };
             let summary = run(&job)?;
             if json {

@@ -5,6 +5,7 @@
 //! always names the file, the place in it (line, byte offset, accessor, prim
 //! path) and what is wrong.
 
+pub mod cage;
 pub mod gltf;
 pub mod obj;
 pub mod ply;

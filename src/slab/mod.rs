@@ -2,9 +2,13 @@
 //! around the surface, where weathering happens.
 //!
 //! * [`geometry`]: one slab, its forward map, Jacobian and inverse.
+//! * [`cage`]: automatic and artist's cages, extruded and repaired.
+//! * [`index`]: finding slabs by point; coverage, inversion and overlap measures.
 //! * [`laplacian`]: the 13-point Laplacian on the distorted lattice, and the gradient.
 
+pub mod cage;
 pub mod geometry;
+pub mod index;
 pub mod laplacian;
 
 pub use geometry::{Inverse, Slab};

@@ -1,0 +1,240 @@
+//! `stoneweather slabs`: the cage of slabs around a mesh (automatic, or an
+//! artist's quad mesh extruded), written so that a person can look at it
+//! (outer shell, inner shell and the walls between slabs), with its measures.
+
+use crate::io::cage::{read_quads, write_cage, CageWriteError, Part};
+use crate::io::{read_mesh, ReadError};
+use crate::mesh::UpAxis;
+use crate::slab::cage::{self, Cage, CageError, CageOptions, Length, QuadMesh, Target};
+use crate::slab::index::{self, SlabIndex};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeSet;
+use std::fmt;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Most voxels the grids of one cage may have (about 2 GB of f32 fields).
+pub const MAX_VOXELS: u64 = 500_000_000;
+
+#[derive(Clone, Debug)]
+pub struct Job {
+    pub input: PathBuf,
+    pub output: PathBuf,
+    pub target: Target,
+    pub depth: Length,
+    pub margin: Length,
+    /// Voxels per slab along u and v, and along w.
+    pub resolution: [u32; 2],
+    pub cage: Option<PathBuf>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SlabsJobError {
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    #[error("{}: {source}", path.display())]
+    Cage {
+        path: PathBuf,
+        #[source]
+        source: CageError,
+    },
+    #[error("resolution {0:?} must be 1 to 1024 voxels per slab axis, and at most {MAX_VOXELS} voxels in all")]
+    Resolution([u32; 2]),
+    #[error(transparent)]
+    Write(#[from] CageWriteError),
+}
+
+/// The measures of a cage, as `--json` prints them.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Metrics {
+    pub slab_count: usize,
+    /// Voxels in all slab grids.
+    pub voxels: u64,
+    /// Smallest scaled Jacobian det J / (|J_u||J_v||J_w|) over all voxel
+    /// centres (1 for a box, ≤ 0 inverted).
+    pub min_jacobian: f64,
+    /// Largest ratio of the longest to the shortest voxel edge (slab centres).
+    pub max_aspect: f64,
+    /// Fraction of the input surface area inside slabs.
+    pub surface_coverage: f64,
+    /// Pairs of slabs that overlap (checked at up to 8³ points per slab).
+    pub overlaps: usize,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub output: PathBuf,
+    #[serde(flatten)]
+    pub metrics: Metrics,
+    pub resolution: [u32; 3],
+    pub repair_rounds: u32,
+    pub seconds: f64,
+}
+
+impl fmt::Display for Summary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let m = &self.metrics;
+        write!(
+            f,
+            "{}: {} slabs of {}x{}x{} ({} voxels), min scaled Jacobian {:.3}, max aspect {:.2}, surface coverage {:.6}, {} overlaps, {:.2} s",
+            self.output.display(),
+            m.slab_count,
+            self.resolution[0],
+            self.resolution[1],
+            self.resolution[2],
+            m.voxels,
+            m.min_jacobian,
+            m.max_aspect,
+            m.surface_coverage,
+            m.overlaps,
+            self.seconds
+        )
+    }
+}
+
+/// Parses a length: meters (`0.01`) or a percentage of the bounding-box
+/// diagonal (`3%`).
+pub fn parse_length(s: &str) -> Result<Length, String> {
+    let t = s.trim();
+    let (num, pct) = match t.strip_suffix('%') {
+        Some(n) => (n, true),
+        None => (t, false),
+    };
+    let v: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a length (meters, or a percentage like 3%)"))?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!("{s:?} must be positive"));
+    }
+    Ok(if pct {
+        Length::Fraction(v / 100.0)
+    } else {
+        Length::Meters(v)
+    })
+}
+
+/// Measures `cage` around the triangles `tris` at grid resolution `res`.
+pub fn measure(cage: &Cage, tris: &[[glam::DVec3; 3]], res: [u32; 3]) -> Metrics {
+    let slabs = cage.slabs();
+    let idx = SlabIndex::new(&slabs);
+    let (coverage, _) = index::coverage(&idx, &index::surface_samples(tris));
+    let min_jacobian = slabs
+        .par_iter()
+        .map(|s| index::min_scaled_jacobian_res(s, res))
+        .reduce(|| f64::INFINITY, f64::min);
+    let max_aspect = slabs.iter().map(|s| s.aspect(res)).fold(0.0, f64::max);
+    let check = res[0].min(res[2]).min(8);
+    let overlaps = index::overlapping_pairs(&slabs, &idx, check).len();
+    Metrics {
+        slab_count: slabs.len(),
+        voxels: slabs.len() as u64 * res[0] as u64 * res[1] as u64 * res[2] as u64,
+        min_jacobian,
+        max_aspect,
+        surface_coverage: coverage,
+        overlaps,
+    }
+}
+
+/// The three parts a person looks at: outer shell, inner shell (facing
+/// inward) and the walls on every quad edge.
+pub fn cage_parts(cage: &Cage) -> [(&'static str, QuadMesh); 3] {
+    let nv = cage.surface.positions.len();
+    let outer = QuadMesh {
+        positions: (0..nv).map(|v| cage.outer_point(v)).collect(),
+        quads: cage.surface.quads.clone(),
+    };
+    let inner = QuadMesh {
+        positions: (0..nv).map(|v| cage.inner_point(v)).collect(),
+        quads: cage
+            .surface
+            .quads
+            .iter()
+            .map(|q| [q[0], q[3], q[2], q[1]])
+            .collect(),
+    };
+    let mut edges = BTreeSet::new();
+    for q in &cage.surface.quads {
+        for e in 0..4 {
+            let (a, b) = (q[e], q[(e + 1) % 4]);
+            edges.insert((a.min(b), a.max(b)));
+        }
+    }
+    let mut sides = QuadMesh {
+        positions: inner.positions.clone(),
+        quads: Vec::with_capacity(edges.len()),
+    };
+    sides.positions.extend(outer.positions.iter().copied());
+    let n = nv as u32;
+    for (a, b) in edges {
+        sides.quads.push([a, b, b + n, a + n]);
+    }
+    [("outer", outer), ("inner", inner), ("sides", sides)]
+}
+
+pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
+    let start = Instant::now();
+    let [rt, rn] = job.resolution;
+    if !(1..=1024).contains(&rt) || !(1..=1024).contains(&rn) {
+        return Err(SlabsJobError::Resolution(job.resolution));
+    }
+    let mesh = read_mesh(&job.input)?;
+    let options = CageOptions {
+        target: job.target,
+        depth: job.depth,
+        margin: job.margin,
+        ..Default::default()
+    };
+    let cage = match &job.cage {
+        Some(path) => {
+            let quads = read_quads(path)?;
+            cage::artist(&mesh, quads, &options).map_err(|source| SlabsJobError::Cage {
+                path: path.clone(),
+                source,
+            })?
+        }
+        None => cage::automatic(&mesh, &options).map_err(|source| SlabsJobError::Cage {
+            path: job.input.clone(),
+            source,
+        })?,
+    };
+    let res = [rt, rt, rn];
+    let voxels = cage.surface.quads.len() as u64 * (rt as u64).pow(2) * rn as u64;
+    if voxels > MAX_VOXELS {
+        return Err(SlabsJobError::Resolution(job.resolution));
+    }
+    let tris: Vec<[glam::DVec3; 3]> = mesh
+        .triangles
+        .iter()
+        .map(|t| t.map(|i| mesh.positions[i as usize]))
+        .collect();
+    let metrics = measure(&cage, &tris, res);
+    let parts = cage_parts(&cage);
+    let refs: Vec<Part> = parts
+        .iter()
+        .map(|(name, mesh)| Part { name, mesh })
+        .collect();
+    write_cage(&job.output, &refs, mesh.provenance.up_axis == UpAxis::Z)?;
+    Ok(Summary {
+        output: job.output.clone(),
+        metrics,
+        resolution: res,
+        repair_rounds: cage.repair_rounds,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lengths_parse_as_meters_or_percent() {
+        assert_eq!(parse_length("0.02"), Ok(Length::Meters(0.02)));
+        assert_eq!(parse_length("3%"), Ok(Length::Fraction(0.03)));
+        assert!(parse_length("-1").is_err());
+        assert!(parse_length("abc%").is_err());
+        assert!(parse_length("nan").is_err());
+    }
+}

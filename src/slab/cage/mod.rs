@@ -1,0 +1,458 @@
+//! Cages of slabs around a mesh: automatic (a surface net of the signed
+//! distance on a coarse grid, sized to the requested slab count or size) or
+//! an artist's quad mesh, extruded along smoothed normals.
+//!
+//! The paper (section 4.1) fits slabs with interactive tools; a batch
+//! pipeline cannot, so the automatic cage is built as follows.
+//!
+//! 1. Quads: [`nets::surface_net`] of the signed distance on a grid of cell c.
+//!    For a slab count N the cell starts at c = √(A / N) (A the surface area)
+//!    and is corrected by √(quads / N) until the count is within 10 % (at most
+//!    six tries). We size the net directly rather than subdividing a coarser
+//!    one with Catmull-Clark: a net at the final size follows thin parts that a
+//!    coarser net would have lost.
+//! 2. Projection: every vertex moves to its closest point on the mesh
+//!    ([`crate::mesh::Bvh::closest`]).
+//! 3. Normals: area-weighted quad normals, smoothed by two rounds of
+//!    averaging over the one-ring.
+//! 4. Extrusion: inner point p - d n, outer point p + m n, with the inner depth
+//!    d and the outer margin m (meters, or a fraction of the bounding-box
+//!    diagonal; defaults 3 % and 1.5 %) limited per vertex by the local
+//!    thickness: marching along ∓n, the depth stops before the closest point
+//!    of the mesh jumps away from p (the medial axis, beyond which slabs from
+//!    the other side of a thin part or a concavity would overlap), times 0.8.
+//! 5. Coverage: surface samples outside every slab raise the extents of the
+//!    nearest quad's vertices (up to the thickness limit).
+//! 6. Repair: slabs inverted at a voxel centre (scaled Jacobian ≤ 0.02) or
+//!    overlapping another get their vertices' extents shrunk by 0.7 and their
+//!    normals smoothed again, for up to 16 rounds.
+//!
+//! An artist's cage skips steps 1 and 2 and keeps the vertices where the
+//! artist put them.
+
+pub mod nets;
+
+pub use nets::QuadMesh;
+
+use super::geometry::Slab;
+use super::index::{self, SlabIndex};
+use crate::mesh::{Bvh, Mesh, WindingNumber};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// A length in meters or as a fraction of the mesh's bounding-box diagonal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Length {
+    Meters(f64),
+    Fraction(f64),
+}
+
+impl Length {
+    pub fn meters(self, diagonal: f64) -> f64 {
+        match self {
+            Length::Meters(m) => m,
+            Length::Fraction(f) => f * diagonal,
+        }
+    }
+}
+
+/// How many slabs the automatic cage aims for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Target {
+    /// About this many slabs.
+    Count(u32),
+    /// Slabs about this wide along the surface, meters.
+    Size(f64),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CageOptions {
+    pub target: Target,
+    /// Inner depth below the surface (default 3 % of the diagonal).
+    pub depth: Length,
+    /// Outer margin above the surface (default 1.5 % of the diagonal).
+    pub margin: Length,
+    /// Lattice n³ at which inversion and overlaps are checked while repairing.
+    pub check_resolution: u32,
+}
+
+impl Default for CageOptions {
+    fn default() -> Self {
+        CageOptions {
+            target: Target::Count(300),
+            depth: Length::Fraction(0.03),
+            margin: Length::Fraction(0.015),
+            check_resolution: 4,
+        }
+    }
+}
+
+/// Most slabs a cage may have.
+pub const MAX_SLABS: u32 = 200_000;
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum CageError {
+    #[error("the mesh has no triangles")]
+    Empty,
+    #[error("the mesh has zero extent")]
+    Flat,
+    #[error("slab count {0} must be between 1 and {MAX_SLABS}")]
+    Count(u32),
+    #[error("{what} {value} must be a positive finite length")]
+    Length { what: &'static str, value: f64 },
+    #[error("slab size {size} m is too small for this mesh (over {MAX_SLABS} slabs)")]
+    TooFine { size: f64 },
+    #[error("the surface net found no surface (is the mesh smaller than one cell?)")]
+    NoSurface,
+    #[error("cage quad {quad} has vertex index {index} out of range ({vertices} vertices)")]
+    QuadIndex {
+        quad: usize,
+        index: u32,
+        vertices: usize,
+    },
+}
+
+/// An extruded cage: the surface quads, one normal and two extents per vertex.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cage {
+    pub surface: QuadMesh,
+    pub normals: Vec<DVec3>,
+    /// Depth below the surface per vertex, meters.
+    pub inner: Vec<f64>,
+    /// Margin above the surface per vertex, meters.
+    pub outer: Vec<f64>,
+    /// Repair rounds used.
+    pub repair_rounds: u32,
+}
+
+impl Cage {
+    pub fn inner_point(&self, v: usize) -> DVec3 {
+        self.surface.positions[v] - self.normals[v] * self.inner[v]
+    }
+    pub fn outer_point(&self, v: usize) -> DVec3 {
+        self.surface.positions[v] + self.normals[v] * self.outer[v]
+    }
+
+    /// One slab per quad: w = 0 on the inner shell, 1 on the outer.
+    pub fn slabs(&self) -> Vec<Slab> {
+        self.surface
+            .quads
+            .iter()
+            .map(|q| {
+                let inner = q.map(|v| self.inner_point(v as usize));
+                let outer = q.map(|v| self.outer_point(v as usize));
+                Slab::from_shells(inner, outer)
+            })
+            .collect()
+    }
+}
+
+fn check_length(what: &'static str, l: Length) -> Result<(), CageError> {
+    let value = match l {
+        Length::Meters(v) | Length::Fraction(v) => v,
+    };
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(CageError::Length { what, value })
+    }
+}
+
+/// Surface area and bounding-box diagonal.
+fn measure(mesh: &Mesh) -> Result<(f64, DVec3, DVec3), CageError> {
+    let (lo, hi) = mesh.bounds().ok_or(CageError::Empty)?;
+    let area: f64 = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let p = t.map(|i| mesh.positions[i as usize]);
+            0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()
+        })
+        .sum();
+    if !((hi - lo).length() > 0.0) || !(area > 0.0) {
+        return Err(CageError::Flat);
+    }
+    Ok((area, lo, hi))
+}
+
+/// The automatic cage of `mesh`.
+pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> {
+    check_length("depth", options.depth)?;
+    check_length("margin", options.margin)?;
+    let (area, lo, hi) = measure(mesh)?;
+    let bvh = Bvh::new(mesh);
+    let winding = WindingNumber::new(&bvh);
+    let net = match options.target {
+        Target::Count(n) => {
+            if n == 0 || n > MAX_SLABS {
+                return Err(CageError::Count(n));
+            }
+            let mut cell = (area / n as f64).sqrt();
+            let mut best: Option<QuadMesh> = None;
+            for _ in 0..6 {
+                let net = nets::surface_net(&bvh, &winding, lo, hi, cell)
+                    .ok_or(CageError::TooFine { size: cell })?;
+                let q = net.quads.len() as f64;
+                let err = |m: &QuadMesh| (m.quads.len() as f64 / n as f64).ln().abs();
+                let done = q > 0.0 && (q / n as f64 - 1.0).abs() <= 0.1;
+                if best.as_ref().is_none_or(|b| err(&net) < err(b)) {
+                    best = Some(net);
+                }
+                if done {
+                    break;
+                }
+                cell *= if q > 0.0 {
+                    (q / n as f64).sqrt().clamp(0.5, 2.0)
+                } else {
+                    0.5
+                };
+            }
+            best.ok_or(CageError::NoSurface)?
+        }
+        Target::Size(s) => {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(CageError::Length {
+                    what: "slab size",
+                    value: s,
+                });
+            }
+            if area / (s * s) > 4.0 * MAX_SLABS as f64 {
+                return Err(CageError::TooFine { size: s });
+            }
+            nets::surface_net(&bvh, &winding, lo, hi, s).ok_or(CageError::TooFine { size: s })?
+        }
+    };
+    if net.quads.is_empty() {
+        return Err(CageError::NoSurface);
+    }
+    if net.quads.len() > MAX_SLABS as usize {
+        return Err(CageError::TooFine {
+            size: (area / net.quads.len() as f64).sqrt(),
+        });
+    }
+    let positions = net
+        .positions
+        .par_iter()
+        .map(|&p| bvh.closest(p).map_or(p, |h| h.point))
+        .collect();
+    let surface = QuadMesh {
+        positions,
+        quads: net.quads,
+    };
+    Ok(extrude(mesh, &bvh, surface, options, (hi - lo).length()))
+}
+
+/// The artist's cage `quads` extruded around `mesh` (vertices stay where the
+/// artist put them).
+pub fn artist(mesh: &Mesh, quads: QuadMesh, options: &CageOptions) -> Result<Cage, CageError> {
+    check_length("depth", options.depth)?;
+    check_length("margin", options.margin)?;
+    let (_, lo, hi) = measure(mesh)?;
+    if quads.quads.is_empty() {
+        return Err(CageError::NoSurface);
+    }
+    if quads.quads.len() > MAX_SLABS as usize {
+        return Err(CageError::Count(
+            quads.quads.len().min(u32::MAX as usize) as u32
+        ));
+    }
+    let nv = quads.positions.len();
+    for (qi, q) in quads.quads.iter().enumerate() {
+        if let Some(&bad) = q.iter().find(|&&i| i as usize >= nv) {
+            return Err(CageError::QuadIndex {
+                quad: qi,
+                index: bad,
+                vertices: nv,
+            });
+        }
+    }
+    let bvh = Bvh::new(mesh);
+    Ok(extrude(mesh, &bvh, quads, options, (hi - lo).length()))
+}
+
+/// Vertex one-rings of a quad mesh (sorted, without repeats).
+fn rings(q: &QuadMesh) -> Vec<Vec<u32>> {
+    let mut r = vec![Vec::new(); q.positions.len()];
+    for quad in &q.quads {
+        for e in 0..4 {
+            let (a, b) = (quad[e], quad[(e + 1) % 4]);
+            r[a as usize].push(b);
+            r[b as usize].push(a);
+        }
+    }
+    for l in &mut r {
+        l.sort_unstable();
+        l.dedup();
+    }
+    r
+}
+
+fn vertex_normals(q: &QuadMesh) -> Vec<DVec3> {
+    let mut n = vec![DVec3::ZERO; q.positions.len()];
+    for quad in &q.quads {
+        let p = quad.map(|i| q.positions[i as usize]);
+        let qn = 0.5 * (p[2] - p[0]).cross(p[3] - p[1]);
+        for &i in quad {
+            n[i as usize] += qn;
+        }
+    }
+    n.iter().map(|v| v.normalize_or(DVec3::Z)).collect()
+}
+
+fn smooth(normals: &mut [DVec3], rings: &[Vec<u32>], only: Option<&[bool]>) {
+    let old = normals.to_vec();
+    for (v, n) in normals.iter_mut().enumerate() {
+        if only.is_some_and(|o| !o[v]) {
+            continue;
+        }
+        let s: DVec3 = rings[v].iter().map(|&j| old[j as usize]).sum();
+        *n = (old[v] * 2.0 + s).normalize_or(old[v]);
+    }
+}
+
+/// Thickness limit along `dir` from surface point p: the last step (of 24,
+/// up to `reach`) at which the mesh's closest point stays within 1.2 t of p,
+/// times 0.8.
+fn thickness_limit(bvh: &Bvh, p: DVec3, dir: DVec3, reach: f64) -> f64 {
+    let steps = 24;
+    let mut ok = 0.0;
+    for s in 1..=steps {
+        let t = reach * s as f64 / steps as f64;
+        let q = p + dir * t;
+        match bvh.closest(q) {
+            Some(h) if h.point.distance(p) <= 1.2 * t => ok = t,
+            _ => break,
+        }
+    }
+    (0.8 * ok).max(reach / (4.0 * steps as f64))
+}
+
+fn extrude(
+    mesh: &Mesh,
+    bvh: &Bvh,
+    surface: QuadMesh,
+    options: &CageOptions,
+    diagonal: f64,
+) -> Cage {
+    let depth = options.depth.meters(diagonal);
+    let margin = options.margin.meters(diagonal);
+    let rings = rings(&surface);
+    let mut normals = vertex_normals(&surface);
+    smooth(&mut normals, &rings, None);
+    smooth(&mut normals, &rings, None);
+    let nv = surface.positions.len();
+    // Limits at up to 3 times the requested extents, for coverage repair.
+    let limits: Vec<(f64, f64)> = (0..nv)
+        .into_par_iter()
+        .map(|v| {
+            let p = surface.positions[v];
+            (
+                thickness_limit(bvh, p, -normals[v], 3.0 * depth),
+                thickness_limit(bvh, p, normals[v], 3.0 * margin),
+            )
+        })
+        .collect();
+    let mut cage = Cage {
+        inner: limits.iter().map(|l| l.0.min(depth)).collect(),
+        outer: limits.iter().map(|l| l.1.min(margin)).collect(),
+        surface,
+        normals,
+        repair_rounds: 0,
+    };
+    let tris: Vec<[DVec3; 3]> = (0..mesh.triangles.len())
+        .map(|t| mesh.triangles[t].map(|i| mesh.positions[i as usize]))
+        .collect();
+    let samples = index::surface_samples(&tris);
+    // Coverage: raise the extents where the surface leaves the slabs.
+    for _ in 0..3 {
+        let slabs = cage.slabs();
+        let idx = SlabIndex::new(&slabs);
+        let (_, missed) = index::coverage(&idx, &samples);
+        if missed.is_empty() {
+            break;
+        }
+        let shell_tris: Vec<[DVec3; 3]> = cage
+            .surface
+            .quads
+            .iter()
+            .flat_map(|q| {
+                let p = q.map(|i| cage.surface.positions[i as usize]);
+                [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
+            })
+            .collect();
+        let shell = Bvh::new(&shell_tris[..]);
+        for m in missed {
+            let x = samples[m].0;
+            let Some(hit) = shell.closest(x) else {
+                continue;
+            };
+            let quad = cage.surface.quads[hit.triangle as usize / 2];
+            for &v in &quad {
+                let v = v as usize;
+                let off = (x - cage.surface.positions[v]).dot(cage.normals[v]);
+                if off > 0.0 {
+                    cage.outer[v] = cage.outer[v].max((1.25 * off).min(limits[v].1));
+                } else {
+                    cage.inner[v] = cage.inner[v].max((-1.25 * off).min(limits[v].0));
+                }
+            }
+        }
+    }
+    // Repair inversions and overlaps.
+    let n = options.check_resolution.max(2);
+    for round in 0..16 {
+        let slabs = cage.slabs();
+        let idx = SlabIndex::new(&slabs);
+        let bad_jac: Vec<bool> = slabs
+            .par_iter()
+            .map(|s| index::min_scaled_jacobian(s, n) <= 0.02)
+            .collect();
+        let pairs = index::overlapping_pairs(&slabs, &idx, n);
+        let mut bad = bad_jac;
+        for (a, b) in pairs {
+            bad[a as usize] = true;
+            bad[b as usize] = true;
+        }
+        if !bad.iter().any(|&b| b) {
+            break;
+        }
+        cage.repair_rounds = round + 1;
+        let mut touch = vec![false; nv];
+        for (q, _) in cage.surface.quads.iter().zip(&bad).filter(|(_, &b)| b) {
+            for &v in q {
+                touch[v as usize] = true;
+            }
+        }
+        for v in (0..nv).filter(|&v| touch[v]) {
+            cage.inner[v] *= 0.7;
+            cage.outer[v] *= 0.7;
+        }
+        smooth(&mut cage.normals, &rings, Some(&touch));
+    }
+    cage
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lengths_and_targets_are_checked() {
+        assert_eq!(Length::Fraction(0.5).meters(4.0), 2.0);
+        assert!(check_length("depth", Length::Meters(-1.0)).is_err());
+        assert!(check_length("depth", Length::Fraction(f64::NAN)).is_err());
+    }
+
+    #[test]
+    fn thickness_limit_stops_at_the_middle_of_a_plate() {
+        // Plate 0.1 thick (z in [0, 0.1]), wide.
+        let tris =
+            nets::tests_support::box_tris(DVec3::new(-1.0, -1.0, 0.0), DVec3::new(1.0, 1.0, 0.1));
+        let bvh = Bvh::new(&tris[..]);
+        let d = thickness_limit(&bvh, DVec3::new(0.0, 0.0, 0.1), -DVec3::Z, 0.3);
+        assert!(d > 0.025 && d <= 0.05, "{d}");
+        // Nothing in the way: the full reach, times 0.8.
+        let d = thickness_limit(&bvh, DVec3::new(0.0, 0.0, 0.1), DVec3::Z, 0.3);
+        assert!((d - 0.24).abs() < 1e-9, "{d}");
+    }
+}

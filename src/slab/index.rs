@@ -1,0 +1,237 @@
+//! A uniform grid over the slabs' bounding boxes, to find the slabs that may
+//! contain a point, and the measures of a cage: inversion, aspect, overlaps
+//! and how much of the input surface lies inside slabs.
+
+use super::geometry::Slab;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Local-coordinate margin within which a point counts as inside a slab when
+/// measuring coverage (points on shared faces belong to both).
+pub const INSIDE_EPS: f64 = 1e-6;
+/// How far inside another slab (in its local coordinates) a point must lie
+/// to count as an overlap: shared faces and rounding are not overlaps.
+pub const OVERLAP_EPS: f64 = 1e-3;
+
+/// Slab bounding boxes binned on a uniform grid.
+pub struct SlabIndex<'a> {
+    slabs: &'a [Slab],
+    lo: DVec3,
+    cell: f64,
+    dims: [usize; 3],
+    cells: Vec<Vec<u32>>,
+}
+
+impl<'a> SlabIndex<'a> {
+    pub fn new(slabs: &'a [Slab]) -> Self {
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        let mut mean = 0.0;
+        for s in slabs {
+            let (a, b) = s.bounds();
+            lo = lo.min(a);
+            hi = hi.max(b);
+            mean += (b - a).max_element();
+        }
+        if slabs.is_empty() {
+            return SlabIndex {
+                slabs,
+                lo: DVec3::ZERO,
+                cell: 1.0,
+                dims: [0; 3],
+                cells: Vec::new(),
+            };
+        }
+        mean /= slabs.len() as f64;
+        // About one slab per cell, at most 64³ cells.
+        let ext = hi - lo;
+        let cell = mean.max(ext.max_element() / 64.0).max(f64::MIN_POSITIVE);
+        let dims = [0, 1, 2].map(|a| ((ext[a] / cell).floor() as usize + 1).min(65));
+        let mut cells = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
+        let mut index = SlabIndex {
+            slabs,
+            lo,
+            cell,
+            dims,
+            cells: Vec::new(),
+        };
+        for (n, s) in slabs.iter().enumerate() {
+            let (a, b) = s.bounds();
+            let (ca, cb) = (index.cell_of(a), index.cell_of(b));
+            for i in ca[0]..=cb[0] {
+                for j in ca[1]..=cb[1] {
+                    for k in ca[2]..=cb[2] {
+                        cells[(i * dims[1] + j) * dims[2] + k].push(n as u32);
+                    }
+                }
+            }
+        }
+        index.cells = cells;
+        index
+    }
+
+    fn cell_of(&self, p: DVec3) -> [usize; 3] {
+        let r = (p - self.lo) / self.cell;
+        [0, 1, 2].map(|a| (r[a].max(0.0) as usize).min(self.dims[a].saturating_sub(1)))
+    }
+
+    /// Slabs whose bounding box contains `p`.
+    pub fn candidates(&self, p: DVec3) -> impl Iterator<Item = u32> + '_ {
+        let list: &[u32] = if self.cells.is_empty() {
+            &[]
+        } else {
+            let c = self.cell_of(p);
+            &self.cells[(c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]]
+        };
+        list.iter().copied().filter(move |&s| {
+            let (a, b) = self.slabs[s as usize].bounds();
+            p.cmpge(a).all() && p.cmple(b).all()
+        })
+    }
+
+    /// The first slab (lowest index) containing `p`, with its local coordinates.
+    pub fn locate(&self, p: DVec3) -> Option<(u32, DVec3)> {
+        self.candidates(p).find_map(|s| {
+            let slab = &self.slabs[s as usize];
+            let inv = slab.inverse(p);
+            (inv.residual <= 1e-5 * slab.size() && inv.inside(INSIDE_EPS)).then_some((s, inv.uvw))
+        })
+    }
+}
+
+/// Sample points on a triangle mesh: the centroids of the m² sub-triangles of
+/// each triangle (m = 2), with their areas.
+pub fn surface_samples(tris: &[[DVec3; 3]]) -> Vec<(DVec3, f64)> {
+    let mut out = Vec::with_capacity(tris.len() * 4);
+    for t in tris {
+        let area = 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
+        let (a, b, c) = (t[0], t[1], t[2]);
+        let (ab, bc, ca) = ((a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5);
+        for s in [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]] {
+            out.push(((s[0] + s[1] + s[2]) / 3.0, area * 0.25));
+        }
+    }
+    out
+}
+
+/// Fraction of the total area of `samples` inside some slab, and the indices
+/// of the samples outside every slab.
+pub fn coverage(index: &SlabIndex, samples: &[(DVec3, f64)]) -> (f64, Vec<usize>) {
+    let inside: Vec<bool> = samples
+        .par_iter()
+        .map(|(p, _)| index.locate(*p).is_some())
+        .collect();
+    let total: f64 = samples.iter().map(|s| s.1).sum();
+    let covered: f64 = samples
+        .iter()
+        .zip(&inside)
+        .filter(|(_, &i)| i)
+        .map(|(s, _)| s.1)
+        .sum();
+    let missed = inside
+        .iter()
+        .enumerate()
+        .filter(|(_, &i)| !i)
+        .map(|(n, _)| n)
+        .collect();
+    let frac = if total > 0.0 { covered / total } else { 1.0 };
+    (frac, missed)
+}
+
+/// The smallest scaled Jacobian det J / (|J_u| |J_v| |J_w|) at the cell
+/// centres of an n³ lattice: 1 for a box, ≤ 0 where the slab is inverted.
+pub fn min_scaled_jacobian(slab: &Slab, n: u32) -> f64 {
+    min_scaled_jacobian_res(slab, [n; 3])
+}
+
+/// As [`min_scaled_jacobian`] on a lattice of `res` cells per axis (the voxel
+/// centres of a slab grid).
+pub fn min_scaled_jacobian_res(slab: &Slab, res: [u32; 3]) -> f64 {
+    let r = res.map(|n| n.max(1));
+    let mut m = f64::INFINITY;
+    for i in 0..r[0] {
+        for j in 0..r[1] {
+            for k in 0..r[2] {
+                let c = (DVec3::new(i as f64, j as f64, k as f64) + 0.5)
+                    / DVec3::new(r[0] as f64, r[1] as f64, r[2] as f64);
+                let jm = slab.jacobian(c);
+                let l = jm.col(0).length() * jm.col(1).length() * jm.col(2).length();
+                let s = if l > 0.0 { jm.determinant() / l } else { 0.0 };
+                m = m.min(s);
+            }
+        }
+    }
+    m
+}
+
+/// Pairs (a, b), a < b, of slabs where a cell centre of an n³ lattice of one
+/// lies inside the other by more than [`OVERLAP_EPS`].
+pub fn overlapping_pairs(slabs: &[Slab], index: &SlabIndex, n: u32) -> Vec<(u32, u32)> {
+    let n = n.max(1);
+    let mut pairs: Vec<(u32, u32)> = (0..slabs.len())
+        .into_par_iter()
+        .flat_map_iter(|a| {
+            let mut found = Vec::new();
+            for i in 0..n {
+                for j in 0..n {
+                    for k in 0..n {
+                        let c = (DVec3::new(i as f64, j as f64, k as f64) + 0.5) / n as f64;
+                        let p = slabs[a].point(c);
+                        for b in index.candidates(p) {
+                            if b as usize == a || found.contains(&b) {
+                                continue;
+                            }
+                            let sb = &slabs[b as usize];
+                            let inv = sb.inverse(p);
+                            let deep = inv.uvw.min_element() > OVERLAP_EPS
+                                && inv.uvw.max_element() < 1.0 - OVERLAP_EPS;
+                            if deep && inv.residual <= 1e-5 * sb.size() {
+                                found.push(b);
+                            }
+                        }
+                    }
+                }
+            }
+            found
+                .into_iter()
+                .map(move |b| ((a as u32).min(b), (a as u32).max(b)))
+        })
+        .collect();
+    pairs.sort_unstable();
+    pairs.dedup();
+    pairs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit(at: DVec3) -> Slab {
+        let inner = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y].map(|p| p + at);
+        Slab::from_shells(inner, inner.map(|p| p + DVec3::Z))
+    }
+
+    #[test]
+    fn neighbours_do_not_overlap_and_shifted_copies_do() {
+        let slabs = vec![
+            unit(DVec3::ZERO),
+            unit(DVec3::X),
+            unit(DVec3::new(0.5, 0.5, 0.0)),
+        ];
+        let index = SlabIndex::new(&slabs);
+        let pairs = overlapping_pairs(&slabs, &index, 4);
+        assert_eq!(pairs, vec![(0, 2), (1, 2)]);
+        assert_eq!(
+            index.locate(DVec3::new(1.5, 0.2, 0.5)).map(|x| x.0),
+            Some(1)
+        );
+        assert!(index.locate(DVec3::new(0.2, 0.2, 1.5)).is_none());
+        let tri = [[
+            DVec3::new(0.1, 0.1, 0.5),
+            DVec3::new(0.9, 0.1, 0.5),
+            DVec3::new(0.1, 0.9, 1.5),
+        ]];
+        let (frac, missed) = coverage(&index, &surface_samples(&tri));
+        assert!(frac > 0.2 && frac < 0.8, "{frac}");
+        assert!(!missed.is_empty());
+    }
+}

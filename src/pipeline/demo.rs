@@ -3,7 +3,8 @@
 //!
 //! Stages today: read the embedded mesh through the OBJ reader, inspect it
 //! (`inspect.json`), and voxelize it into an OpenVDB level set
-//! (`column.vdb`, grid `surface`, 5 mm voxels). Each later stage appends itself
+//! (`column.vdb`, grid `surface`, 5 mm voxels), and wrap it in a cage of
+//! about 60 slabs (`column-cage.usda`). Each later stage appends itself
 //! here, so `stoneweather demo` always runs the full pipeline.
 
 use crate::io::{self, ReadError};
@@ -40,6 +41,14 @@ pub enum DemoError {
     Read(#[from] ReadError),
     #[error(transparent)]
     Voxelize(#[from] crate::pipeline::voxelize::VoxelizeJobError),
+    #[error("{}: {source}", path.display())]
+    Cage {
+        path: PathBuf,
+        #[source]
+        source: crate::slab::cage::CageError,
+    },
+    #[error(transparent)]
+    CageWrite(#[from] crate::io::cage::CageWriteError),
     #[error("{}: cannot write: {source}", path.display())]
     Write {
         path: PathBuf,
@@ -70,10 +79,26 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
         fill_interior: false,
     };
     crate::pipeline::voxelize::write_level_set(&mesh, &options, &vdb_path)?;
+    let cage_path = out.join("column-cage.usda");
+    let cage_options = crate::slab::cage::CageOptions {
+        target: crate::slab::cage::Target::Count(60),
+        ..Default::default()
+    };
+    let cage =
+        crate::slab::cage::automatic(&mesh, &cage_options).map_err(|source| DemoError::Cage {
+            path: label.to_path_buf(),
+            source,
+        })?;
+    let parts = crate::pipeline::slabs::cage_parts(&cage);
+    let refs: Vec<crate::io::cage::Part> = parts
+        .iter()
+        .map(|(name, mesh)| crate::io::cage::Part { name, mesh })
+        .collect();
+    crate::io::cage::write_cage(&cage_path, &refs, false)?;
     Ok(DemoSummary {
         out: out.to_path_buf(),
         report,
-        files: vec![inspect_path, vdb_path],
+        files: vec![inspect_path, vdb_path, cage_path],
     })
 }
 
@@ -89,5 +114,7 @@ mod tests {
         assert!(dir.path().join("inspect.json").exists());
         let grids = crate::io::vdb::read_vdb(&dir.path().join("column.vdb")).unwrap();
         assert_eq!(grids.len(), 1);
+        let usda = std::fs::read_to_string(dir.path().join("column-cage.usda")).unwrap();
+        assert!(usda.starts_with("#usda 1.0") && usda.contains("def Mesh \"outer\""));
     }
 }

@@ -56,8 +56,13 @@ pub struct Metrics {
     pub min_jacobian: f64,
     /// Largest ratio of the longest to the shortest voxel edge (slab centres).
     pub max_aspect: f64,
-    /// Fraction of the input surface area inside slabs.
+    /// Fraction of the input surface area that bounds the solid and lies
+    /// inside slabs.
     pub surface_coverage: f64,
+    /// Fraction of the input surface area buried inside (or floating outside)
+    /// the solid, which no skin of slabs around it can reach: left out of
+    /// `surface_coverage`.
+    pub buried_area: f64,
     /// Pairs of slabs that overlap (checked at up to 8³ points per slab).
     pub overlaps: usize,
 }
@@ -116,10 +121,19 @@ pub fn parse_length(s: &str) -> Result<Length, String> {
 }
 
 /// Measures `cage` around the triangles `tris` at grid resolution `res`.
-pub fn measure(cage: &Cage, tris: &[[glam::DVec3; 3]], res: [u32; 3]) -> Metrics {
+pub fn measure(cage: &Cage, mesh: &crate::mesh::Mesh, res: [u32; 3]) -> Metrics {
+    let tris: Vec<[glam::DVec3; 3]> = mesh
+        .triangles
+        .iter()
+        .map(|t| t.map(|i| mesh.positions[i as usize]))
+        .collect();
+    let bvh = crate::mesh::Bvh::new(mesh);
+    let winding = crate::mesh::WindingNumber::new(&bvh);
+    let diagonal = mesh.bounds().map_or(0.0, |(lo, hi)| (hi - lo).length());
+    let (samples, buried_area) = index::bounding_samples(&tris, &winding, 1e-4 * diagonal);
     let slabs = cage.slabs();
     let idx = SlabIndex::new(&slabs);
-    let (coverage, _) = index::coverage(&idx, &index::surface_samples(tris));
+    let (coverage, _) = index::coverage(&idx, &samples);
     let min_jacobian = slabs
         .par_iter()
         .map(|s| index::min_scaled_jacobian_res(s, res))
@@ -133,6 +147,7 @@ pub fn measure(cage: &Cage, tris: &[[glam::DVec3; 3]], res: [u32; 3]) -> Metrics
         min_jacobian,
         max_aspect,
         surface_coverage: coverage,
+        buried_area,
         overlaps,
     }
 }
@@ -204,12 +219,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
     if voxels > MAX_VOXELS {
         return Err(SlabsJobError::Resolution(job.resolution));
     }
-    let tris: Vec<[glam::DVec3; 3]> = mesh
-        .triangles
-        .iter()
-        .map(|t| t.map(|i| mesh.positions[i as usize]))
-        .collect();
-    let metrics = measure(&cage, &tris, res);
+    let metrics = measure(&cage, &mesh, res);
     let parts = cage_parts(&cage);
     let refs: Vec<Part> = parts
         .iter()

@@ -113,6 +113,47 @@ pub fn surface_samples(tris: &[[DVec3; 3]]) -> Vec<(DVec3, f64)> {
     out
 }
 
+/// The samples of [`surface_samples`] that bound the solid: the generalized
+/// winding number a distance `eps` off the triangle is inside (> ½) on one
+/// side and outside on the other. Sheets buried inside the solid (the
+/// teapot's spout and handle running on inside its body) or outside it are
+/// left out; the second value is their share of the area.
+pub fn bounding_samples(
+    tris: &[[DVec3; 3]],
+    winding: &crate::mesh::WindingNumber,
+    eps: f64,
+) -> (Vec<(DVec3, f64)>, f64) {
+    let all = surface_samples(tris);
+    let keep: Vec<bool> = all
+        .par_iter()
+        .enumerate()
+        .map(|(n, (p, _))| {
+            let t = &tris[n / 4];
+            let nrm = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
+            if nrm == DVec3::ZERO {
+                return false;
+            }
+            let a = winding.at(*p + nrm * eps) > 0.5;
+            let b = winding.at(*p - nrm * eps) > 0.5;
+            a != b
+        })
+        .collect();
+    let total: f64 = all.iter().map(|s| s.1).sum();
+    let kept: Vec<(DVec3, f64)> = all
+        .into_iter()
+        .zip(&keep)
+        .filter(|(_, &k)| k)
+        .map(|(s, _)| s)
+        .collect();
+    let kept_area: f64 = kept.iter().map(|s| s.1).sum();
+    let buried = if total > 0.0 {
+        1.0 - kept_area / total
+    } else {
+        0.0
+    };
+    (kept, buried)
+}
+
 /// Fraction of the total area of `samples` inside some slab, and the indices
 /// of the samples outside every slab.
 pub fn coverage(index: &SlabIndex, samples: &[(DVec3, f64)]) -> (f64, Vec<usize>) {
@@ -161,6 +202,29 @@ pub fn min_scaled_jacobian_res(slab: &Slab, res: [u32; 3]) -> f64 {
         }
     }
     m
+}
+
+/// The smallest scaled Jacobian over the lower (w < ½) and the upper half of
+/// an n³ lattice of cell centres.
+pub fn scaled_jacobian_halves(slab: &Slab, n: u32) -> (f64, f64) {
+    let n = n.max(2);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::INFINITY);
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                let c = (DVec3::new(i as f64, j as f64, k as f64) + 0.5) / n as f64;
+                let jm = slab.jacobian(c);
+                let l = jm.col(0).length() * jm.col(1).length() * jm.col(2).length();
+                let s = if l > 0.0 { jm.determinant() / l } else { 0.0 };
+                if c.z < 0.5 {
+                    lo = lo.min(s);
+                } else {
+                    hi = hi.min(s);
+                }
+            }
+        }
+    }
+    (lo, hi)
 }
 
 /// Pairs (a, b), a < b, of slabs where a cell centre of an n³ lattice of one

@@ -25,7 +25,8 @@
 //!    nearest quad's vertices (up to the thickness limit).
 //! 6. Repair: slabs inverted at a voxel centre (scaled Jacobian ≤ 0.02) or
 //!    overlapping another get their vertices' extents shrunk by 0.7 and their
-//!    normals smoothed again, for up to 16 rounds.
+//!    normals smoothed again and turned towards every quad they touch, for up
+//!    to 8 rounds; steps 5 and 6 alternate three times.
 //!
 //! An artist's cage skips steps 1 and 2 and keeps the vertices where the
 //! artist put them.
@@ -230,15 +231,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
             size: (area / net.quads.len() as f64).sqrt(),
         });
     }
-    let positions = net
-        .positions
-        .par_iter()
-        .map(|&p| bvh.closest(p).map_or(p, |h| h.point))
-        .collect();
-    let surface = QuadMesh {
-        positions,
-        quads: net.quads,
-    };
+    let surface = project(&bvh, net);
     Ok(extrude(mesh, &bvh, surface, options, (hi - lo).length()))
 }
 
@@ -268,6 +261,58 @@ pub fn artist(mesh: &Mesh, quads: QuadMesh, options: &CageOptions) -> Result<Cag
     }
     let bvh = Bvh::new(mesh);
     Ok(extrude(mesh, &bvh, quads, options, (hi - lo).length()))
+}
+
+/// Moves every vertex to its closest point on the mesh, except where that
+/// folds a quad (a corner's normal turns against the quad's, or the quad
+/// turns against the net's): those quads' vertices stay on the net.
+fn project(bvh: &Bvh, net: QuadMesh) -> QuadMesh {
+    let mut positions: Vec<DVec3> = net
+        .positions
+        .par_iter()
+        .map(|&p| bvh.closest(p).map_or(p, |h| h.point))
+        .collect();
+    for round in 0..6 {
+        let mut revert = vec![false; positions.len()];
+        for q in &net.quads {
+            let p = q.map(|i| positions[i as usize]);
+            let o = q.map(|i| net.positions[i as usize]);
+            if folded(&p) || quad_normal(&p).dot(quad_normal(&o)) <= 0.0 {
+                for &i in q {
+                    revert[i as usize] = true;
+                }
+            }
+        }
+        if !revert.iter().any(|&r| r) {
+            break;
+        }
+        for (v, r) in revert.iter().enumerate() {
+            if *r {
+                positions[v] = if round < 5 {
+                    (positions[v] + net.positions[v]) * 0.5
+                } else {
+                    net.positions[v]
+                };
+            }
+        }
+    }
+    QuadMesh {
+        positions,
+        quads: net.quads,
+    }
+}
+
+fn quad_normal(p: &[DVec3; 4]) -> DVec3 {
+    0.5 * (p[2] - p[0]).cross(p[3] - p[1])
+}
+
+/// Whether a corner normal of the quad turns against its mean normal.
+fn folded(p: &[DVec3; 4]) -> bool {
+    let n = quad_normal(p);
+    (0..4).any(|c| {
+        let nc = (p[(c + 1) % 4] - p[c]).cross(p[(c + 3) % 4] - p[c]);
+        nc.dot(n) <= 0.2 * nc.length() * n.length()
+    })
 }
 
 /// Vertex one-rings of a quad mesh (sorted, without repeats).
@@ -310,6 +355,36 @@ fn smooth(normals: &mut [DVec3], rings: &[Vec<u32>], only: Option<&[bool]>) {
     }
 }
 
+/// Turns each vertex normal towards the unit normals of its quads until it
+/// makes an angle below about 72° with every one (cosine ≥ 0.3): the
+/// Jacobian of an extruded slab changes sign with the dot product of the
+/// extrusion direction and the quad's normal, whatever the depth.
+fn enforce_normals(q: &QuadMesh, normals: &mut [DVec3]) {
+    let mut around: Vec<Vec<DVec3>> = vec![Vec::new(); q.positions.len()];
+    for quad in &q.quads {
+        let p = quad.map(|i| q.positions[i as usize]);
+        let n = quad_normal(&p).normalize_or_zero();
+        for &i in quad {
+            around[i as usize].push(n);
+        }
+    }
+    for (n, qs) in normals.iter_mut().zip(&around) {
+        for _ in 0..16 {
+            let Some(worst) = qs
+                .iter()
+                .copied()
+                .min_by(|a, b| a.dot(*n).total_cmp(&b.dot(*n)))
+            else {
+                break;
+            };
+            if worst.dot(*n) >= 0.3 {
+                break;
+            }
+            *n = (*n + worst * 0.5).normalize_or(worst);
+        }
+    }
+}
+
 /// Thickness limit along `dir` from surface point p: the last step (of 24,
 /// up to `reach`) at which the mesh's closest point stays within 1.2 t of p,
 /// times 0.8.
@@ -340,15 +415,17 @@ fn extrude(
     let mut normals = vertex_normals(&surface);
     smooth(&mut normals, &rings, None);
     smooth(&mut normals, &rings, None);
+    enforce_normals(&surface, &mut normals);
     let nv = surface.positions.len();
-    // Limits at up to 3 times the requested extents, for coverage repair.
+    // Limits up to 3 times the requested extents or 15 % of the diagonal,
+    // whichever is more, for the coverage repair.
     let limits: Vec<(f64, f64)> = (0..nv)
         .into_par_iter()
         .map(|v| {
             let p = surface.positions[v];
             (
-                thickness_limit(bvh, p, -normals[v], 3.0 * depth),
-                thickness_limit(bvh, p, normals[v], 3.0 * margin),
+                thickness_limit(bvh, p, -normals[v], (3.0 * depth).max(0.15 * diagonal)),
+                thickness_limit(bvh, p, normals[v], (3.0 * margin).max(0.15 * diagonal)),
             )
         })
         .collect();
@@ -362,74 +439,112 @@ fn extrude(
     let tris: Vec<[DVec3; 3]> = (0..mesh.triangles.len())
         .map(|t| mesh.triangles[t].map(|i| mesh.positions[i as usize]))
         .collect();
-    let samples = index::surface_samples(&tris);
-    // Coverage: raise the extents where the surface leaves the slabs.
-    for _ in 0..3 {
-        let slabs = cage.slabs();
-        let idx = SlabIndex::new(&slabs);
-        let (_, missed) = index::coverage(&idx, &samples);
-        if missed.is_empty() {
-            break;
-        }
-        let shell_tris: Vec<[DVec3; 3]> = cage
-            .surface
-            .quads
-            .iter()
-            .flat_map(|q| {
-                let p = q.map(|i| cage.surface.positions[i as usize]);
-                [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
-            })
-            .collect();
-        let shell = Bvh::new(&shell_tris[..]);
-        for m in missed {
-            let x = samples[m].0;
-            let Some(hit) = shell.closest(x) else {
-                continue;
-            };
-            let quad = cage.surface.quads[hit.triangle as usize / 2];
-            for &v in &quad {
-                let v = v as usize;
-                let off = (x - cage.surface.positions[v]).dot(cage.normals[v]);
-                if off > 0.0 {
-                    cage.outer[v] = cage.outer[v].max((1.25 * off).min(limits[v].1));
-                } else {
-                    cage.inner[v] = cage.inner[v].max((-1.25 * off).min(limits[v].0));
-                }
-            }
-        }
-    }
-    // Repair inversions and overlaps.
+    let winding = WindingNumber::new(bvh);
+    let samples = index::bounding_samples(&tris, &winding, 1e-4 * diagonal).0;
     let n = options.check_resolution.max(2);
-    for round in 0..16 {
-        let slabs = cage.slabs();
-        let idx = SlabIndex::new(&slabs);
-        let bad_jac: Vec<bool> = slabs
-            .par_iter()
-            .map(|s| index::min_scaled_jacobian(s, n) <= 0.02)
-            .collect();
-        let pairs = index::overlapping_pairs(&slabs, &idx, n);
-        let mut bad = bad_jac;
-        for (a, b) in pairs {
-            bad[a as usize] = true;
-            bad[b as usize] = true;
-        }
-        if !bad.iter().any(|&b| b) {
+    for _ in 0..3 {
+        let raised = raise_for_coverage(&mut cage, &samples, &limits);
+        let repaired = repair(&mut cage, &rings, n);
+        if !raised && !repaired {
             break;
         }
-        cage.repair_rounds = round + 1;
-        let mut touch = vec![false; nv];
-        for (q, _) in cage.surface.quads.iter().zip(&bad).filter(|(_, &b)| b) {
-            for &v in q {
-                touch[v as usize] = true;
-            }
-        }
-        for v in (0..nv).filter(|&v| touch[v]) {
-            cage.inner[v] *= 0.7;
-            cage.outer[v] *= 0.7;
-        }
-        smooth(&mut cage.normals, &rings, Some(&touch));
     }
     cage
+}
+
+/// Raises the extents of the nearest quad's vertices where a surface sample
+/// lies outside every slab (up to the thickness limits). Whether anything
+/// changed.
+fn raise_for_coverage(cage: &mut Cage, samples: &[(DVec3, f64)], limits: &[(f64, f64)]) -> bool {
+    let slabs = cage.slabs();
+    let idx = SlabIndex::new(&slabs);
+    let (frac, missed) = index::coverage(&idx, samples);
+    tracing::debug!("coverage {frac}, {} samples missed", missed.len());
+    if missed.is_empty() {
+        return false;
+    }
+    let shell_tris: Vec<[DVec3; 3]> = cage
+        .surface
+        .quads
+        .iter()
+        .flat_map(|q| {
+            let p = q.map(|i| cage.surface.positions[i as usize]);
+            [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
+        })
+        .collect();
+    let shell = Bvh::new(&shell_tris[..]);
+    let mut changed = false;
+    for m in missed {
+        let x = samples[m].0;
+        let Some(hit) = shell.closest(x) else {
+            continue;
+        };
+        let quad = cage.surface.quads[hit.triangle as usize / 2];
+        for &v in &quad {
+            let v = v as usize;
+            let off = (x - cage.surface.positions[v]).dot(cage.normals[v]);
+            let (ext, lim, want) = if off > 0.0 {
+                (&mut cage.outer[v], limits[v].1, 1.3 * off)
+            } else {
+                (&mut cage.inner[v], limits[v].0, -1.3 * off)
+            };
+            let new = ext.max(want.min(lim));
+            if new > *ext {
+                *ext = new;
+                changed = true;
+            }
+        }
+    }
+    changed
+}
+
+/// Shrinks the extents of slabs inverted at a check point (scaled Jacobian
+/// ≤ 0.02; the inner or outer half, whichever is) or overlapping another,
+/// and smooths their normals. Whether anything was repaired.
+fn repair(cage: &mut Cage, rings: &[Vec<u32>], n: u32) -> bool {
+    let nv = cage.surface.positions.len();
+    let mut any = false;
+    for _ in 0..8 {
+        let slabs = cage.slabs();
+        let idx = SlabIndex::new(&slabs);
+        // (inner half bad, outer half bad) per slab.
+        let mut bad: Vec<(bool, bool)> = slabs
+            .par_iter()
+            .map(|s| {
+                let (lo, hi) = index::scaled_jacobian_halves(s, n);
+                (lo <= 0.02, hi <= 0.02)
+            })
+            .collect();
+        for (a, b) in index::overlapping_pairs(&slabs, &idx, n) {
+            bad[a as usize] = (true, true);
+            bad[b as usize] = (true, true);
+        }
+        if !bad.iter().any(|&(a, b)| a || b) {
+            break;
+        }
+        any = true;
+        cage.repair_rounds += 1;
+        let mut touch = vec![(false, false); nv];
+        for (q, &(bi, bo)) in cage.surface.quads.iter().zip(&bad) {
+            for &v in q {
+                let t = &mut touch[v as usize];
+                t.0 |= bi;
+                t.1 |= bo;
+            }
+        }
+        for (v, &(ti, to)) in touch.iter().enumerate() {
+            if ti {
+                cage.inner[v] *= 0.7;
+            }
+            if to {
+                cage.outer[v] *= 0.7;
+            }
+        }
+        let mask: Vec<bool> = touch.iter().map(|&(a, b)| a || b).collect();
+        smooth(&mut cage.normals, rings, Some(&mask));
+        enforce_normals(&cage.surface, &mut cage.normals);
+    }
+    any
 }
 
 #[cfg(test)]

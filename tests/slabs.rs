@@ -1,0 +1,205 @@
+//! `stoneweather slabs` on the shared meshes: the cage it writes opens in
+//! usd-core with the parts it should have, its --json measures are sane, and
+//! bad input fails cleanly. The measured figures are printed (run with
+//! `--nocapture` to see them).
+
+mod common;
+use common::*;
+
+fn json(out: &std::process::Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "stoneweather failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("--json prints JSON")
+}
+
+fn cage_on(mesh: &str, slabs: u32) {
+    let dir = tempfile::tempdir().unwrap();
+    let usda = dir.path().join("cage.usda");
+    let n = slabs.to_string();
+    let out = stoneweather(&[
+        &"slabs",
+        &shared_mesh(mesh),
+        &"-o",
+        &usda,
+        &"--slabs",
+        &n,
+        &"--resolution",
+        &"4",
+        &"--json",
+    ]);
+    let m = json(&out);
+    eprintln!("{mesh}: {m}");
+    let count = m["slab_count"].as_u64().unwrap();
+    // The net is sized to the request within the 10 % the cage aims for, or
+    // the nearest of its six tries.
+    assert!(
+        count as f64 > 0.5 * slabs as f64 && (count as f64) < 2.0 * slabs as f64,
+        "{count}"
+    );
+    assert_eq!(m["voxels"].as_u64().unwrap(), count * 64);
+    let cov = m["surface_coverage"].as_f64().unwrap();
+    assert!(cov > 0.3 && cov <= 1.0, "coverage {cov}");
+    let buried = m["buried_area"].as_f64().unwrap();
+    assert!((0.0..0.1).contains(&buried), "buried {buried}");
+    assert!(m["min_jacobian"].as_f64().unwrap() <= 1.0 + 1e-9);
+    assert!(m["max_aspect"].as_f64().unwrap() >= 1.0);
+    // usd-core opens the cage: outer and inner shells of one quad per slab,
+    // walls on every edge, every index in range and every point finite.
+    let report = run_python(&tools_python(), &script("usd_cage_check.py"), &[&usda]);
+    let r: serde_json::Value = serde_json::from_str(&report).unwrap();
+    assert_eq!(r["default_prim"], "/Cage");
+    let meshes = r["meshes"].as_array().unwrap();
+    let paths: Vec<&str> = meshes.iter().map(|m| m["path"].as_str().unwrap()).collect();
+    assert_eq!(paths, ["/Cage/outer", "/Cage/inner", "/Cage/sides"]);
+    for part in meshes {
+        assert_eq!(part["face_sizes"], serde_json::json!([4]));
+        assert_eq!(part["indices_in_range"], true);
+        assert_eq!(part["finite"], true);
+    }
+    assert_eq!(meshes[0]["faces"].as_u64().unwrap(), count);
+    assert_eq!(meshes[1]["faces"].as_u64().unwrap(), count);
+    // A closed quad mesh has 2 edges per quad; open ones have more.
+    assert!(meshes[2]["faces"].as_u64().unwrap() >= 2 * count);
+}
+
+#[test]
+fn cage_of_the_bunny_obj() {
+    cage_on("stanford-bunny.obj", 40);
+}
+#[test]
+fn cage_of_the_bunny_glb() {
+    cage_on("stanford-bunny.glb", 40);
+}
+#[test]
+fn cage_of_the_teapot() {
+    cage_on("teapot.obj", 60);
+}
+#[test]
+fn cage_of_fandisk() {
+    cage_on("fandisk.obj", 60);
+}
+#[test]
+fn cage_of_spot() {
+    cage_on("spot.obj", 60);
+}
+#[test]
+fn cage_of_the_chess_rook() {
+    cage_on("chess-rook.usdc", 60);
+}
+#[test]
+fn cage_of_the_usd_teapot() {
+    cage_on("utah-teapot.usda", 60);
+}
+
+#[test]
+fn an_artist_cage_keeps_its_quads() {
+    let dir = tempfile::tempdir().unwrap();
+    let auto = dir.path().join("auto.obj");
+    let mesh = shared_mesh("teapot.obj");
+    let m = json(&stoneweather(&[
+        &"slabs",
+        &mesh,
+        &"-o",
+        &auto,
+        &"--slabs",
+        &"50",
+        &"--resolution",
+        &"4",
+        &"--json",
+    ]));
+    // The outer shell of the automatic cage, as an artist's quad mesh.
+    let text = std::fs::read_to_string(&auto).unwrap();
+    let outer = &text[..text.find("g inner").expect("groups in order")];
+    let cage = dir.path().join("artist.obj");
+    std::fs::write(&cage, outer).unwrap();
+    let out = dir.path().join("artist-cage.obj");
+    let a = json(&stoneweather(&[
+        &"slabs",
+        &mesh,
+        &"-o",
+        &out,
+        &"--cage",
+        &cage,
+        &"--resolution",
+        &"4",
+        &"--depth",
+        &"0.2",
+        &"--json",
+    ]));
+    eprintln!("artist cage on teapot.obj: {a}");
+    assert_eq!(a["slab_count"], m["slab_count"]);
+    let written = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        written.lines().filter(|l| l.starts_with("f ")).count() as u64,
+        2 * a["slab_count"].as_u64().unwrap()
+            + written
+                .lines()
+                .skip_while(|l| *l != "g sides")
+                .filter(|l| l.starts_with("f "))
+                .count() as u64
+    );
+}
+
+#[test]
+fn bad_input_fails_with_one_message_and_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cage.obj");
+    let missing = dir.path().join("missing.obj");
+    let r = stoneweather(&[&"slabs", &missing, &"-o", &out]);
+    assert_eq!(r.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(e.contains("missing.obj"), "{e}");
+    assert!(!out.exists());
+    // A cage of triangles.
+    let tri = dir.path().join("tri.obj");
+    std::fs::write(&tri, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let r = stoneweather(&[
+        &"slabs",
+        &shared_mesh("teapot.obj"),
+        &"-o",
+        &out,
+        &"--cage",
+        &tri,
+    ]);
+    assert_eq!(r.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(e.contains("tri.obj") && e.contains("quads"), "{e}");
+    assert!(!out.exists());
+    // A bad depth and an unknown output format.
+    let r = stoneweather(&[
+        &"slabs",
+        &shared_mesh("teapot.obj"),
+        &"-o",
+        &out,
+        &"--depth",
+        &"-3%",
+    ]);
+    assert_eq!(r.status.code(), Some(2), "clap refuses the value");
+    let stl = dir.path().join("cage.stl");
+    let r = stoneweather(&[
+        &"slabs",
+        &shared_mesh("teapot.obj"),
+        &"-o",
+        &stl,
+        &"--slabs",
+        &"20",
+        &"--resolution",
+        &"2",
+    ]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("cage.stl"));
+    assert!(!stl.exists());
+    let r = stoneweather(&[
+        &"slabs",
+        &shared_mesh("teapot.obj"),
+        &"-o",
+        &out,
+        &"--resolution",
+        &"0",
+    ]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(!out.exists());
+}

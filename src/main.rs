@@ -108,6 +108,10 @@ enum Command {
         /// An artist's cage: an all-quad mesh (.obj, .usda, ...) to extrude.
         #[arg(long)]
         cage: Option<PathBuf>,
+        /// Also fill the slab grids with density from the signed distance and
+        /// report it.
+        #[arg(long)]
+        density: bool,
         /// Print the measures as JSON.
         #[arg(long)]
         json: bool,
@@ -230,6 +234,7 @@ fn run(command: Command) -> Result<()> {
             resolution,
             normal_resolution,
             cage,
+            density,
             json,
         } => {
             use stoneweather::pipeline::slabs::{run, Job};
@@ -246,6 +251,7 @@ fn run(command: Command) -> Result<()> {
                 margin,
                 resolution: [resolution, normal_resolution.unwrap_or(resolution)],
                 cage,
+                density,
             };
             let summary = run(&job)?;
             if json {

@@ -61,8 +61,10 @@ fn cage_on(mesh: &str, slabs: u32) {
     }
     assert_eq!(meshes[0]["faces"].as_u64().unwrap(), count);
     assert_eq!(meshes[1]["faces"].as_u64().unwrap(), count);
-    // A closed quad mesh has 2 edges per quad; open ones have more.
-    assert!(meshes[2]["faces"].as_u64().unwrap() >= 2 * count);
+    // One wall per distinct quad edge: 2 per quad on a closed manifold net,
+    // fewer where edges are shared by four quads, never more than 4.
+    let walls = meshes[2]["faces"].as_u64().unwrap();
+    assert!(walls >= count && walls <= 4 * count, "{walls} walls");
 }
 
 #[test]
@@ -202,4 +204,31 @@ fn bad_input_fails_with_one_message_and_no_output() {
     ]);
     assert_eq!(r.status.code(), Some(1));
     assert!(!out.exists());
+}
+
+#[test]
+fn density_fills_the_teapot_cage() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cage.obj");
+    let m = json(&stoneweather(&[
+        &"slabs",
+        &shared_mesh("teapot.obj"),
+        &"-o",
+        &out,
+        &"--slabs",
+        &"40",
+        &"--resolution",
+        &"4",
+        &"--normal-resolution",
+        &"6",
+        &"--density",
+        &"--json",
+    ]));
+    eprintln!("teapot density: {m}");
+    assert_eq!(m["resolution"], serde_json::json!([4, 4, 6]));
+    let mean = m["mean_density"].as_f64().unwrap();
+    // The slabs straddle the surface: part stone, part air.
+    assert!(mean > 0.05 && mean < 0.95, "{mean}");
+    let surface = m["surface_voxels"].as_u64().unwrap();
+    assert!(surface > 0 && surface < m["voxels"].as_u64().unwrap());
 }

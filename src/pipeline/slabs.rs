@@ -27,6 +27,8 @@ pub struct Job {
     /// Voxels per slab along u and v, and along w.
     pub resolution: [u32; 2],
     pub cage: Option<PathBuf>,
+    /// Also fill every slab's grid with density from the signed distance.
+    pub density: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -74,6 +76,11 @@ pub struct Summary {
     pub metrics: Metrics,
     pub resolution: [u32; 3],
     pub repair_rounds: u32,
+    /// With `--density`: mean voxel density and voxels the surface crosses.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_density: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub surface_voxels: Option<u64>,
     pub seconds: f64,
 }
 
@@ -220,6 +227,18 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         return Err(SlabsJobError::Resolution(job.resolution));
     }
     let metrics = measure(&cage, &mesh, res);
+    let (mut mean_density, mut surface_voxels) = (None, None);
+    if job.density {
+        use crate::slab::{density, grid::SlabGrids};
+        let grids = SlabGrids::new(cage.slabs(), &cage.surface.quads, rt, rn);
+        let bvh = crate::mesh::Bvh::new(&mesh);
+        let winding = crate::mesh::WindingNumber::new(&bvh);
+        let d = density::density(&grids, |p| density::signed_distance(&bvh, &winding, p));
+        let all = d.iter().flatten();
+        let sum: f64 = all.clone().map(|&v| v as f64).sum();
+        mean_density = Some(sum / voxels.max(1) as f64);
+        surface_voxels = Some(all.filter(|&&v| v > 0.0 && v < 1.0).count() as u64);
+    }
     let parts = cage_parts(&cage);
     let refs: Vec<Part> = parts
         .iter()
@@ -231,6 +250,8 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         metrics,
         resolution: res,
         repair_rounds: cage.repair_rounds,
+        mean_density,
+        surface_voxels,
         seconds: start.elapsed().as_secs_f64(),
     })
 }

@@ -12,17 +12,24 @@
 //!    one with Catmull-Clark: a net at the final size follows thin parts that a
 //!    coarser net would have lost.
 //! 2. Projection: every vertex moves to its closest point on the mesh
-//!    ([`crate::mesh::Bvh::closest`]).
+//!    ([`crate::mesh::Bvh::closest`]), except the vertices of quads that the
+//!    move would fold, which go back towards the net (halfway, five times,
+//!    then all the way).
 //! 3. Normals: area-weighted quad normals, smoothed by two rounds of
-//!    averaging over the one-ring.
+//!    averaging over the one-ring, then turned towards every quad they touch
+//!    until the cosine with each is at least 0.3 (a slab's Jacobian changes
+//!    sign with the extrusion direction against its quad, whatever the depth).
 //! 4. Extrusion: inner point p - d n, outer point p + m n, with the inner depth
 //!    d and the outer margin m (meters, or a fraction of the bounding-box
 //!    diagonal; defaults 3 % and 1.5 %) limited per vertex by the local
 //!    thickness: marching along ∓n, the depth stops before the closest point
 //!    of the mesh jumps away from p (the medial axis, beyond which slabs from
 //!    the other side of a thin part or a concavity would overlap), times 0.8.
-//! 5. Coverage: surface samples outside every slab raise the extents of the
-//!    nearest quad's vertices (up to the thickness limit).
+//! 5. Coverage: samples of the surface that bounds the solid (see
+//!    [`super::index::bounding_samples`]) outside every slab raise the extents
+//!    of the nearest quad's vertices to 1.3 times their offset, up to the
+//!    thickness limit marched to 3 times the requested extent or 15 % of the
+//!    diagonal, whichever is more.
 //! 6. Repair: slabs inverted at a voxel centre (scaled Jacobian ≤ 0.02) or
 //!    overlapping another get their vertices' extents shrunk by 0.7 and their
 //!    normals smoothed again and turned towards every quad they touch, for up

@@ -10,5 +10,6 @@
 pub mod io;
 pub mod mesh;
 pub mod pipeline;
+pub mod quarry;
 pub mod volume;
 pub mod voxelize;

@@ -77,6 +77,26 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Write a slice of a procedural stone's color through its unit cube
+    /// (1 m of stone) as a PNG.
+    Quarry {
+        /// granite, marble, sandstone, limestone, or a stone file (TOML, see
+        /// fixtures/stones/).
+        #[arg(long)]
+        stone: String,
+        /// AXIS=VALUE: the plane of the slice, AXIS x, y or z, VALUE in [0, 1].
+        #[arg(long, default_value = "z=0.5")]
+        slice: String,
+        /// The seed that makes the stone reproducible.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Pixels along each side.
+        #[arg(long, default_value_t = 512)]
+        size: u32,
+        /// The .png to write (atomically).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Run the whole pipeline, as far as it exists, on an embedded default mesh.
     Demo {
         /// Where to write the outputs.
@@ -184,6 +204,23 @@ fn run(command: Command) -> Result<()> {
             } else {
                 println!("{summary}");
             }
+        }
+        Command::Quarry {
+            stone,
+            slice,
+            seed,
+            size,
+            output,
+        } => {
+            let job = stoneweather::pipeline::quarry::Job {
+                stone,
+                seed,
+                slice,
+                size,
+                output,
+            };
+            let name = stoneweather::pipeline::quarry::run(&job)?;
+            println!("{}: {name}, slice {}", job.output.display(), job.slice);
         }
         Command::Demo { out } => {
             let summary = stoneweather::pipeline::demo::run(&out)?;

@@ -8,6 +8,7 @@
 pub mod gltf;
 pub mod obj;
 pub mod ply;
+pub mod png;
 pub mod usd;
 pub mod vdb;
 

@@ -5,4 +5,5 @@ pub mod convert;
 pub mod demo;
 pub mod inspect;
 pub mod inspect_vdb;
+pub mod quarry;
 pub mod voxelize;

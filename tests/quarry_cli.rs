@@ -1,0 +1,95 @@
+//! `stoneweather quarry --slice`: PNGs that Pillow opens, bands where the beds are.
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+
+fn png_report(path: &std::path::Path) -> Value {
+    serde_json::from_str(&run_python(
+        &tools_python(),
+        &script("png_bands.py"),
+        &[&path],
+    ))
+    .unwrap()
+}
+
+#[test]
+fn sandstone_slice_opens_in_pillow_with_horizontal_beds() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("slice.png");
+    // Beds are normal to y, so a z slice (x across, y up) shows horizontal bands.
+    let r = stoneweather(&[
+        &"quarry",
+        &"--stone",
+        &"sandstone",
+        &"--slice",
+        &"z=0.3",
+        &"-o",
+        &out,
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let v = png_report(&out);
+    assert_eq!(v["size"], serde_json::json!([512, 512]));
+    assert_eq!(v["mode"], "RGB");
+    assert_eq!(v["format"], "PNG");
+    let (rows, cols) = (
+        v["row_spread"].as_f64().unwrap(),
+        v["col_spread"].as_f64().unwrap(),
+    );
+    assert!(rows > 3.0 * cols, "beds run across: {v}");
+    // The same seed gives the same bytes; another seed another stone.
+    let again = dir.path().join("again.png");
+    let other = dir.path().join("other.png");
+    for (p, seed) in [(&again, "1"), (&other, "2")] {
+        let r = stoneweather(&[
+            &"quarry",
+            &"--stone",
+            &"sandstone",
+            &"--slice",
+            &"z=0.3",
+            &"--seed",
+            &seed,
+            &"-o",
+            p,
+        ]);
+        assert!(r.status.success());
+    }
+    assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&again).unwrap());
+    assert_ne!(std::fs::read(&out).unwrap(), std::fs::read(&other).unwrap());
+}
+
+#[test]
+fn a_user_stone_file_works_and_a_bad_one_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo().join("fixtures/stones/granite.toml")).unwrap();
+    let good = dir.path().join("coarse.toml");
+    std::fs::write(&good, text.replace("grain = 0.008", "grain = 0.05")).unwrap();
+    let out = dir.path().join("coarse.png");
+    let r = stoneweather(&[
+        &"quarry", &"--stone", &good, &"--slice", &"x=0.5", &"-o", &out,
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        png_report(&out)["distinct"].as_u64().unwrap() >= 4,
+        "four grain types show"
+    );
+
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, text.replace("share = 0.3\n", "share = 0.4\n")).unwrap();
+    let out = dir.path().join("bad.png");
+    let r = stoneweather(&[&"quarry", &"--stone", &bad, &"-o", &out]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(
+        err.contains("bad.toml") && err.contains("shares sum to 1.1"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let r = stoneweather(&[
+        &"quarry", &"--stone", &"granite", &"--slice", &"z=2", &"-o", &out,
+    ]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("[0, 1]"));
+    assert!(!out.exists());
+}

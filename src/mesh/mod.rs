@@ -8,11 +8,13 @@
 
 pub mod bvh;
 pub mod closest;
+pub mod ray;
 mod topology;
 mod triangulate;
 pub mod winding;
 
 pub use bvh::{Bvh, ClosestHit, TriangleSource};
+pub use ray::RayHit;
 pub use triangulate::{newell_normal, triangulate_polygon};
 pub use winding::WindingNumber;
 

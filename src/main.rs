@@ -97,6 +97,30 @@ enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Compute per-vertex rain wetness, deposits and salt exposure of a mesh and
+    /// write the mesh with them (PLY float properties or USD float primvars named
+    /// wetness, deposit, salt, and vertex colors: red deposit, green salt, blue wetness).
+    Exposure {
+        /// The mesh to expose.
+        mesh: PathBuf,
+        /// The .ply or .usda to write (atomically).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// X,Y,Z: the direction the rain falls, in the mesh's frame (default: down
+        /// the mesh's up axis, 0,-1,0 for a Y-up mesh).
+        #[arg(long, allow_hyphen_values = true)]
+        rain_dir: Option<String>,
+        /// Rays per vertex toward the rain and toward the sky.
+        #[arg(long, default_value_t = 64)]
+        rays: usize,
+        /// Take wetness, deposit and salt from the input mesh's vertex attributes
+        /// or primvars where it has them.
+        #[arg(long)]
+        use_mesh_maps: bool,
+        /// Print a JSON summary.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run the whole pipeline, as far as it exists, on an embedded default mesh.
     Demo {
         /// Where to write the outputs.
@@ -222,12 +246,48 @@ fn run(command: Command) -> Result<()> {
             let name = stoneweather::pipeline::quarry::run(&job)?;
             println!("{}: {name}, slice {}", job.output.display(), job.slice);
         }
+        Command::Exposure {
+            mesh,
+            output,
+            rain_dir,
+            rays,
+            use_mesh_maps,
+            json,
+        } => {
+            let rain_dir = rain_dir.map(|s| parse_vec3(&s)).transpose()?;
+            let job = stoneweather::pipeline::exposure::Job {
+                input: mesh,
+                output,
+                rain_dir,
+                rays,
+                use_mesh_maps,
+            };
+            let summary = stoneweather::pipeline::exposure::run(&job)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&summary)?);
+            } else {
+                println!("{summary}");
+            }
+        }
         Command::Demo { out } => {
             let summary = stoneweather::pipeline::demo::run(&out)?;
             println!("{summary}");
         }
     }
     Ok(())
+}
+
+/// Parses `X,Y,Z`.
+fn parse_vec3(s: &str) -> Result<glam::DVec3> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|c| c.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| anyhow::anyhow!("--rain-dir {s:?}: expected X,Y,Z, three numbers"))?;
+    match v[..] {
+        [x, y, z] => Ok(glam::DVec3::new(x, y, z)),
+        _ => anyhow::bail!("--rain-dir {s:?}: expected X,Y,Z, three numbers"),
+    }
 }
 
 fn is_vdb(path: &std::path::Path) -> bool {

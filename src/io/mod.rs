@@ -8,8 +8,10 @@
 pub mod gltf;
 pub mod obj;
 pub mod ply;
+pub mod ply_write;
 pub mod png;
 pub mod usd;
+pub mod usd_write;
 pub mod vdb;
 
 use crate::mesh::{Mesh, MeshFormat};

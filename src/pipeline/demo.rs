@@ -3,7 +3,8 @@
 //!
 //! Stages today: read the embedded mesh through the OBJ reader, inspect it
 //! (`inspect.json`), and voxelize it into an OpenVDB level set
-//! (`column.vdb`, grid `surface`, 5 mm voxels). Each later stage appends itself
+//! (`column.vdb`, grid `surface`, 5 mm voxels), and compute its rain wetness,
+//! deposit and salt maps (`maps.ply`). Each later stage appends itself
 //! here, so `stoneweather demo` always runs the full pipeline.
 
 use crate::io::{self, ReadError};
@@ -40,6 +41,8 @@ pub enum DemoError {
     Read(#[from] ReadError),
     #[error(transparent)]
     Voxelize(#[from] crate::pipeline::voxelize::VoxelizeJobError),
+    #[error(transparent)]
+    Exposure(#[from] crate::pipeline::exposure::ExposureJobError),
     #[error("{}: cannot write: {source}", path.display())]
     Write {
         path: PathBuf,
@@ -70,10 +73,18 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
         fill_interior: false,
     };
     crate::pipeline::voxelize::write_level_set(&mesh, &options, &vdb_path)?;
+    let maps_path = out.join("maps.ply");
+    let (maps, _) = crate::pipeline::exposure::maps_for(&mesh, None, 32, false, label)?;
+    crate::pipeline::exposure::write_maps(
+        &mesh,
+        &maps,
+        &maps_path,
+        crate::pipeline::exposure::OutputFormat::Ply,
+    )?;
     Ok(DemoSummary {
         out: out.to_path_buf(),
         report,
-        files: vec![inspect_path, vdb_path],
+        files: vec![inspect_path, vdb_path, maps_path],
     })
 }
 
@@ -89,5 +100,9 @@ mod tests {
         assert!(dir.path().join("inspect.json").exists());
         let grids = crate::io::vdb::read_vdb(&dir.path().join("column.vdb")).unwrap();
         assert_eq!(grids.len(), 1);
+        let maps = crate::io::read_mesh(&dir.path().join("maps.ply")).unwrap();
+        let wet = &maps.attributes["wetness"];
+        assert_eq!(wet.len(), maps.positions.len());
+        assert!(wet.iter().any(|&w| w > 0.99) && wet.iter().any(|&w| w == 0.0));
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod convert;
 pub mod demo;
+pub mod exposure;
 pub mod inspect;
 pub mod inspect_vdb;
 pub mod quarry;

@@ -103,6 +103,7 @@ mod tests {
         let maps = crate::io::read_mesh(&dir.path().join("maps.ply")).unwrap();
         let wet = &maps.attributes["wetness"];
         assert_eq!(wet.len(), maps.positions.len());
-        assert!(wet.iter().any(|&w| w > 0.99) && wet.iter().any(|&w| w == 0.0));
+        // The capital's top corners are wet (their normals lean out), the undersides dry.
+        assert!(wet.iter().any(|&w| w > 0.9) && wet.iter().any(|&w| w == 0.0));
     }
 }

@@ -101,7 +101,7 @@ impl Bvh {
         t_max: f64,
         any: bool,
     ) -> Option<RayHit> {
-        if self.nodes.is_empty() || !(t_min <= t_max) {
+        if self.nodes.is_empty() || t_min.is_nan() || t_max.is_nan() || t_min > t_max {
             return None;
         }
         let inv_dir = dir.recip();

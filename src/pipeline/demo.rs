@@ -104,6 +104,6 @@ mod tests {
         let wet = &maps.attributes["wetness"];
         assert_eq!(wet.len(), maps.positions.len());
         // The capital's top corners are wet (their normals lean out), the undersides dry.
-        assert!(wet.iter().any(|&w| w > 0.9) && wet.iter().any(|&w| w == 0.0));
+        assert!(wet.iter().any(|&w| w > 0.9) && wet.contains(&0.0));
     }
 }

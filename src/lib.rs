@@ -7,9 +7,11 @@
 //! Only [`io`] and [`pipeline`] touch files; every other module is pure and
 //! deterministic.
 
+pub mod exposure;
 pub mod io;
 pub mod mesh;
 pub mod pipeline;
+pub mod quarry;
 pub mod slab;
 pub mod volume;
 pub mod voxelize;

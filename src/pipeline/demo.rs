@@ -3,8 +3,9 @@
 //!
 //! Stages today: read the embedded mesh through the OBJ reader, inspect it
 //! (`inspect.json`), and voxelize it into an OpenVDB level set
-//! (`column.vdb`, grid `surface`, 5 mm voxels), and wrap it in a cage of
-//! about 60 slabs (`column-cage.usda`). Each later stage appends itself
+//! (`column.vdb`, grid `surface`, 5 mm voxels), wrap it in a cage of
+//! about 60 slabs (`column-cage.usda`), and compute its rain wetness,
+//! deposit and salt maps (`maps.ply`). Each later stage appends itself
 //! here, so `stoneweather demo` always runs the full pipeline.
 
 use crate::io::{self, ReadError};
@@ -49,6 +50,8 @@ pub enum DemoError {
     },
     #[error(transparent)]
     CageWrite(#[from] crate::io::cage::CageWriteError),
+    #[error(transparent)]
+    Exposure(#[from] crate::pipeline::exposure::ExposureJobError),
     #[error("{}: cannot write: {source}", path.display())]
     Write {
         path: PathBuf,
@@ -95,10 +98,18 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
         .map(|(name, mesh)| crate::io::cage::Part { name, mesh })
         .collect();
     crate::io::cage::write_cage(&cage_path, &refs, false)?;
+    let maps_path = out.join("maps.ply");
+    let (maps, _) = crate::pipeline::exposure::maps_for(&mesh, None, 32, false, label)?;
+    crate::pipeline::exposure::write_maps(
+        &mesh,
+        &maps,
+        &maps_path,
+        crate::pipeline::exposure::OutputFormat::Ply,
+    )?;
     Ok(DemoSummary {
         out: out.to_path_buf(),
         report,
-        files: vec![inspect_path, vdb_path, cage_path],
+        files: vec![inspect_path, vdb_path, cage_path, maps_path],
     })
 }
 
@@ -116,5 +127,10 @@ mod tests {
         assert_eq!(grids.len(), 1);
         let usda = std::fs::read_to_string(dir.path().join("column-cage.usda")).unwrap();
         assert!(usda.starts_with("#usda 1.0") && usda.contains("def Mesh \"outer\""));
+        let maps = crate::io::read_mesh(&dir.path().join("maps.ply")).unwrap();
+        let wet = &maps.attributes["wetness"];
+        assert_eq!(wet.len(), maps.positions.len());
+        // The capital's top corners are wet (their normals lean out), the undersides dry.
+        assert!(wet.iter().any(|&w| w > 0.9) && wet.contains(&0.0));
     }
 }

@@ -3,7 +3,9 @@
 
 pub mod convert;
 pub mod demo;
+pub mod exposure;
 pub mod inspect;
 pub mod inspect_vdb;
+pub mod quarry;
 pub mod slabs;
 pub mod voxelize;

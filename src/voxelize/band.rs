@@ -90,7 +90,7 @@ fn voxel_range(t: &[DVec3; 3], w: f64) -> (IVec3, IVec3) {
 /// Every leaf within reach of a triangle, with the triangles that reach it in
 /// ascending order. Sorted by leaf key, so the result does not depend on the
 /// thread count.
-fn bin(tris: &[[DVec3; 3]], w: f64) -> Vec<(IVec3, Vec<u32>)> {
+pub fn bin(tris: &[[DVec3; 3]], w: f64) -> Vec<(IVec3, Vec<u32>)> {
     let mut pairs: Vec<([i32; 3], u32)> = tris
         .par_iter()
         .enumerate()
@@ -122,7 +122,9 @@ fn bin(tris: &[[DVec3; 3]], w: f64) -> Vec<(IVec3, Vec<u32>)> {
 
 /// Distances and signs of every narrow-band leaf. Values are meters
 /// (`voxel_size` times the index-space distance), negative inside.
+#[allow(clippy::too_many_arguments)]
 pub fn signed_band(
+    bins: &[(IVec3, Vec<u32>)],
     tris: &[[DVec3; 3]],
     indices: &[[u32; 3]],
     w: f64,
@@ -131,7 +133,6 @@ pub fn signed_band(
     winding: &WindingNumber,
     risk: &Risk,
 ) -> (Vec<Leaf>, SignStats) {
-    let bins = bin(tris, w);
     let ctx = Ctx {
         tris,
         indices,

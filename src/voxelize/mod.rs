@@ -208,14 +208,30 @@ pub fn level_set(mesh: &Mesh, options: &Options) -> Result<LevelSet, VoxelizeErr
         });
     }
 
-    let bvh = Bvh::new(&tris[..]);
+    // The serial set-up steps run side by side: the tree (and its winding
+    // expansions) on one side, the edge table, pseudo-normals, risk map and
+    // leaf bins on the other.
+    let nv = mesh.positions.len();
+    let (bvh, (normals, risk, bins)) = rayon::join(
+        || Bvh::new(&tris[..]),
+        || {
+            let edges = edges::Edges::new(&mesh.triangles);
+            let normals = pseudo_normal::PseudoNormals::new(&tris[..], &mesh.triangles, nv, &edges);
+            let risk = risk::Risk::new(&tris, &mesh.triangles, nv, w, &edges);
+            (normals, risk, band::bin(&tris, w))
+        },
+    );
     let winding = WindingNumber::new(&bvh);
-    let edges = edges::Edges::new(&mesh.triangles);
-    let normals =
-        pseudo_normal::PseudoNormals::new(&tris[..], &mesh.triangles, mesh.positions.len(), &edges);
-    let risk = risk::Risk::new(&tris, &mesh.triangles, mesh.positions.len(), w, &edges);
-    let (mut leaves, sign) =
-        band::signed_band(&tris, &mesh.triangles, w, vs, &normals, &winding, &risk);
+    let (mut leaves, sign) = band::signed_band(
+        &bins,
+        &tris,
+        &mesh.triangles,
+        w,
+        vs,
+        &normals,
+        &winding,
+        &risk,
+    );
     let mut interior_tiles = band::interior_blocks(&leaves, &bvh, &winding, w);
     if options.fill_interior {
         band::fill_interior(&mut leaves, &interior_tiles, &bvh, vs);

@@ -4,26 +4,12 @@
 mod common;
 
 use glam::DVec3;
-use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use stoneweather::exposure::{self, directions::vertex_normals, rain::Directional, Options};
-use stoneweather::mesh::{Bvh, Mesh, MeshFormat, Provenance, UpAxis};
+use stoneweather::mesh::{Bvh, Mesh};
 
 fn mesh(positions: Vec<DVec3>, triangles: Vec<[u32; 3]>) -> Mesh {
-    Mesh {
-        positions,
-        triangles,
-        normals: None,
-        colors: None,
-        attributes: BTreeMap::new(),
-        source_polygons: 0,
-        provenance: Provenance {
-            source: "test".into(),
-            format: MeshFormat::Obj,
-            up_axis: UpAxis::Y,
-            meters_per_unit: 1.0,
-        },
-    }
+    Mesh::from_triangles(positions, triangles)
 }
 
 /// Appends an axis-aligned box with each face an n × n grid of quads, its own

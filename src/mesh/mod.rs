@@ -18,7 +18,7 @@ pub use ray::RayHit;
 pub use triangulate::{newell_normal, triangulate_polygon};
 pub use winding::WindingNumber;
 
-pub use topology::{Topology, TopologyStats};
+pub use topology::{DisjointSets, Topology, TopologyStats};
 
 use glam::DVec3;
 use serde::Serialize;

@@ -106,21 +106,22 @@ fn is_degenerate(mesh: &Mesh, t: &[u32; 3]) -> bool {
     e0.cross(e1).length() <= 1e-12 * longest
 }
 
-/// Union-find with path halving and union by size.
-struct DisjointSets {
+/// Union-find over `0..n` with path halving and union by size (shared by the
+/// topology figures and the voxelizer's sign-risk map).
+pub struct DisjointSets {
     parent: Vec<u32>,
     size: Vec<u32>,
 }
 
 impl DisjointSets {
-    fn new(n: usize) -> Self {
+    pub fn new(n: usize) -> Self {
         DisjointSets {
             parent: (0..n as u32).collect(),
             size: vec![1; n],
         }
     }
 
-    fn find(&mut self, mut x: u32) -> u32 {
+    pub fn find(&mut self, mut x: u32) -> u32 {
         while self.parent[x as usize] != x {
             let p = self.parent[x as usize];
             self.parent[x as usize] = self.parent[p as usize];
@@ -129,7 +130,7 @@ impl DisjointSets {
         x
     }
 
-    fn union(&mut self, a: u32, b: u32) {
+    pub fn union(&mut self, a: u32, b: u32) {
         let (mut ra, mut rb) = (self.find(a), self.find(b));
         if ra == rb {
             return;

@@ -17,6 +17,7 @@
 //! each of their 4³ octants; other leaves take the pseudo-normal sign as it is.
 
 use super::edges::Edges;
+use crate::mesh::DisjointSets;
 use glam::DVec3;
 use std::collections::HashMap;
 
@@ -39,7 +40,7 @@ impl Risk {
     ) -> Self {
         let global = edges.defective;
         // Components of triangles (through shared vertices) and of boundary loops.
-        let mut dsu = Dsu::new(vertex_count);
+        let mut dsu = DisjointSets::new(vertex_count);
         for t in indices {
             dsu.union(t[0], t[1]);
             dsu.union(t[1], t[2]);
@@ -56,7 +57,7 @@ impl Risk {
             .filter(|(_, &v)| v < 0.0)
             .map(|(&c, _)| c)
             .collect();
-        let mut loops = Dsu::new(vertex_count);
+        let mut loops = DisjointSets::new(vertex_count);
         let boundary = &edges.boundary;
         for &(a, b) in boundary {
             loops.union(a, b);
@@ -107,28 +108,5 @@ impl Risk {
         self.holes
             .iter()
             .any(|(h, r)| centre.distance(*h) < 1.2 * r + self.reach_extra)
-    }
-}
-
-struct Dsu(Vec<u32>);
-
-impl Dsu {
-    fn new(n: usize) -> Self {
-        Dsu((0..n as u32).collect())
-    }
-    fn find(&mut self, mut x: u32) -> u32 {
-        while self.0[x as usize] != x {
-            let p = self.0[x as usize];
-            self.0[x as usize] = self.0[p as usize];
-            x = p;
-        }
-        x
-    }
-    fn union(&mut self, a: u32, b: u32) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            let (lo, hi) = (ra.min(rb), ra.max(rb));
-            self.0[hi as usize] = lo;
-        }
     }
 }

@@ -186,7 +186,7 @@ fn main() -> ExitCode {
     match run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("stoneweather: error: {e:#}");
+            eprintln!("stoneweather: error: {}", message(&e));
             ExitCode::FAILURE
         }
     }
@@ -362,6 +362,23 @@ fn parse_vec3(s: &str) -> Result<glam::DVec3> {
         [x, y, z] => Ok(glam::DVec3::new(x, y, z)),
         _ => anyhow::bail!("--rain-dir {s:?}: expected X,Y,Z, three numbers"),
     }
+}
+
+/// The error and its causes on one line. Library errors already name their
+/// cause in their own message, so a cause whose text is already there is not
+/// repeated.
+fn message(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let part = cause.to_string();
+        if !text.contains(&part) {
+            if !text.is_empty() {
+                text.push_str(": ");
+            }
+            text.push_str(&part);
+        }
+    }
+    text
 }
 
 fn is_vdb(path: &std::path::Path) -> bool {

@@ -135,6 +135,7 @@ fn bad_requests_fail_cleanly_without_output() {
         vec!["--voxel-size", "0"],
         vec!["--voxel-size", "1e-7"],
         vec!["--dim", "64", "--half-width", "0.2"],
+        vec!["--dim", "0"],
     ] {
         let mut a: Vec<&dyn AsRef<std::ffi::OsStr>> =
             vec![&"voxelize", &"../shared/meshes/teapot.obj", &"-o", &out];

@@ -82,7 +82,7 @@ pub fn run(job: &Job) -> Result<Summary, VoxelizeJobError> {
     let voxel_size = match job.resolution {
         Resolution::VoxelSize(s) => s,
         Resolution::Dim(n) => {
-            Options::voxel_size_for_dim(&mesh, n).ok_or(bad(VoxelizeError::VoxelSize(0.0)))?
+            Options::voxel_size_for_dim(&mesh, n).ok_or(bad(VoxelizeError::Dim(n)))?
         }
     };
     let options = Options {

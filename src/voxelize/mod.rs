@@ -65,6 +65,8 @@ impl Options {
 pub enum VoxelizeError {
     #[error("voxel size {0} must be a positive finite number of meters")]
     VoxelSize(f64),
+    #[error("--dim {0}: need at least 1 voxel along a bounding box of non-zero size")]
+    Dim(u32),
     #[error("half-width {0} must be at least 1 voxel")]
     HalfWidth(f64),
     #[error("the mesh has no triangles")]

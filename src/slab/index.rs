@@ -230,12 +230,24 @@ pub fn scaled_jacobian_halves(slab: &Slab, n: u32) -> (f64, f64) {
 /// Pairs (a, b), a < b, of slabs where a cell centre of an n³ lattice of one
 /// lies inside the other by more than [`OVERLAP_EPS`].
 pub fn overlapping_pairs(slabs: &[Slab], index: &SlabIndex, n: u32) -> Vec<(u32, u32)> {
+    overlapping_pairs_of(slabs, index, n, None)
+}
+
+/// As [`overlapping_pairs`], with the lattice points taken only from the
+/// slabs with `only[s]` when given.
+pub fn overlapping_pairs_of(
+    slabs: &[Slab],
+    index: &SlabIndex,
+    n: u32,
+    only: Option<&[bool]>,
+) -> Vec<(u32, u32)> {
     let n = n.max(1);
     let mut pairs: Vec<(u32, u32)> = (0..slabs.len())
         .into_par_iter()
         .flat_map_iter(|a| {
             let mut found = Vec::new();
-            for i in 0..n {
+            let rows = if only.is_some_and(|o| !o[a]) { 0 } else { n };
+            for i in 0..rows {
                 for j in 0..n {
                     for k in 0..n {
                         let c = (DVec3::new(i as f64, j as f64, k as f64) + 0.5) / n as f64;

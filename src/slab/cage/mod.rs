@@ -39,11 +39,13 @@
 //! artist put them.
 
 pub mod nets;
+pub mod repair;
+pub mod shell;
 
 pub use nets::QuadMesh;
 
 use super::geometry::Slab;
-use super::index::{self, SlabIndex};
+use super::index;
 use crate::mesh::{Bvh, Mesh, WindingNumber};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -90,7 +92,7 @@ impl Default for CageOptions {
             target: Target::Count(300),
             depth: Length::Fraction(0.03),
             margin: Length::Fraction(0.015),
-            check_resolution: 4,
+            check_resolution: 6,
         }
     }
 }
@@ -188,8 +190,18 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     check_length("depth", options.depth)?;
     check_length("margin", options.margin)?;
     let (area, lo, hi) = measure(mesh)?;
+    let diagonal = (hi - lo).length();
+    let margin = options.margin.meters(diagonal);
     let bvh = Bvh::new(mesh);
     let winding = WindingNumber::new(&bvh);
+    // The shell's level: the margin, but at least LEVEL_PER_CELL cells, so
+    // that parts thinner than a cell (the bunny's ears) fatten into the net
+    // instead of falling between its grid nodes.
+    let level_for = |cell: f64| margin.max(LEVEL_PER_CELL * cell);
+    let net_at = |cell: f64| {
+        nets::surface_net(&bvh, &winding, lo, hi, cell, level_for(cell))
+            .ok_or(CageError::TooFine { size: cell })
+    };
     let net = match options.target {
         Target::Count(n) => {
             if n == 0 || n > MAX_SLABS {
@@ -198,8 +210,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
             let mut cell = (area / n as f64).sqrt();
             let mut best: Option<QuadMesh> = None;
             for _ in 0..6 {
-                let net = nets::surface_net(&bvh, &winding, lo, hi, cell)
-                    .ok_or(CageError::TooFine { size: cell })?;
+                let net = net_at(cell)?;
                 let q = net.quads.len() as f64;
                 let err = |m: &QuadMesh| (m.quads.len() as f64 / n as f64).ln().abs();
                 let done = q > 0.0 && (q / n as f64 - 1.0).abs() <= 0.1;
@@ -227,7 +238,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
             if area / (s * s) > 4.0 * MAX_SLABS as f64 {
                 return Err(CageError::TooFine { size: s });
             }
-            nets::surface_net(&bvh, &winding, lo, hi, s).ok_or(CageError::TooFine { size: s })?
+            net_at(s)?
         }
     };
     if net.quads.is_empty() {
@@ -238,8 +249,76 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
             size: (area / net.quads.len() as f64).sqrt(),
         });
     }
-    let surface = project(&bvh, net);
-    Ok(extrude(mesh, &bvh, surface, options, (hi - lo).length()))
+    let cell = net_cell(&net);
+    let margin = level_for(cell);
+    let net = shell::split_pinches(net);
+    let (mut outer_shell, gradient) = shell::shell(&bvh, &winding, net, margin, 3);
+    let mut normals = shell::column_directions(&outer_shell, &gradient, 2, 0.5);
+    let tangled = shell::untangle(&bvh, &winding, &mut outer_shell, &mut normals, margin, 20);
+    tracing::debug!("{tangled} shell quads do not face their columns");
+    // Each column runs from its shell vertex o (the cage's surface point,
+    // outer extent 0) down along -n, through the mesh where a ray meets it
+    // (or m below o where it passes through a hole), and on into the solid
+    // up to the inner depth and the local thickness.
+    let depth = options.depth.meters(diagonal);
+    let reach_in = (3.0 * depth).max(0.15 * diagonal);
+    let reach_out = (3.0 * margin).max(0.15 * diagonal);
+    let limits: Vec<(f64, f64, f64, f64)> = outer_shell
+        .positions
+        .par_iter()
+        .zip(&normals)
+        .map(|(&o, &n)| {
+            // A hit that does not lead inside (by the winding number just
+            // past it) means the column went in through a hole or along a
+            // sheet: it then counts as meeting the surface at m.
+            let t = bvh
+                .closest_hit(o, -n, 0.0, margin + reach_in)
+                .filter(|h| winding.at(o - n * (h.t + 1e-4 * margin)) > 0.5)
+                .map_or(margin, |h| h.t.max(0.25 * margin));
+            let base = o - n * t;
+            let foot = bvh.closest(o).map_or(base, |h| h.point);
+            let below = inner_limit(&bvh, base, n, reach_in);
+            let above = thickness_limit_from(&bvh, foot, o, n, reach_out);
+            (t + below, above, t + depth.min(below), t)
+        })
+        .collect();
+    let inner: Vec<f64> = limits.iter().map(|l| l.2).collect();
+    let outer = vec![0.0; inner.len()];
+    // The stretch of each column that must stay inside its slab for the
+    // surface to be covered: a quarter of the way to the surface either side
+    // of where the column meets it.
+    let core: Vec<(f64, f64)> = limits.iter().map(|l| (1.25 * l.3, -0.75 * l.3)).collect();
+    let limits: Vec<(f64, f64)> = limits.iter().map(|l| (l.0, l.1)).collect();
+    Ok(extrude(
+        mesh,
+        &bvh,
+        outer_shell,
+        normals,
+        (inner, outer, limits),
+        Some(&core),
+        options,
+        diagonal,
+    ))
+}
+
+/// The shell's level is at least this many net cells above the surface.
+pub const LEVEL_PER_CELL: f64 = 0.75;
+
+/// The cell size a net was made at: its median edge length (a net's edges
+/// run about one cell).
+fn net_cell(net: &QuadMesh) -> f64 {
+    let mut e: Vec<f64> = net
+        .quads
+        .iter()
+        .flat_map(|q| (0..4).map(move |k| (q[k], q[(k + 1) % 4])))
+        .map(|(a, b)| net.positions[a as usize].distance(net.positions[b as usize]))
+        .collect();
+    if e.is_empty() {
+        return 0.0;
+    }
+    let mid = e.len() / 2;
+    e.select_nth_unstable_by(mid, f64::total_cmp);
+    e[mid]
 }
 
 /// The artist's cage `quads` extruded around `mesh` (vertices stay where the
@@ -267,76 +346,38 @@ pub fn artist(mesh: &Mesh, quads: QuadMesh, options: &CageOptions) -> Result<Cag
         }
     }
     let bvh = Bvh::new(mesh);
-    Ok(extrude(mesh, &bvh, quads, options, (hi - lo).length()))
-}
-
-/// Moves every vertex to its closest point on the mesh, except where that
-/// folds a quad (a corner's normal turns against the quad's, or the quad
-/// turns against the net's): those quads' vertices stay on the net.
-fn project(bvh: &Bvh, net: QuadMesh) -> QuadMesh {
-    let mut positions: Vec<DVec3> = net
-        .positions
-        .par_iter()
-        .map(|&p| bvh.closest(p).map_or(p, |h| h.point))
+    let ring = shell::rings(&quads);
+    let mut normals = vertex_normals(&quads);
+    smooth(&mut normals, &ring, None);
+    smooth(&mut normals, &ring, None);
+    shell::turn_towards_quads(&quads, &mut normals, 0.3);
+    let diagonal = (hi - lo).length();
+    let depth = options.depth.meters(diagonal);
+    let margin = options.margin.meters(diagonal);
+    // Limits up to 3 times the requested extents or 15 % of the diagonal,
+    // whichever is more, for the coverage repair.
+    let limits: Vec<(f64, f64)> = (0..quads.positions.len())
+        .into_par_iter()
+        .map(|v| {
+            let p = quads.positions[v];
+            (
+                inner_limit(&bvh, p, normals[v], (3.0 * depth).max(0.15 * diagonal)),
+                thickness_limit(&bvh, p, normals[v], (3.0 * margin).max(0.15 * diagonal)),
+            )
+        })
         .collect();
-    for round in 0..6 {
-        let mut revert = vec![false; positions.len()];
-        for q in &net.quads {
-            let p = q.map(|i| positions[i as usize]);
-            let o = q.map(|i| net.positions[i as usize]);
-            if folded(&p) || quad_normal(&p).dot(quad_normal(&o)) <= 0.0 {
-                for &i in q {
-                    revert[i as usize] = true;
-                }
-            }
-        }
-        if !revert.iter().any(|&r| r) {
-            break;
-        }
-        for (v, r) in revert.iter().enumerate() {
-            if *r {
-                positions[v] = if round < 5 {
-                    (positions[v] + net.positions[v]) * 0.5
-                } else {
-                    net.positions[v]
-                };
-            }
-        }
-    }
-    QuadMesh {
-        positions,
-        quads: net.quads,
-    }
-}
-
-fn quad_normal(p: &[DVec3; 4]) -> DVec3 {
-    0.5 * (p[2] - p[0]).cross(p[3] - p[1])
-}
-
-/// Whether a corner normal of the quad turns against its mean normal.
-fn folded(p: &[DVec3; 4]) -> bool {
-    let n = quad_normal(p);
-    (0..4).any(|c| {
-        let nc = (p[(c + 1) % 4] - p[c]).cross(p[(c + 3) % 4] - p[c]);
-        nc.dot(n) <= 0.2 * nc.length() * n.length()
-    })
-}
-
-/// Vertex one-rings of a quad mesh (sorted, without repeats).
-fn rings(q: &QuadMesh) -> Vec<Vec<u32>> {
-    let mut r = vec![Vec::new(); q.positions.len()];
-    for quad in &q.quads {
-        for e in 0..4 {
-            let (a, b) = (quad[e], quad[(e + 1) % 4]);
-            r[a as usize].push(b);
-            r[b as usize].push(a);
-        }
-    }
-    for l in &mut r {
-        l.sort_unstable();
-        l.dedup();
-    }
-    r
+    let inner = limits.iter().map(|l| l.0.min(depth)).collect();
+    let outer = limits.iter().map(|l| l.1.min(margin)).collect();
+    Ok(extrude(
+        mesh,
+        &bvh,
+        quads,
+        normals,
+        (inner, outer, limits),
+        None,
+        options,
+        diagonal,
+    ))
 }
 
 fn vertex_normals(q: &QuadMesh) -> Vec<DVec3> {
@@ -362,34 +403,21 @@ fn smooth(normals: &mut [DVec3], rings: &[Vec<u32>], only: Option<&[bool]>) {
     }
 }
 
-/// Turns each vertex normal towards the unit normals of its quads until it
-/// makes an angle below about 72° with every one (cosine ≥ 0.3): the
-/// Jacobian of an extruded slab changes sign with the dot product of the
-/// extrusion direction and the quad's normal, whatever the depth.
-fn enforce_normals(q: &QuadMesh, normals: &mut [DVec3]) {
-    let mut around: Vec<Vec<DVec3>> = vec![Vec::new(); q.positions.len()];
-    for quad in &q.quads {
-        let p = quad.map(|i| q.positions[i as usize]);
-        let n = quad_normal(&p).normalize_or_zero();
-        for &i in quad {
-            around[i as usize].push(n);
+/// As [`thickness_limit`] for a march that starts at `start`, off the
+/// surface, whose closest point on the mesh is `foot`: the closest point
+/// must stay within 1.2 (t + |start - foot|) of the foot.
+fn thickness_limit_from(bvh: &Bvh, foot: DVec3, start: DVec3, dir: DVec3, reach: f64) -> f64 {
+    let steps = 24;
+    let off = start.distance(foot);
+    let mut ok = 0.0;
+    for s in 1..=steps {
+        let t = reach * s as f64 / steps as f64;
+        match bvh.closest(start + dir * t) {
+            Some(h) if h.point.distance(foot) <= 1.2 * (t + off) => ok = t,
+            _ => break,
         }
     }
-    for (n, qs) in normals.iter_mut().zip(&around) {
-        for _ in 0..16 {
-            let Some(worst) = qs
-                .iter()
-                .copied()
-                .min_by(|a, b| a.dot(*n).total_cmp(&b.dot(*n)))
-            else {
-                break;
-            };
-            if worst.dot(*n) >= 0.3 {
-                break;
-            }
-            *n = (*n + worst * 0.5).normalize_or(worst);
-        }
-    }
+    (0.8 * ok).max(reach / (4.0 * steps as f64))
 }
 
 /// Thickness limit along `dir` from surface point p: the last step (of 24,
@@ -409,36 +437,34 @@ fn thickness_limit(bvh: &Bvh, p: DVec3, dir: DVec3, reach: f64) -> f64 {
     (0.8 * ok).max(reach / (4.0 * steps as f64))
 }
 
+/// The thickness below surface point `p` along `-n`: the smaller of
+/// [`thickness_limit`] and 0.45 of the distance to the next wall a ray meets
+/// (the middle of a thin part, less a tenth, so slabs from its two sides
+/// stay apart).
+fn inner_limit(bvh: &Bvh, p: DVec3, n: DVec3, reach: f64) -> f64 {
+    let march = thickness_limit(bvh, p, -n, reach);
+    let wall = bvh
+        .closest_hit(p, -n, 1e-6 * reach, 2.0 * reach)
+        .map_or(f64::INFINITY, |h| 0.45 * h.t);
+    march.min(wall).max(reach / 96.0)
+}
+
+/// Extrudes `surface` along `normals` by the given (inner, outer) extents
+/// per vertex, then alternates coverage and repair rounds within the
+/// (inner, outer) limits.
 fn extrude(
     mesh: &Mesh,
     bvh: &Bvh,
     surface: QuadMesh,
+    normals: Vec<DVec3>,
+    (inner, outer, limits): (Vec<f64>, Vec<f64>, Vec<(f64, f64)>),
+    core: Option<&[(f64, f64)]>,
     options: &CageOptions,
     diagonal: f64,
 ) -> Cage {
-    let depth = options.depth.meters(diagonal);
-    let margin = options.margin.meters(diagonal);
-    let rings = rings(&surface);
-    let mut normals = vertex_normals(&surface);
-    smooth(&mut normals, &rings, None);
-    smooth(&mut normals, &rings, None);
-    enforce_normals(&surface, &mut normals);
-    let nv = surface.positions.len();
-    // Limits up to 3 times the requested extents or 15 % of the diagonal,
-    // whichever is more, for the coverage repair.
-    let limits: Vec<(f64, f64)> = (0..nv)
-        .into_par_iter()
-        .map(|v| {
-            let p = surface.positions[v];
-            (
-                thickness_limit(bvh, p, -normals[v], (3.0 * depth).max(0.15 * diagonal)),
-                thickness_limit(bvh, p, normals[v], (3.0 * margin).max(0.15 * diagonal)),
-            )
-        })
-        .collect();
     let mut cage = Cage {
-        inner: limits.iter().map(|l| l.0.min(depth)).collect(),
-        outer: limits.iter().map(|l| l.1.min(margin)).collect(),
+        inner,
+        outer,
         surface,
         normals,
         repair_rounds: 0,
@@ -449,109 +475,13 @@ fn extrude(
     let winding = WindingNumber::new(bvh);
     let samples = index::bounding_samples(&tris, &winding, 1e-4 * diagonal).0;
     let n = options.check_resolution.max(2);
-    for _ in 0..3 {
-        let raised = raise_for_coverage(&mut cage, &samples, &limits);
-        let repaired = repair(&mut cage, &rings, n);
-        if !raised && !repaired {
+    cage.repair_rounds = repair::make_valid(&mut cage, n, core, 20);
+    for _ in 0..4 {
+        if !repair::raise_for_coverage(&mut cage, &samples, &limits, n) {
             break;
         }
     }
     cage
-}
-
-/// Raises the extents of the nearest quad's vertices where a surface sample
-/// lies outside every slab (up to the thickness limits). Whether anything
-/// changed.
-fn raise_for_coverage(cage: &mut Cage, samples: &[(DVec3, f64)], limits: &[(f64, f64)]) -> bool {
-    let slabs = cage.slabs();
-    let idx = SlabIndex::new(&slabs);
-    let (frac, missed) = index::coverage(&idx, samples);
-    tracing::debug!("coverage {frac}, {} samples missed", missed.len());
-    if missed.is_empty() {
-        return false;
-    }
-    let shell_tris: Vec<[DVec3; 3]> = cage
-        .surface
-        .quads
-        .iter()
-        .flat_map(|q| {
-            let p = q.map(|i| cage.surface.positions[i as usize]);
-            [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
-        })
-        .collect();
-    let shell = Bvh::new(&shell_tris[..]);
-    let mut changed = false;
-    for m in missed {
-        let x = samples[m].0;
-        let Some(hit) = shell.closest(x) else {
-            continue;
-        };
-        let quad = cage.surface.quads[hit.triangle as usize / 2];
-        for &v in &quad {
-            let v = v as usize;
-            let off = (x - cage.surface.positions[v]).dot(cage.normals[v]);
-            let (ext, lim, want) = if off > 0.0 {
-                (&mut cage.outer[v], limits[v].1, 1.3 * off)
-            } else {
-                (&mut cage.inner[v], limits[v].0, -1.3 * off)
-            };
-            let new = ext.max(want.min(lim));
-            if new > *ext {
-                *ext = new;
-                changed = true;
-            }
-        }
-    }
-    changed
-}
-
-/// Shrinks the extents of slabs inverted at a check point (scaled Jacobian
-/// ≤ 0.02; the inner or outer half, whichever is) or overlapping another,
-/// and smooths their normals. Whether anything was repaired.
-fn repair(cage: &mut Cage, rings: &[Vec<u32>], n: u32) -> bool {
-    let nv = cage.surface.positions.len();
-    let mut any = false;
-    for _ in 0..8 {
-        let slabs = cage.slabs();
-        let idx = SlabIndex::new(&slabs);
-        // (inner half bad, outer half bad) per slab.
-        let mut bad: Vec<(bool, bool)> = slabs
-            .par_iter()
-            .map(|s| {
-                let (lo, hi) = index::scaled_jacobian_halves(s, n);
-                (lo <= 0.02, hi <= 0.02)
-            })
-            .collect();
-        for (a, b) in index::overlapping_pairs(&slabs, &idx, n) {
-            bad[a as usize] = (true, true);
-            bad[b as usize] = (true, true);
-        }
-        if !bad.iter().any(|&(a, b)| a || b) {
-            break;
-        }
-        any = true;
-        cage.repair_rounds += 1;
-        let mut touch = vec![(false, false); nv];
-        for (q, &(bi, bo)) in cage.surface.quads.iter().zip(&bad) {
-            for &v in q {
-                let t = &mut touch[v as usize];
-                t.0 |= bi;
-                t.1 |= bo;
-            }
-        }
-        for (v, &(ti, to)) in touch.iter().enumerate() {
-            if ti {
-                cage.inner[v] *= 0.7;
-            }
-            if to {
-                cage.outer[v] *= 0.7;
-            }
-        }
-        let mask: Vec<bool> = touch.iter().map(|&(a, b)| a || b).collect();
-        smooth(&mut cage.normals, rings, Some(&mask));
-        enforce_normals(&cage.surface, &mut cage.normals);
-    }
-    any
 }
 
 #[cfg(test)]

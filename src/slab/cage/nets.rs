@@ -24,19 +24,23 @@ pub struct QuadMesh {
     pub quads: Vec<[u32; 4]>,
 }
 
-/// The net of the surface of the mesh behind `bvh` on a grid of cell size
-/// `cell` over the bounds `lo`..`hi` (padded by 1.5 cells). `None` when the
-/// grid would exceed [`MAX_NODES`].
+/// The net of the level set φ = `level` (meters, ≥ 0; 0 is the surface) of
+/// the signed distance to the mesh behind `bvh`, on a grid of cell size
+/// `cell` over the bounds `lo`..`hi` padded by `level` + 1.5 cells. `None`
+/// when the grid would exceed [`MAX_NODES`].
 pub fn surface_net(
     bvh: &Bvh,
     winding: &WindingNumber,
     lo: DVec3,
     hi: DVec3,
     cell: f64,
+    level: f64,
 ) -> Option<QuadMesh> {
-    if !(cell > 0.0 && cell.is_finite()) {
+    if !(cell > 0.0 && cell.is_finite() && level >= 0.0 && level.is_finite()) {
         return None;
     }
+    let lo = lo - DVec3::splat(level);
+    let hi = hi + DVec3::splat(level);
     let origin = lo - DVec3::splat(1.5 * cell);
     let ext = ((hi - origin) / cell).ceil() + DVec3::splat(2.0);
     if !ext.is_finite() || ext.x * ext.y * ext.z > MAX_NODES as f64 {
@@ -52,10 +56,10 @@ pub fn surface_net(
             let (i, j, k) = (id / (n[1] * n[2]), (id / n[2]) % n[1], id % n[2]);
             let p = pos(i, j, k);
             let d = bvh.closest(p).map_or(f64::INFINITY, |h| h.distance);
-            // Distance 0 counts as outside, so every sign change is strict.
-            let d = d.max(1e-12 * cell);
-            if winding.at(p) > 0.5 {
-                -d
+            let d = if winding.at(p) > 0.5 { -d } else { d } - level;
+            // Exactly 0 counts as outside, so every sign change is strict.
+            if d == 0.0 {
+                1e-12 * cell
             } else {
                 d
             }
@@ -206,7 +210,8 @@ mod tests {
         let tris = box_tris(DVec3::ZERO, DVec3::new(1.0, 0.6, 0.4));
         let bvh = Bvh::new(&tris[..]);
         let wn = WindingNumber::new(&bvh);
-        let net = surface_net(&bvh, &wn, DVec3::ZERO, DVec3::new(1.0, 0.6, 0.4), 0.13).unwrap();
+        let net =
+            surface_net(&bvh, &wn, DVec3::ZERO, DVec3::new(1.0, 0.6, 0.4), 0.13, 0.0).unwrap();
         assert!(net.quads.len() > 20);
         // Closed: every edge used twice, once each way.
         let mut edges = std::collections::BTreeMap::new();

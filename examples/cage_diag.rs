@@ -1,0 +1,213 @@
+//! Diagnostics of the automatic cage: why slabs invert, overlap or miss the
+//! surface. `cargo run --release --example cage_diag -- MESH [SLABS]`.
+use glam::DVec3;
+use stoneweather::mesh::{Bvh, WindingNumber};
+use stoneweather::slab::cage::{self, CageOptions, Target};
+use stoneweather::slab::index::{self, SlabIndex};
+
+const BURY: f64 = 1e-3;
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let mesh = stoneweather::io::read_mesh(std::path::Path::new(&args[1]))?;
+    let n: u32 = args.get(2).map_or(Ok(300), |s| s.parse())?;
+    let opts = CageOptions {
+        target: Target::Count(n),
+        ..Default::default()
+    };
+    let _ = BURY;
+    let c = cage::automatic(&mesh, &opts)?;
+    let slabs = c.slabs();
+    let (lo, hi) = mesh.bounds().unwrap();
+    let diag = (hi - lo).length();
+    println!(
+        "slabs {} diag {diag:.4} rounds {}",
+        slabs.len(),
+        c.repair_rounds
+    );
+    let area: f64 = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let p = t.map(|i| mesh.positions[i as usize]);
+            0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()
+        })
+        .sum();
+    net_report(&mesh, (area / n as f64).sqrt(), 0.015 * diag);
+    let mut bad = 0;
+    for (i, s) in slabs.iter().enumerate() {
+        let (jl, jh) = index::scaled_jacobian_halves(s, 8);
+        if jl <= 0.0 || jh <= 0.0 {
+            bad += 1;
+            let q = c.surface.quads[i];
+            let inn: Vec<f64> = q.iter().map(|&v| c.inner[v as usize] / diag).collect();
+            let out: Vec<f64> = q.iter().map(|&v| c.outer[v as usize] / diag).collect();
+            let o = q.map(|v| c.outer_point(v as usize));
+            let ip = q.map(|v| c.inner_point(v as usize));
+            let nn = q.map(|v| c.normals[v as usize]);
+            let wo = cage::shell::worst_corner(&o, &nn);
+            let wi = cage::shell::worst_corner(&ip, &nn);
+            let spread = (0..4)
+                .map(|a| nn[a].dot(nn[(a + 1) % 4]))
+                .fold(1.0, f64::min);
+            if bad <= 15 {
+                println!("slab {i}: J lo {jl:.3} hi {jh:.3} outerQ {wo:.2} innerQ {wi:.2} ncos {spread:.2} in {inn:.3?} out {out:.3?}");
+            }
+        }
+    }
+    println!("inverted {bad}");
+    let idx = SlabIndex::new(&slabs);
+    let pairs = index::overlapping_pairs(&slabs, &idx, 8);
+    println!(
+        "overlaps {}: {:?}",
+        pairs.len(),
+        &pairs[..pairs.len().min(10)]
+    );
+    let tris: Vec<[DVec3; 3]> = mesh
+        .triangles
+        .iter()
+        .map(|t| t.map(|i| mesh.positions[i as usize]))
+        .collect();
+    let bvh = Bvh::new(&mesh);
+    let wn = WindingNumber::new(&bvh);
+    let samples = index::bounding_samples(&tris, &wn, BURY * diag).0;
+    let (frac, missed) = index::coverage(&idx, &samples);
+    // Classify misses: above the outer shell / below the inner shell / other.
+    let shell_tris: Vec<[DVec3; 3]> = c
+        .surface
+        .quads
+        .iter()
+        .flat_map(|q| {
+            let p = q.map(|i| c.outer_point(i as usize));
+            [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
+        })
+        .collect();
+    let obvh = Bvh::new(&shell_tris[..]);
+    let mut hist = [0usize; 6];
+    for &m in &missed {
+        let x = samples[m].0;
+        let h = obvh.closest(x).unwrap();
+        let d = h.distance / diag;
+        let k = if d < 0.001 {
+            0
+        } else if d < 0.005 {
+            1
+        } else if d < 0.01 {
+            2
+        } else if d < 0.02 {
+            3
+        } else if d < 0.05 {
+            4
+        } else {
+            5
+        };
+        hist[k] += 1;
+    }
+    let dump: String = missed
+        .iter()
+        .map(|&m| {
+            let x = samples[m].0;
+            format!("{} {} {} {}\n", x.x, x.y, x.z, samples[m].1)
+        })
+        .collect();
+    std::fs::write("/tmp/missed.txt", dump)?;
+    // Classify by the slab whose inverse is nearest to the unit cube.
+    let mut cls = [0usize; 5]; // below inner, above outer, sideways, no slab, bad inverse
+    for &mi in &missed {
+        let x = samples[mi].0;
+        let mut best: Option<(f64, DVec3)> = None;
+        for (si, s) in slabs.iter().enumerate() {
+            let (blo, bhi) = s.bounds();
+            let pad = (bhi - blo).max_element() * 0.5;
+            if (x - blo).min_element() < -pad || (bhi - x).min_element() < -pad {
+                continue;
+            }
+            let inv = s.inverse(x);
+            if inv.residual > 1e-5 * s.size() {
+                continue;
+            }
+            let out = (inv.uvw - inv.uvw.clamp(DVec3::ZERO, DVec3::ONE))
+                .abs()
+                .max_element();
+            let _ = si;
+            if best.is_none_or(|b| out < b.0) {
+                best = Some((out, inv.uvw));
+            }
+        }
+        match best {
+            None => cls[3] += 1,
+            Some((_, uvw)) => {
+                let tang = uvw.x < 0.0 || uvw.x > 1.0 || uvw.y < 0.0 || uvw.y > 1.0;
+                if tang {
+                    cls[2] += 1
+                } else if uvw.z < 0.0 {
+                    cls[0] += 1
+                } else if uvw.z > 1.0 {
+                    cls[1] += 1
+                } else {
+                    cls[4] += 1
+                }
+            }
+        }
+    }
+    println!(
+        "missed: below inner {}, above outer {}, sideways {}, no slab {}, other {}",
+        cls[0], cls[1], cls[2], cls[3], cls[4]
+    );
+    println!("coverage {frac:.5}, missed {} samples; dist to outer shell /diag hist <.001 <.005 <.01 <.02 <.05 more: {hist:?}", missed.len());
+    Ok(())
+}
+
+#[allow(dead_code)]
+pub fn net_report(mesh: &stoneweather::mesh::Mesh, cell: f64, m: f64) {
+    let bvh = Bvh::new(mesh);
+    let wn = WindingNumber::new(&bvh);
+    let (lo, hi) = mesh.bounds().unwrap();
+    let net = cage::nets::surface_net(&bvh, &wn, lo, hi, cell, m).unwrap();
+    let mut edges = std::collections::BTreeMap::new();
+    for q in &net.quads {
+        for e in 0..4 {
+            let (a, b) = (q[e], q[(e + 1) % 4]);
+            *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let nonman = edges.values().filter(|&&n| n != 2).count();
+    let rounds: u32 = std::env::var("ROUNDS").map_or(3, |s| s.parse().unwrap());
+    let (shell, dir) = cage::shell::shell(&bvh, &wn, net.clone(), m, rounds);
+    let cd = cage::shell::column_directions(&shell, &dir, 2, 0.5);
+    let bad_cols = shell
+        .quads
+        .iter()
+        .filter(|q| {
+            cage::shell::worst_corner(
+                &q.map(|i| shell.positions[i as usize]),
+                &q.map(|i| cd[i as usize]),
+            ) <= 0.0
+        })
+        .count();
+    println!("bad vs columns {bad_cols}");
+    let qual = |pos: &[DVec3], q: &[u32; 4]| {
+        cage::shell::worst_corner(&q.map(|i| pos[i as usize]), &q.map(|i| dir[i as usize]))
+    };
+    let bad_net = net
+        .quads
+        .iter()
+        .filter(|q| qual(&net.positions, q) <= 0.0)
+        .count();
+    let bad_shell = shell
+        .quads
+        .iter()
+        .filter(|q| qual(&shell.positions, q) <= 0.0)
+        .count();
+    // vertices whose quads do not form one fan: count quads around vs ring size
+    let rings = cage::shell::rings(&net);
+    let mut valence = vec![0usize; net.positions.len()];
+    for q in &net.quads {
+        for &i in q {
+            valence[i as usize] += 1;
+        }
+    }
+    let pinched = (0..net.positions.len())
+        .filter(|&v| rings[v].len() != valence[v])
+        .count();
+    println!("net cell {cell:.4}: {} quads, {} non-2 edges, {} pinched verts, folded quads: net {bad_net}, shell {bad_shell}", net.quads.len(), nonman, pinched);
+}

@@ -1,0 +1,217 @@
+//! Making a cage valid (no slab inverted, no two slabs overlapping) and then
+//! as complete as validity allows (every surface sample inside a slab).
+//!
+//! Validity comes first and is kept as an invariant: [`make_valid`] shrinks
+//! the extents of offending slabs until none is left (as the extents go to
+//! zero a slab tends to its surface quad, which is valid when the quad faces
+//! its columns, see [`super::shell::worst_corner`]); [`raise_for_coverage`]
+//! then raises extents towards uncovered samples and takes back every raise
+//! that would break validity.
+
+use super::Cage;
+use crate::mesh::Bvh;
+use crate::slab::geometry::Slab;
+use crate::slab::index::{self, SlabIndex};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Scaled Jacobian at or below which a slab counts as inverted.
+pub const MIN_SCALED_JACOBIAN: f64 = 0.02;
+
+/// Lattice coordinates of the check points: near the corners (1/64, the
+/// voxel centres of a 32³ grid) and through the middle.
+const CHECK: [f64; 5] = [1.0 / 64.0, 0.25, 0.5, 0.75, 63.0 / 64.0];
+
+/// The smallest scaled Jacobian det J / (|J_u| |J_v| |J_w|) at the check
+/// points of the lower (w < ½) and upper halves of `slab`.
+pub fn halves(slab: &Slab) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::INFINITY);
+    for &u in &CHECK {
+        for &v in &CHECK {
+            for &w in &CHECK {
+                let jm = slab.jacobian(DVec3::new(u, v, w));
+                let l = jm.col(0).length() * jm.col(1).length() * jm.col(2).length();
+                let s = if l > 0.0 { jm.determinant() / l } else { 0.0 };
+                if w < 0.5 {
+                    lo = lo.min(s);
+                } else {
+                    hi = hi.min(s);
+                }
+            }
+        }
+    }
+    (lo, hi)
+}
+
+/// Per slab: (lower half bad, upper half bad), counting overlaps (checked on
+/// an n³ lattice) as both. Only slabs with `only[s]` are checked when given.
+fn offenders(slabs: &[Slab], n: u32, only: Option<&[bool]>) -> Vec<(bool, bool)> {
+    let mut bad: Vec<(bool, bool)> = slabs
+        .par_iter()
+        .enumerate()
+        .map(|(s, slab)| {
+            if only.is_some_and(|o| !o[s]) {
+                return (false, false);
+            }
+            let (lo, hi) = halves(slab);
+            (lo <= MIN_SCALED_JACOBIAN, hi <= MIN_SCALED_JACOBIAN)
+        })
+        .collect();
+    let idx = SlabIndex::new(slabs);
+    for (a, b) in index::overlapping_pairs_of(slabs, &idx, n, only) {
+        bad[a as usize] = (true, true);
+        bad[b as usize] = (true, true);
+    }
+    bad
+}
+
+/// Shrinks the extents of inverted or overlapping slabs until there are
+/// none: each round moves an offender's extents 30 % of the way to their
+/// targets (the inner extent for a bad lower half, both for a bad upper half
+/// or an overlap). For the first `core_rounds` rounds the targets are
+/// `core` (inner, outer) per vertex, the stretch of the column around where
+/// it meets the surface, so that shrinking keeps the surface covered; then
+/// they are 0 (the cage's surface quad, valid when it faces its columns);
+/// after `core_rounds` + 30 rounds offenders go to 1 % of that at once.
+/// Returns the rounds used.
+pub fn make_valid(cage: &mut Cage, n: u32, core: Option<&[(f64, f64)]>, core_rounds: u32) -> u32 {
+    let nv = cage.surface.positions.len();
+    let core_rounds = if core.is_some() { core_rounds } else { 0 };
+    let mut rounds = 0;
+    loop {
+        let slabs = cage.slabs();
+        let bad = offenders(&slabs, n, None);
+        if !bad.iter().any(|&(a, b)| a || b) {
+            return rounds;
+        }
+        rounds += 1;
+        if rounds > core_rounds + 34 {
+            // Whatever is left cannot be shrunk away (its quad does not face
+            // its columns); stop rather than loop.
+            return rounds;
+        }
+        let keep = if rounds > core_rounds + 30 { 0.01 } else { 0.7 };
+        let mut touch = vec![(false, false); nv];
+        for (q, &(lo, hi)) in cage.surface.quads.iter().zip(&bad) {
+            for &v in q {
+                let t = &mut touch[v as usize];
+                t.0 |= lo || hi;
+                t.1 |= hi;
+            }
+        }
+        for (v, &(ti, to)) in touch.iter().enumerate() {
+            let (ci, co) = match core {
+                Some(c) if rounds <= core_rounds => c[v],
+                _ => (0.0, 0.0),
+            };
+            if ti {
+                cage.inner[v] = ci + keep * (cage.inner[v] - ci);
+            }
+            if to {
+                cage.outer[v] = co + keep * (cage.outer[v] - co);
+            }
+        }
+    }
+}
+
+/// Raises the extents of the nearest quad's vertices where a surface sample
+/// lies outside every slab (past the sample's offset along the column by 30 %
+/// of the column's length, up to the `limits` (inner, outer) per vertex),
+/// keeping only the raises that leave every slab valid. Whether anything changed.
+pub fn raise_for_coverage(
+    cage: &mut Cage,
+    samples: &[(DVec3, f64)],
+    limits: &[(f64, f64)],
+    n: u32,
+) -> bool {
+    let slabs = cage.slabs();
+    let idx = SlabIndex::new(&slabs);
+    let (frac, missed) = index::coverage(&idx, samples);
+    tracing::debug!("coverage {frac}, {} samples missed", missed.len());
+    if missed.is_empty() {
+        return false;
+    }
+    let shell_tris: Vec<[DVec3; 3]> = cage
+        .surface
+        .quads
+        .iter()
+        .flat_map(|q| {
+            let p = q.map(|i| cage.surface.positions[i as usize]);
+            [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
+        })
+        .collect();
+    let shell = Bvh::new(&shell_tris[..]);
+    let old = (cage.inner.clone(), cage.outer.clone());
+    let nv = cage.surface.positions.len();
+    let mut raised = vec![false; nv];
+    for m in missed {
+        let x = samples[m].0;
+        let Some(hit) = shell.closest(x) else {
+            continue;
+        };
+        let quad = cage.surface.quads[hit.triangle as usize / 2];
+        for &v in &quad {
+            let v = v as usize;
+            // Offset along the column from the cage's surface point; the
+            // slab spans [-inner, outer] (outer may be negative).
+            let off = (x - cage.surface.positions[v]).dot(cage.normals[v]);
+            let pad = 0.3 * (cage.inner[v] + cage.outer[v]).max(0.0);
+            if off > cage.outer[v] {
+                let new = (off + pad).min(limits[v].1);
+                if new > cage.outer[v] {
+                    cage.outer[v] = new;
+                    raised[v] = true;
+                }
+            } else if -off > cage.inner[v] {
+                let new = (-off + pad).min(limits[v].0);
+                if new > cage.inner[v] {
+                    cage.inner[v] = new;
+                    raised[v] = true;
+                }
+            }
+        }
+    }
+    if !raised.contains(&true) {
+        return false;
+    }
+    // Take back raises that break validity: halving towards the old
+    // extents three times, then all the way, then every raise.
+    for attempt in 0..6 {
+        let changed: Vec<bool> = cage
+            .surface
+            .quads
+            .iter()
+            .map(|q| q.iter().any(|&v| raised[v as usize]))
+            .collect();
+        let slabs = cage.slabs();
+        let bad = offenders(&slabs, n, Some(&changed));
+        if !bad.iter().any(|&(a, b)| a || b) {
+            break;
+        }
+        if attempt == 5 {
+            cage.inner = old.0;
+            cage.outer = old.1;
+            return false;
+        }
+        for (q, &(lo, hi)) in cage.surface.quads.iter().zip(&bad) {
+            if !(lo || hi) {
+                continue;
+            }
+            for &v in q {
+                let v = v as usize;
+                if !raised[v] {
+                    continue;
+                }
+                if attempt < 3 {
+                    cage.inner[v] = 0.5 * (cage.inner[v] + old.0[v]);
+                    cage.outer[v] = 0.5 * (cage.outer[v] + old.1[v]);
+                } else {
+                    cage.inner[v] = old.0[v];
+                    cage.outer[v] = old.1[v];
+                    raised[v] = false;
+                }
+            }
+        }
+    }
+    raised.contains(&true)
+}

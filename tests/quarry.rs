@@ -129,8 +129,14 @@ fn marble_veins_and_sandstone_beds_run_as_asked() {
     ] {
         let mut spec = StoneSpec::preset(name).unwrap();
         match &mut spec.pattern {
-            PatternSpec::Marble(l) | PatternSpec::Sandstone(l) => l.normal = normal.to_array(),
-            PatternSpec::Limestone { normal: n, .. } => *n = normal.to_array(),
+            PatternSpec::Marble(m) => m.normal = normal.to_array(),
+            PatternSpec::Sandstone(s) => s.normal = normal.to_array(),
+            PatternSpec::Limestone(l) => {
+                l.normal = normal.to_array();
+                // The shells are round by design and would blur the measure of
+                // the seams' anisotropy; their orientation is not asked.
+                l.fossils = 0.0;
+            }
             PatternSpec::Granite { .. } => unreachable!(),
         }
         let stone = Stone::new(&spec, 3);
@@ -186,5 +192,200 @@ fn the_same_seed_gives_the_same_bytes_on_any_thread_count() {
         };
         assert_eq!(bytes(5), bytes(5), "{name}");
         assert_ne!(bytes(5), bytes(6), "{name}");
+    }
+}
+
+/// The phase index every `h` m along the line `p0 + t d`, t in [0, len).
+fn phases_along(stone: &Stone, p0: DVec3, d: DVec3, len: f64, h: f64) -> Vec<usize> {
+    let n = (len / h) as usize;
+    (0..n)
+        .map(|i| stone.sample(p0 + d * (i as f64 * h)).phase)
+        .collect()
+}
+
+/// Runs of `inside` along a sampled line, as (start, end) sample indices, where
+/// runs apart by fewer than `bridge` samples are one run (a vein's speckled
+/// edge is one vein).
+fn runs(inside: &[bool], bridge: usize) -> Vec<(usize, usize)> {
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    let mut i = 0;
+    while i < inside.len() {
+        if !inside[i] {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < inside.len() && inside[i] {
+            i += 1;
+        }
+        match out.last_mut() {
+            Some(last) if start - last.1 < bridge => last.1 = i,
+            _ => out.push((start, i)),
+        }
+    }
+    out
+}
+
+fn mean_and_cv(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    (mean, var.sqrt() / mean)
+}
+
+/// Start points for lines along `normal`, spread far apart along it (so that
+/// the lines cross different beds, which run laterally for meters).
+fn line_starts(normal: DVec3, lines: usize, seed: u64) -> Vec<DVec3> {
+    points(lines, 1.0, seed)
+        .enumerate()
+        .map(|(i, q)| q * 3.0 + normal * (i as f64 * 37.0))
+        .collect()
+}
+
+/// The autocorrelation of `x` at each lag in `lags` (samples), pooled over lines.
+fn autocorrelation(lines: &[Vec<f64>], lags: std::ops::Range<usize>) -> Vec<f64> {
+    let all: Vec<f64> = lines.iter().flatten().copied().collect();
+    let mean = all.iter().sum::<f64>() / all.len() as f64;
+    let var = all.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / all.len() as f64;
+    lags.map(|lag| {
+        let (mut s, mut n) = (0.0, 0usize);
+        for x in lines {
+            for i in 0..x.len().saturating_sub(lag) {
+                s += (x[i] - mean) * (x[i + lag] - mean);
+                n += 1;
+            }
+        }
+        s / n as f64 / var
+    })
+    .collect()
+}
+
+/// The largest autocorrelation past its first zero crossing: a periodic
+/// pattern comes back to nearly 1 after a period, a random one stays near 0.
+fn largest_echo(r: &[f64]) -> (usize, f64) {
+    let first_zero = r.iter().position(|&v| v <= 0.0).unwrap_or(r.len());
+    r.iter()
+        .enumerate()
+        .skip(first_zero)
+        .map(|(i, &v)| (i, v))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((r.len(), 0.0))
+}
+
+#[test]
+fn marble_veins_are_irregularly_spaced_with_no_period() {
+    let spec = StoneSpec::preset("marble").unwrap();
+    let PatternSpec::Marble(m) = &spec.pattern else {
+        panic!("marble is a marble pattern")
+    };
+    let normal = DVec3::from(m.normal).normalize();
+    let stone = Stone::new(&spec, 3);
+    let vein: Vec<bool> = stone
+        .phases
+        .iter()
+        .map(|p| p.name.starts_with("vein"))
+        .collect();
+    let h = 0.002;
+    let (mut gaps, mut signals) = (Vec::new(), Vec::new());
+    for p0 in line_starts(normal, 60, 21) {
+        let ph = phases_along(&stone, p0, normal, 4.0, h);
+        let inside: Vec<bool> = ph.iter().map(|&i| vein[i]).collect();
+        let r = runs(&inside, 5);
+        gaps.extend(r.windows(2).map(|w| (w[1].0 - w[0].0) as f64 * h));
+        signals.push(inside.iter().map(|&b| b as u8 as f64).collect::<Vec<_>>());
+    }
+    let (mean, cv) = mean_and_cv(&gaps);
+    let r = autocorrelation(&signals, 1..500);
+    let (lag, echo) = largest_echo(&r);
+    println!(
+        "marble: {} vein gaps along the normal, mean {mean:.3} m, CV {cv:.3}; \
+         largest autocorrelation past the first zero {echo:.3} at {:.3} m",
+        gaps.len(),
+        (lag + 1) as f64 * h
+    );
+    assert!(gaps.len() > 200, "{} gaps", gaps.len());
+    assert!(cv > 0.3, "veins too evenly spaced: CV {cv}");
+    assert!(
+        echo < 0.2,
+        "periodic veins: autocorrelation {echo} at lag {lag}"
+    );
+}
+
+#[test]
+fn sandstone_beds_vary_in_thickness_with_no_period() {
+    let spec = StoneSpec::preset("sandstone").unwrap();
+    let PatternSpec::Sandstone(s) = &spec.pattern else {
+        panic!("sandstone is a sandstone pattern")
+    };
+    let (normal, spacing) = (DVec3::from(s.normal).normalize(), s.spacing);
+    // The preset as it is: the phase index along the bed normal has no period.
+    let stone = Stone::new(&spec, 3);
+    let h = 0.002;
+    let signals: Vec<Vec<f64>> = line_starts(normal, 40, 5)
+        .into_iter()
+        .map(|p0| {
+            phases_along(&stone, p0, normal, 4.0, h)
+                .into_iter()
+                .map(|i| i as f64)
+                .collect()
+        })
+        .collect();
+    let r = autocorrelation(&signals, 1..500);
+    let (lag, echo) = largest_echo(&r);
+    println!(
+        "sandstone: largest autocorrelation of the phase along the normal past the first zero \
+         {echo:.3} at {:.3} m",
+        (lag + 1) as f64 * h
+    );
+    assert!(
+        echo < 0.2,
+        "periodic beds: autocorrelation {echo} at lag {lag}"
+    );
+
+    // Without the laminae, each run of one phase along the normal is a bed (or
+    // beds of the same kind side by side): the runs of each phase vary.
+    let mut plain = spec.clone();
+    if let PatternSpec::Sandstone(s) = &mut plain.pattern {
+        s.cross_bedded = 0.0;
+        s.lamina = 1000.0;
+    }
+    let stone = Stone::new(&plain, 3);
+    let h = 0.001;
+    let mut lengths = vec![Vec::new(); stone.phases.len()];
+    for p0 in line_starts(normal, 40, 6) {
+        let ph = phases_along(&stone, p0, normal, 3.0, h);
+        for (k, l) in lengths.iter_mut().enumerate() {
+            let inside: Vec<bool> = ph.iter().map(|&i| i == k).collect();
+            // Drop the runs at the ends of the line, which are cut short.
+            let r = runs(&inside, 3);
+            let n = r.len();
+            l.extend(
+                r.into_iter()
+                    .enumerate()
+                    .filter(|&(i, (a, b))| i > 0 && i + 1 < n && a > 0 && b < ph.len())
+                    .map(|(_, (a, b))| (b - a) as f64 * h)
+                    // Shorter than 3 mm: speckle at a bed's edge, not a bed.
+                    .filter(|&t| t >= 0.003),
+            );
+        }
+    }
+    for (k, l) in lengths.iter().enumerate() {
+        let (mean, cv) = mean_and_cv(l);
+        println!(
+            "sandstone: {} beds of {}: mean {mean:.3} m, CV {cv:.3}",
+            l.len(),
+            stone.phases[k].name
+        );
+        assert!(l.len() >= 30, "{}: {} beds", stone.phases[k].name, l.len());
+        assert!(
+            mean > 0.3 * spacing && mean < 4.0 * spacing,
+            "{}: mean bed {mean} m against {spacing} m asked",
+            stone.phases[k].name
+        );
+        assert!(
+            cv > 0.25,
+            "{}: beds too even, CV {cv}",
+            stone.phases[k].name
+        );
     }
 }

@@ -26,7 +26,10 @@ pub mod pattern;
 pub mod slice;
 pub mod spec;
 
-pub use spec::{MineralSpec, PatternSpec, PhaseSpec, StoneSpec, PRESETS};
+pub use spec::{
+    LimestoneSpec, MarbleSpec, MineralSpec, PatternSpec, PhaseSpec, SandstoneSpec, StoneSpec,
+    PRESETS,
+};
 
 use glam::DVec3;
 

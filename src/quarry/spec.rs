@@ -84,60 +84,169 @@ pub struct PhaseSpec {
 }
 
 /// The procedural pattern, one per kind of stone (Dorsey et al. 1999, section 4.2).
+/// The equations are in [`crate::quarry::pattern`]; every length is in meters of
+/// the stone's frame.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum PatternSpec {
-    /// Cellular grains (Worley 1996): each grain is the Voronoi cell of a jittered
-    /// feature point and takes one phase.
+    /// Cellular grains (Worley 1996): each grain is the cell of a jittered feature
+    /// point in a power (Laguerre) diagram, so grains come in several sizes, and
+    /// takes one phase.
     Granite {
         /// Mean spacing of the grain centres, m.
         grain: f64,
         /// Distortion of the grain boundaries by Perlin noise, in grains (default 0.3).
         #[serde(default = "default_warp")]
         warp: f64,
+        /// Spread of the grain sizes, 0 to 0.9 (default 0): the power weight of a
+        /// feature point is `size_spread · r²` grains² with r uniform in [0, 1), so
+        /// 0 gives a Voronoi diagram of nearly equal grains.
+        #[serde(default)]
+        size_spread: f64,
     },
-    /// Veins from Perlin turbulence: the phase follows the fractional part of
-    /// `p·n / spacing + turbulence · T(p / turbulence_scale)`.
-    Marble(LayeredSpec),
-    /// Bedding planes: parallel planes distorted by turbulence, the same
-    /// construction as marble with a smaller distortion.
-    Sandstone(LayeredSpec),
-    /// Bedding with toothed stylolite seams: the planes are displaced by ridged
-    /// noise `Σ (1 - |N(2^o p / seam_scale)|)² / 2^o`.
-    Limestone {
-        normal: [f64; 3],
-        /// m between seams.
-        spacing: f64,
-        /// Tooth height of the seams, in spacings.
-        seam_amplitude: f64,
-        /// Tooth width, m.
-        seam_scale: f64,
-    },
+    /// Veins as level sets of a domain-warped turbulence, each with its own
+    /// strength, width and fading, plus a network of thin veinlets and a grey
+    /// clouding of the matrix.
+    Marble(MarbleSpec),
+    /// Beds of log-normal thickness, gently undulating, each with its own
+    /// composition, planar or cross lamination and grain speckle.
+    Sandstone(SandstoneSpec),
+    /// Micrite with irregularly spaced, toothed stylolite seams and shell fossils.
+    Limestone(LimestoneSpec),
 }
 
 fn default_warp() -> f64 {
     0.3
 }
 
-/// Planes normal to `normal`, `spacing` apart, displaced by Perlin turbulence.
+/// Marble veins (see [`crate::quarry::pattern`] for the equation).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
-pub struct LayeredSpec {
-    /// Normal of the veins or beds (need not be unit length).
+pub struct MarbleSpec {
+    /// Mean normal of the vein sheets (need not be unit length).
     pub normal: [f64; 3],
-    /// m between veins or beds.
+    /// m between the level sets that may carry a vein; many carry only a faint
+    /// one, so the visible veins are farther apart and irregularly spaced.
     pub spacing: f64,
-    /// Displacement amplitude, in spacings.
+    /// Displacement of the vein sheets by turbulence, in spacings.
     pub turbulence: f64,
     /// Size of the largest turbulence octave, m.
     pub turbulence_scale: f64,
     /// Octaves of the turbulence sum (1 to 12, default 5).
     #[serde(default = "default_octaves")]
     pub octaves: u32,
+    /// Domain warp, in turbulence scales (default 0.5).
+    #[serde(default = "default_marble_warp")]
+    pub warp: f64,
+    /// Mean half-width of a vein, in spacings (default 0.08).
+    #[serde(default = "default_vein_width")]
+    pub vein_width: f64,
+    /// Strength of the thin secondary veinlets, 0 to 1 (default 0.6).
+    #[serde(default = "default_veinlets")]
+    pub veinlets: f64,
+    /// Strength of the grey clouding of the matrix, 0 to 1 (default 0.3).
+    #[serde(default = "default_cloud")]
+    pub cloud: f64,
 }
 
 fn default_octaves() -> u32 {
     5
+}
+fn default_marble_warp() -> f64 {
+    0.5
+}
+fn default_vein_width() -> f64 {
+    0.08
+}
+fn default_veinlets() -> f64 {
+    0.6
+}
+fn default_cloud() -> f64 {
+    0.3
+}
+
+/// Sandstone beds (see [`crate::quarry::pattern`]).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SandstoneSpec {
+    /// Mean normal of the bedding planes (need not be unit length).
+    pub normal: [f64; 3],
+    /// Mean bed thickness, m.
+    pub spacing: f64,
+    /// Coefficient of variation of the log-normal bed thickness (default 0.6).
+    #[serde(default = "default_thickness_cv")]
+    pub thickness_cv: f64,
+    /// Amplitude of the undulation of the bedding planes, m (default 0.01).
+    #[serde(default = "default_undulation")]
+    pub undulation: f64,
+    /// Size of the largest undulation octave, m (default 0.8).
+    #[serde(default = "default_undulation_scale")]
+    pub undulation_scale: f64,
+    /// Spacing of the laminae inside a bed, m (default 0.006).
+    #[serde(default = "default_lamina")]
+    pub lamina: f64,
+    /// Share of the beds that are cross-bedded, 0 to 1 (default 0.5).
+    #[serde(default = "default_cross_bedded")]
+    pub cross_bedded: f64,
+    /// Largest dip of the cross-bed foresets against the bedding, degrees
+    /// (default 25).
+    #[serde(default = "default_foreset_dip")]
+    pub foreset_dip: f64,
+    /// Sand grain size for the speckle, m (default 0.0005).
+    #[serde(default = "default_sand_grain")]
+    pub grain: f64,
+}
+
+fn default_thickness_cv() -> f64 {
+    0.6
+}
+fn default_undulation() -> f64 {
+    0.01
+}
+fn default_undulation_scale() -> f64 {
+    0.8
+}
+fn default_lamina() -> f64 {
+    0.006
+}
+fn default_cross_bedded() -> f64 {
+    0.5
+}
+fn default_foreset_dip() -> f64 {
+    25.0
+}
+fn default_sand_grain() -> f64 {
+    0.0005
+}
+
+/// Limestone seams and fossils (see [`crate::quarry::pattern`]).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LimestoneSpec {
+    /// Mean normal of the seams (need not be unit length).
+    pub normal: [f64; 3],
+    /// Mean m between seams.
+    pub spacing: f64,
+    /// Coefficient of variation of the log-normal seam spacing (default 0.6).
+    #[serde(default = "default_thickness_cv")]
+    pub spacing_cv: f64,
+    /// Tooth height of the seams, m.
+    pub seam_amplitude: f64,
+    /// Tooth width, m.
+    pub seam_scale: f64,
+    /// Mean outer radius of the fossil shells, m (default 0.008; 0 for none).
+    #[serde(default = "default_fossil_size")]
+    pub fossil_size: f64,
+    /// Share of the fossil cells that hold a shell, 0 to 1 (default 0.3).
+    #[serde(default = "default_fossils")]
+    pub fossils: f64,
+}
+
+fn default_fossil_size() -> f64 {
+    0.008
+}
+fn default_fossils() -> f64 {
+    0.3
 }
 
 impl StoneSpec {
@@ -278,33 +387,58 @@ impl StoneSpec {
                 Err(format!("pattern.{what} is {v}, expected > 0"))
             }
         };
+        let unit_interval = |what: &str, v: f64, hi: f64| {
+            if v.is_finite() && (0.0..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("pattern.{what} is {v}, expected 0 to {hi}"))
+            }
+        };
         match &self.pattern {
-            PatternSpec::Granite { grain, warp } => {
+            PatternSpec::Granite {
+                grain,
+                warp,
+                size_spread,
+            } => {
                 positive("grain", *grain)?;
                 finite_nonneg("pattern.warp".into(), *warp)?;
+                unit_interval("size_spread", *size_spread, 0.9)?;
             }
-            PatternSpec::Marble(l) | PatternSpec::Sandstone(l) => {
-                check_normal(l.normal)?;
-                positive("spacing", l.spacing)?;
-                positive("turbulence_scale", l.turbulence_scale)?;
-                finite_nonneg("pattern.turbulence".into(), l.turbulence)?;
-                if !(1..=12).contains(&l.octaves) {
+            PatternSpec::Marble(m) => {
+                check_normal(m.normal)?;
+                positive("spacing", m.spacing)?;
+                positive("turbulence_scale", m.turbulence_scale)?;
+                positive("vein_width", m.vein_width)?;
+                finite_nonneg("pattern.turbulence".into(), m.turbulence)?;
+                finite_nonneg("pattern.warp".into(), m.warp)?;
+                unit_interval("veinlets", m.veinlets, 1.0)?;
+                unit_interval("cloud", m.cloud, 1.0)?;
+                if !(1..=12).contains(&m.octaves) {
                     return Err(format!(
                         "pattern.octaves is {}, expected 1 to 12",
-                        l.octaves
+                        m.octaves
                     ));
                 }
             }
-            PatternSpec::Limestone {
-                normal,
-                spacing,
-                seam_amplitude,
-                seam_scale,
-            } => {
-                check_normal(*normal)?;
-                positive("spacing", *spacing)?;
-                positive("seam_scale", *seam_scale)?;
-                finite_nonneg("pattern.seam_amplitude".into(), *seam_amplitude)?;
+            PatternSpec::Sandstone(s) => {
+                check_normal(s.normal)?;
+                positive("spacing", s.spacing)?;
+                positive("undulation_scale", s.undulation_scale)?;
+                positive("lamina", s.lamina)?;
+                positive("grain", s.grain)?;
+                finite_nonneg("pattern.undulation".into(), s.undulation)?;
+                unit_interval("thickness_cv", s.thickness_cv, 3.0)?;
+                unit_interval("cross_bedded", s.cross_bedded, 1.0)?;
+                unit_interval("foreset_dip", s.foreset_dip, 60.0)?;
+            }
+            PatternSpec::Limestone(l) => {
+                check_normal(l.normal)?;
+                positive("spacing", l.spacing)?;
+                positive("seam_scale", l.seam_scale)?;
+                finite_nonneg("pattern.seam_amplitude".into(), l.seam_amplitude)?;
+                unit_interval("spacing_cv", l.spacing_cv, 3.0)?;
+                finite_nonneg("pattern.fossil_size".into(), l.fossil_size)?;
+                unit_interval("fossils", l.fossils, 1.0)?;
             }
         }
         Ok(())
@@ -328,12 +462,12 @@ mod tests {
     #[test]
     fn bad_files_name_the_problem() {
         let (_, marble) = PRESETS[1];
-        let bad = marble.replace("share = 0.92", "share = 0.5");
+        let bad = marble.replace("share = 0.86", "share = 0.5");
         let e = StoneSpec::from_toml(&bad, "my.toml")
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("my.toml") && e.contains("shares sum to 0.58"),
+            e.contains("my.toml") && e.contains("shares sum to 0.64"),
             "{e}"
         );
         let bad = marble.replace("dolomite = 0.25", "basalt = 0.25");
@@ -341,7 +475,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("phase \"vein\"") && e.contains("basalt"), "{e}");
-        let bad = marble.replace("spacing = 0.15", "spacing = -1.0");
+        let bad = marble.replace("spacing = 0.09", "spacing = -1.0");
         let e = StoneSpec::from_toml(&bad, "my.toml")
             .unwrap_err()
             .to_string();

@@ -3,7 +3,8 @@
 # Idempotent: re-running skips what is already present.
 #   - Debian: OpenVDB 10 (vdb_print, vdb_tool, pyopenvdb for /usr/bin/python3),
 #     OpenImageIO tools, python3-venv.
-#   - PyPI, in .tools/venv: trimesh, usd-core, libigl, numpy (kept apart from
+#   - PyPI, in .tools/venv: trimesh, usd-core, libigl, pymeshlab (MeshLab's own
+#     readers), numpy (kept apart from
 #     Debian's numpy 1.24 that pyopenvdb needs; see ../shared/reference/validators.md).
 #   - npm, in .tools/node: gltf-validator.
 set -euo pipefail
@@ -26,9 +27,9 @@ venv="$tools/venv"
 if [ ! -x "$venv/bin/python" ]; then
   /usr/bin/python3 -m venv "$venv"
 fi
-if ! "$venv/bin/python" -c 'import trimesh, pxr, igl, numpy, PIL, jsonschema' >/dev/null 2>&1; then
+if ! "$venv/bin/python" -c 'import trimesh, pxr, igl, numpy, PIL, jsonschema, pymeshlab' >/dev/null 2>&1; then
   "$venv/bin/pip" install -q --disable-pip-version-check \
-    'numpy>=1.26' 'trimesh>=4' 'usd-core' 'libigl' 'scipy' 'pillow' 'jsonschema'
+    'numpy>=1.26' 'trimesh>=4' 'usd-core' 'libigl' 'scipy' 'pillow' 'jsonschema' 'pymeshlab'
 fi
 
 node_dir="$tools/node"

@@ -1,5 +1,6 @@
-//! `stoneweather exposure` end to end: PLY read back by trimesh, USD opened and
-//! validated by Pixar's USD, maps from the input mesh, bad input.
+//! `stoneweather exposure` end to end: PLY read back by trimesh and by MeshLab
+//! (pymeshlab), USD opened and validated by Pixar's USD, maps from the input mesh,
+//! bad input.
 
 mod common;
 
@@ -143,4 +144,43 @@ fn bad_input_is_named_and_leaves_no_file() {
         "{err}"
     );
     assert!(!out.exists());
+}
+
+/// MeshLab (pymeshlab, MeshLab's own PLY reader) opens the PLY and its vertex
+/// colors carry the maps that trimesh reads from the float properties.
+#[test]
+fn teapot_maps_as_ply_open_in_meshlab() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("maps.ply");
+    let r = stoneweather(&[&"exposure", &shared_mesh("teapot.obj"), &"-o", &out]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let ml: Value = serde_json::from_str(&run_python(
+        &tools_python(),
+        &script("exposure_meshlab.py"),
+        &[&out],
+    ))
+    .unwrap();
+    assert_eq!(ml["vertices"], 3644);
+    assert_eq!(ml["faces"], 6320);
+    assert_eq!(ml["has_vertex_color"], true);
+    assert!(ml["bbox_diagonal"].as_f64().unwrap() > 0.0);
+    let tm = check(&out);
+    let colors = ml["colors"].as_array().unwrap();
+    assert_eq!(colors.len(), 3644);
+    let mut worst = 0.0f64;
+    for (channel, name) in [(0, "deposit"), (1, "salt"), (2, "wetness")] {
+        let values = tm[name]["values"].as_array().unwrap();
+        for (c, v) in colors.iter().zip(values) {
+            let d = (c[channel].as_f64().unwrap() - v.as_f64().unwrap()).abs();
+            worst = worst.max(d);
+        }
+    }
+    println!(
+        "meshlab: 3644 vertices, colors within {worst:.4} of the maps; custom attributes {}",
+        ml["custom_attributes"]
+    );
+    assert!(
+        worst <= 1.0 / 255.0 + 1e-6,
+        "colors differ from the maps by {worst}"
+    );
 }

@@ -1,4 +1,5 @@
-//! `stoneweather quarry --slice`: PNGs that Pillow opens, bands where the beds are.
+//! `stoneweather quarry --slice`: PNGs that Pillow and OpenImageIO open, bands
+//! where the beds are.
 
 mod common;
 
@@ -92,4 +93,48 @@ fn a_user_stone_file_works_and_a_bad_one_is_named() {
     assert_eq!(r.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&r.stderr).contains("[0, 1]"));
     assert!(!out.exists());
+}
+
+/// OpenImageIO's `iinfo` reads every preset's slice as a 512 × 512 8-bit RGB
+/// PNG, and its statistics show a stone, not a flat color.
+#[test]
+fn slices_open_in_openimageio() {
+    let dir = tempfile::tempdir().unwrap();
+    for (stone, slice) in [
+        ("granite", "x=0.5"),
+        ("marble", "y=0.5"),
+        ("sandstone", "z=0.5"),
+        ("limestone", "z=0.25"),
+    ] {
+        let out = dir.path().join(format!("{stone}.png"));
+        let r = stoneweather(&[
+            &"quarry", &"--stone", &stone, &"--slice", &slice, &"-o", &out,
+        ]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let info = std::process::Command::new("iinfo")
+            .arg("--stats")
+            .arg(&out)
+            .output()
+            .expect("iinfo runs (scripts/install-test-tools.sh installs openimageio-tools)");
+        assert!(
+            info.status.success(),
+            "{}",
+            String::from_utf8_lossy(&info.stderr)
+        );
+        let text = String::from_utf8_lossy(&info.stdout);
+        assert!(
+            text.contains("512 x  512, 3 channel, uint8 png"),
+            "{stone}: {text}"
+        );
+        let dev: Vec<f64> = text
+            .lines()
+            .find_map(|l| l.trim().strip_prefix("Stats StdDev:"))
+            .unwrap_or_else(|| panic!("{stone}: no StdDev in {text}"))
+            .split_whitespace()
+            .take(3)
+            .map(|v| v.parse().unwrap())
+            .collect();
+        println!("{stone} {slice}: iinfo StdDev {dev:?} (of 255)");
+        assert!(dev.iter().all(|&d| d > 2.0), "{stone}: flat slice {dev:?}");
+    }
 }

@@ -272,14 +272,10 @@ fn largest_echo(r: &[f64]) -> (usize, f64) {
         .unwrap_or((r.len(), 0.0))
 }
 
-#[test]
-fn marble_veins_are_irregularly_spaced_with_no_period() {
-    let spec = StoneSpec::preset("marble").unwrap();
-    let PatternSpec::Marble(m) = &spec.pattern else {
-        panic!("marble is a marble pattern")
-    };
-    let normal = DVec3::from(m.normal).normalize();
-    let stone = Stone::new(&spec, 3);
+/// Gaps between the veins along the normal, and the largest autocorrelation
+/// of the vein indicator past its first zero (and its lag, m).
+fn vein_spacing(spec: &StoneSpec, normal: DVec3) -> (Vec<f64>, f64, f64) {
+    let stone = Stone::new(spec, 3);
     let vein: Vec<bool> = stone
         .phases
         .iter()
@@ -294,21 +290,44 @@ fn marble_veins_are_irregularly_spaced_with_no_period() {
         gaps.extend(r.windows(2).map(|w| (w[1].0 - w[0].0) as f64 * h));
         signals.push(inside.iter().map(|&b| b as u8 as f64).collect::<Vec<_>>());
     }
-    let (mean, cv) = mean_and_cv(&gaps);
     let r = autocorrelation(&signals, 1..500);
     let (lag, echo) = largest_echo(&r);
+    (gaps, echo, (lag + 1) as f64 * h)
+}
+
+#[test]
+fn marble_veins_are_irregularly_spaced_with_no_period() {
+    let spec = StoneSpec::preset("marble").unwrap();
+    let PatternSpec::Marble(m) = &spec.pattern else {
+        panic!("marble is a marble pattern")
+    };
+    let normal = DVec3::from(m.normal).normalize();
+    let (gaps, echo, lag) = vein_spacing(&spec, normal);
+    let (mean, cv) = mean_and_cv(&gaps);
     println!(
         "marble: {} vein gaps along the normal, mean {mean:.3} m, CV {cv:.3}; \
-         largest autocorrelation past the first zero {echo:.3} at {:.3} m",
-        gaps.len(),
-        (lag + 1) as f64 * h
+         largest autocorrelation past the first zero {echo:.3} at {lag:.3} m",
+        gaps.len()
     );
     assert!(gaps.len() > 200, "{} gaps", gaps.len());
     assert!(cv > 0.3, "veins too evenly spaced: CV {cv}");
     assert!(
         echo < 0.2,
-        "periodic veins: autocorrelation {echo} at lag {lag}"
+        "periodic veins: autocorrelation {echo} at {lag} m"
     );
+
+    // The control: flat, unwarped veins on the level sets (the old look) come
+    // back after a spacing, and the measure sees it.
+    let mut flat = spec.clone();
+    if let PatternSpec::Marble(m) = &mut flat.pattern {
+        m.turbulence = 0.0;
+        m.warp = 0.0;
+        m.veinlets = 0.0;
+        m.cloud = 0.0;
+    }
+    let (_, echo0, lag0) = vein_spacing(&flat, normal);
+    println!("marble control, flat veins: autocorrelation {echo0:.3} at {lag0:.3} m");
+    assert!(echo0 > 0.2, "flat veins show no period: {echo0}");
 }
 
 #[test]
@@ -342,50 +361,65 @@ fn sandstone_beds_vary_in_thickness_with_no_period() {
         "periodic beds: autocorrelation {echo} at lag {lag}"
     );
 
-    // Without the laminae, each run of one phase along the normal is a bed (or
-    // beds of the same kind side by side): the runs of each phase vary.
-    let mut plain = spec.clone();
-    if let PatternSpec::Sandstone(s) = &mut plain.pattern {
-        s.cross_bedded = 0.0;
-        s.lamina = 1000.0;
-    }
-    let stone = Stone::new(&plain, 3);
-    let h = 0.001;
-    let mut lengths = vec![Vec::new(); stone.phases.len()];
-    for p0 in line_starts(normal, 40, 6) {
-        let ph = phases_along(&stone, p0, normal, 3.0, h);
-        for (k, l) in lengths.iter_mut().enumerate() {
-            let inside: Vec<bool> = ph.iter().map(|&i| i == k).collect();
-            // Drop the runs at the ends of the line, which are cut short.
-            let r = runs(&inside, 3);
-            let n = r.len();
-            l.extend(
-                r.into_iter()
-                    .enumerate()
-                    .filter(|&(i, (a, b))| i > 0 && i + 1 < n && a > 0 && b < ph.len())
-                    .map(|(_, (a, b))| (b - a) as f64 * h)
-                    // Shorter than 3 mm: speckle at a bed's edge, not a bed.
-                    .filter(|&t| t >= 0.003),
-            );
+    // Bed thickness: without laminae, grading and speckle, and with 48 phases of
+    // equal share, two neighbouring beds seldom take the same phase, so each run
+    // of one phase along the normal is a bed. Equal beds (thickness_cv = 0) are
+    // the control that shows the measure sees evenness.
+    let thickness = |cv: f64| {
+        let mut plain = spec.clone();
+        if let PatternSpec::Sandstone(s) = &mut plain.pattern {
+            s.cross_bedded = 0.0;
+            s.lamina = 1000.0;
+            s.grading = 0.0;
+            s.speckle = 0.0;
+            s.thickness_cv = cv;
         }
-    }
-    for (k, l) in lengths.iter().enumerate() {
-        let (mean, cv) = mean_and_cv(l);
-        println!(
-            "sandstone: {} beds of {}: mean {mean:.3} m, CV {cv:.3}",
-            l.len(),
-            stone.phases[k].name
-        );
-        assert!(l.len() >= 30, "{}: {} beds", stone.phases[k].name, l.len());
+        let bed = plain.phases[1].clone();
+        plain.phases = (0..48)
+            .map(|i| stoneweather::quarry::PhaseSpec {
+                name: format!("bed{i}"),
+                share: 1.0 / 48.0,
+                ..bed.clone()
+            })
+            .collect();
+        let stone = Stone::new(&plain, 3);
+        let h = 0.001;
+        let mut lengths = Vec::new();
+        for p0 in line_starts(normal, 40, 6) {
+            let ph = phases_along(&stone, p0, normal, 3.0, h);
+            for k in 0..stone.phases.len() {
+                let inside: Vec<bool> = ph.iter().map(|&i| i == k).collect();
+                lengths.extend(
+                    runs(&inside, 2)
+                        .into_iter()
+                        // The runs at the ends of the line are cut short.
+                        .filter(|&(a, b)| a > 0 && b < ph.len())
+                        .map(|(a, b)| (b - a) as f64 * h),
+                );
+            }
+        }
+        let (mean, cv) = mean_and_cv(&lengths);
+        (lengths.len(), mean, cv)
+    };
+    let (n, mean, cv) = thickness(s.thickness_cv);
+    let (n0, mean0, cv0) = thickness(0.0);
+    println!(
+        "sandstone: {n} beds, mean {mean:.4} m, CV {cv:.3} (thickness_cv {}); \
+         control with equal beds: {n0} beds, mean {mean0:.4} m, CV {cv0:.3}",
+        s.thickness_cv
+    );
+    assert!(n > 500 && n0 > 500, "{n} and {n0} beds");
+    for m in [mean, mean0] {
         assert!(
-            mean > 0.3 * spacing && mean < 4.0 * spacing,
-            "{}: mean bed {mean} m against {spacing} m asked",
-            stone.phases[k].name
-        );
-        assert!(
-            cv > 0.25,
-            "{}: beds too even, CV {cv}",
-            stone.phases[k].name
+            m > 0.7 * spacing && m < 1.6 * spacing,
+            "mean bed {m} m against {spacing} m asked"
         );
     }
+    assert!(cv > 0.25, "beds too even: CV {cv}");
+    assert!(
+        (cv - s.thickness_cv).abs() < 0.2,
+        "bed thickness CV {cv}, the preset asks {}",
+        s.thickness_cv
+    );
+    assert!(cv0 < 0.2, "equal beds measure as uneven: CV {cv0}");
 }

@@ -42,12 +42,14 @@
 //!   value `b_k = H(k)` (its iron and clay: the phase), a lamina normal m_k (n, or
 //!   for a share `cross_bedded` of the beds tilted by a dip up to `foreset_dip` in
 //!   a random azimuth: cross-bed foresets), a lamina spacing λ_k, a contrast c_k
-//!   and a grading g_k. `v = b_k + c_k sin(2π (p·m_k / λ_k + 0.6 N(p / 4λ_k))) / 2
-//!   + g_k (ξ - 1/2) + 0.06 (H(p / grain) - 1/2)`.
+//!   and a grading g_k uniform in ±`grading`. `v = b_k + c_k sin(2π (p·m_k / λ_k + 0.6 N(p / 4λ_k))) / 2
+//!   + g_k (ξ - 1/2) + speckle (H(p / grain) - 1/2)`.
 //! - **Limestone**: seams at the boundaries of a log-normal sequence (mean
 //!   `spacing`, cv `spacing_cv`), each displaced by toothed ridged noise
 //!   `t_k(p) = seam_amplitude (fbm of (1 - |N|)² at p / seam_scale)` (the
-//!   stylolite teeth) with its own strength and width: `S = a_k G(d / w_k)`.
+//!   stylolite teeth) with its own strength and width, dying out along the
+//!   bedding: `S = a_k smoothstep(-0.25, 0.15, N(p / 8 seam_scale)) G(d / w_k)`,
+//!   d the distance along n from the toothed seam.
 //!   Fossils: in cells of 2.5 `fossil_size`, a share `fossils` hold a shell, a
 //!   half ellipsoid flattened 3× along n (compaction) of radius r: `F = G((|x| - r) / 0.15 r)` on
 //!   the convex side, `F = G((|x| - r) / 0.2 r)`. `v = 2 + S` where S > 0.1 and S ≥ F, else `1 + F` where
@@ -180,6 +182,7 @@ struct Beds {
     undulation: f64,
     inv_undulation_scale: f64,
     inv_grain: f64,
+    speckle: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -395,7 +398,7 @@ impl Pattern {
             + 0.6 * self.noise(p * (0.25 * bed.inv_lamina) + O2);
         let lamina = 0.5 * (std::f64::consts::TAU * l).sin();
         let speckle = hash_point(self.seed, p, b.inv_grain, GRAIN) - 0.5;
-        bed.value + bed.contrast * lamina + bed.grading * (xi - 0.5) + 0.06 * speckle
+        bed.value + bed.contrast * lamina + bed.grading * (xi - 0.5) + b.speckle * speckle
     }
 
     fn limestone(&self, s: &Seams, p: DVec3) -> f64 {
@@ -406,7 +409,9 @@ impl Pattern {
             let (strength, width) = s.seams[j % s.seams.len()];
             let o = DVec3::new(j as f64 * 3.7, j as f64 * 1.3, 0.0);
             let teeth = s.amplitude * self.ridged(q + o, 3);
-            strength * gaussian((h - at - teeth) / width)
+            // Stylolites die out and start again along the bedding.
+            let fade = smoothstep(-0.25, 0.15, self.noise(q * 0.125 + o + O4));
+            strength * fade * gaussian((h - at - teeth) / width)
         };
         let sv = seam(k, base).max(seam(k + 1, base + t));
         let fv = self.fossil(s, p);
@@ -565,7 +570,7 @@ impl Beds {
                     lamina_normal,
                     inv_lamina: 1.0 / (s.lamina * (0.6 + h(5))),
                     contrast,
-                    grading: 0.2 * (h(6) - 0.5),
+                    grading: 2.0 * s.grading * (h(6) - 0.5),
                 }
             })
             .collect();
@@ -576,6 +581,7 @@ impl Beds {
             undulation: s.undulation,
             inv_undulation_scale: 1.0 / s.undulation_scale,
             inv_grain: 1.0 / s.grain,
+            speckle: s.speckle,
         }
     }
 }
@@ -662,5 +668,38 @@ mod tests {
         }
         let mean = s.period / SEQUENCE_LEN as f64;
         assert!((mean - 0.1).abs() < 0.01, "mean thickness {mean}");
+    }
+
+    /// In limestone the percentile cuts between the phases fall inside the
+    /// features that carry them: more of the stone is seam (v ≥ 2) than the seam
+    /// phase's share, and more is seam or shell (v ≥ 1) than both shares, so a
+    /// shell is never drawn in seam color nor a mottle in shell color.
+    #[test]
+    fn limestone_features_hold_their_phases() {
+        let spec = super::super::StoneSpec::preset("limestone").unwrap();
+        let share = |name: &str| {
+            spec.phases
+                .iter()
+                .find(|p| p.name == name)
+                .map(|p| p.share)
+                .unwrap()
+        };
+        let (seam, shell) = (share("stylolite_seam"), share("shell"));
+        for seed in [1, 2, 3] {
+            let p = Pattern::new(&spec.pattern, seed);
+            let above =
+                |v: f64| p.table.iter().filter(|&&x| x >= v).count() as f64 / p.table.len() as f64;
+            let (s2, s1) = (above(2.0), above(1.0));
+            println!(
+                "seed {seed}: seams {s2:.4} (share {seam}), seams and shells {s1:.4} (shares {})",
+                seam + shell
+            );
+            assert!(s2 > seam, "seams fill {s2}, less than their share {seam}");
+            assert!(
+                s1 > seam + shell,
+                "seams and shells fill {s1}, less than {}",
+                seam + shell
+            );
+        }
     }
 }

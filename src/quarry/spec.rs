@@ -195,6 +195,22 @@ pub struct SandstoneSpec {
     /// Sand grain size for the speckle, m (default 0.0005).
     #[serde(default = "default_sand_grain")]
     pub grain: f64,
+    /// Largest change of the bed value from the base to the top of a bed (graded
+    /// bedding, fining or coarsening up), 0 to 1 (default 0.1).
+    #[serde(default = "default_grading")]
+    pub grading: f64,
+    /// Amplitude of the grain speckle, in bed values, 0 to 1 (default 0.06): a
+    /// grain whose bed value lies this close to a phase boundary may take the
+    /// next phase.
+    #[serde(default = "default_speckle")]
+    pub speckle: f64,
+}
+
+fn default_grading() -> f64 {
+    0.1
+}
+fn default_speckle() -> f64 {
+    0.06
 }
 
 fn default_thickness_cv() -> f64 {
@@ -430,6 +446,8 @@ impl StoneSpec {
                 unit_interval("thickness_cv", s.thickness_cv, 3.0)?;
                 unit_interval("cross_bedded", s.cross_bedded, 1.0)?;
                 unit_interval("foreset_dip", s.foreset_dip, 60.0)?;
+                unit_interval("grading", s.grading, 1.0)?;
+                unit_interval("speckle", s.speckle, 1.0)?;
             }
             PatternSpec::Limestone(l) => {
                 check_normal(l.normal)?;

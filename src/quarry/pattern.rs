@@ -56,6 +56,10 @@
 //!   F > 0.1, else `0.5 (0.5 + fbm_4((p·e₁, p·e₂, 4 p·n) / 5 cm))`
 //!   (micrite, its mottles flattened along the bedding by compaction).
 //!
+//! Where each model comes from (Worley, Aurenhammer, Perlin, domain warping,
+//! log-normal bed thicknesses, stylolites): `fixtures/stones/minerals.md`, "The
+//! patterns", references 10 to 19.
+//!
 //! Perlin noise comes from the `noise` crate. Its Worley generator is not used: it
 //! takes the cell value from the same hash that places the feature point and
 //! searches 8 cells, which biases the phase shares; ours is a few lines.

@@ -423,3 +423,62 @@ fn sandstone_beds_vary_in_thickness_with_no_period() {
     );
     assert!(cv0 < 0.2, "equal beds measure as uneven: CV {cv0}");
 }
+
+#[test]
+fn granite_grains_come_in_several_sizes() {
+    // With 48 phases of equal share, neighbouring grains seldom share a phase,
+    // so the runs of one phase along a line are chords of single grains.
+    let chords = |spread: f64| {
+        let mut spec = StoneSpec::preset("granite").unwrap();
+        let PatternSpec::Granite {
+            grain, size_spread, ..
+        } = &mut spec.pattern
+        else {
+            panic!("granite is a granite pattern")
+        };
+        *size_spread = spread;
+        let grain = *grain;
+        let phase = spec.phases[0].clone();
+        spec.phases = (0..48)
+            .map(|i| stoneweather::quarry::PhaseSpec {
+                name: format!("grain{i}"),
+                share: 1.0 / 48.0,
+                ..phase.clone()
+            })
+            .collect();
+        let stone = Stone::new(&spec, 3);
+        let h = grain / 25.0;
+        let mut lengths = Vec::new();
+        for p0 in points(60, 40.0 * grain, 8) {
+            let ph = phases_along(&stone, p0, DVec3::X, 60.0 * grain, h);
+            for k in 0..stone.phases.len() {
+                let inside: Vec<bool> = ph.iter().map(|&i| i == k).collect();
+                lengths.extend(
+                    runs(&inside, 1)
+                        .into_iter()
+                        .filter(|&(a, b)| a > 0 && b < ph.len())
+                        .map(|(a, b)| (b - a) as f64 * h / grain),
+                );
+            }
+        }
+        lengths.sort_by(f64::total_cmp);
+        let q = |f: f64| lengths[((lengths.len() - 1) as f64 * f) as usize];
+        let (mean, cv) = mean_and_cv(&lengths);
+        (lengths.len(), mean, cv, q(0.9) / q(0.5))
+    };
+    let (n, mean, cv, spread) = chords(2.5);
+    let (n0, mean0, cv0, spread0) = chords(0.0);
+    println!(
+        "granite chords: {n}, mean {mean:.3} grains, CV {cv:.3}, p90/p50 {spread:.3}; \
+         equal grains (size_spread 0): {n0}, mean {mean0:.3}, CV {cv0:.3}, p90/p50 {spread0:.3}"
+    );
+    assert!(n > 1000 && n0 > 1000, "{n} and {n0} chords");
+    assert!(
+        cv > cv0 + 0.06,
+        "grain chords vary no more than equal grains': {cv} vs {cv0}"
+    );
+    assert!(
+        spread > spread0 + 0.2,
+        "no large grains: p90/p50 {spread} vs {spread0} for equal grains"
+    );
+}

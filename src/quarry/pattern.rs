@@ -18,7 +18,7 @@
 //!
 //! - **Granite** (Worley 1996, "A cellular texture basis function"; power diagrams
 //!   after Aurenhammer 1987): grid cells of `grain` m, each with a jittered feature
-//!   point c and a weight `w = size_spread · H²`; the grain of p is the cell that
+//!   point c and a weight `w = size_spread · H⁴` (a few heavy points); the grain of p is the cell that
 //!   minimizes `|q - c|² - w` over `q = p / grain + warp · N₃(p / 2 grain)`, so
 //!   heavy points grow large grains and light ones small, interlocking grains.
 //!   u = H(cell).
@@ -493,21 +493,24 @@ impl Pattern {
     }
 
     /// The cell whose feature point is nearest to q (grid units) in the power
-    /// distance `|q - c|² - w`, w in [0, spread]. Every point outside the 27 cells
-    /// around q is at least `1 + margin` away, so they settle it when the best
-    /// power found is below `(1 + margin)² - spread`; else the 125 cells around q
-    /// do (the own cell's point is within √3, and `(2 + margin)² - 0.9 > 3`).
-    /// Ties go to the first cell in x, y, z order, so the answer is deterministic.
+    /// distance `|q - c|² - w`, w in [0, spread]. Every point outside the cells
+    /// within r of q's cell is at least `r + margin` away, so the (2r + 1)³ cells
+    /// settle it when the best power found is below `(r + margin)² - spread`;
+    /// r = 3 always does for spread ≤ 4 (the own cell's point is within √3, so
+    /// the best power is below 3, and `3² - 4 > 3`). Ties go to the first cell
+    /// in x, y, z order, so the answer is deterministic.
     fn nearest_cell(&self, q: DVec3, spread: f64) -> [i64; 3] {
         let base = q.floor();
         let f = q - base;
         let margin = f.min(DVec3::ONE - f).min_element();
-        let (d2, cell) = self.nearest_in(q, 1, spread);
-        if d2 <= (1.0 + margin) * (1.0 + margin) - spread {
-            cell
-        } else {
-            self.nearest_in(q, 2, spread).1
+        for r in 1..3 {
+            let (d2, cell) = self.nearest_in(q, r, spread);
+            let reach = r as f64 + margin;
+            if d2 <= reach * reach - spread {
+                return cell;
+            }
         }
+        self.nearest_in(q, 3, spread).1
     }
 
     fn nearest_in(&self, q: DVec3, r: i64, spread: f64) -> (f64, [i64; 3]) {
@@ -525,7 +528,7 @@ impl Pattern {
                     );
                     let mut d2 = f.distance_squared(q);
                     if spread > 0.0 {
-                        d2 -= spread * unit(hash_cell(self.seed, c, WEIGHT)).powi(2);
+                        d2 -= spread * unit(hash_cell(self.seed, c, WEIGHT)).powi(4);
                     }
                     if d2 < best.0 {
                         best = (d2, c);
@@ -616,11 +619,11 @@ impl Seams {
 mod tests {
     use super::*;
 
-    /// The pruned search finds the same feature point as searching the 343
+    /// The pruned search finds the same feature point as searching the 729
     /// cells around the point, with and without weights.
     #[test]
     fn cellular_search_is_exact() {
-        for spread in [0.0, 0.5, 0.9] {
+        for spread in [0.0, 0.5, 0.9, 2.5, 4.0] {
             let p = Pattern::new(
                 &PatternSpec::Granite {
                     grain: 1.0,
@@ -637,7 +640,7 @@ mod tests {
                 );
                 assert_eq!(
                     p.nearest_cell(q, spread),
-                    p.nearest_in(q, 3, spread).1,
+                    p.nearest_in(q, 4, spread).1,
                     "at {q}, spread {spread}"
                 );
             }

@@ -98,9 +98,10 @@ pub enum PatternSpec {
         /// Distortion of the grain boundaries by Perlin noise, in grains (default 0.3).
         #[serde(default = "default_warp")]
         warp: f64,
-        /// Spread of the grain sizes, 0 to 0.9 (default 0): the power weight of a
-        /// feature point is `size_spread · r²` grains² with r uniform in [0, 1), so
-        /// 0 gives a Voronoi diagram of nearly equal grains.
+        /// Spread of the grain sizes, 0 to 4 (default 0): the power weight of a
+        /// feature point is `size_spread · r⁴` grains² with r uniform in [0, 1), so
+        /// a few points grow large grains; 0 gives a Voronoi diagram of nearly
+        /// equal grains.
         #[serde(default)]
         size_spread: f64,
     },
@@ -418,7 +419,7 @@ impl StoneSpec {
             } => {
                 positive("grain", *grain)?;
                 finite_nonneg("pattern.warp".into(), *warp)?;
-                unit_interval("size_spread", *size_spread, 0.9)?;
+                unit_interval("size_spread", *size_spread, 4.0)?;
             }
             PatternSpec::Marble(m) => {
                 check_normal(m.normal)?;

@@ -18,8 +18,9 @@
 //!
 //! - **Granite** (Worley 1996, "A cellular texture basis function"; power diagrams
 //!   after Aurenhammer 1987): grid cells of `grain` m, each with a jittered feature
-//!   point c and a weight `w = size_spread · H⁴` (a few heavy points); the grain of p is the cell that
-//!   minimizes `|q - c|² - w` over `q = p / grain + warp · N₃(p / 2 grain)`, so
+//!   point c and a weight `w = size_spread · H⁴` (a few heavy points); the grain
+//!   of p is the cell that minimizes `|q - c|² - w` over
+//!   `q = p / grain + warp · N₃(p / 2 grain)`, so
 //!   heavy points grow large grains and light ones small, interlocking grains.
 //!   u = H(cell).
 //! - **Marble**: domain warp `p' = p + 0.8 warp L N₃(p / 2L)` (L = turbulence_scale),
@@ -30,9 +31,10 @@
 //!   half-width `w(p) = vein_width · exp(1.2 N(2 p'/L))` (spacings), giving
 //!   `V = a_k f_k G(|s - k| / w)`. Thin veinlets branch and wander as the zero set
 //!   of an anisotropic turbulence (3× faster along n, so they lean to the main
-//!   veins): `W = veinlets f' G(fbm_2(a) / 0.02)`, `a = (p'·e₁, p'·e₂, 3 p'·n) 2/L`, with
-//!   `f' = smoothstep(0, 0.3, N(0.9 p'/L))`.
-//!   Grey clouds stretched along the veins: `C = 0.5 + fbm_4((p'·e₁, p'·e₂, 3 p'·n)/L)`.
+//!   veins): `W = veinlets f' G(fbm_2(a) / 0.02)` with
+//!   `a = (p'·e₁, p'·e₂, 3 p'·n) 2/L` and `f' = smoothstep(0, 0.3, N(0.9 p'/L))`.
+//!   Grey clouds stretched along the veins:
+//!   `C = 0.5 + fbm_4((p'·e₁, p'·e₂, 3 p'·n) / L)`.
 //!   `v = max(V, W) + cloud · C + 0.015 H(p / 0.7 mm)` (the last term is the
 //!   sugary calcite grain).
 //! - **Sandstone**: a seeded sequence of 4096 beds of log-normal thickness (mean
@@ -42,19 +44,27 @@
 //!   value `b_k = H(k)` (its iron and clay: the phase), a lamina normal m_k (n, or
 //!   for a share `cross_bedded` of the beds tilted by a dip up to `foreset_dip` in
 //!   a random azimuth: cross-bed foresets), a lamina spacing λ_k, a contrast c_k
-//!   and a grading g_k uniform in ±`grading`. `v = b_k + c_k sin(2π (p·m_k / λ_k + 0.6 N(p / 4λ_k))) / 2
-//!   + g_k (ξ - 1/2) + speckle (H(p / grain) - 1/2)`.
+//!   and a grading g_k uniform in ±`grading`:
+//!   `v = b_k + c_k sin(2π (p·m_k / λ_k + 0.6 N(p / 4λ_k))) / 2 + g_k (ξ - 1/2)
+//!   + speckle (H(p / grain) - 1/2)`. Laminae 0.6 to 1.6 `lamina` apart; contrast
+//!   0.2 to 0.45 in cross-bedded beds, 0.08 to 0.2 in the others.
 //! - **Limestone**: seams at the boundaries of a log-normal sequence (mean
 //!   `spacing`, cv `spacing_cv`), each displaced by toothed ridged noise
 //!   `t_k(p) = seam_amplitude (fbm of (1 - |N|)² at p / seam_scale)` (the
 //!   stylolite teeth) with its own strength and width, dying out along the
 //!   bedding: `S = a_k smoothstep(-0.25, 0.15, N(p / 8 seam_scale)) G(d / w_k)`,
 //!   d the distance along n from the toothed seam.
-//!   Fossils: in cells of 2.5 `fossil_size`, a share `fossils` hold a shell, a
-//!   half ellipsoid flattened 3× along n (compaction) of radius r: `F = G((|x| - r) / 0.15 r)` on
-//!   the convex side, `F = G((|x| - r) / 0.2 r)`. `v = 2 + S` where S > 0.1 and S ≥ F, else `1 + F` where
-//!   F > 0.1, else `0.5 (0.5 + fbm_4((p·e₁, p·e₂, 4 p·n) / 5 cm))`
-//!   (micrite, its mottles flattened along the bedding by compaction).
+//!   Seam strengths a_k are 0.3 to 1, half-widths w_k 0.01 to 0.04 `spacing`.
+//!   Fossils: in cells of 2.5 `fossil_size`, a share `fossils` hold a shell: half
+//!   an ellipsoidal shell, flattened 3× along n (compaction), of radius r from 0.5
+//!   to 1.5 `fossil_size` and wall 0.2 r: `F = G((|x| - r) / 0.2 r)` on its
+//!   convex side, x the point from the shell's centre in the flattened frame.
+//!   `v = 2 + S` where S > 0.1 and S ≥ F, else `1 + F` where F > 0.1, else
+//!   `0.5 (0.5 + fbm_4((p·e₁, p·e₂, 4 p·n) / 5 cm))` (micrite, its mottles
+//!   flattened along the bedding by compaction; its crystals are microns, so no
+//!   grain speckle). The seam and shell phases' shares must stay below the
+//!   volume their features fill (tested for the preset), or the cut between
+//!   phases falls into the next feature down.
 //!
 //! Where each model comes from (Worley, Aurenhammer, Perlin, domain warping,
 //! log-normal bed thicknesses, stylolites): `fixtures/stones/minerals.md`, "The
@@ -497,8 +507,8 @@ impl Pattern {
     /// within r of q's cell is at least `r + margin` away, so the (2r + 1)³ cells
     /// settle it when the best power found is below `(r + margin)² - spread`;
     /// r = 3 always does for spread ≤ 4 (the own cell's point is within √3, so
-    /// the best power is below 3, and `3² - 4 > 3`). Ties go to the first cell
-    /// in x, y, z order, so the answer is deterministic.
+    /// the best power is below 3, and `3² - 4 > 3`). Ties go to q's own cell,
+    /// then to the first cell in x, y, z order, so the answer is deterministic.
     fn nearest_cell(&self, q: DVec3, spread: f64) -> [i64; 3] {
         let base = q.floor();
         let f = q - base;
@@ -513,23 +523,50 @@ impl Pattern {
         self.nearest_in(q, 3, spread).1
     }
 
+    /// The power of cell c's feature point at q.
+    fn power(&self, q: DVec3, c: [i64; 3], spread: f64) -> f64 {
+        let f = DVec3::new(
+            c[0] as f64 + unit(hash_cell(self.seed, c, POINT_X)),
+            c[1] as f64 + unit(hash_cell(self.seed, c, POINT_Y)),
+            c[2] as f64 + unit(hash_cell(self.seed, c, POINT_Z)),
+        );
+        let mut d2 = f.distance_squared(q);
+        if spread > 0.0 {
+            d2 -= spread * unit(hash_cell(self.seed, c, WEIGHT)).powi(4);
+        }
+        d2
+    }
+
+    /// The least power over the cells within r of q's cell: q's own cell first,
+    /// then the others in x, y, z order (ties keep the earlier), skipping a cell
+    /// when even a point at its nearest corner with the largest weight could not
+    /// beat the best so far.
     fn nearest_in(&self, q: DVec3, r: i64, spread: f64) -> (f64, [i64; 3]) {
         let base = q.floor();
+        let f = q - base;
         let (bx, by, bz) = (base.x as i64, base.y as i64, base.z as i64);
-        let mut best = (f64::INFINITY, [bx, by, bz]);
+        let own = [bx, by, bz];
+        let mut best = (self.power(q, own, spread), own);
+        // Distance from q to the slab of cells at offset d along one axis.
+        let gap = |d: i64, f: f64| match d {
+            0 => 0.0,
+            d if d > 0 => (d - 1) as f64 + (1.0 - f),
+            d => (-d - 1) as f64 + f,
+        };
         for dz in -r..=r {
+            let gz = gap(dz, f.z);
             for dy in -r..=r {
+                let gy = gap(dy, f.y);
                 for dx in -r..=r {
-                    let c = [bx + dx, by + dy, bz + dz];
-                    let f = DVec3::new(
-                        c[0] as f64 + unit(hash_cell(self.seed, c, POINT_X)),
-                        c[1] as f64 + unit(hash_cell(self.seed, c, POINT_Y)),
-                        c[2] as f64 + unit(hash_cell(self.seed, c, POINT_Z)),
-                    );
-                    let mut d2 = f.distance_squared(q);
-                    if spread > 0.0 {
-                        d2 -= spread * unit(hash_cell(self.seed, c, WEIGHT)).powi(4);
+                    if dx == 0 && dy == 0 && dz == 0 {
+                        continue;
                     }
+                    let gx = gap(dx, f.x);
+                    if gx * gx + gy * gy + gz * gz - spread >= best.0 {
+                        continue;
+                    }
+                    let c = [bx + dx, by + dy, bz + dz];
+                    let d2 = self.power(q, c, spread);
                     if d2 < best.0 {
                         best = (d2, c);
                     }

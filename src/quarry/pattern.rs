@@ -45,8 +45,8 @@
 //!   for a share `cross_bedded` of the beds tilted by a dip up to `foreset_dip` in
 //!   a random azimuth: cross-bed foresets), a lamina spacing λ_k, a contrast c_k
 //!   and a grading g_k uniform in ±`grading`:
-//!   `v = b_k + c_k sin(2π (p·m_k / λ_k + 0.6 N(p / 4λ_k))) / 2 + g_k (ξ - 1/2)
-//!   + speckle (H(p / grain) - 1/2)`. Laminae 0.6 to 1.6 `lamina` apart; contrast
+//!   `v = b_k + c_k sin(2π (p·m_k / λ_k + 0.6 N(p / 4λ_k))) / 2 + g_k (ξ - 1/2) +
+//!   speckle (H(p / grain) - 1/2)`. Laminae 0.6 to 1.6 `lamina` apart; contrast
 //!   0.2 to 0.45 in cross-bedded beds, 0.08 to 0.2 in the others.
 //! - **Limestone**: seams at the boundaries of a log-normal sequence (mean
 //!   `spacing`, cv `spacing_cv`), each displaced by toothed ridged noise

@@ -238,3 +238,46 @@ fn density_fills_the_teapot_cage() {
     let surface = m["surface_voxels"].as_u64().unwrap();
     assert!(surface > 0 && surface < m["voxels"].as_u64().unwrap());
 }
+
+/// Density from the voxelizer's band (what `slabs --density` uses) against
+/// density from exact distances at every corner (the BVH and the winding
+/// number): the stone volume agrees, the covered fractions agree, and where
+/// one calls a voxel wholly stone or air the other is within a sliver of it.
+#[test]
+fn density_from_the_voxelizer_field_matches_exact_distances() {
+    use stoneweather::mesh::{Bvh, WindingNumber};
+    use stoneweather::slab::cage::{self, CageOptions, Target};
+    use stoneweather::slab::{density, grid::SlabGrids};
+    let mesh = stoneweather::io::read_mesh(&shared_mesh("spot.obj")).unwrap();
+    let options = CageOptions {
+        target: Target::Count(60),
+        ..Default::default()
+    };
+    let cage = cage::automatic(&mesh, &options).unwrap();
+    let grids = SlabGrids::new(cage.slabs(), &cage.surface.quads, 6, 6);
+    let field = density::SdfField::for_grids(&mesh, &grids, 0.5).unwrap();
+    let bvh = Bvh::new(&mesh);
+    let winding = WindingNumber::new(&bvh);
+    let fast = density::density(&grids, |p| field.at(p));
+    let exact = density::density(&grids, |p| density::signed_distance(&bvh, &winding, p));
+    let (mut sum_fast, mut sum_exact, mut max_d, mut abs_sum, mut surface) =
+        (0.0f64, 0.0f64, 0.0f32, 0.0f64, 0usize);
+    for (a, b) in fast.iter().flatten().zip(exact.iter().flatten()) {
+        sum_fast += *a as f64;
+        sum_exact += *b as f64;
+        max_d = max_d.max((a - b).abs());
+        if *b > 0.0 && *b < 1.0 {
+            surface += 1;
+            abs_sum += (a - b).abs() as f64;
+        }
+    }
+    let mean_err = abs_sum / surface.max(1) as f64;
+    let rel = (sum_fast - sum_exact).abs() / sum_exact;
+    eprintln!("{surface} surface voxels, stone volume rel. diff {rel}, mean |Δ| {mean_err}, max |Δ| {max_d}");
+    assert!(surface > 100);
+    // Trilinear blending of distances at half the slab voxel edge: a few
+    // tenths of a percent of the stone volume.
+    assert!(rel < 5e-3, "stone volume differs by {rel}");
+    assert!(mean_err < 0.02, "{mean_err}");
+    assert!(max_d < 0.25, "{max_d}");
+}

@@ -41,6 +41,12 @@ pub enum SlabsJobError {
         #[source]
         source: CageError,
     },
+    #[error("{}: signed distance field for the density: {source}", path.display())]
+    Field {
+        path: PathBuf,
+        #[source]
+        source: crate::voxelize::VoxelizeError,
+    },
     #[error("resolution {0:?} must be 1 to 1024 voxels per slab axis, and at most {MAX_VOXELS} voxels in all")]
     Resolution([u32; 2]),
     #[error(transparent)]
@@ -231,9 +237,16 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
     if job.density {
         use crate::slab::{density, grid::SlabGrids};
         let grids = SlabGrids::new(cage.slabs(), &cage.surface.quads, rt, rn);
-        let bvh = crate::mesh::Bvh::new(&mesh);
-        let winding = crate::mesh::WindingNumber::new(&bvh);
-        let d = density::density(&grids, |p| density::signed_distance(&bvh, &winding, p));
+        // The voxelizer's band at half the slabs' voxel edge, wide enough
+        // (2 slab voxels) that every voxel the surface passes through has
+        // exact corner distances.
+        let field = density::SdfField::for_grids(&mesh, &grids, 0.5).map_err(|source| {
+            SlabsJobError::Field {
+                path: job.input.clone(),
+                source,
+            }
+        })?;
+        let d = density::density(&grids, |p| field.at(p));
         let all = d.iter().flatten();
         let sum: f64 = all.clone().map(|&v| v as f64).sum();
         mean_density = Some(sum / voxels.max(1) as f64);

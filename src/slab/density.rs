@@ -16,8 +16,83 @@
 
 use super::grid::SlabGrids;
 use crate::mesh::{Bvh, Mesh, WindingNumber};
+use crate::volume::{sample::sample_world, GridData, Transform, Tree};
+use crate::voxelize::{self, VoxelizeError};
 use glam::DVec3;
 use rayon::prelude::*;
+
+/// The voxelizer's narrow-band signed distance, sampled trilinearly: the
+/// fast way to the corner distances of millions of slab voxels. The band is
+/// [`FIELD_HALF_WIDTH`] voxels of the field wide either side of the surface
+/// (exact distances, sign from [`crate::voxelize`]); beyond it the field is
+/// ± the background (half-width · voxel size) with the right sign, which is
+/// all that density needs there (a voxel whose corners are all beyond the
+/// band is wholly inside or outside).
+pub struct SdfField {
+    tree: Tree<f32>,
+    transform: Transform,
+}
+
+/// Half-width of the field's band, in its voxels.
+pub const FIELD_HALF_WIDTH: f64 = 4.0;
+
+impl SdfField {
+    /// The field of `mesh` at voxel size `voxel_size` meters.
+    pub fn new(mesh: &Mesh, voxel_size: f64) -> Result<SdfField, VoxelizeError> {
+        let ls = voxelize::level_set(
+            mesh,
+            &voxelize::Options {
+                voxel_size,
+                half_width: FIELD_HALF_WIDTH,
+                fill_interior: false,
+            },
+        )?;
+        let grid = ls.to_grid("surface");
+        let transform = grid.transform;
+        match grid.data {
+            GridData::Float(tree) => Ok(SdfField { tree, transform }),
+            GridData::Vec3(_) => unreachable!("a level set is a float grid"),
+        }
+    }
+
+    /// The field at voxel size `fraction` times the smallest median voxel
+    /// edge of `grids` (the field's voxels are then finer than the slabs').
+    pub fn for_grids(
+        mesh: &Mesh,
+        grids: &SlabGrids,
+        fraction: f64,
+    ) -> Result<SdfField, VoxelizeError> {
+        Self::new(mesh, fraction * median_voxel_edge(grids))
+    }
+
+    /// Signed distance at `p`, meters, negative inside.
+    pub fn at(&self, p: DVec3) -> f64 {
+        sample_world(&self.tree, &self.transform, p.to_array()) as f64
+    }
+}
+
+/// The median over slabs of the smaller of a slab's tangential and normal
+/// voxel edges at its centre, meters.
+pub fn median_voxel_edge(grids: &SlabGrids) -> f64 {
+    let (t, n) = (grids.tangential.max(1) as f64, grids.normal.max(1) as f64);
+    let mut e: Vec<f64> = grids
+        .slabs
+        .iter()
+        .map(|s| {
+            let j = s.jacobian(DVec3::splat(0.5));
+            (j.col(0).length() / t)
+                .min(j.col(1).length() / t)
+                .min(j.col(2).length() / n)
+        })
+        .filter(|e| e.is_finite() && *e > 0.0)
+        .collect();
+    if e.is_empty() {
+        return 0.0;
+    }
+    let mid = e.len() / 2;
+    e.select_nth_unstable_by(mid, f64::total_cmp);
+    e[mid]
+}
 
 /// Sub-points per axis for the covered fraction.
 pub const SUBSAMPLES: usize = 4;

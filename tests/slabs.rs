@@ -75,31 +75,31 @@ fn cage_on(mesh: &str, coverage: f64) {
 
 #[test]
 fn cage_of_the_bunny_obj() {
-    cage_on("stanford-bunny.obj", 0.89);
+    cage_on("stanford-bunny.obj", 0.92);
 }
 #[test]
 fn cage_of_the_bunny_glb() {
-    cage_on("stanford-bunny.glb", 0.89);
+    cage_on("stanford-bunny.glb", 0.92);
 }
 #[test]
 fn cage_of_the_teapot() {
-    cage_on("teapot.obj", 0.92);
+    cage_on("teapot.obj", 0.93);
 }
 #[test]
 fn cage_of_fandisk() {
-    cage_on("fandisk.obj", 0.96);
+    cage_on("fandisk.obj", 0.965);
 }
 #[test]
 fn cage_of_spot() {
-    cage_on("spot.obj", 0.95);
+    cage_on("spot.obj", 0.965);
 }
 #[test]
 fn cage_of_the_chess_rook() {
-    cage_on("chess-rook.usdc", 0.68);
+    cage_on("chess-rook.usdc", 0.71);
 }
 #[test]
 fn cage_of_the_usd_teapot() {
-    cage_on("utah-teapot.usda", 0.92);
+    cage_on("utah-teapot.usda", 0.93);
 }
 
 #[test]

@@ -152,7 +152,7 @@ pub fn measure(cage: &Cage, mesh: &crate::mesh::Mesh, res: [u32; 3]) -> Metrics 
         .map(|s| index::min_scaled_jacobian_res(s, res))
         .reduce(|| f64::INFINITY, f64::min);
     let max_aspect = slabs.iter().map(|s| s.aspect(res)).fold(0.0, f64::max);
-    let check = res[0].min(res[2]).min(8);
+    let check = res[0].min(res[2]).min(crate::slab::cage::FINAL_CHECK);
     let overlaps = index::overlapping_pairs(&slabs, &idx, check).len();
     Metrics {
         slab_count: slabs.len(),

@@ -301,6 +301,13 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     ))
 }
 
+/// Lattice n³ on which the finished cage is checked for inversion and
+/// overlaps (as `stoneweather slabs` measures it).
+pub const FINAL_CHECK: u32 = 8;
+
+/// Most rounds of raising extents towards uncovered surface samples.
+pub const COVERAGE_ROUNDS: u32 = 16;
+
 /// The shell's level is at least this many net cells above the surface.
 pub const LEVEL_PER_CELL: f64 = 0.75;
 
@@ -474,13 +481,18 @@ fn extrude(
         .collect();
     let winding = WindingNumber::new(bvh);
     let samples = index::bounding_samples(&tris, &winding, 1e-4 * diagonal).0;
+    // Repair on a coarser lattice (fast), check raises and the final cage
+    // on the lattice the measures use (FINAL_CHECK³).
     let n = options.check_resolution.max(2);
     cage.repair_rounds = repair::make_valid(&mut cage, n, core, 20);
-    for _ in 0..4 {
-        if !repair::raise_for_coverage(&mut cage, &samples, &limits, n) {
+    let mut open: Vec<usize> = (0..samples.len()).collect();
+    for _ in 0..COVERAGE_ROUNDS {
+        let check = FINAL_CHECK.max(n);
+        if !repair::raise_for_coverage(&mut cage, &samples, &mut open, &limits, check) {
             break;
         }
     }
+    cage.repair_rounds += repair::make_valid(&mut cage, FINAL_CHECK.max(n), core, 0);
     cage
 }
 

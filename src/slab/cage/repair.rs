@@ -78,9 +78,13 @@ pub fn make_valid(cage: &mut Cage, n: u32, core: Option<&[(f64, f64)]>, core_rou
     let nv = cage.surface.positions.len();
     let core_rounds = if core.is_some() { core_rounds } else { 0 };
     let mut rounds = 0;
+    // After the first full check only slabs with a changed vertex can have
+    // turned bad (an overlap between a changed and an unchanged slab shows
+    // in the changed one's lattice).
+    let mut changed: Option<Vec<bool>> = None;
     loop {
         let slabs = cage.slabs();
-        let bad = offenders(&slabs, n, None);
+        let bad = offenders(&slabs, n, changed.as_deref());
         if !bad.iter().any(|&(a, b)| a || b) {
             return rounds;
         }
@@ -99,6 +103,13 @@ pub fn make_valid(cage: &mut Cage, n: u32, core: Option<&[(f64, f64)]>, core_rou
                 t.1 |= hi;
             }
         }
+        changed = Some(
+            cage.surface
+                .quads
+                .iter()
+                .map(|q| q.iter().any(|&v| touch[v as usize] != (false, false)))
+                .collect(),
+        );
         for (v, &(ti, to)) in touch.iter().enumerate() {
             let (ci, co) = match core {
                 Some(c) if rounds <= core_rounds => c[v],
@@ -118,16 +129,30 @@ pub fn make_valid(cage: &mut Cage, n: u32, core: Option<&[(f64, f64)]>, core_rou
 /// lies outside every slab (past the sample's offset along the column by 30 %
 /// of the column's length, up to the `limits` (inner, outer) per vertex),
 /// keeping only the raises that leave every slab valid. Whether anything changed.
+///
+/// `open` holds the indices of the samples to test (all at first); it is
+/// left holding those still outside every slab, since raising extents does
+/// not uncover a sample that was covered.
 pub fn raise_for_coverage(
     cage: &mut Cage,
     samples: &[(DVec3, f64)],
+    open: &mut Vec<usize>,
     limits: &[(f64, f64)],
     n: u32,
 ) -> bool {
     let slabs = cage.slabs();
     let idx = SlabIndex::new(&slabs);
-    let (frac, missed) = index::coverage(&idx, samples);
-    tracing::debug!("coverage {frac}, {} samples missed", missed.len());
+    let missed: Vec<usize> = open
+        .par_iter()
+        .copied()
+        .filter(|&i| idx.locate(samples[i].0).is_none())
+        .collect();
+    tracing::debug!(
+        "{} of {} samples outside every slab",
+        missed.len(),
+        samples.len()
+    );
+    *open = missed.clone();
     if missed.is_empty() {
         return false;
     }

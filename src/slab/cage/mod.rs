@@ -1,42 +1,57 @@
-//! Cages of slabs around a mesh: automatic (a surface net of the signed
-//! distance on a coarse grid, sized to the requested slab count or size) or
-//! an artist's quad mesh, extruded along smoothed normals.
+//! Cages of slabs around a mesh: automatic (a surface net of an offset of
+//! the signed distance, sized to the requested slab count or size) or an
+//! artist's quad mesh, extruded along smoothed normals.
 //!
 //! The paper (section 4.1) fits slabs with interactive tools; a batch
-//! pipeline cannot, so the automatic cage is built as follows.
+//! pipeline cannot, so the automatic cage is built as follows. Lengths: the
+//! margin m and depth d are meters or a fraction of the bounding-box
+//! diagonal (defaults 1.5 % and 3 %).
 //!
-//! 1. Quads: [`nets::surface_net`] of the signed distance on a grid of cell c.
-//!    For a slab count N the cell starts at c = √(A / N) (A the surface area)
-//!    and is corrected by √(quads / N) until the count is within 10 % (at most
-//!    six tries). We size the net directly rather than subdividing a coarser
-//!    one with Catmull-Clark: a net at the final size follows thin parts that a
-//!    coarser net would have lost.
-//! 2. Projection: every vertex moves to its closest point on the mesh
-//!    ([`crate::mesh::Bvh::closest`]), except the vertices of quads that the
-//!    move would fold, which go back towards the net (halfway, five times,
-//!    then all the way).
-//! 3. Normals: area-weighted quad normals, smoothed by two rounds of
-//!    averaging over the one-ring, then turned towards every quad they touch
-//!    until the cosine with each is at least 0.3 (a slab's Jacobian changes
-//!    sign with the extrusion direction against its quad, whatever the depth).
-//! 4. Extrusion: inner point p - d n, outer point p + m n, with the inner depth
-//!    d and the outer margin m (meters, or a fraction of the bounding-box
-//!    diagonal; defaults 3 % and 1.5 %) limited per vertex by the local
-//!    thickness: marching along ∓n, the depth stops before the closest point
-//!    of the mesh jumps away from p (the medial axis, beyond which slabs from
-//!    the other side of a thin part or a concavity would overlap), times 0.8.
-//! 5. Coverage: samples of the surface that bounds the solid (see
-//!    [`super::index::bounding_samples`]) outside every slab raise the extents
-//!    of the nearest quad's vertices to 1.3 times their offset, up to the
-//!    thickness limit marched to 3 times the requested extent or 15 % of the
-//!    diagonal, whichever is more.
-//! 6. Repair: slabs inverted at a voxel centre (scaled Jacobian ≤ 0.02) or
-//!    overlapping another get their vertices' extents shrunk by 0.7 and their
-//!    normals smoothed again and turned towards every quad they touch, for up
-//!    to 8 rounds; steps 5 and 6 alternate three times.
+//! 1. Shell: [`nets::surface_net`] of the level set φ = ℓ of the signed
+//!    distance φ (exact distance, sign by the generalized winding number) on
+//!    a grid of cell c, with ℓ = max(m, [`LEVEL_PER_CELL`] · c). For a slab
+//!    count N the cell starts at √(A / N) (A the surface area) and is
+//!    corrected by √(quads / N) until the count is within 10 % (at most six
+//!    tries). The offset surface is smoother than the mesh (convex creases
+//!    become cylinders, parts thinner than a cell fatten into the net instead
+//!    of falling between its nodes), so a net at slab size follows it. We
+//!    size the net directly rather than subdividing a coarser one with
+//!    Catmull-Clark: a coarser net loses the thin parts for good.
+//! 2. [`shell::split_pinches`] gives every fan of quads around a pinched net
+//!    vertex its own vertex; [`shell::shell`] moves the vertices onto φ = ℓ
+//!    and relaxes them along it; columns run along the distance gradient
+//!    there (the direction to the closest point), averaged over the one-ring
+//!    and turned to within 60° of every adjacent quad
+//!    ([`shell::column_directions`]); [`shell::untangle`] moves the vertices
+//!    of quads that still do not face their columns.
+//! 3. Columns: each runs from its shell vertex (the cage's surface point,
+//!    outer extent 0) down along -n; a ray finds where it meets the mesh at t
+//!    (a hit that does not lead inside, by the winding number, means a hole:
+//!    t = ℓ), and it goes on by the depth d, limited by the local thickness
+//!    (the medial axis, marched by closest points, or 0.45 of the distance to
+//!    the next wall; `inner_limit`).
+//! 4. Validity first ([`repair::make_valid`]): slabs inverted at a check
+//!    point (scaled Jacobian ≤ 0.02 on a lattice through the voxel centres
+//!    nearest the corners) or overlapping another have their extents moved
+//!    30 % of the way towards the stretch of column around the surface
+//!    crossing (t ± t/4), then towards the shell quad itself, which is valid
+//!    whenever it faces its columns. No slab is left inverted or
+//!    overlapping.
+//! 5. Coverage ([`repair::raise_for_coverage`], up to [`COVERAGE_ROUNDS`]
+//!    rounds): surface samples outside every slab raise the extents of the
+//!    nearest quad's vertices past them, up to the thickness limits; a raise
+//!    that would invert a slab or make two overlap is taken back. A last
+//!    [`repair::make_valid`] on the measures' lattice ([`FINAL_CHECK`]³).
 //!
-//! An artist's cage skips steps 1 and 2 and keeps the vertices where the
-//! artist put them.
+//! What this does not reach: surface deeper under the shell than a valid
+//! single layer of slabs can reach at the requested slab size: narrow
+//! crevices (between the chess rook's stacked parts), the bunny's ears
+//! (thinner than a cell and close together, they share one fattened shell),
+//! deep valleys. `stoneweather slabs --json` reports the covered fraction.
+//!
+//! An artist's cage skips steps 1 to 3: its vertices stay where the artist
+//! put them, normals are the area-weighted quad normals smoothed twice, and
+//! the extents are the requested ones within the thickness limits.
 
 pub mod nets;
 pub mod repair;

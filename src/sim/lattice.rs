@@ -1,0 +1,266 @@
+//! The simulation lattice: every voxel of every slab grid with its volume,
+//! its edge lengths and its links to the voxels its 13-point stencil reaches,
+//! inside its own slab and, through [`SlabGrids::resolve`], in the halo of the
+//! slabs across its sides and vertices (Dorsey et al. 1999, section 4.3.5).
+//!
+//! # Conservative form of the 13-point operator
+//!
+//! The stencil of voxel a gives weights w_ab (1/m²) with Δu(a) ≈ Σ_b w_ab
+//! (u_b − u_a). Used as is, the operator does not conserve: on a distorted
+//! lattice w_ab V_a ≠ w_ba V_b. We solve with the symmetric conductances
+//!
+//!   G_ab = ½ (V_a max(w_ab, 0) + V_b max(w_ba, 0))      (meters),
+//!
+//! so that V_a du_a/dt = Σ_b G_ab c_ab (u_b − u_a) for a diffusion
+//! coefficient c_ab. Every exchange between two voxels is one flux, counted
+//! once with each sign, so the total Σ V u changes only through boundaries
+//! (conservation to round-off). On an undistorted lattice G_ab = V w_ab
+//! exactly; elsewhere the symmetrisation is first-order consistent. Negative
+//! stencil weights (strong shear) are dropped, which keeps the operator an
+//! M-matrix: an explicit step within its bound obeys the maximum principle.
+//!
+//! # Halo exchange
+//!
+//! Voxels are numbered globally, slab-major (`slab × per_slab + linear`).
+//! The halo of each slab (the neighbour voxels its stencils read across its
+//! sides and vertices) is resolved once, here, through
+//! [`SlabGrids::resolve`], into link indices; each step then reads the
+//! neighbours' current values through them, which is the halo exchange:
+//! fields flow across slab boundaries with no seams.
+
+use crate::slab::grid::SlabGrids;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// No neighbour.
+pub const NONE: u32 = u32::MAX;
+
+/// The lattice of all slab voxels.
+#[derive(Clone, Debug)]
+pub struct Lattice {
+    pub slabs: usize,
+    pub per_slab: usize,
+    pub tangential: u32,
+    pub normal: u32,
+    /// Voxel volume, m³ (det J at the centre over the voxel count).
+    pub volume: Vec<f64>,
+    /// Voxel centre, meters.
+    pub center: Vec<DVec3>,
+    /// Voxel edge lengths along u, v, w, meters.
+    pub edge: Vec<[f64; 3]>,
+    /// Axis neighbours +u, -u, +v, -v, +w, -w (global index or [`NONE`]).
+    pub axis: Vec<[u32; 6]>,
+    /// CSR: links of voxel a are `link_start[a]..link_start[a + 1]`.
+    pub link_start: Vec<u32>,
+    pub link_to: Vec<u32>,
+    /// Symmetric conductance G_ab, meters.
+    pub link_g: Vec<f64>,
+    /// Distance between the two centres, meters.
+    pub link_len: Vec<f64>,
+}
+
+impl Lattice {
+    pub fn len(&self) -> usize {
+        self.volume.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.volume.is_empty()
+    }
+
+    pub fn links(&self, a: usize) -> std::ops::Range<usize> {
+        self.link_start[a] as usize..self.link_start[a + 1] as usize
+    }
+
+    /// The lattice of `grids` (stencils fitted over positions resolved
+    /// across slabs).
+    pub fn new(grids: &SlabGrids) -> Lattice {
+        let (t, n) = (grids.tangential as i32, grids.normal as i32);
+        let per_slab = grids.voxels_per_slab();
+        let slabs = grids.slabs.len();
+        let stencils = grids.stencils();
+        let global = |(s, ijk): (u32, [i32; 3])| (s as usize * per_slab + grids.linear(ijk)) as u32;
+        struct PerSlab {
+            volume: Vec<f64>,
+            center: Vec<DVec3>,
+            edge: Vec<[f64; 3]>,
+            axis: Vec<[u32; 6]>,
+            directed: Vec<(u32, u32, f64)>,
+        }
+        let parts: Vec<PerSlab> = (0..slabs)
+            .into_par_iter()
+            .map(|s| {
+                let slab = &grids.slabs[s];
+                let mut p = PerSlab {
+                    volume: vec![0.0; per_slab],
+                    center: vec![DVec3::ZERO; per_slab],
+                    edge: vec![[0.0; 3]; per_slab],
+                    axis: vec![[NONE; 6]; per_slab],
+                    directed: Vec::new(),
+                };
+                for i in 0..t {
+                    for j in 0..t {
+                        for k in 0..n {
+                            let l = grids.linear([i, j, k]);
+                            let uvw = DVec3::new(
+                                (i as f64 + 0.5) / t as f64,
+                                (j as f64 + 0.5) / t as f64,
+                                (k as f64 + 0.5) / n as f64,
+                            );
+                            let jac = slab.jacobian(uvw);
+                            let vol = jac.determinant().abs() / (t * t * n) as f64;
+                            p.volume[l] = vol;
+                            p.center[l] = slab.point(uvw);
+                            p.edge[l] = [
+                                jac.col(0).length() / t as f64,
+                                jac.col(1).length() / t as f64,
+                                jac.col(2).length() / n as f64,
+                            ];
+                            let steps = [
+                                [1, 0, 0],
+                                [-1, 0, 0],
+                                [0, 1, 0],
+                                [0, -1, 0],
+                                [0, 0, 1],
+                                [0, 0, -1],
+                            ];
+                            for (d, o) in steps.iter().enumerate() {
+                                p.axis[l][d] = grids
+                                    .resolve(s as u32, [i + o[0], j + o[1], k + o[2]])
+                                    .map_or(NONE, global);
+                            }
+                            let Some(st) = &stencils[s][l] else { continue };
+                            let me = (s * per_slab + l) as u32;
+                            for (o, &w) in st.offsets.iter().zip(&st.weights).skip(1) {
+                                if !(w > 0.0) {
+                                    continue;
+                                }
+                                if let Some(b) =
+                                    grids.resolve(s as u32, [i + o[0], j + o[1], k + o[2]])
+                                {
+                                    let b = global(b);
+                                    if b != me {
+                                        p.directed.push((me, b, vol * w));
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+                p
+            })
+            .collect();
+        let total = slabs * per_slab;
+        let mut volume = Vec::with_capacity(total);
+        let mut center = Vec::with_capacity(total);
+        let mut edge = Vec::with_capacity(total);
+        let mut axis = Vec::with_capacity(total);
+        // Unordered pairs with half of each directed contribution.
+        let mut pairs: Vec<(u32, u32, f64)> = Vec::new();
+        for p in parts {
+            volume.extend(p.volume);
+            center.extend(p.center);
+            edge.extend(p.edge);
+            axis.extend(p.axis);
+            pairs.extend(
+                p.directed
+                    .into_iter()
+                    .map(|(a, b, c)| (a.min(b), a.max(b), 0.5 * c)),
+            );
+        }
+        pairs.sort_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)).then(x.2.total_cmp(&y.2)));
+        let mut merged: Vec<(u32, u32, f64)> = Vec::new();
+        for (a, b, c) in pairs {
+            match merged.last_mut() {
+                Some(m) if m.0 == a && m.1 == b => m.2 += c,
+                _ => merged.push((a, b, c)),
+            }
+        }
+        let mut count = vec![0u32; total + 1];
+        for &(a, b, _) in &merged {
+            count[a as usize + 1] += 1;
+            count[b as usize + 1] += 1;
+        }
+        for a in 0..total {
+            count[a + 1] += count[a];
+        }
+        let link_start = count;
+        let links = link_start[total] as usize;
+        let mut fill = link_start.clone();
+        let mut link_to = vec![0u32; links];
+        let mut link_g = vec![0.0; links];
+        let mut link_len = vec![0.0; links];
+        // `merged` is sorted by (a, b): each voxel's links come out sorted by
+        // neighbour for a (lower) and in increasing a for b.
+        let mut put = |from: u32, to: u32, g: f64, len: f64| {
+            let at = fill[from as usize] as usize;
+            link_to[at] = to;
+            link_g[at] = g;
+            link_len[at] = len;
+            fill[from as usize] += 1;
+        };
+        for &(a, b, g) in &merged {
+            let len = center[a as usize].distance(center[b as usize]);
+            put(a, b, g, len);
+            put(b, a, g, len);
+        }
+        Lattice {
+            slabs,
+            per_slab,
+            tangential: grids.tangential,
+            normal: grids.normal,
+            volume,
+            center,
+            edge,
+            axis,
+            link_start,
+            link_to,
+            link_g,
+            link_len,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::slab::Slab;
+
+    /// One box slab 1 × 1 × 0.5 m.
+    pub(crate) fn box_grids(t: u32, n: u32) -> SlabGrids {
+        let c = std::array::from_fn(|m| {
+            DVec3::new(
+                (m & 1) as f64,
+                ((m >> 1) & 1) as f64,
+                0.5 * ((m >> 2) & 1) as f64,
+            )
+        });
+        SlabGrids::new(vec![Slab::new(c)], &[[0, 1, 2, 3]], t, n)
+    }
+
+    #[test]
+    fn links_are_symmetric_and_volumes_add_up() {
+        let g = box_grids(4, 3);
+        let l = Lattice::new(&g);
+        let v: f64 = l.volume.iter().sum();
+        assert!((v - 0.5).abs() < 1e-12, "{v}");
+        for a in 0..l.len() {
+            for k in l.links(a) {
+                let b = l.link_to[k] as usize;
+                let back = l.links(b).find(|&m| l.link_to[m] as usize == a).unwrap();
+                assert_eq!(l.link_g[k].to_bits(), l.link_g[back].to_bits());
+                assert!(l.link_g[k] > 0.0);
+            }
+        }
+        // An interior voxel of a box lattice links to its six axis neighbours
+        // with G = V / h².
+        let a = g.linear([1, 1, 1]);
+        let h = 0.25;
+        let gx = l
+            .links(a)
+            .find(|&k| l.link_to[k] as usize == g.linear([2, 1, 1]))
+            .map(|k| l.link_g[k])
+            .unwrap();
+        assert!((gx - l.volume[a] / (h * h)).abs() < 1e-9 * gx, "{gx}");
+    }
+}

@@ -1,0 +1,327 @@
+//! The simulation's fields (Dorsey et al. 1999, Table 1), per voxel of the
+//! slab lattice, and the fixed material and exposure per voxel.
+//!
+//! Species: the stone's minerals (in the stone file's order), then two from
+//! the environment: [`SALT`] (airborne and rising-damp salts, from the
+//! exposure map `salt`) and [`CARBON`] (soot, from the map `deposit`).
+//! For each species a voxel holds three pools, in kg: `solid` (in the stone),
+//! `dissolved` (in its pore water) and `crust` (recrystallized at the
+//! surface). Water: `pressure` p in units of the reference capillary
+//! pressure (0 dry, 1 = p_ref); the water volume of a moist voxel is
+//! `storage × V × p` with `storage` the stone's mean porosity.
+
+use super::lattice::Lattice;
+use crate::quarry::Stone;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// The species the environment brings, after the stone's minerals.
+pub const EXTERNAL: [&str; 2] = ["salt", "carbon"];
+/// Offset of the salt species from the number of minerals.
+pub const SALT: usize = 0;
+/// Offset of the carbon species from the number of minerals.
+pub const CARBON: usize = 1;
+
+/// Where a voxel is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Zone {
+    /// No stone (density 0).
+    Air,
+    /// Stone not reached by water: p = 0 held (the moist/dry front's far side).
+    Dry,
+    /// Inside the front: p evolves.
+    Moist,
+    /// Stone touching air: p set by the season (Dirichlet).
+    Surface,
+}
+
+/// Constants of a species.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Species {
+    pub name: String,
+    /// kg/m³ of the solid.
+    pub density: f64,
+    /// Rate of dC/dt = k(m − C), 1/s (already converted and scaled).
+    pub rate: f64,
+    /// Saturation level m, kg per m³ of water.
+    pub saturation: f64,
+    /// Diffusivity in water, m²/s.
+    pub diffusivity: f64,
+    /// Whether it comes from outside (salt, carbon).
+    pub external: bool,
+}
+
+/// Fixed per-voxel properties.
+#[derive(Clone, Debug)]
+pub struct Medium {
+    pub species: Vec<Species>,
+    pub porosity: Vec<f64>,
+    /// m².
+    pub permeability: Vec<f64>,
+    /// Quarry phase index.
+    pub phase: Vec<u16>,
+    /// Exposure maps per voxel, carried down each slab column from the
+    /// surface voxel so that erosion finds them where it uncovers stone.
+    pub wetness: Vec<f64>,
+    pub deposit: Vec<f64>,
+    pub salt: Vec<f64>,
+    /// Initial density.
+    pub density0: Vec<f64>,
+    /// Storage coefficient: the stone's volume-mean porosity.
+    pub storage: f64,
+    /// Volume-mean permeability, m².
+    pub mean_permeability: f64,
+    /// Unit up vector.
+    pub up: DVec3,
+}
+
+/// The evolving fields.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    pub step: u64,
+    pub density: Vec<f64>,
+    pub pressure: Vec<f64>,
+    /// 1 where the water front has reached (moist or surface), 0 dry.
+    pub wet: Vec<u8>,
+    /// Progress of the front into a dry voxel, in [0, 1).
+    pub front: Vec<f64>,
+    /// `[voxel × species]`, kg.
+    pub solid: Vec<f64>,
+    pub dissolved: Vec<f64>,
+    pub crust: Vec<f64>,
+    /// Exponential time average of p (time constant one year).
+    pub mean_water: Vec<f64>,
+    /// Decay index d: accumulated decay weight, years of full exposure.
+    pub decay: Vec<f64>,
+    /// Erosion events owed (the hazard integrated since the last event).
+    pub owed: Vec<f64>,
+    /// Per species: kg removed by erosion, kg brought in (external), kg
+    /// washed off (external).
+    pub removed: Vec<f64>,
+    pub brought: Vec<f64>,
+    pub washed: Vec<f64>,
+    /// Stone volume removed, m³.
+    pub eroded_volume: f64,
+    pub water: WaterBalance,
+}
+
+/// Water volumes (m³) through the boundaries since the start.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WaterBalance {
+    /// From surface voxels into the stone.
+    pub inflow: f64,
+    /// From the stone out through surface voxels (evaporation).
+    pub evaporation: f64,
+    /// Taken up by the dry stone at the front.
+    pub front_uptake: f64,
+    /// Left in voxels that dried out (evaporated in place).
+    pub dried: f64,
+}
+
+/// What the simulation starts from.
+pub struct Inputs<'a> {
+    /// Density per voxel, `[slab][linear]` (from [`crate::slab::density`]).
+    pub density: &'a [Vec<f32>],
+    /// Exposure maps at the surface voxels, `[slab][linear]`; `None` = 0.
+    pub wetness: Option<&'a [Vec<f32>]>,
+    pub deposit: Option<&'a [Vec<f32>]>,
+    pub salt: Option<&'a [Vec<f32>]>,
+    pub stone: &'a Stone,
+    pub up: DVec3,
+}
+
+fn flatten(maps: Option<&[Vec<f32>]>, lattice: &Lattice) -> Vec<f64> {
+    match maps {
+        Some(m) => m.iter().flatten().map(|&v| v as f64).collect(),
+        None => vec![0.0; lattice.len()],
+    }
+}
+
+/// Carries each column's outermost non-zero map value down to the voxels
+/// below it (towards w = 0), so that stone that erosion uncovers has the
+/// exposure of the surface above it.
+fn carry_down(map: &mut [f64], lattice: &Lattice) {
+    let n = lattice.normal as usize;
+    map.par_chunks_mut(n).for_each(|col| {
+        let mut v = 0.0;
+        for k in (0..n).rev() {
+            if col[k] > 0.0 {
+                v = col[k];
+            } else {
+                col[k] = v;
+            }
+        }
+    });
+}
+
+impl Medium {
+    /// Samples the stone at every voxel centre and the maps at the surface.
+    pub fn new(lat: &Lattice, inputs: &Inputs, rate_scale: f64, pollution: f64) -> Medium {
+        let stone = inputs.stone;
+        let mut species: Vec<Species> = stone
+            .minerals
+            .iter()
+            .map(|m| {
+                let carbonate = matches!(m.name.as_str(), "calcite" | "dolomite");
+                Species {
+                    name: m.name.clone(),
+                    density: m.density,
+                    rate: m.solubility * rate_scale,
+                    saturation: m.saturation * if carbonate { 1.0 + 4.0 * pollution } else { 1.0 },
+                    diffusivity: m.diffusivity,
+                    external: false,
+                }
+            })
+            .collect();
+        super::iron::adjust(&mut species);
+        species.push(Species {
+            name: EXTERNAL[SALT].into(),
+            density: 2170.0,
+            rate: 1.0,
+            saturation: 300.0,
+            diffusivity: 1.3e-9,
+            external: true,
+        });
+        species.push(Species {
+            name: EXTERNAL[CARBON].into(),
+            density: 1800.0,
+            rate: 0.0,
+            saturation: 0.0,
+            diffusivity: 0.0,
+            external: true,
+        });
+        let samples: Vec<(f64, f64, u16)> = lat
+            .center
+            .par_iter()
+            .map(|&p| {
+                let s = stone.sample(p);
+                (s.porosity, s.permeability, s.phase as u16)
+            })
+            .collect();
+        let density0 = flatten(Some(inputs.density), lat);
+        let mut wetness = flatten(inputs.wetness, lat);
+        let mut deposit = flatten(inputs.deposit, lat);
+        let mut salt = flatten(inputs.salt, lat);
+        for m in [&mut wetness, &mut deposit, &mut salt] {
+            carry_down(m, lat);
+        }
+        let (mut vol, mut phi, mut k) = (0.0, 0.0, 0.0);
+        for (a, s) in samples.iter().enumerate() {
+            let v = lat.volume[a] * density0[a];
+            vol += v;
+            phi += v * s.0;
+            k += v * s.1;
+        }
+        let vol = vol.max(f64::MIN_POSITIVE);
+        Medium {
+            species,
+            porosity: samples.iter().map(|s| s.0).collect(),
+            permeability: samples.iter().map(|s| s.1).collect(),
+            phase: samples.iter().map(|s| s.2).collect(),
+            wetness,
+            deposit,
+            salt,
+            density0,
+            storage: (phi / vol).max(1e-4),
+            mean_permeability: k / vol,
+            up: inputs.up.normalize_or(DVec3::Y),
+        }
+    }
+
+    pub fn species_count(&self) -> usize {
+        self.species.len()
+    }
+
+    /// Index of the first external species.
+    pub fn minerals(&self) -> usize {
+        self.species.len() - EXTERNAL.len()
+    }
+}
+
+impl State {
+    /// Fresh stone: every mineral solid, no water, nothing dissolved.
+    pub fn new(lattice: &Lattice, medium: &Medium, stone: &Stone) -> State {
+        let n = lattice.len();
+        let ns = medium.species_count();
+        let nm = medium.minerals();
+        let mut solid = vec![0.0; n * ns];
+        solid
+            .par_chunks_mut(ns)
+            .enumerate()
+            .for_each(|(a, out)| {
+                let s = stone.sample(lattice.center[a]);
+                let bulk = lattice.volume[a] * medium.density0[a] * (1.0 - s.porosity);
+                for i in 0..nm {
+                    out[i] = bulk * s.fractions[i] * medium.species[i].density;
+                }
+            });
+        State {
+            step: 0,
+            density: medium.density0.clone(),
+            pressure: vec![0.0; n],
+            wet: vec![0; n],
+            front: vec![0.0; n],
+            solid,
+            dissolved: vec![0.0; n * ns],
+            crust: vec![0.0; n * ns],
+            mean_water: vec![0.0; n],
+            decay: vec![0.0; n],
+            owed: vec![0.0; n],
+            removed: vec![0.0; ns],
+            brought: vec![0.0; ns],
+            washed: vec![0.0; ns],
+            eroded_volume: 0.0,
+            water: WaterBalance::default(),
+        }
+    }
+
+    /// The zone of every voxel from the density and the wet flags: stone with
+    /// an air neighbour (an existing voxel of density 0, or beyond the outer
+    /// shell) is surface.
+    pub fn zones(&self, lattice: &Lattice) -> Vec<Zone> {
+        (0..lattice.len())
+            .into_par_iter()
+            .map(|a| self.zone_of(lattice, a))
+            .collect()
+    }
+
+    fn zone_of(&self, lattice: &Lattice, a: usize) -> Zone {
+        if !(self.density[a] > 0.0) {
+            return Zone::Air;
+        }
+        if exposed_faces(lattice, &self.density, a) > 0 {
+            Zone::Surface
+        } else if self.wet[a] != 0 {
+            Zone::Moist
+        } else {
+            Zone::Dry
+        }
+    }
+
+    /// Water volume of a voxel, m³, for pressure `p`.
+    pub fn water_volume(lattice: &Lattice, medium: &Medium, a: usize, p: f64) -> f64 {
+        medium.storage * lattice.volume[a] * p.max(0.0)
+    }
+}
+
+/// Axis directions of voxel `a` that face air: an existing neighbour of
+/// density 0, or beyond the outer shell (+w with no neighbour). Bit d set for
+/// direction d (+u, −u, +v, −v, +w, −w).
+pub fn exposed_mask(lattice: &Lattice, density: &[f64], a: usize) -> u8 {
+    let mut m = 0u8;
+    for (d, &b) in lattice.axis[a].iter().enumerate() {
+        let air = if b == super::lattice::NONE {
+            d == 4
+        } else {
+            !(density[b as usize] > 0.0)
+        };
+        if air {
+            m |= 1 << d;
+        }
+    }
+    m
+}
+
+pub fn exposed_faces(lattice: &Lattice, density: &[f64], a: usize) -> u32 {
+    exposed_mask(lattice, density, a).count_ones()
+}

@@ -12,6 +12,7 @@ pub mod io;
 pub mod mesh;
 pub mod pipeline;
 pub mod quarry;
+pub mod sim;
 pub mod slab;
 pub mod volume;
 pub mod voxelize;

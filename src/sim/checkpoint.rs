@@ -1,0 +1,215 @@
+//! Checkpoints: the whole [`State`] as bytes, so a run can stop and resume
+//! with the same result as one that never stopped (issue 7, item 11).
+//! Pure: [`crate::pipeline::weather`] reads and writes the files.
+//!
+//! # Format (little-endian)
+//!
+//! | bytes | field |
+//! |---|---|
+//! | 8 | magic `SWCKPT\0\0` |
+//! | 4 | version ([`VERSION`]) |
+//! | 4 | species count S |
+//! | 8 | voxel count N |
+//! | 8 | setup key (hash of the lattice, medium, parameters and seed) |
+//! | 8 | step |
+//! | 8 × 5 | eroded volume; water inflow, evaporation, front uptake, dried |
+//! | 8 × 3S | removed, brought, washed per species |
+//! | N | wet flags |
+//! | 8 × N × 7 | density, pressure, front, mean water, decay, owed, (reserved 0) |
+//! | 8 × N × S × 3 | solid, dissolved, crust |
+//! | 8 | FNV-1a 64 of everything before |
+//!
+//! On reading, the magic, version, counts and setup key must match the
+//! simulation being resumed and the length must be exactly what they imply
+//! before anything is allocated; the checksum must match.
+
+use super::state::{State, WaterBalance};
+
+pub const MAGIC: &[u8; 8] = b"SWCKPT\0\0";
+pub const VERSION: u32 = 1;
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum CheckpointError {
+    #[error("not a stoneweather checkpoint (bad magic)")]
+    Magic,
+    #[error("checkpoint version {0} (this build reads version {VERSION})")]
+    Version(u32),
+    #[error("checkpoint is for another run: {0}")]
+    Mismatch(String),
+    #[error("checkpoint is {got} bytes, expected {expected}")]
+    Length { got: usize, expected: usize },
+    #[error("checkpoint checksum does not match (corrupt file)")]
+    Checksum,
+}
+
+/// FNV-1a, 64 bits.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+const HEADER: usize = 8 + 4 + 4 + 8 + 8 + 8 + 8 * 5;
+
+fn expected_len(n: usize, s: usize) -> Option<usize> {
+    let per = n.checked_mul(8 * 7 + 1)?;
+    let pools = n.checked_mul(s)?.checked_mul(8 * 3)?;
+    HEADER
+        .checked_add(8 * 3 * s)?
+        .checked_add(per)?
+        .checked_add(pools)?
+        .checked_add(8)
+}
+
+/// The state as checkpoint bytes.
+pub fn encode(state: &State, species: usize, key: u64) -> Vec<u8> {
+    let n = state.density.len();
+    let mut out = Vec::with_capacity(expected_len(n, species).unwrap_or(0));
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&VERSION.to_le_bytes());
+    out.extend_from_slice(&(species as u32).to_le_bytes());
+    out.extend_from_slice(&(n as u64).to_le_bytes());
+    out.extend_from_slice(&key.to_le_bytes());
+    out.extend_from_slice(&state.step.to_le_bytes());
+    let w = &state.water;
+    for v in [
+        state.eroded_volume,
+        w.inflow,
+        w.evaporation,
+        w.front_uptake,
+        w.dried,
+    ] {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    let put = |out: &mut Vec<u8>, v: &[f64]| {
+        for x in v {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    };
+    put(&mut out, &state.removed);
+    put(&mut out, &state.brought);
+    put(&mut out, &state.washed);
+    out.extend_from_slice(&state.wet);
+    for f in [
+        &state.density,
+        &state.pressure,
+        &state.front,
+        &state.mean_water,
+        &state.decay,
+        &state.owed,
+    ] {
+        put(&mut out, f);
+    }
+    put(&mut out, &vec![0.0; n]);
+    put(&mut out, &state.solid);
+    put(&mut out, &state.dissolved);
+    put(&mut out, &state.crust);
+    let sum = fnv1a(&out);
+    out.extend_from_slice(&sum.to_le_bytes());
+    out
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> &[u8] {
+        let s = &self.bytes[self.at..self.at + n];
+        self.at += n;
+        s
+    }
+    fn u32(&mut self) -> u32 {
+        u32::from_le_bytes(self.take(4).try_into().unwrap_or([0; 4]))
+    }
+    fn u64(&mut self) -> u64 {
+        u64::from_le_bytes(self.take(8).try_into().unwrap_or([0; 8]))
+    }
+    fn f64(&mut self) -> f64 {
+        f64::from_bits(self.u64())
+    }
+    fn f64s(&mut self, n: usize) -> Vec<f64> {
+        (0..n).map(|_| self.f64()).collect()
+    }
+}
+
+/// Reads a checkpoint for a simulation of `n` voxels, `species` species and
+/// setup `key`.
+pub fn decode(bytes: &[u8], n: usize, species: usize, key: u64) -> Result<State, CheckpointError> {
+    if bytes.len() < HEADER + 8 || &bytes[..8] != MAGIC {
+        return Err(CheckpointError::Magic);
+    }
+    let mut r = Reader { bytes, at: 8 };
+    let version = r.u32();
+    if version != VERSION {
+        return Err(CheckpointError::Version(version));
+    }
+    let s = r.u32() as usize;
+    let count = r.u64();
+    if s != species || count != n as u64 {
+        return Err(CheckpointError::Mismatch(format!(
+            "{count} voxels and {s} species, this run has {n} and {species}"
+        )));
+    }
+    if r.u64() != key {
+        return Err(CheckpointError::Mismatch(
+            "made with another mesh, stone, environment, resolution or seed".into(),
+        ));
+    }
+    let expected = expected_len(n, species).unwrap_or(usize::MAX);
+    if bytes.len() != expected {
+        return Err(CheckpointError::Length {
+            got: bytes.len(),
+            expected,
+        });
+    }
+    let body = &bytes[..bytes.len() - 8];
+    let sum = u64::from_le_bytes(bytes[bytes.len() - 8..].try_into().unwrap_or([0; 8]));
+    if fnv1a(body) != sum {
+        return Err(CheckpointError::Checksum);
+    }
+    let step = r.u64();
+    let eroded_volume = r.f64();
+    let water = WaterBalance {
+        inflow: r.f64(),
+        evaporation: r.f64(),
+        front_uptake: r.f64(),
+        dried: r.f64(),
+    };
+    let removed = r.f64s(species);
+    let brought = r.f64s(species);
+    let washed = r.f64s(species);
+    let wet = r.take(n).to_vec();
+    let density = r.f64s(n);
+    let pressure = r.f64s(n);
+    let front = r.f64s(n);
+    let mean_water = r.f64s(n);
+    let decay = r.f64s(n);
+    let owed = r.f64s(n);
+    let _reserved = r.f64s(n);
+    let solid = r.f64s(n * species);
+    let dissolved = r.f64s(n * species);
+    let crust = r.f64s(n * species);
+    Ok(State {
+        step,
+        density,
+        pressure,
+        wet,
+        front,
+        solid,
+        dissolved,
+        crust,
+        mean_water,
+        decay,
+        owed,
+        removed,
+        brought,
+        washed,
+        eroded_volume,
+        water,
+    })
+}

@@ -1,0 +1,126 @@
+//! Recrystallization at the surface and the environment's deposits (Dorsey
+//! et al. 1999, section 4.3.3: "minerals and salts form a crust on the
+//! surface"; section 2: efflorescence, case hardening, black scabs).
+//!
+//! * Evaporation: in a surface voxel, dissolved mass above what its water
+//!   can hold at saturation, M − m W (all of it once the surface has dried,
+//!   W = 0), moves to the voxel's crust pool. Mass is conserved: the paper's
+//!   "Green's theorem preserves conservation of mass". A clay crust is case
+//!   hardening, a salt crust efflorescence.
+//! * Salts: the exposure map `salt` (rising damp, unwashed airborne salts)
+//!   brings [`SALT_FLUX`] × salt × intensity kg per m² of exposed surface and
+//!   year into the surface voxel's water (into its crust when dry); it then
+//!   moves like any dissolved species and crusts where water evaporates:
+//!   efflorescence where the map deposits salts.
+//! * Carbon: soot settles at [`SOOT_FLUX`] × deposit × pollution × intensity
+//!   kg m⁻² yr⁻¹ into the crust, and rain washes the crust's carbon off at
+//!   the rate [`WASH_RATE`] × wetness × season per year. Sheltered (low
+//!   wetness) places keep their carbon: black scabs.
+//!
+//! Brought and washed masses are counted, so the external species balance
+//! too.
+
+use super::environment::YEAR;
+use super::lattice::Lattice;
+use super::state::{exposed_mask, Medium, State, Zone, CARBON, SALT};
+use rayon::prelude::*;
+
+/// Salt brought at salt = 1, kg m⁻² yr⁻¹.
+pub const SALT_FLUX: f64 = 0.01;
+/// Soot settling at deposit = 1 and pollution = 1, kg m⁻² yr⁻¹.
+pub const SOOT_FLUX: f64 = 0.005;
+/// Carbon washed off at wetness 1 in a wet season, fraction per year.
+pub const WASH_RATE: f64 = 2.0;
+
+/// Exposed area of a surface voxel, m²: the voxel's face areas towards air.
+pub fn exposed_area(lat: &Lattice, density: &[f64], a: usize) -> f64 {
+    let m = exposed_mask(lat, density, a);
+    let e = lat.edge[a];
+    let face = [e[1] * e[2], e[0] * e[2], e[0] * e[1]];
+    (0..6)
+        .filter(|d| m & (1 << d) != 0)
+        .map(|d| face[d / 2])
+        .sum()
+}
+
+/// Moves supersaturated dissolved mass to the crust in surface voxels.
+pub fn evaporate(lat: &Lattice, med: &Medium, zones: &[Zone], state: &mut State) {
+    let p = &state.pressure;
+    let ns = med.species_count();
+    let per = lat.per_slab;
+    state
+        .dissolved
+        .par_chunks_mut(per * ns)
+        .zip(state.crust.par_chunks_mut(per * ns))
+        .enumerate()
+        .for_each(|(s, (dis, cr))| {
+            for l in 0..per {
+                let a = s * per + l;
+                if zones[a] != Zone::Surface {
+                    continue;
+                }
+                let w = med.storage * lat.volume[a] * p[a].max(0.0);
+                for (i, sp) in med.species.iter().enumerate() {
+                    let at = l * ns + i;
+                    let excess = dis[at] - sp.saturation * w;
+                    if excess > 0.0 {
+                        dis[at] -= excess;
+                        cr[at] += excess;
+                    }
+                }
+            }
+        });
+}
+
+/// Salt and soot from the environment for `dt` seconds at season `season`.
+pub fn deposit(
+    lat: &Lattice,
+    med: &Medium,
+    zones: &[Zone],
+    pollution: f64,
+    intensity: f64,
+    season: f64,
+    dt: f64,
+    state: &mut State,
+) {
+    let ns = med.species_count();
+    let nm = med.minerals();
+    let (salt, carbon) = (nm + SALT, nm + CARBON);
+    let per = lat.per_slab;
+    let years = dt / YEAR;
+    let density = &state.density;
+    let tallies: Vec<[f64; 3]> = state
+        .dissolved
+        .par_chunks_mut(per * ns)
+        .zip(state.crust.par_chunks_mut(per * ns))
+        .enumerate()
+        .map(|(s, (dis, cr))| {
+            let mut t = [0.0; 3];
+            for l in 0..per {
+                let a = s * per + l;
+                if zones[a] != Zone::Surface {
+                    continue;
+                }
+                let area = exposed_area(lat, density, a);
+                let ms = SALT_FLUX * med.salt[a] * intensity * years * area;
+                if ms > 0.0 {
+                    dis[l * ns + salt] += ms;
+                    t[0] += ms;
+                }
+                let mc = SOOT_FLUX * med.deposit[a] * pollution * intensity * years * area;
+                cr[l * ns + carbon] += mc;
+                t[1] += mc;
+                let wash = (1.0 - (-WASH_RATE * med.wetness[a] * season * years).exp())
+                    * cr[l * ns + carbon];
+                cr[l * ns + carbon] -= wash;
+                t[2] += wash;
+            }
+            t
+        })
+        .collect();
+    for t in tallies {
+        state.brought[salt] += t[0];
+        state.brought[carbon] += t[1];
+        state.washed[carbon] += t[2];
+    }
+}

@@ -1,0 +1,76 @@
+//! Dissolution of minerals and salts (Dorsey et al. 1999, section 4.3.3).
+//!
+//! The paper prints dC_i/dt = −k_i(m_i − C_i); its text means that the
+//! concentration rises toward saturation, so we solve
+//!
+//!   dC_i/dt = k_i (m_i − C_i),
+//!
+//! k_i the rate (1/s: the stone file's rate constant, mol m⁻² s⁻¹, times
+//! [`super::environment::Params::rate_scale`] and the intensity), m_i the
+//! saturation level (kg per m³ of water; carbonates' raised by pollution:
+//! m (1 + 4 × pollution), acid rain). Integrated exactly over the time t the
+//! water is active: C ← m + (C − m) e^{−k t}, stable for any step. The mass
+//! that dissolves leaves the voxel's solid pool (no more than it holds); where
+//! the water is supersaturated (it shrank in drying) the excess
+//! recrystallizes back into the pores at the same rate, so mass moves
+//! between pools and is never made or lost.
+//!
+//! The paper dissolves "at the front", where water first meets dry minerals;
+//! we apply the law in every moist voxel: behind the front the water is
+//! already near saturation and dissolves little, so the difference is only
+//! where transport has carried saturated water away.
+
+use super::lattice::Lattice;
+use super::state::{Medium, Zone};
+use rayon::prelude::*;
+
+/// Dissolves or recrystallizes in every moist and surface voxel for `t`
+/// seconds; `rates[i]` are the k_i in 1/s.
+#[allow(clippy::too_many_arguments)]
+pub fn step(
+    lat: &Lattice,
+    med: &Medium,
+    zones: &[Zone],
+    p: &[f64],
+    rates: &[f64],
+    t: f64,
+    dissolved: &mut [f64],
+    solid: &mut [f64],
+) {
+    let ns = med.species_count();
+    let per = lat.per_slab;
+    dissolved
+        .par_chunks_mut(per * ns)
+        .zip(solid.par_chunks_mut(per * ns))
+        .enumerate()
+        .for_each(|(s, (dis, sol))| {
+            for l in 0..per {
+                let a = s * per + l;
+                if !matches!(zones[a], Zone::Moist | Zone::Surface) {
+                    continue;
+                }
+                let w = med.storage * lat.volume[a] * p[a].max(0.0);
+                if !(w > 0.0) {
+                    continue;
+                }
+                for (i, sp) in med.species.iter().enumerate() {
+                    let k = rates[i];
+                    if !(k > 0.0) {
+                        continue;
+                    }
+                    let at = l * ns + i;
+                    let c = dis[at] / w;
+                    let target = sp.saturation + (c - sp.saturation) * (-k * t).exp();
+                    let mut delta = (target - c) * w;
+                    if delta > sol[at] {
+                        delta = sol[at];
+                    }
+                    if -delta > dis[at] {
+                        delta = -dis[at];
+                    }
+                    sol[at] -= delta;
+                    dis[at] += delta;
+                }
+            }
+        });
+}

@@ -1,0 +1,85 @@
+//! The moist/dry front moves by Darcy's law (Dorsey et al. 1999, section
+//! 4.3.2):
+//!
+//!   v = −(K/η)(∇P − ρ g),
+//!
+//! K the permeability (m², harmonic mean of the two voxels), η the viscosity
+//! of water (Pa s), P = p · p_ref the pressure (Pa), ρ the density of water
+//! and g = −9.81 m/s² along the mesh's up axis. Across the link from a moist
+//! (or surface) voxel a to a dry voxel b, with e the unit vector from a to b
+//! and L the distance, ∇P · e ≈ −P_a / L (P = 0 at the front), so
+//!
+//!   v · e = (K/η)(p_ref p_a / L − ρ |g| (up · e)).
+//!
+//! The front advances into b at the pore velocity v · e / φ_b: b keeps the
+//! fraction of the link the front has crossed, and turns moist (p = 0 at
+//! first) when it reaches 1. The advance is at most one voxel per sub-step
+//! (the front's CFL condition). Water thus reaches further in permeable
+//! stone (sandstone deeper than granite, granite deeper than marble).
+//!
+//! The paper's weathered volume "gets smaller during dry cycles": in a dry
+//! season a moist voxel whose pressure has fallen below `dry_threshold`
+//! dries out (its water counts as evaporated in place, its dissolved load
+//! recrystallizes in its pores).
+
+use super::environment::Params;
+use super::lattice::Lattice;
+use super::state::{Medium, Zone};
+use rayon::prelude::*;
+
+/// Advances the front for `dt` seconds: new progress and wet flags.
+pub fn advance(
+    lat: &Lattice,
+    med: &Medium,
+    params: &Params,
+    zones: &[Zone],
+    p: &[f64],
+    front: &mut [f64],
+    wet: &mut [u8],
+    dt: f64,
+) {
+    let per = lat.per_slab;
+    front
+        .par_chunks_mut(per)
+        .zip(wet.par_chunks_mut(per))
+        .enumerate()
+        .for_each(|(s, (fr, we))| {
+            for l in 0..per {
+                let b = s * per + l;
+                if zones[b] != Zone::Dry {
+                    continue;
+                }
+                let mut best = 0.0f64;
+                for k in lat.links(b) {
+                    let a = lat.link_to[k] as usize;
+                    if !matches!(zones[a], Zone::Moist | Zone::Surface) {
+                        continue;
+                    }
+                    let len = lat.link_len[k].max(f64::MIN_POSITIVE);
+                    let e = (lat.center[b] - lat.center[a]) / len;
+                    let (ka, kb) = (med.permeability[a], med.permeability[b]);
+                    let perm = if ka + kb > 0.0 {
+                        2.0 * ka * kb / (ka + kb)
+                    } else {
+                        0.0
+                    };
+                    let v = perm / params.viscosity
+                        * (params.reference_pressure * p[a] / len
+                            - params.water_density * params.gravity * med.up.dot(e));
+                    let phi = med.porosity[b].max(1e-4);
+                    best = best.max(v / phi * dt / len);
+                }
+                fr[l] += best.min(1.0);
+                if fr[l] >= 1.0 {
+                    fr[l] = 0.0;
+                    we[l] = 1;
+                }
+            }
+        });
+}
+
+/// Front depth along a set of voxels: the number of moist voxels (for tests
+/// and reports).
+pub fn moist_count(zones: &[Zone]) -> usize {
+    zones.iter().filter(|&&z| z == Zone::Moist).count()
+}

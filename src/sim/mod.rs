@@ -1,0 +1,426 @@
+//! The weathering simulation (Dorsey et al. 1999, section 4.3) on the slab
+//! lattice, over calibrated years.
+//!
+//! One model per module:
+//!
+//! * [`environment`]: presets (rural, urban, industrial), seasons, time step,
+//!   every constant, the calibration to Meierding (1993);
+//! * [`lattice`]: voxels, volumes, the symmetric 13-point links and the halo
+//!   across slabs;
+//! * [`state`]: fields (Table 1) and per-voxel material and exposure;
+//! * [`moisture`]: dp/dt = κ∇·(φ∇p) (stable sign), Dirichlet surface and front;
+//! * [`front`]: Darcy's law moves the moist/dry front;
+//! * [`dissolution`]: dC/dt = k(m − C) (the sign the text means);
+//! * [`transport`]: convection-diffusion of the dissolved load;
+//! * [`crust`]: recrystallization at the surface, salts, soot;
+//! * [`iron`]: mobile iron and yellowing;
+//! * [`erosion`]: decay index and erosion events;
+//! * [`checkpoint`]: saving and resuming the state.
+//!
+//! A step ([`Simulation::step`]) runs, in order: the surface pressure of the
+//! season; `n` sub-steps of moisture, transport and front over the step's
+//! active time; dissolution over the active time; drying in dry seasons;
+//! crust; deposits; decay; erosion. Every stage works slab by slab in
+//! parallel with rayon, each voxel reading the previous values of its
+//! neighbours and sums taken slab by slab in order, so the result is the
+//! same to the bit whatever the thread count.
+
+pub mod checkpoint;
+pub mod crust;
+pub mod dissolution;
+pub mod environment;
+pub mod erosion;
+pub mod front;
+pub mod iron;
+pub mod lattice;
+pub mod moisture;
+pub mod state;
+pub mod transport;
+
+pub use environment::{Environment, Params, YEAR};
+pub use lattice::Lattice;
+pub use state::{Inputs, Medium, State, Zone};
+
+use rayon::prelude::*;
+
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("{0}")]
+    Params(String),
+    #[error("{what} has {got} voxels, the lattice {expected}")]
+    Size {
+        what: &'static str,
+        got: usize,
+        expected: usize,
+    },
+    #[error(transparent)]
+    Checkpoint(#[from] checkpoint::CheckpointError),
+}
+
+/// How the surface is wetted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wetting {
+    /// The environment's seasons (clipped sine).
+    Seasons,
+    /// Always wet (season factor 1), for the analytic checks.
+    Constant,
+}
+
+/// Totals of one species, kg.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Totals {
+    pub name: String,
+    pub solid: f64,
+    pub dissolved: f64,
+    pub crust: f64,
+    pub removed: f64,
+    /// Brought in minus washed off (external species).
+    pub external: f64,
+}
+
+impl Totals {
+    pub fn all(&self) -> f64 {
+        self.solid + self.dissolved + self.crust + self.removed
+    }
+}
+
+/// A running simulation.
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    pub lattice: Lattice,
+    pub medium: Medium,
+    pub params: Params,
+    pub seed: u64,
+    pub wetting: Wetting,
+    pub state: State,
+    /// Totals at the start.
+    pub initial: Vec<Totals>,
+    /// max_a Σ_b G_ab φ_ab / V_a, 1/m².
+    pub max_rate: f64,
+    /// κ of the moisture equation before capping, m²/s.
+    pub kappa: f64,
+}
+
+impl Simulation {
+    pub fn new(
+        lattice: Lattice,
+        inputs: &Inputs,
+        params: Params,
+        seed: u64,
+    ) -> Result<Simulation, SimError> {
+        params.check().map_err(SimError::Params)?;
+        let n = lattice.len();
+        let size = |what, m: Option<&[Vec<f32>]>| -> Result<(), SimError> {
+            if let Some(m) = m {
+                let got = m.iter().map(|v| v.len()).sum();
+                if got != n || m.iter().any(|v| v.len() != lattice.per_slab) {
+                    return Err(SimError::Size {
+                        what,
+                        got,
+                        expected: n,
+                    });
+                }
+            }
+            Ok(())
+        };
+        size("density", Some(inputs.density))?;
+        size("wetness", inputs.wetness)?;
+        size("deposit", inputs.deposit)?;
+        size("salt", inputs.salt)?;
+        let medium = Medium::new(
+            &lattice,
+            inputs,
+            params.rate_scale * params.intensity,
+            params.climate.pollution,
+        );
+        let state = State::new(&lattice, &medium, inputs.stone);
+        let rates = moisture::rates(&lattice, &medium);
+        let max_rate = rates.iter().fold(0.0f64, |m, &r| m.max(r));
+        let kappa = medium.mean_permeability * params.reference_pressure
+            / (params.viscosity * medium.storage * medium.storage);
+        let mut sim = Simulation {
+            lattice,
+            medium,
+            params,
+            seed,
+            wetting: Wetting::Seasons,
+            state,
+            initial: Vec::new(),
+            max_rate,
+            kappa,
+        };
+        sim.initial = sim.totals();
+        Ok(sim)
+    }
+
+    /// Steps for `years` years.
+    pub fn steps_for(&self, years: f64) -> u64 {
+        (years.max(0.0) * self.params.steps_per_year() as f64).round() as u64
+    }
+
+    pub fn season(&self, step: u64) -> f64 {
+        match self.wetting {
+            Wetting::Seasons => self.params.season(step),
+            Wetting::Constant => 1.0,
+        }
+    }
+
+    /// Sub-steps, their length, and the capped κ and D_i for a step.
+    pub fn substeps(&self) -> (u32, f64, f64, Vec<f64>) {
+        let active = self.params.dt() * self.params.active_fraction;
+        let dmax = self
+            .medium
+            .species
+            .iter()
+            .map(|s| s.diffusivity)
+            .fold(0.0, f64::max);
+        let need = (self.max_rate * (self.kappa + dmax) * active / 0.9).ceil();
+        let n = if need.is_finite() {
+            need.clamp(1.0, self.params.max_substeps as f64) as u32
+        } else {
+            self.params.max_substeps
+        };
+        let dt = active / n as f64;
+        let budget = 0.45 / (self.max_rate * dt).max(f64::MIN_POSITIVE);
+        let kappa = self.kappa.min(budget);
+        let diffusivity = self
+            .medium
+            .species
+            .iter()
+            .map(|s| s.diffusivity.min(budget))
+            .collect();
+        (n, dt, kappa, diffusivity)
+    }
+
+    /// One step of `params.dt()` seconds.
+    pub fn step(&mut self) {
+        let (n, sub, kappa, diffusivity) = self.substeps();
+        let season = self.season(self.state.step);
+        let lat = &self.lattice;
+        let med = &self.medium;
+        let params = self.params;
+        let dt = params.dt();
+        let active = dt * params.active_fraction;
+        let st = &mut self.state;
+        // Surface pressure of the season.
+        let mut zones = st.zones(lat);
+        let rain = params.climate.rain;
+        st.pressure
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(a, p)| match zones[a] {
+                Zone::Surface => *p = med.wetness[a] * rain * season,
+                Zone::Dry | Zone::Air => *p = 0.0,
+                Zone::Moist => {}
+            });
+        for _ in 0..n {
+            let (next, w) = moisture::substep(lat, med, &zones, &st.pressure, kappa, sub);
+            transport::substep(
+                lat,
+                med,
+                &zones,
+                &st.pressure,
+                kappa,
+                &diffusivity,
+                sub,
+                &mut st.dissolved,
+                &mut st.solid,
+            );
+            st.pressure = next;
+            st.water.inflow += w.inflow;
+            st.water.evaporation += w.evaporation;
+            st.water.front_uptake += w.front_uptake;
+            front::advance(
+                lat,
+                med,
+                &params,
+                &zones,
+                &st.pressure,
+                &mut st.front,
+                &mut st.wet,
+                sub,
+            );
+            zones = st.zones(lat);
+        }
+        let rates: Vec<f64> = med.species.iter().map(|s| s.rate).collect();
+        dissolution::step(
+            lat,
+            med,
+            &zones,
+            &st.pressure,
+            &rates,
+            active,
+            &mut st.dissolved,
+            &mut st.solid,
+        );
+        if season == 0.0 {
+            self::dry_out(lat, med, &params, &zones, st);
+            zones = st.zones(lat);
+        }
+        crust::evaporate(lat, med, &zones, st);
+        crust::deposit(
+            lat,
+            med,
+            &zones,
+            params.climate.pollution,
+            params.intensity,
+            season,
+            dt,
+            st,
+        );
+        erosion::decay(lat, med, &params, st, dt);
+        if params.erosion {
+            erosion::erode(lat, med, &params, &zones, self.seed, st, dt);
+            // Moist voxels that erosion uncovered give their water to the air.
+            let after = st.zones(lat);
+            for a in 0..lat.len() {
+                if zones[a] == Zone::Moist && after[a] != Zone::Moist {
+                    st.water.evaporation += med.storage * lat.volume[a] * st.pressure[a];
+                }
+            }
+        }
+        st.step += 1;
+    }
+
+    /// Runs `steps` steps.
+    pub fn run(&mut self, steps: u64) {
+        for _ in 0..steps {
+            self.step();
+        }
+    }
+
+    /// Totals per species, summed slab by slab in order.
+    pub fn totals(&self) -> Vec<Totals> {
+        let ns = self.medium.species_count();
+        let per = self.lattice.per_slab * ns;
+        let sum = |v: &[f64], i: usize| -> f64 {
+            let parts: Vec<f64> = v
+                .par_chunks(per)
+                .map(|c| c.iter().skip(i).step_by(ns).sum::<f64>())
+                .collect();
+            parts.iter().sum()
+        };
+        let st = &self.state;
+        self.medium
+            .species
+            .iter()
+            .enumerate()
+            .map(|(i, s)| Totals {
+                name: s.name.clone(),
+                solid: sum(&st.solid, i),
+                dissolved: sum(&st.dissolved, i),
+                crust: sum(&st.crust, i),
+                removed: st.removed[i],
+                external: st.brought[i] - st.washed[i],
+            })
+            .collect()
+    }
+
+    /// Relative conservation error per species: |now − (initial + brought −
+    /// washed)| / reference, reference the initial total (or what was
+    /// brought, for the external species).
+    pub fn mass_balance(&self) -> Vec<(String, f64)> {
+        self.totals()
+            .iter()
+            .zip(&self.initial)
+            .enumerate()
+            .map(|(i, (now, start))| {
+                let expected = start.all() + now.external;
+                let reference = expected.abs().max(self.state.brought[i]);
+                let err = if reference > 0.0 {
+                    (now.all() - expected).abs() / reference
+                } else {
+                    0.0
+                };
+                (now.name.clone(), err)
+            })
+            .collect()
+    }
+
+    /// The setup key checkpoints carry.
+    pub fn key(&self) -> u64 {
+        checkpoint::fnv1a(&self.state_key_fields())
+    }
+
+    fn state_key_fields(&self) -> Vec<u8> {
+        let mut b = Vec::new();
+        b.extend_from_slice(&self.seed.to_le_bytes());
+        b.extend_from_slice(format!("{:?}{:?}", self.params, self.wetting).as_bytes());
+        for a in 0..self.lattice.len() {
+            b.extend_from_slice(&self.lattice.volume[a].to_le_bytes());
+            b.extend_from_slice(&self.medium.density0[a].to_le_bytes());
+            b.extend_from_slice(&self.medium.porosity[a].to_le_bytes());
+            b.extend_from_slice(&self.medium.wetness[a].to_le_bytes());
+        }
+        for s in &self.medium.species {
+            b.extend_from_slice(s.name.as_bytes());
+        }
+        b
+    }
+
+    /// The state as checkpoint bytes.
+    pub fn checkpoint(&self) -> Vec<u8> {
+        checkpoint::encode(&self.state, self.medium.species_count(), self.key())
+    }
+
+    /// Resumes from checkpoint bytes made by the same setup.
+    pub fn resume(&mut self, bytes: &[u8]) -> Result<(), SimError> {
+        self.state = checkpoint::decode(
+            bytes,
+            self.lattice.len(),
+            self.medium.species_count(),
+            self.key(),
+        )?;
+        Ok(())
+    }
+
+    /// Stone volume removed per voxel, m³.
+    pub fn eroded(&self) -> Vec<f64> {
+        (0..self.lattice.len())
+            .map(|a| (self.medium.density0[a] - self.state.density[a]) * self.lattice.volume[a])
+            .collect()
+    }
+
+    /// Water held by the moist voxels, m³.
+    pub fn moist_water(&self) -> f64 {
+        let zones = self.state.zones(&self.lattice);
+        moisture::moist_water(&self.lattice, &self.medium, &zones, &self.state.pressure)
+    }
+}
+
+/// In a dry season: moist voxels whose pressure fell below the threshold dry
+/// out; their water evaporates in place and their load recrystallizes.
+fn dry_out(lat: &Lattice, med: &Medium, params: &Params, zones: &[Zone], st: &mut State) {
+    let ns = med.species_count();
+    let per = lat.per_slab;
+    let parts: Vec<f64> = st
+        .wet
+        .par_chunks_mut(per)
+        .zip(st.pressure.par_chunks_mut(per))
+        .zip(st.solid.par_chunks_mut(per * ns))
+        .zip(st.dissolved.par_chunks_mut(per * ns))
+        .enumerate()
+        .map(|(s, (((wet, p), sol), dis))| {
+            let mut dried = 0.0;
+            for l in 0..per {
+                let a = s * per + l;
+                if zones[a] == Zone::Moist && p[l] < params.dry_threshold {
+                    dried += med.storage * lat.volume[a] * p[l];
+                    p[l] = 0.0;
+                    wet[l] = 0;
+                    for i in 0..ns {
+                        sol[l * ns + i] += dis[l * ns + i];
+                        dis[l * ns + i] = 0.0;
+                    }
+                }
+            }
+            dried
+        })
+        .collect();
+    st.water.dried += parts.iter().sum::<f64>();
+}
+
+#[cfg(test)]
+pub(crate) mod testutil;
+#[cfg(test)]
+mod tests;

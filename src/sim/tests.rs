@@ -1,0 +1,212 @@
+use super::testutil::*;
+use super::*;
+use glam::DVec3;
+
+fn wet_plate(stone: &str) -> Plate {
+    // Top at z = 0.0295 (inside the third-to-last voxel layer of 12).
+    Plate::new(
+        stone,
+        2,
+        6,
+        12,
+        0.0315,
+        |p| 0.3 + 3.0 * p.x,
+        |p| p.y * 4.0,
+        |p| if p.x < 0.1 { 0.8 } else { 0.0 },
+    )
+}
+
+#[test]
+fn mass_is_conserved_without_erosion() {
+    let plate = wet_plate("marble");
+    let mut params = Params::new(Environment::Industrial);
+    params.erosion = false;
+    params.intensity = 50.0;
+    let mut sim = plate.simulation(params, 1);
+    sim.run(48);
+    let t = sim.totals();
+    // Something moved: dissolved and crust pools are in use.
+    let calcite = &t[0];
+    assert!(calcite.crust > 0.0 && calcite.dissolved + calcite.crust > 1e-9 * calcite.solid);
+    let salt = t.iter().find(|s| s.name == "salt").unwrap();
+    assert!(salt.crust > 0.0, "{salt:?}");
+    for (name, err) in sim.mass_balance() {
+        assert!(err < 1e-6, "{name}: {err}");
+    }
+}
+
+#[test]
+fn water_balances_inflow_evaporation_and_front() {
+    let plate = wet_plate("sandstone");
+    let mut params = Params::new(Environment::Rural);
+    params.erosion = false;
+    let mut sim = plate.simulation(params, 1);
+    let w0 = sim.moist_water();
+    sim.run(11);
+    let w = sim.state.water;
+    let stored = sim.moist_water() - w0;
+    let net = w.inflow - w.evaporation - w.front_uptake - w.dried;
+    assert!(w.inflow > 0.0 && w.evaporation > 0.0);
+    let err = (stored - net).abs() / w.inflow;
+    assert!(err < 1e-9, "stored {stored}, net {net}, err {err}");
+}
+
+#[test]
+fn pure_diffusion_obeys_the_maximum_principle() {
+    let plate = wet_plate("granite");
+    let mut params = Params::new(Environment::Rural);
+    params.erosion = false;
+    let sim = plate.simulation(params, 1);
+    let lat = &sim.lattice;
+    let zones: Vec<Zone> = (0..lat.len())
+        .map(|a| match a % 7 {
+            0 => Zone::Surface,
+            _ => Zone::Moist,
+        })
+        .collect();
+    let mut p: Vec<f64> = (0..lat.len())
+        .map(|a| erosion::uniform(9, a as u64, 0) * 0.8 + 0.1)
+        .collect();
+    let (_, dt, kappa, _) = sim.substeps();
+    for _ in 0..50 {
+        p = moisture::substep(lat, &sim.medium, &zones, &p, kappa, dt).0;
+    }
+    let (lo, hi) = p.iter().fold((1.0f64, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+    assert!(lo >= 0.1 - 1e-12 && hi <= 0.9 + 1e-12, "{lo} {hi}");
+    // And it did smooth: the spread of the moist values shrank.
+    let moist: Vec<f64> = (0..lat.len())
+        .filter(|&a| zones[a] == Zone::Moist)
+        .map(|a| p[a])
+        .collect();
+    let mean = moist.iter().sum::<f64>() / moist.len() as f64;
+    let var = moist.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / moist.len() as f64;
+    assert!(var < 0.8 * 0.8 / 12.0 * 0.5, "{var}");
+}
+
+/// erfc by Abramowitz and Stegun 7.1.26 (|error| < 1.5e-7).
+fn erfc(x: f64) -> f64 {
+    let t = 1.0 / (1.0 + 0.3275911 * x);
+    let y = t
+        * (0.254829592
+            + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429))));
+    y * (-x * x).exp()
+}
+
+#[test]
+fn diffusion_into_a_half_space_follows_erfc() {
+    // One column of slabs, 40 voxels deep; the top layer held at p = 1.
+    let grids = plate_grids(1, 0.02, 0.1, 3, 40);
+    let lat = Lattice::new(&grids);
+    let density: Vec<Vec<f32>> = vec![vec![1.0; grids.voxels_per_slab()]];
+    let stone = crate::quarry::Stone::new(&crate::quarry::StoneSpec::preset("marble").unwrap(), 1);
+    let inputs = Inputs {
+        density: &density,
+        wetness: None,
+        deposit: None,
+        salt: None,
+        stone: &stone,
+        up: DVec3::Z,
+    };
+    let mut sim = Simulation::new(lat, &inputs, Params::new(Environment::Rural), 1).unwrap();
+    // Uniform porosity so the analytic diffusivity is κφ.
+    sim.medium.porosity.iter_mut().for_each(|p| *p = 0.01);
+    let lat = &sim.lattice;
+    let n = 40;
+    let zones: Vec<Zone> = (0..lat.len())
+        .map(|a| if a % n == n - 1 { Zone::Surface } else { Zone::Moist })
+        .collect();
+    let mut p: Vec<f64> = zones
+        .iter()
+        .map(|z| if *z == Zone::Surface { 1.0 } else { 0.0 })
+        .collect();
+    let h = 0.1 / n as f64;
+    let kappa = 1e-6;
+    let d = kappa * 0.01;
+    let dt = 0.2 * h * h / d;
+    let steps = 400;
+    for _ in 0..steps {
+        p = moisture::substep(lat, &sim.medium, &zones, &p, kappa, dt).0;
+    }
+    let t = dt * steps as f64;
+    let mut worst = 0.0f64;
+    let centre = grids.linear([1, 1, 0]) - grids.linear([1, 1, 0]) % n;
+    for k in 0..n - 1 {
+        let x = (n - 1 - k) as f64 * h;
+        let exact = erfc(x / (2.0 * (d * t).sqrt()));
+        worst = worst.max((p[centre + k] - exact).abs());
+    }
+    // The profile reaches well into the column and follows erfc closely.
+    assert!(p[centre + n - 10] > 0.2, "{}", p[centre + n - 10]);
+    assert!(worst < 0.01, "max |p - erfc| = {worst}");
+}
+
+#[test]
+fn the_front_advances_as_the_square_root_of_time() {
+    let plate = Plate::new("marble", 1, 3, 40, 0.0399, |_| 1.0, |_| 0.0, |_| 0.0);
+    let mut params = Params::new(Environment::Rural);
+    params.erosion = false;
+    let mut sim = plate.simulation(params, 1);
+    sim.wetting = Wetting::Constant;
+    let column = plate.grids.linear([1, 1, 0]);
+    let depth = |sim: &Simulation| {
+        let z = sim.state.zones(&sim.lattice);
+        (0..40).filter(|&k| z[column + k] == Zone::Moist).count() as f64
+    };
+    let mut samples = Vec::new();
+    for steps in [10u64, 40, 160] {
+        let done = sim.state.step;
+        sim.run(steps - done);
+        samples.push((steps as f64, depth(&sim)));
+    }
+    let slope = (samples[2].1 / samples[0].1).ln() / (samples[2].0 / samples[0].0).ln();
+    assert!(samples[0].1 >= 3.0 && samples[2].1 < 39.0, "{samples:?}");
+    assert!((slope - 0.5).abs() < 0.12, "depth ~ t^{slope}: {samples:?}");
+}
+
+#[test]
+fn the_same_seed_gives_the_same_state_on_one_and_two_threads() {
+    let plate = wet_plate("limestone");
+    let mut params = Params::new(Environment::Urban);
+    params.intensity = 300.0;
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut sim = plate.simulation(params, 5);
+            sim.run(20);
+            sim.state
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.eroded_volume > 0.0);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn resuming_a_checkpoint_equals_running_through() {
+    let plate = wet_plate("marble");
+    let mut params = Params::new(Environment::Industrial);
+    params.intensity = 300.0;
+    let mut through = plate.simulation(params, 7);
+    through.run(12);
+    let mut first = plate.simulation(params, 7);
+    first.run(5);
+    let bytes = first.checkpoint();
+    let mut resumed = plate.simulation(params, 7);
+    resumed.resume(&bytes).unwrap();
+    resumed.run(7);
+    assert!(through.state.eroded_volume > 0.0);
+    assert_eq!(through.state, resumed.state);
+    // Damaged or foreign checkpoints are refused.
+    let mut bad = bytes.clone();
+    bad[200] ^= 1;
+    assert!(resumed.resume(&bad).is_err());
+    assert!(resumed.resume(&bytes[..bytes.len() - 1]).is_err());
+    let other = plate.simulation(params, 8);
+    assert!(matches!(
+        other.clone().resume(&bytes),
+        Err(SimError::Checkpoint(checkpoint::CheckpointError::Mismatch(_)))
+    ));
+}

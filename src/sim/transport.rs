@@ -1,0 +1,112 @@
+//! Transport of the dissolved minerals and salts to the surface (Dorsey et
+//! al. 1999, section 4.3.3) by the convection-diffusion equation
+//!
+//!   ∂(φC_i)/∂t + v·∇(φC_i) = ∇·(φ D_i ∇C_i),
+//!
+//! C_i in kg per m³ of water, D_i the diffusivity (m²/s), v the water
+//! velocity from the pressure gradient. Finite volumes on the symmetric
+//! 13-point links ([`super::lattice`]): the pools are dissolved masses M_i
+//! (kg) with C_i = M_i / W, W the voxel's water volume, and across each link
+//!
+//!   F_ab = q_ab C_up + dt G_ab φ_ab D_i s min(p_a, p_b) (C_a − C_b)   (kg)
+//!
+//! with q_ab the water the moisture step moved from a to b
+//! ([`super::moisture::water_flux`], so v is exactly the water's velocity),
+//! C_up the concentration upwind, and diffusion through the water-filled
+//! fraction of the pores. F_ba = −F_ab to the bit, so the dissolved mass is
+//! conserved to round-off. Water that runs into dry stone at the front
+//! leaves its load there (it recrystallizes into the dry voxel's solid).
+//! Within the sub-step bound of [`super::moisture`] no voxel loses more than
+//! it holds.
+
+use super::lattice::Lattice;
+use super::moisture::{mean_porosity, water_flux};
+use super::state::{Medium, Zone};
+use rayon::prelude::*;
+
+/// Water volume of voxel a (m³) at pressure p (0 for dry and air voxels).
+#[inline]
+fn water(lat: &Lattice, med: &Medium, zones: &[Zone], p: &[f64], a: usize) -> f64 {
+    match zones[a] {
+        Zone::Moist | Zone::Surface => med.storage * lat.volume[a] * p[a].max(0.0),
+        Zone::Air | Zone::Dry => 0.0,
+    }
+}
+
+/// One sub-step of transport with the pressure `p` the moisture step
+/// started from. Updates `dissolved` (and `solid` of dry voxels at the
+/// front). `diffusivity[i]` are the capped D_i.
+#[allow(clippy::too_many_arguments)]
+pub fn substep(
+    lat: &Lattice,
+    med: &Medium,
+    zones: &[Zone],
+    p: &[f64],
+    kappa: f64,
+    diffusivity: &[f64],
+    dt: f64,
+    dissolved: &mut [f64],
+    solid: &mut [f64],
+) {
+    let ns = med.species_count();
+    let per = lat.per_slab;
+    let old = dissolved.to_vec();
+    let conc = |a: usize, i: usize| -> f64 {
+        let w = water(lat, med, zones, p, a);
+        if w > 0.0 {
+            old[a * ns + i] / w
+        } else {
+            0.0
+        }
+    };
+    dissolved
+        .par_chunks_mut(per * ns)
+        .zip(solid.par_chunks_mut(per * ns))
+        .enumerate()
+        .for_each(|(s, (dis, sol))| {
+            let mut flux = vec![0.0; ns];
+            for l in 0..per {
+                let a = s * per + l;
+                let za = zones[a];
+                if za == Zone::Air {
+                    continue;
+                }
+                flux.iter_mut().for_each(|f| *f = 0.0);
+                let mut any = false;
+                for k in lat.links(a) {
+                    let b = lat.link_to[k] as usize;
+                    let zb = zones[b];
+                    let wet_a = matches!(za, Zone::Moist | Zone::Surface);
+                    let wet_b = matches!(zb, Zone::Moist | Zone::Surface);
+                    if zb == Zone::Air || !(wet_a || wet_b) {
+                        continue;
+                    }
+                    any = true;
+                    let q = water_flux(lat, med, p, a, k, kappa, dt);
+                    let both = wet_a && wet_b;
+                    let phi = mean_porosity(med.porosity[a], med.porosity[b]);
+                    let film = if both {
+                        dt * lat.link_g[k] * phi * med.storage * p[a].min(p[b]).max(0.0)
+                    } else {
+                        0.0
+                    };
+                    for i in 0..ns {
+                        let (ca, cb) = (conc(a, i), conc(b, i));
+                        let adv = if q > 0.0 { q * ca } else { q * cb };
+                        let diff = film * diffusivity[i] * (ca - cb);
+                        flux[i] += adv + diff;
+                    }
+                }
+                if !any {
+                    continue;
+                }
+                for i in 0..ns {
+                    if za == Zone::Dry {
+                        sol[l * ns + i] -= flux[i];
+                    } else {
+                        dis[l * ns + i] -= flux[i];
+                    }
+                }
+            }
+        });
+}

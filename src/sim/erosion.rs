@@ -151,7 +151,11 @@ pub fn erode(
                 if !(r > 0.0) {
                     continue;
                 }
-                let keep = if r >= den[l] { 0.0 } else { (den[l] - r) / den[l] };
+                let keep = if r >= den[l] {
+                    0.0
+                } else {
+                    (den[l] - r) / den[l]
+                };
                 vol += r * lat.volume[a];
                 den[l] = if keep == 0.0 { 0.0 } else { den[l] - r };
                 for i in 0..ns {

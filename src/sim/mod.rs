@@ -421,6 +421,6 @@ fn dry_out(lat: &Lattice, med: &Medium, params: &Params, zones: &[Zone], st: &mu
 }
 
 #[cfg(test)]
-pub(crate) mod testutil;
-#[cfg(test)]
 mod tests;
+#[cfg(test)]
+pub(crate) mod testutil;

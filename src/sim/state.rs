@@ -167,7 +167,12 @@ impl Medium {
                     name: m.name.clone(),
                     density: m.density,
                     rate: m.solubility * rate_scale,
-                    saturation: m.saturation * if carbonate { 1.0 + 4.0 * pollution } else { 1.0 },
+                    saturation: m.saturation
+                        * if carbonate {
+                            1.0 + 4.0 * pollution
+                        } else {
+                            1.0
+                        },
                     diffusivity: m.diffusivity,
                     external: false,
                 }
@@ -245,16 +250,13 @@ impl State {
         let ns = medium.species_count();
         let nm = medium.minerals();
         let mut solid = vec![0.0; n * ns];
-        solid
-            .par_chunks_mut(ns)
-            .enumerate()
-            .for_each(|(a, out)| {
-                let s = stone.sample(lattice.center[a]);
-                let bulk = lattice.volume[a] * medium.density0[a] * (1.0 - s.porosity);
-                for i in 0..nm {
-                    out[i] = bulk * s.fractions[i] * medium.species[i].density;
-                }
-            });
+        solid.par_chunks_mut(ns).enumerate().for_each(|(a, out)| {
+            let s = stone.sample(lattice.center[a]);
+            let bulk = lattice.volume[a] * medium.density0[a] * (1.0 - s.porosity);
+            for i in 0..nm {
+                out[i] = bulk * s.fractions[i] * medium.species[i].density;
+            }
+        });
         State {
             step: 0,
             density: medium.density0.clone(),

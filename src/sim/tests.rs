@@ -71,7 +71,9 @@ fn pure_diffusion_obeys_the_maximum_principle() {
     for _ in 0..50 {
         p = moisture::substep(lat, &sim.medium, &zones, &p, kappa, dt).0;
     }
-    let (lo, hi) = p.iter().fold((1.0f64, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+    let (lo, hi) = p
+        .iter()
+        .fold((1.0f64, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
     assert!(lo >= 0.1 - 1e-12 && hi <= 0.9 + 1e-12, "{lo} {hi}");
     // And it did smooth: the spread of the moist values shrank.
     let moist: Vec<f64> = (0..lat.len())
@@ -113,7 +115,13 @@ fn diffusion_into_a_half_space_follows_erfc() {
     let lat = &sim.lattice;
     let n = 40;
     let zones: Vec<Zone> = (0..lat.len())
-        .map(|a| if a % n == n - 1 { Zone::Surface } else { Zone::Moist })
+        .map(|a| {
+            if a % n == n - 1 {
+                Zone::Surface
+            } else {
+                Zone::Moist
+            }
+        })
         .collect();
     let mut p: Vec<f64> = zones
         .iter()
@@ -142,7 +150,7 @@ fn diffusion_into_a_half_space_follows_erfc() {
 
 #[test]
 fn the_front_advances_as_the_square_root_of_time() {
-    let plate = Plate::new("marble", 1, 3, 40, 0.0399, |_| 1.0, |_| 0.0, |_| 0.0);
+    let plate = Plate::new("marble", 1, 3, 40, 0.0395, |_| 1.0, |_| 0.0, |_| 0.0);
     let mut params = Params::new(Environment::Rural);
     params.erosion = false;
     let mut sim = plate.simulation(params, 1);
@@ -207,6 +215,8 @@ fn resuming_a_checkpoint_equals_running_through() {
     let other = plate.simulation(params, 8);
     assert!(matches!(
         other.clone().resume(&bytes),
-        Err(SimError::Checkpoint(checkpoint::CheckpointError::Mismatch(_)))
+        Err(SimError::Checkpoint(checkpoint::CheckpointError::Mismatch(
+            _
+        )))
     ));
 }

@@ -160,12 +160,66 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Weather a mesh (Dorsey et al. 1999, section 4.3): exposure maps, cage of
+    /// slabs, procedural stone, then moisture, dissolution, transport, crusts,
+    /// iron and erosion over calibrated years. Writes DIR/report.json and
+    /// DIR/weathered.vdb (grids density, one per mineral, moisture, decay).
+    Weather {
+        /// The mesh to weather.
+        mesh: PathBuf,
+        /// The output directory.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// granite, marble, sandstone, limestone, or a stone file (TOML).
+        #[arg(long, default_value = "marble")]
+        stone: String,
+        /// Pollution, rain and calibrated recession (Meierding 1993).
+        #[arg(long, value_enum, default_value = "urban")]
+        environment: EnvironmentArg,
+        /// Simulated years.
+        #[arg(long, default_value_t = 100.0)]
+        years: f64,
+        /// X,Y,Z: the direction the rain falls (default: down the up axis).
+        #[arg(long, allow_hyphen_values = true)]
+        rain_dir: Option<String>,
+        /// The seed of the stone and of the erosion events.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// About this many slabs.
+        #[arg(long, default_value_t = 300)]
+        slabs: u32,
+        /// Voxels per slab along the surface (u and v).
+        #[arg(long, default_value_t = 16)]
+        resolution: u32,
+        /// Voxels per slab across the surface (w); default: --resolution.
+        #[arg(long)]
+        normal_resolution: Option<u32>,
+        /// Scales the rates for art direction; 1 is the calibrated value.
+        #[arg(long, default_value_t = 1.0)]
+        intensity: f64,
+        /// Also write DIR/checkpoint.swck, the state at the end.
+        #[arg(long)]
+        checkpoint: bool,
+        /// Continue from a checkpoint of the same mesh and options to --years in all.
+        #[arg(long)]
+        resume: Option<PathBuf>,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run the whole pipeline, as far as it exists, on an embedded default mesh.
     Demo {
         /// Where to write the outputs.
         #[arg(long, default_value = "stoneweather-demo")]
         out: PathBuf,
     },
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum EnvironmentArg {
+    Rural,
+    Urban,
+    Industrial,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -341,6 +395,46 @@ fn run(command: Command) -> Result<()> {
                 println!("{}", serde_json::to_string_pretty(&summary)?);
             } else {
                 println!("{summary}");
+            }
+        }
+        Command::Weather {
+            mesh,
+            output,
+            stone,
+            environment,
+            years,
+            rain_dir,
+            seed,
+            slabs,
+            resolution,
+            normal_resolution,
+            intensity,
+            checkpoint,
+            resume,
+            json,
+        } => {
+            use stoneweather::sim::Environment;
+            let rain_dir = rain_dir.map(|s| parse_vec3(&s)).transpose()?;
+            let mut job = stoneweather::pipeline::weather::Job::new(mesh, output);
+            job.stone = stone;
+            job.environment = match environment {
+                EnvironmentArg::Rural => Environment::Rural,
+                EnvironmentArg::Urban => Environment::Urban,
+                EnvironmentArg::Industrial => Environment::Industrial,
+            };
+            job.years = years;
+            job.rain_dir = rain_dir;
+            job.seed = seed;
+            job.slabs = slabs;
+            job.resolution = [resolution, normal_resolution.unwrap_or(resolution)];
+            job.intensity = intensity;
+            job.checkpoint = checkpoint;
+            job.resume = resume;
+            let report = stoneweather::pipeline::weather::run(&job)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                println!("{report}");
             }
         }
         Command::Demo { out } => {

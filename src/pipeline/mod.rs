@@ -9,3 +9,4 @@ pub mod inspect_vdb;
 pub mod quarry;
 pub mod slabs;
 pub mod voxelize;
+pub mod weather;

@@ -1,0 +1,431 @@
+//! `stoneweather weather`: the main job, from a mesh to weathered slabs.
+//!
+//! Stages: read the mesh; exposure maps (wetness, deposit, salt per vertex,
+//! [`crate::exposure`]); the automatic cage and its slab grids; density from
+//! the signed distance and the maps at the surface voxels; the simulation
+//! ([`crate::sim`]) over the years asked; the fields resampled to world
+//! space. Writes, each atomically:
+//!
+//! * `DIR/report.json`: `input`, `stone`, `environment`, `intensity`,
+//!   `years`, `steps`, `seed`, `slabs`, `voxels`, `resolution`,
+//!   `stage_seconds` per stage, `mass_balance` (relative conservation error
+//!   per mineral and external species: solid + dissolved + crust + removed
+//!   by erosion, against the initial total plus what the environment brought
+//!   and washed off), `eroded_volume` (m³), `surface_area` (m², the area of
+//!   the mesh), `mean_recession_mm` (eroded volume over that area) and the
+//!   `outputs` (schema: `schemas/weather-report.schema.json`);
+//! * `DIR/weathered.vdb`: world-space float grids, voxel size the cube root
+//!   of the median slab voxel volume: `density` (fog volume, stone density
+//!   in [0, 1]), one grid per mineral (and `salt`, `carbon`) named after it
+//!   with its volume fraction in solid and crust, `moisture` (the time
+//!   average of the water pressure, in units of p_ref) and `decay` (the
+//!   decay index);
+//! * with `checkpoint`, `DIR/checkpoint.swck` ([`crate::sim::checkpoint`]);
+//!   `resume` continues from such a file to the total of `years`.
+
+use crate::io::vdb::{write_vdb, VdbError, WriteOptions};
+use crate::io::{read_mesh, ReadError};
+use crate::mesh::{Bvh, Mesh, WindingNumber};
+use crate::pipeline::exposure::{maps_for, ExposureJobError};
+use crate::pipeline::quarry::{load_stone, QuarryJobError};
+use crate::quarry::Stone;
+use crate::sim::{Environment, Inputs, Lattice, Params, SimError, Simulation};
+use crate::slab::cage::{self, CageError, CageOptions, Target};
+use crate::slab::{density, grid::SlabGrids, index::SlabIndex};
+use crate::volume::{Grid, GridClass, GridData, Transform};
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Most voxels a run may simulate.
+pub const MAX_VOXELS: u64 = 50_000_000;
+/// Most years a run may simulate.
+pub const MAX_YEARS: f64 = 100_000.0;
+
+#[derive(Clone, Debug)]
+pub struct Job {
+    pub input: PathBuf,
+    pub output: PathBuf,
+    /// Preset name or stone file.
+    pub stone: String,
+    pub environment: Environment,
+    pub years: f64,
+    pub rain_dir: Option<DVec3>,
+    pub seed: u64,
+    pub slabs: u32,
+    /// Voxels per slab along u and v, and along w.
+    pub resolution: [u32; 2],
+    pub intensity: f64,
+    /// Rays per vertex for the exposure maps.
+    pub rays: usize,
+    /// Write `DIR/checkpoint.swck` at the end.
+    pub checkpoint: bool,
+    /// Resume from this checkpoint.
+    pub resume: Option<PathBuf>,
+}
+
+impl Job {
+    /// The defaults for a mesh and output directory.
+    pub fn new(input: PathBuf, output: PathBuf) -> Job {
+        Job {
+            input,
+            output,
+            stone: "marble".into(),
+            environment: Environment::Urban,
+            years: 100.0,
+            rain_dir: None,
+            seed: 1,
+            slabs: 300,
+            resolution: [16, 16],
+            intensity: 1.0,
+            rays: 32,
+            checkpoint: false,
+            resume: None,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum WeatherJobError {
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    #[error(transparent)]
+    Stone(#[from] QuarryJobError),
+    #[error(transparent)]
+    Exposure(#[from] ExposureJobError),
+    #[error("{}: {source}", path.display())]
+    Cage {
+        path: PathBuf,
+        #[source]
+        source: CageError,
+    },
+    #[error("{0}")]
+    Option(String),
+    #[error("{}: {source}", path.display())]
+    Sim {
+        path: PathBuf,
+        #[source]
+        source: SimError,
+    },
+    #[error("{}: cannot read: {source}", path.display())]
+    ReadFile {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: cannot write: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Vdb(#[from] VdbError),
+}
+
+/// `report.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub input: PathBuf,
+    pub stone: String,
+    pub environment: Environment,
+    pub intensity: f64,
+    pub years: f64,
+    pub steps: u64,
+    pub seed: u64,
+    pub slabs: usize,
+    pub voxels: u64,
+    pub resolution: [u32; 3],
+    pub stage_seconds: BTreeMap<&'static str, f64>,
+    pub mass_balance: BTreeMap<String, f64>,
+    pub eroded_volume: f64,
+    pub surface_area: f64,
+    pub mean_recession_mm: f64,
+    pub outputs: Vec<PathBuf>,
+}
+
+impl std::fmt::Display for Report {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let worst = self.mass_balance.values().fold(0.0f64, |m, &v| m.max(v));
+        write!(
+            f,
+            "{}: {} years ({}, intensity {}), {} slabs, {} voxels, eroded {:.3e} m³ (mean recession {:.4} mm), worst mass balance {:.1e}, {:.2} s",
+            self.input.display(),
+            self.years,
+            self.environment.name(),
+            self.intensity,
+            self.slabs,
+            self.voxels,
+            self.eroded_volume,
+            self.mean_recession_mm,
+            worst,
+            self.stage_seconds.values().sum::<f64>()
+        )
+    }
+}
+
+fn check(job: &Job) -> Result<(), WeatherJobError> {
+    let bad = |m: String| Err(WeatherJobError::Option(m));
+    if !(job.years.is_finite() && (0.0..=MAX_YEARS).contains(&job.years)) {
+        return bad(format!(
+            "--years {}: expected a number of years from 0 to {MAX_YEARS}",
+            job.years
+        ));
+    }
+    if !(job.intensity.is_finite() && job.intensity > 0.0 && job.intensity <= 1e6) {
+        return bad(format!(
+            "--intensity {}: expected a positive number up to 1e6 (1 is calibrated)",
+            job.intensity
+        ));
+    }
+    let [t, n] = job.resolution;
+    if !(2..=256).contains(&t) || !(2..=256).contains(&n) {
+        return bad(format!(
+            "--resolution {t} (normal {n}): expected 2 to 256 voxels per slab axis"
+        ));
+    }
+    if job.slabs == 0 || job.slabs > cage::MAX_SLABS {
+        return bad(format!(
+            "--slabs {}: expected 1 to {}",
+            job.slabs,
+            cage::MAX_SLABS
+        ));
+    }
+    if !(1..=4096).contains(&job.rays) {
+        return bad(format!("rays {}: expected 1 to 4096", job.rays));
+    }
+    Ok(())
+}
+
+/// Reads the mesh and runs the job.
+pub fn run(job: &Job) -> Result<Report, WeatherJobError> {
+    check(job)?;
+    let start = Instant::now();
+    let mesh = read_mesh(&job.input)?;
+    let read = start.elapsed().as_secs_f64();
+    let mut report = run_mesh(&mesh, &job.input, job)?;
+    report.stage_seconds.insert("read", read);
+    Ok(report)
+}
+
+/// Runs the job on a mesh in memory (`label` names it in errors and the
+/// report).
+pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJobError> {
+    check(job)?;
+    let spec = load_stone(&job.stone)?;
+    let stone = Stone::new(&spec, job.seed);
+    let mut params = Params::new(job.environment);
+    params.intensity = job.intensity;
+    let resume = match &job.resume {
+        Some(path) => Some(std::fs::read(path).map_err(|source| WeatherJobError::ReadFile {
+            path: path.clone(),
+            source,
+        })?),
+        None => None,
+    };
+    let mut stages = BTreeMap::new();
+    let mut clock = Instant::now();
+    let mut lap = |name: &'static str, stages: &mut BTreeMap<&'static str, f64>| {
+        stages.insert(name, clock.elapsed().as_secs_f64());
+        clock = Instant::now();
+    };
+    let (maps, _) = maps_for(mesh, job.rain_dir, job.rays, false, label)?;
+    let mut with_maps = mesh.clone();
+    for (name, values) in maps.named() {
+        with_maps.attributes.insert(name.to_string(), values.clone());
+    }
+    lap("exposure", &mut stages);
+    let options = CageOptions {
+        target: Target::Count(job.slabs),
+        ..Default::default()
+    };
+    let cage = cage::automatic(mesh, &options).map_err(|source| WeatherJobError::Cage {
+        path: label.to_path_buf(),
+        source,
+    })?;
+    let [rt, rn] = job.resolution;
+    let voxels = cage.surface.quads.len() as u64 * (rt as u64).pow(2) * rn as u64;
+    if voxels > MAX_VOXELS {
+        return Err(WeatherJobError::Option(format!(
+            "--slabs {} at --resolution {rt}: {voxels} voxels, more than {MAX_VOXELS}",
+            job.slabs
+        )));
+    }
+    let grids = SlabGrids::new(cage.slabs(), &cage.surface.quads, rt, rn);
+    lap("cage", &mut stages);
+    let bvh = Bvh::new(&with_maps);
+    let winding = WindingNumber::new(&bvh);
+    let dens = density::density(&grids, |p| density::signed_distance(&bvh, &winding, p));
+    let surface = |name| density::surface_map(&grids, &with_maps, &bvh, name, &dens);
+    let (wet, dep, salt) = (surface("wetness"), surface("deposit"), surface("salt"));
+    let inputs = Inputs {
+        density: &dens,
+        wetness: wet.as_deref(),
+        deposit: dep.as_deref(),
+        salt: salt.as_deref(),
+        stone: &stone,
+        up: mesh.provenance.up_axis.vector(),
+    };
+    let sim_err = |source| WeatherJobError::Sim {
+        path: label.to_path_buf(),
+        source,
+    };
+    let mut sim = Simulation::new(Lattice::new(&grids), &inputs, params, job.seed).map_err(sim_err)?;
+    let total = sim.steps_for(job.years);
+    if let (Some(bytes), Some(path)) = (&resume, &job.resume) {
+        sim.resume(bytes).map_err(|source| WeatherJobError::Sim {
+            path: path.clone(),
+            source,
+        })?;
+        if sim.state.step > total {
+            return Err(WeatherJobError::Option(format!(
+                "--resume {}: the checkpoint is at step {}, past the {total} steps of --years {}",
+                path.display(),
+                sim.state.step,
+                job.years
+            )));
+        }
+    }
+    lap("setup", &mut stages);
+    sim.run(total - sim.state.step);
+    lap("simulate", &mut stages);
+    std::fs::create_dir_all(&job.output).map_err(|source| WeatherJobError::Write {
+        path: job.output.clone(),
+        source,
+    })?;
+    let vdb = job.output.join("weathered.vdb");
+    write_vdb(&vdb, &world_grids(&grids, &sim), &WriteOptions::default())?;
+    let mut outputs = vec![vdb];
+    if job.checkpoint {
+        let path = job.output.join("checkpoint.swck");
+        crate::io::write_atomic(&path, &sim.checkpoint()).map_err(|source| {
+            WeatherJobError::Write {
+                path: path.clone(),
+                source,
+            }
+        })?;
+        outputs.push(path);
+    }
+    let area: f64 = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let p = t.map(|i| mesh.positions[i as usize]);
+            0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()
+        })
+        .sum();
+    let report_path = job.output.join("report.json");
+    outputs.push(report_path.clone());
+    lap("write", &mut stages);
+    let report = Report {
+        input: label.to_path_buf(),
+        stone: stone.name.clone(),
+        environment: job.environment,
+        intensity: job.intensity,
+        years: job.years,
+        steps: total,
+        seed: job.seed,
+        slabs: grids.slabs.len(),
+        voxels,
+        resolution: [rt, rt, rn],
+        stage_seconds: stages,
+        mass_balance: sim.mass_balance().into_iter().collect(),
+        eroded_volume: sim.state.eroded_volume,
+        surface_area: area,
+        mean_recession_mm: 1e3 * sim.state.eroded_volume / area.max(f64::MIN_POSITIVE),
+        outputs,
+    };
+    let json = serde_json::to_vec_pretty(&report).map_err(|e| WeatherJobError::Write {
+        path: report_path.clone(),
+        source: std::io::Error::other(e),
+    })?;
+    crate::io::write_atomic(&report_path, &json).map_err(|source| WeatherJobError::Write {
+        path: report_path,
+        source,
+    })?;
+    Ok(report)
+}
+
+/// The fields resampled to world space: each world voxel centre inside a
+/// slab takes the value of the slab voxel it falls in (the first slab in
+/// order where slabs overlap); only voxels with stone are written.
+pub fn world_grids(grids: &SlabGrids, sim: &Simulation) -> Vec<Grid> {
+    let lat = &sim.lattice;
+    let med = &sim.medium;
+    let st = &sim.state;
+    let ns = med.species_count();
+    let mut vols: Vec<f64> = lat.volume.clone();
+    vols.sort_by(f64::total_cmp);
+    let vs = vols.get(vols.len() / 2).copied().unwrap_or(1e-3).cbrt().max(1e-6);
+    let transform = Transform::new(vs, [0.0; 3]);
+    let index = SlabIndex::new(&grids.slabs);
+    let (t, n) = (grids.tangential as f64, grids.normal as f64);
+    // Per slab: the world voxels whose centre it holds, with their voxel.
+    let hits: Vec<Vec<([i32; 3], usize)>> = (0..grids.slabs.len())
+        .into_par_iter()
+        .map(|s| {
+            let (lo, hi) = grids.slabs[s].bounds();
+            let a = (lo / vs).floor();
+            let b = (hi / vs).ceil();
+            let mut out = Vec::new();
+            for i in a.x as i32..=b.x as i32 {
+                for j in a.y as i32..=b.y as i32 {
+                    for k in a.z as i32..=b.z as i32 {
+                        let p = DVec3::new(i as f64, j as f64, k as f64) * vs;
+                        let Some((o, uvw)) = index.locate(p) else {
+                            continue;
+                        };
+                        if o as usize != s {
+                            continue;
+                        }
+                        let c = |x: f64, m: f64| ((x * m).floor() as i32).clamp(0, m as i32 - 1);
+                        let ijk = [c(uvw.x, t), c(uvw.y, t), c(uvw.z, n)];
+                        let a = s * lat.per_slab + grids.linear(ijk);
+                        if st.density[a] > 0.0 {
+                            out.push(([i, j, k], a));
+                        }
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    let mut names: Vec<(String, GridClass)> = vec![("density".into(), GridClass::FogVolume)];
+    for s in &med.species {
+        names.push((s.name.clone(), GridClass::FogVolume));
+    }
+    names.push(("moisture".into(), GridClass::FogVolume));
+    names.push(("decay".into(), GridClass::Unknown));
+    let value = |g: usize, a: usize| -> f32 {
+        let v = if g == 0 {
+            st.density[a]
+        } else if g <= ns {
+            let i = g - 1;
+            let m = st.solid[a * ns + i] + st.crust[a * ns + i];
+            m / (med.species[i].density * lat.volume[a]).max(f64::MIN_POSITIVE)
+        } else if g == ns + 1 {
+            st.mean_water[a]
+        } else {
+            st.decay[a]
+        };
+        v as f32
+    };
+    names
+        .iter()
+        .enumerate()
+        .map(|(g, (name, class))| {
+            let mut grid = Grid::new_float(name, *class, transform, 0.0);
+            if let GridData::Float(tree) = &mut grid.data {
+                for list in &hits {
+                    for &(ijk, a) in list {
+                        tree.set_value(ijk, value(g, a), true);
+                    }
+                }
+            }
+            grid
+        })
+        .collect()
+}

@@ -211,21 +211,23 @@ pub fn run(job: &Job) -> Result<Report, WeatherJobError> {
     Ok(report)
 }
 
-/// Runs the job on a mesh in memory (`label` names it in errors and the
-/// report).
-pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJobError> {
+/// The slab grids and the simulation of a job, before it runs (for the
+/// tests and tools that look inside).
+pub struct Prepared {
+    pub grids: SlabGrids,
+    pub sim: Simulation,
+    pub stone: String,
+    pub stages: BTreeMap<&'static str, f64>,
+}
+
+/// Builds the exposure maps, cage, grids, density and simulation of `job`
+/// for `mesh` (`label` names it in errors).
+pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, WeatherJobError> {
     check(job)?;
     let spec = load_stone(&job.stone)?;
     let stone = Stone::new(&spec, job.seed);
     let mut params = Params::new(job.environment);
     params.intensity = job.intensity;
-    let resume = match &job.resume {
-        Some(path) => Some(std::fs::read(path).map_err(|source| WeatherJobError::ReadFile {
-            path: path.clone(),
-            source,
-        })?),
-        None => None,
-    };
     let mut stages = BTreeMap::new();
     let mut clock = Instant::now();
     let mut lap = |name: &'static str, stages: &mut BTreeMap<&'static str, f64>| {
@@ -269,11 +271,43 @@ pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJ
         stone: &stone,
         up: mesh.provenance.up_axis.vector(),
     };
-    let sim_err = |source| WeatherJobError::Sim {
-        path: label.to_path_buf(),
-        source,
+    let sim = Simulation::new(Lattice::new(&grids), &inputs, params, job.seed).map_err(
+        |source| WeatherJobError::Sim {
+            path: label.to_path_buf(),
+            source,
+        },
+    )?;
+    lap("setup", &mut stages);
+    Ok(Prepared {
+        grids,
+        sim,
+        stone: stone.name.clone(),
+        stages,
+    })
+}
+
+/// Runs the job on a mesh in memory (`label` names it in errors and the
+/// report).
+pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJobError> {
+    check(job)?;
+    let resume = match &job.resume {
+        Some(path) => Some(std::fs::read(path).map_err(|source| WeatherJobError::ReadFile {
+            path: path.clone(),
+            source,
+        })?),
+        None => None,
     };
-    let mut sim = Simulation::new(Lattice::new(&grids), &inputs, params, job.seed).map_err(sim_err)?;
+    let Prepared {
+        grids,
+        mut sim,
+        stone,
+        mut stages,
+    } = prepare(mesh, label, job)?;
+    let mut clock = Instant::now();
+    let mut lap = |name: &'static str, stages: &mut BTreeMap<&'static str, f64>| {
+        stages.insert(name, clock.elapsed().as_secs_f64());
+        clock = Instant::now();
+    };
     let total = sim.steps_for(job.years);
     if let (Some(bytes), Some(path)) = (&resume, &job.resume) {
         sim.resume(bytes).map_err(|source| WeatherJobError::Sim {
@@ -289,7 +323,6 @@ pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJ
             )));
         }
     }
-    lap("setup", &mut stages);
     sim.run(total - sim.state.step);
     lap("simulate", &mut stages);
     std::fs::create_dir_all(&job.output).map_err(|source| WeatherJobError::Write {
@@ -320,16 +353,17 @@ pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJ
     let report_path = job.output.join("report.json");
     outputs.push(report_path.clone());
     lap("write", &mut stages);
+    let [rt, rn] = job.resolution;
     let report = Report {
         input: label.to_path_buf(),
-        stone: stone.name.clone(),
+        stone,
         environment: job.environment,
         intensity: job.intensity,
         years: job.years,
         steps: total,
         seed: job.seed,
         slabs: grids.slabs.len(),
-        voxels,
+        voxels: sim.lattice.len() as u64,
         resolution: [rt, rt, rn],
         stage_seconds: stages,
         mass_balance: sim.mass_balance().into_iter().collect(),

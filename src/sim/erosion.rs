@@ -13,10 +13,11 @@
 //!   ([`super::environment`]). In expectation a face recedes at intensity × R
 //!   × Ω, and corners and edges (more faces toward air) lose volume faster:
 //!   corestones round off.
-//! * Events: each voxel integrates its hazard into "events owed" and has
-//!   ⌊owed + u⌋ events in a step, u uniform in [0, 1) from a hash of (seed,
-//!   voxel, step), so the same seed gives the same events whatever the thread
-//!   count; the events are subtracted from what is owed.
+//! * Events: a voxel with hazard h = λ dt in a step has ⌊h + u⌋ events, u
+//!   uniform in [0, 1) from a hash of (seed, voxel, step) (expectation h), so
+//!   the same seed gives the same events whatever the thread count. `owed`
+//!   keeps the hazard minus the events drawn (its mean stays near 0: a check
+//!   of the draws).
 //! * Zone of influence: an event lowers the voxel's density by `event_core`
 //!   and each stone axis neighbour's by `event_halo`. Minerals, dissolved
 //!   load and crust go with the density removed (counted as removed by
@@ -107,8 +108,7 @@ pub fn erode(
                 .map(|d| 1.0 / e[d / 2].max(1e-12))
                 .sum();
             let hazard = rate * weight(lat, med, params, state, a) * inv * dt;
-            let owed = state.owed[a] + hazard;
-            let n = (owed + uniform(seed, a as u64, step)).floor().max(0.0) as u32;
+            let n = (hazard + uniform(seed, a as u64, step)).floor().max(0.0) as u32;
             (hazard, n)
         })
         .collect();

@@ -220,3 +220,20 @@ fn resuming_a_checkpoint_equals_running_through() {
         )))
     ));
 }
+
+#[test]
+fn erosion_draws_are_uniform() {
+    let n = 20000;
+    let mut hi = 0;
+    let mut sum = 0.0;
+    for a in 0..n {
+        let u = erosion::uniform(1, a, 37);
+        sum += u;
+        if u > 0.99 {
+            hi += 1;
+        }
+    }
+    let mean = sum / n as f64;
+    assert!((mean - 0.5).abs() < 0.01, "{mean}");
+    assert!((100..300).contains(&hi), "{hi}");
+}

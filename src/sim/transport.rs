@@ -50,15 +50,21 @@ pub fn substep(
 ) {
     let ns = med.species_count();
     let per = lat.per_slab;
-    let old = dissolved.to_vec();
-    let conc = |a: usize, i: usize| -> f64 {
-        let w = water(lat, med, zones, p, a);
-        if w > 0.0 {
-            old[a * ns + i] / w
-        } else {
-            0.0
-        }
-    };
+    // Concentrations at the start of the sub-step, kg/m³ of water.
+    let mut conc = vec![0.0; dissolved.len()];
+    conc.par_chunks_mut(per * ns)
+        .zip(dissolved.par_chunks(per * ns))
+        .enumerate()
+        .for_each(|(s, (c, d))| {
+            for l in 0..per {
+                let w = water(lat, med, zones, p, s * per + l);
+                if w > 0.0 {
+                    for i in 0..ns {
+                        c[l * ns + i] = d[l * ns + i] / w;
+                    }
+                }
+            }
+        });
     dissolved
         .par_chunks_mut(per * ns)
         .zip(solid.par_chunks_mut(per * ns))
@@ -91,7 +97,7 @@ pub fn substep(
                         0.0
                     };
                     for i in 0..ns {
-                        let (ca, cb) = (conc(a, i), conc(b, i));
+                        let (ca, cb) = (conc[a * ns + i], conc[b * ns + i]);
                         let adv = if q > 0.0 { q * ca } else { q * cb };
                         let diff = film * diffusivity[i] * (ca - cb);
                         flux[i] += adv + diff;

@@ -75,3 +75,58 @@ pub fn read_f64s(path: &Path) -> Vec<f64> {
         .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
         .collect()
 }
+
+/// An axis-aligned box from `lo` to `hi` with each face cut into a grid of
+/// `n` cells along each axis (two triangles a cell, outward facing), so that
+/// per-vertex maps have vertices to live on.
+pub fn box_mesh(lo: glam::DVec3, hi: glam::DVec3, n: [usize; 3]) -> stoneweather::mesh::Mesh {
+    use glam::DVec3;
+    use std::collections::BTreeMap;
+    let mut positions: Vec<DVec3> = Vec::new();
+    let mut ids: BTreeMap<[i64; 3], u32> = BTreeMap::new();
+    let mut triangles = Vec::new();
+    let mut vid = |p: DVec3, positions: &mut Vec<DVec3>| -> u32 {
+        let key = [p.x, p.y, p.z].map(|c| (c * 1e9).round() as i64);
+        *ids.entry(key).or_insert_with(|| {
+            positions.push(p);
+            positions.len() as u32 - 1
+        })
+    };
+    for axis in 0..3 {
+        let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+        for side in 0..2 {
+            for i in 0..n[a] {
+                for j in 0..n[b] {
+                    let corner = |di: usize, dj: usize| {
+                        let mut p = [0.0; 3];
+                        p[axis] = if side == 1 { hi[axis] } else { lo[axis] };
+                        p[a] = lo[a] + (hi[a] - lo[a]) * (i + di) as f64 / n[a] as f64;
+                        p[b] = lo[b] + (hi[b] - lo[b]) * (j + dj) as f64 / n[b] as f64;
+                        DVec3::from_array(p)
+                    };
+                    let q = [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)];
+                    let mut v = q.map(|p| vid(p, &mut positions));
+                    // (a, b, axis) is right-handed: counter-clockwise seen from +axis.
+                    if side == 0 {
+                        v.reverse();
+                    }
+                    triangles.push([v[0], v[1], v[2]]);
+                    triangles.push([v[0], v[2], v[3]]);
+                }
+            }
+        }
+    }
+    stoneweather::mesh::Mesh::from_triangles(positions, triangles)
+}
+
+/// Writes a mesh as OBJ text.
+pub fn write_obj(mesh: &stoneweather::mesh::Mesh, path: &Path) {
+    let mut s = String::new();
+    for p in &mesh.positions {
+        s.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
+    }
+    for t in &mesh.triangles {
+        s.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    std::fs::write(path, s).unwrap();
+}

@@ -1,0 +1,227 @@
+//! The weathering simulation on meshes made here: calibration against
+//! Meierding's marble tombstones, the paper's effects as scenarios, and
+//! monotonicity in time. Each check asserts a measured number.
+
+mod common;
+
+use glam::DVec3;
+use std::path::Path;
+use stoneweather::pipeline::weather::{prepare, Job, Prepared};
+use stoneweather::sim::{Environment, Zone};
+
+/// A vertical marble slab, 0.2 m wide (x), 0.3 m tall (y, up), 0.1 m thick
+/// (z), its front face (z = 0.1) toward the rain.
+fn tombstone() -> stoneweather::mesh::Mesh {
+    common::box_mesh(DVec3::ZERO, DVec3::new(0.2, 0.3, 0.1), [8, 12, 4])
+}
+
+fn job(stone: &str, env: Environment, slabs: u32, res: u32) -> Job {
+    let mut j = Job::new("<test>".into(), "<none>".into());
+    j.stone = stone.into();
+    j.environment = env;
+    j.slabs = slabs;
+    j.resolution = [res, res];
+    j.rays = 16;
+    j
+}
+
+fn prepared(mesh: &stoneweather::mesh::Mesh, job: &Job) -> Prepared {
+    prepare(mesh, Path::new("<test>"), job).unwrap()
+}
+
+/// Eroded volume (m³) of the voxels whose centres satisfy `inside`.
+fn eroded_where(p: &Prepared, inside: impl Fn(DVec3) -> bool) -> f64 {
+    let e = p.sim.eroded();
+    (0..e.len())
+        .filter(|&a| inside(p.sim.lattice.center[a]))
+        .map(|a| e[a])
+        .sum()
+}
+
+/// Mean recession (mm) of the front face, away from its edges, after
+/// `years` in `env`.
+fn front_recession(env: Environment, years: f64) -> f64 {
+    let mut j = job("marble", env, 24, 6);
+    // Wind-driven rain at 30° below the horizontal, toward -z.
+    j.rain_dir = Some(DVec3::new(0.0, -0.5, -0.866));
+    let mut p = prepared(&tombstone(), &j);
+    let steps = p.sim.steps_for(years);
+    p.sim.run(steps);
+    let (x0, x1, y0, y1) = (0.04, 0.16, 0.04, 0.26);
+    let v = eroded_where(&p, |c| {
+        c.z > 0.07 && (x0..x1).contains(&c.x) && (y0..y1).contains(&c.y)
+    });
+    1e3 * v / ((x1 - x0) * (y1 - y0))
+}
+
+#[test]
+fn marble_tombstones_recede_as_meierding_measured() {
+    let rural = front_recession(Environment::Rural, 100.0);
+    let industrial = front_recession(Environment::Industrial, 100.0);
+    eprintln!("front-face recession in 100 years: rural {rural:.3} mm, industrial {industrial:.3} mm");
+    assert!((0.2..=0.8).contains(&rural), "rural {rural} mm");
+    assert!((1.5..=4.5).contains(&industrial), "industrial {industrial} mm");
+}
+
+#[test]
+fn more_years_erode_more_and_none_erode_nothing() {
+    let mut j = job("marble", Environment::Industrial, 24, 6);
+    j.intensity = 20.0;
+    let mut p = prepared(&tombstone(), &j);
+    p.sim.run(0);
+    assert_eq!(p.sim.state.eroded_volume, 0.0);
+    assert!(p.sim.eroded().iter().all(|&v| v == 0.0));
+    p.sim.run(p.sim.steps_for(10.0));
+    let ten = p.sim.state.eroded_volume;
+    p.sim.run(p.sim.steps_for(40.0));
+    let fifty = p.sim.state.eroded_volume;
+    eprintln!("eroded: 10 years {ten:.3e} m³, 50 years {fifty:.3e} m³");
+    assert!(ten > 0.0 && fifty > 2.0 * ten, "{ten} {fifty}");
+}
+
+#[test]
+fn a_granite_cube_rounds_off_at_its_edges() {
+    let s = 0.2;
+    let mesh = common::box_mesh(DVec3::ZERO, DVec3::splat(s), [6, 6, 6]);
+    let mut j = job("granite", Environment::Industrial, 54, 6);
+    j.intensity = 1500.0;
+    j.rain_dir = Some(DVec3::new(0.3, -1.0, 0.2));
+    let mut p = prepared(&mesh, &j);
+    let steps = p.sim.steps_for(30.0);
+    p.sim.run(steps);
+    // Distance of a voxel centre to the nearest of the 12 edges, and to the
+    // nearest face.
+    let edge_dist = |c: DVec3| {
+        let d = [c.x.min(s - c.x), c.y.min(s - c.y), c.z.min(s - c.z)];
+        let mut e = d;
+        e.sort_by(f64::total_cmp);
+        (e[0] * e[0] + e[1] * e[1]).sqrt()
+    };
+    let face_dist = |c: DVec3| c.x.min(s - c.x).min(c.y.min(s - c.y)).min(c.z.min(s - c.z));
+    let lat = &p.sim.lattice;
+    let e = p.sim.eroded();
+    let frac = |pick: &dyn Fn(DVec3) -> bool| {
+        let (mut lost, mut had) = (0.0, 0.0);
+        for a in 0..lat.len() {
+            if pick(lat.center[a]) {
+                lost += e[a];
+                had += p.sim.medium.density0[a] * lat.volume[a];
+            }
+        }
+        lost / had.max(1e-30)
+    };
+    let at_edges = frac(&|c| edge_dist(c) < 0.015);
+    let on_faces = frac(&|c| face_dist(c) < 0.015 && edge_dist(c) > 0.04);
+    eprintln!("fraction of stone lost within 15 mm: edges {at_edges:.3}, faces {on_faces:.3}");
+    assert!(on_faces > 0.0 && at_edges > 1.5 * on_faces, "{at_edges} {on_faces}");
+}
+
+/// Per-area amount (kg/m²) of species `name` in surface crust and solid
+/// over the surface voxels where `pick` holds.
+fn surface_amount(p: &Prepared, name: &str, crust_only: bool, pick: impl Fn(usize) -> bool) -> f64 {
+    let sim = &p.sim;
+    let i = sim.medium.species.iter().position(|s| s.name == name).unwrap();
+    let ns = sim.medium.species_count();
+    let zones = sim.state.zones(&sim.lattice);
+    let (mut m, mut area) = (0.0, 0.0);
+    for a in 0..sim.lattice.len() {
+        if zones[a] != Zone::Surface || !pick(a) {
+            continue;
+        }
+        let e = sim.lattice.edge[a];
+        area += e[0] * e[1];
+        m += sim.state.crust[a * ns + i];
+        if !crust_only {
+            m += sim.state.solid[a * ns + i];
+        }
+    }
+    m / area.max(1e-30)
+}
+
+#[test]
+fn salts_crust_where_the_exposure_map_deposits_them() {
+    let mut j = job("limestone", Environment::Urban, 24, 6);
+    j.intensity = 20.0;
+    let mut p = prepared(&tombstone(), &j);
+    p.sim.params.erosion = false;
+    p.sim.run(p.sim.steps_for(5.0));
+    let salt = &p.sim.medium.salt;
+    let high = surface_amount(&p, "salt", true, |a| salt[a] > 0.5);
+    let low = surface_amount(&p, "salt", true, |a| salt[a] < 0.1);
+    eprintln!("salt crust: salty {high:.3e} kg/m², elsewhere {low:.3e} kg/m²");
+    assert!(high > 0.0 && high > 5.0 * low, "{high} {low}");
+}
+
+#[test]
+fn sheltered_places_keep_black_carbon() {
+    let mut j = job("limestone", Environment::Industrial, 24, 6);
+    j.rain_dir = Some(DVec3::new(0.0, -0.5, -0.866));
+    let mut p = prepared(&tombstone(), &j);
+    p.sim.params.erosion = false;
+    p.sim.run(p.sim.steps_for(5.0));
+    let wet = &p.sim.medium.wetness;
+    let dep = &p.sim.medium.deposit;
+    let sheltered = surface_amount(&p, "carbon", true, |a| wet[a] < 0.1 && dep[a] > 0.2);
+    let exposed = surface_amount(&p, "carbon", true, |a| wet[a] > 0.6 && dep[a] > 0.2);
+    eprintln!("carbon crust: sheltered {sheltered:.3e} kg/m², exposed {exposed:.3e} kg/m²");
+    assert!(sheltered > 2.0 * exposed, "{sheltered} {exposed}");
+}
+
+#[test]
+fn iron_yellows_the_wet_surface() {
+    let mut j = job("sandstone", Environment::Rural, 24, 6);
+    j.rain_dir = Some(DVec3::new(0.0, -0.5, -0.866));
+    let mut p = prepared(&tombstone(), &j);
+    p.sim.params.erosion = false;
+    p.sim.run(p.sim.steps_for(10.0));
+    let wet = &p.sim.medium.wetness;
+    let wet_iron = surface_amount(&p, "iron_oxide", true, |a| wet[a] > 0.6);
+    let dry_iron = surface_amount(&p, "iron_oxide", true, |a| wet[a] < 0.1);
+    eprintln!("iron crust: wet {wet_iron:.3e} kg/m², dry {dry_iron:.3e} kg/m²");
+    assert!(wet_iron > 2.0 * dry_iron && wet_iron > 0.0, "{wet_iron} {dry_iron}");
+}
+
+#[test]
+fn sandstone_erodes_deeper_in_its_porous_beds() {
+    let mut j = job("sandstone", Environment::Industrial, 24, 6);
+    j.intensity = 300.0;
+    j.rain_dir = Some(DVec3::new(0.0, -0.5, -0.866));
+    let mut p = prepared(&tombstone(), &j);
+    p.sim.run(p.sim.steps_for(20.0));
+    let lat = &p.sim.lattice;
+    let phi = &p.sim.medium.porosity;
+    let e = p.sim.eroded();
+    // The front face: eroded fraction of the stone in porous and sound beds.
+    let frac = |porous: bool| {
+        let (mut lost, mut had) = (0.0, 0.0);
+        for a in 0..lat.len() {
+            let c = lat.center[a];
+            if c.z > 0.08 && (phi[a] > 0.2) == porous {
+                lost += e[a];
+                had += p.sim.medium.density0[a] * lat.volume[a];
+            }
+        }
+        lost / had.max(1e-30)
+    };
+    let (porous, sound) = (frac(true), frac(false));
+    eprintln!("front 2 cm lost: porous beds {porous:.3}, sound beds {sound:.3}");
+    assert!(porous > 1.2 * sound && sound > 0.0, "{porous} {sound}");
+}
+
+#[test]
+fn a_column_in_the_rain_erodes_more_on_its_front() {
+    let label = Path::new("<embedded demo>/column.obj");
+    let mesh = stoneweather::io::obj::parse(stoneweather::pipeline::demo::DEMO_OBJ, label).unwrap();
+    let (lo, hi) = mesh.bounds().unwrap();
+    let mid = (lo + hi) * 0.5;
+    let mut j = job("limestone", Environment::Industrial, 60, 5);
+    j.intensity = 200.0;
+    // Rain from the front (+z side), falling toward -z.
+    j.rain_dir = Some(DVec3::new(0.0, -0.6, -0.8));
+    let mut p = prepared(&mesh, &j);
+    p.sim.run(p.sim.steps_for(10.0));
+    let front = eroded_where(&p, |c| c.z > mid.z);
+    let back = eroded_where(&p, |c| c.z < mid.z);
+    eprintln!("column eroded: front {front:.3e} m³, back {back:.3e} m³");
+    assert!(front > 1.5 * back, "{front} {back}");
+}

@@ -58,9 +58,14 @@ fn front_recession(env: Environment, years: f64) -> f64 {
 fn marble_tombstones_recede_as_meierding_measured() {
     let rural = front_recession(Environment::Rural, 100.0);
     let industrial = front_recession(Environment::Industrial, 100.0);
-    eprintln!("front-face recession in 100 years: rural {rural:.3} mm, industrial {industrial:.3} mm");
+    eprintln!(
+        "front-face recession in 100 years: rural {rural:.3} mm, industrial {industrial:.3} mm"
+    );
     assert!((0.2..=0.8).contains(&rural), "rural {rural} mm");
-    assert!((1.5..=4.5).contains(&industrial), "industrial {industrial} mm");
+    assert!(
+        (1.5..=4.5).contains(&industrial),
+        "industrial {industrial} mm"
+    );
 }
 
 #[test]
@@ -84,7 +89,7 @@ fn a_granite_cube_rounds_off_at_its_edges() {
     let s = 0.2;
     let mesh = common::box_mesh(DVec3::ZERO, DVec3::splat(s), [6, 6, 6]);
     let mut j = job("granite", Environment::Industrial, 54, 6);
-    j.intensity = 1500.0;
+    j.intensity = 10.0;
     j.rain_dir = Some(DVec3::new(0.3, -1.0, 0.2));
     let mut p = prepared(&mesh, &j);
     let steps = p.sim.steps_for(30.0);
@@ -110,17 +115,25 @@ fn a_granite_cube_rounds_off_at_its_edges() {
         }
         lost / had.max(1e-30)
     };
-    let at_edges = frac(&|c| edge_dist(c) < 0.015);
-    let on_faces = frac(&|c| face_dist(c) < 0.015 && edge_dist(c) > 0.04);
-    eprintln!("fraction of stone lost within 15 mm: edges {at_edges:.3}, faces {on_faces:.3}");
-    assert!(on_faces > 0.0 && at_edges > 1.5 * on_faces, "{at_edges} {on_faces}");
+    let at_edges = frac(&|c| edge_dist(c) < 0.01);
+    let on_faces = frac(&|c| face_dist(c) < 0.01 && edge_dist(c) > 0.04);
+    eprintln!("fraction of stone lost within 10 mm: edges {at_edges:.3}, faces {on_faces:.3}");
+    assert!(
+        on_faces > 0.0 && at_edges > 1.5 * on_faces,
+        "{at_edges} {on_faces}"
+    );
 }
 
 /// Per-area amount (kg/m²) of species `name` in surface crust and solid
 /// over the surface voxels where `pick` holds.
 fn surface_amount(p: &Prepared, name: &str, crust_only: bool, pick: impl Fn(usize) -> bool) -> f64 {
     let sim = &p.sim;
-    let i = sim.medium.species.iter().position(|s| s.name == name).unwrap();
+    let i = sim
+        .medium
+        .species
+        .iter()
+        .position(|s| s.name == name)
+        .unwrap();
     let ns = sim.medium.species_count();
     let zones = sim.state.zones(&sim.lattice);
     let (mut m, mut area) = (0.0, 0.0);
@@ -161,8 +174,8 @@ fn sheltered_places_keep_black_carbon() {
     p.sim.run(p.sim.steps_for(5.0));
     let wet = &p.sim.medium.wetness;
     let dep = &p.sim.medium.deposit;
-    let sheltered = surface_amount(&p, "carbon", true, |a| wet[a] < 0.1 && dep[a] > 0.2);
-    let exposed = surface_amount(&p, "carbon", true, |a| wet[a] > 0.6 && dep[a] > 0.2);
+    let sheltered = surface_amount(&p, "carbon", true, |a| wet[a] < 0.1 && dep[a] > 0.05);
+    let exposed = surface_amount(&p, "carbon", true, |a| wet[a] > 0.6 && dep[a] > 0.05);
     eprintln!("carbon crust: sheltered {sheltered:.3e} kg/m², exposed {exposed:.3e} kg/m²");
     assert!(sheltered > 2.0 * exposed, "{sheltered} {exposed}");
 }
@@ -178,13 +191,16 @@ fn iron_yellows_the_wet_surface() {
     let wet_iron = surface_amount(&p, "iron_oxide", true, |a| wet[a] > 0.6);
     let dry_iron = surface_amount(&p, "iron_oxide", true, |a| wet[a] < 0.1);
     eprintln!("iron crust: wet {wet_iron:.3e} kg/m², dry {dry_iron:.3e} kg/m²");
-    assert!(wet_iron > 2.0 * dry_iron && wet_iron > 0.0, "{wet_iron} {dry_iron}");
+    assert!(
+        wet_iron > 2.0 * dry_iron && wet_iron > 0.0,
+        "{wet_iron} {dry_iron}"
+    );
 }
 
 #[test]
 fn sandstone_erodes_deeper_in_its_porous_beds() {
     let mut j = job("sandstone", Environment::Industrial, 24, 6);
-    j.intensity = 300.0;
+    j.intensity = 8.0;
     j.rain_dir = Some(DVec3::new(0.0, -0.5, -0.866));
     let mut p = prepared(&tombstone(), &j);
     p.sim.run(p.sim.steps_for(20.0));

@@ -237,7 +237,9 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     let (maps, _) = maps_for(mesh, job.rain_dir, job.rays, false, label)?;
     let mut with_maps = mesh.clone();
     for (name, values) in maps.named() {
-        with_maps.attributes.insert(name.to_string(), values.clone());
+        with_maps
+            .attributes
+            .insert(name.to_string(), values.clone());
     }
     lap("exposure", &mut stages);
     let options = CageOptions {
@@ -271,12 +273,13 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         stone: &stone,
         up: mesh.provenance.up_axis.vector(),
     };
-    let sim = Simulation::new(Lattice::new(&grids), &inputs, params, job.seed).map_err(
-        |source| WeatherJobError::Sim {
-            path: label.to_path_buf(),
-            source,
-        },
-    )?;
+    let sim =
+        Simulation::new(Lattice::new(&grids), &inputs, params, job.seed).map_err(|source| {
+            WeatherJobError::Sim {
+                path: label.to_path_buf(),
+                source,
+            }
+        })?;
     lap("setup", &mut stages);
     Ok(Prepared {
         grids,
@@ -291,10 +294,12 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
 pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJobError> {
     check(job)?;
     let resume = match &job.resume {
-        Some(path) => Some(std::fs::read(path).map_err(|source| WeatherJobError::ReadFile {
-            path: path.clone(),
-            source,
-        })?),
+        Some(path) => Some(
+            std::fs::read(path).map_err(|source| WeatherJobError::ReadFile {
+                path: path.clone(),
+                source,
+            })?,
+        ),
         None => None,
     };
     let Prepared {
@@ -393,7 +398,12 @@ pub fn world_grids(grids: &SlabGrids, sim: &Simulation) -> Vec<Grid> {
     let ns = med.species_count();
     let mut vols: Vec<f64> = lat.volume.clone();
     vols.sort_by(f64::total_cmp);
-    let vs = vols.get(vols.len() / 2).copied().unwrap_or(1e-3).cbrt().max(1e-6);
+    let vs = vols
+        .get(vols.len() / 2)
+        .copied()
+        .unwrap_or(1e-3)
+        .cbrt()
+        .max(1e-6);
     let transform = Transform::new(vs, [0.0; 3]);
     let index = SlabIndex::new(&grids.slabs);
     let (t, n) = (grids.tangential as f64, grids.normal as f64);

@@ -1,0 +1,208 @@
+//! `stoneweather weather` end to end: outputs, determinism across thread
+//! counts, checkpoints, bad input, the report's schema.
+
+mod common;
+
+use common::*;
+use glam::DVec3;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn mesh_file(dir: &Path) -> PathBuf {
+    let path = dir.join("slab.obj");
+    write_obj(
+        &box_mesh(DVec3::ZERO, DVec3::new(0.2, 0.3, 0.1), [4, 6, 2]),
+        &path,
+    );
+    path
+}
+
+fn weather(mesh: &Path, out: &Path, threads: &str, extra: &[&str]) -> std::process::Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_stoneweather"));
+    cmd.env("RAYON_NUM_THREADS", threads)
+        .arg("weather")
+        .arg(mesh)
+        .arg("-o")
+        .arg(out)
+        .args([
+            "--slabs",
+            "24",
+            "--resolution",
+            "4",
+            "--environment",
+            "industrial",
+            "--intensity",
+            "200",
+            "--rain-dir",
+            "0,-0.5,-0.866",
+        ])
+        .args(extra);
+    cmd.output().unwrap()
+}
+
+fn ok(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn writes_the_report_and_the_grids_the_same_on_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = mesh_file(dir.path());
+    let (a, b) = (dir.path().join("one"), dir.path().join("two"));
+    ok(&weather(&mesh, &a, "1", &["--years", "6", "--json"]));
+    ok(&weather(&mesh, &b, "2", &["--years", "6"]));
+    let va = std::fs::read(a.join("weathered.vdb")).unwrap();
+    let vb = std::fs::read(b.join("weathered.vdb")).unwrap();
+    assert!(va == vb, "weathered.vdb differs between 1 and 2 threads");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join("report.json")).unwrap()).unwrap();
+    for key in [
+        "input",
+        "stone",
+        "years",
+        "seed",
+        "slabs",
+        "voxels",
+        "stage_seconds",
+        "mass_balance",
+        "eroded_volume",
+    ] {
+        assert!(report.get(key).is_some(), "report.json lacks {key}");
+    }
+    assert!(report["eroded_volume"].as_f64().unwrap() > 0.0);
+    // Erosion on: solid + dissolved + crust + removed balances.
+    for (name, err) in report["mass_balance"].as_object().unwrap() {
+        assert!(err.as_f64().unwrap() < 1e-9, "{name}: {err}");
+    }
+    // The grids, read back by OpenVDB itself.
+    let text = run_python(
+        &debian_python(),
+        &script("vdb_report.py"),
+        &[&a.join("weathered.vdb")],
+    );
+    let vdb: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let names: Vec<&str> = vdb["grids"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g["name"].as_str().unwrap())
+        .collect();
+    for n in ["density", "calcite", "dolomite", "moisture", "decay"] {
+        assert!(names.contains(&n), "{n} missing from {names:?}");
+    }
+    let density = vdb["grids"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|g| g["name"] == "density")
+        .unwrap();
+    let active = density["active_voxels"].as_u64().unwrap();
+    assert!(active > 200, "{active}");
+    assert!(density["max"].as_f64().unwrap() <= 1.0 && density["min"].as_f64().unwrap() > 0.0);
+    // The report matches its schema (independent validator).
+    run_python(
+        &tools_python(),
+        &script("validate_json.py"),
+        &[
+            &repo().join("schemas/weather-report.schema.json"),
+            &a.join("report.json"),
+        ],
+    );
+}
+
+#[test]
+fn resuming_a_checkpoint_gives_the_uninterrupted_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = mesh_file(dir.path());
+    let (whole, half, rest) = (
+        dir.path().join("whole"),
+        dir.path().join("half"),
+        dir.path().join("rest"),
+    );
+    ok(&weather(&mesh, &whole, "2", &["--years", "4"]));
+    ok(&weather(
+        &mesh,
+        &half,
+        "2",
+        &["--years", "2", "--checkpoint"],
+    ));
+    let ck = half.join("checkpoint.swck");
+    ok(&weather(
+        &mesh,
+        &rest,
+        "1",
+        &["--years", "4", "--resume", ck.to_str().unwrap()],
+    ));
+    let a = std::fs::read(whole.join("weathered.vdb")).unwrap();
+    let b = std::fs::read(rest.join("weathered.vdb")).unwrap();
+    assert!(a == b, "resumed run differs from the uninterrupted one");
+    // A checkpoint of another seed is refused with a message naming it.
+    let other = weather(
+        &mesh,
+        &dir.path().join("x"),
+        "1",
+        &[
+            "--years",
+            "4",
+            "--seed",
+            "4",
+            "--resume",
+            ck.to_str().unwrap(),
+        ],
+    );
+    assert!(!other.status.success());
+    let err = String::from_utf8_lossy(&other.stderr);
+    assert!(
+        err.contains("checkpoint.swck") && err.contains("another"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_input_gets_one_clear_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = mesh_file(dir.path());
+    let out = dir.path().join("out");
+    let cases: [(&[&str], &str); 5] = [
+        (&["--years=-1", "--resolution", "4"], "--years"),
+        (&["--intensity", "0", "--resolution", "4"], "--intensity"),
+        (
+            &["--stone", "no-such-stone.toml", "--resolution", "4"],
+            "no-such-stone.toml",
+        ),
+        (
+            &["--rain-dir", "0,0,0", "--resolution", "4"],
+            "rain direction",
+        ),
+        (&["--resolution", "1"], "--resolution"),
+    ];
+    let bare = |mesh: &Path, args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_stoneweather"))
+            .arg("weather")
+            .arg(mesh)
+            .arg("-o")
+            .arg(&out)
+            .args(["--slabs", "8"])
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    for (args, needle) in cases {
+        let o = bare(&mesh, args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains(needle) && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+    }
+    let missing = bare(&dir.path().join("nope.obj"), &[]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.obj"));
+    assert!(!out.join("report.json").exists() && !out.join("weathered.vdb").exists());
+}

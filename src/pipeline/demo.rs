@@ -5,8 +5,10 @@
 //! (`inspect.json`), and voxelize it into an OpenVDB level set
 //! (`column.vdb`, grid `surface`, 5 mm voxels), wrap it in a cage of
 //! about 60 slabs (`column-cage.usda`), and compute its rain wetness,
-//! deposit and salt maps (`maps.ply`). Each later stage appends itself
-//! here, so `stoneweather demo` always runs the full pipeline.
+//! deposit and salt maps (`maps.ply`), and weather it for ten years of
+//! city air in marble (`weathered.vdb`, `report.json`, see
+//! [`crate::pipeline::weather`]). Each later stage appends itself here, so
+//! `stoneweather demo` always runs the full pipeline.
 
 use crate::io::{self, ReadError};
 use crate::pipeline::inspect::MeshReport;
@@ -52,6 +54,8 @@ pub enum DemoError {
     CageWrite(#[from] crate::io::cage::CageWriteError),
     #[error(transparent)]
     Exposure(#[from] crate::pipeline::exposure::ExposureJobError),
+    #[error(transparent)]
+    Weather(#[from] crate::pipeline::weather::WeatherJobError),
     #[error("{}: cannot write: {source}", path.display())]
     Write {
         path: PathBuf,
@@ -106,10 +110,18 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
         &maps_path,
         crate::pipeline::exposure::OutputFormat::Ply,
     )?;
+    // Ten years of city weather on marble, at a coarse 6³ per slab.
+    let mut job = crate::pipeline::weather::Job::new(label.to_path_buf(), out.to_path_buf());
+    job.slabs = 60;
+    job.resolution = [6, 6];
+    job.years = 10.0;
+    let weather = crate::pipeline::weather::run_mesh(&mesh, label, &job)?;
+    let mut files = vec![inspect_path, vdb_path, cage_path, maps_path];
+    files.extend(weather.outputs);
     Ok(DemoSummary {
         out: out.to_path_buf(),
         report,
-        files: vec![inspect_path, vdb_path, cage_path, maps_path],
+        files,
     })
 }
 
@@ -132,5 +144,12 @@ mod tests {
         assert_eq!(wet.len(), maps.positions.len());
         // The capital's top corners are wet (their normals lean out), the undersides dry.
         assert!(wet.iter().any(|&w| w > 0.9) && wet.contains(&0.0));
+        let report: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.path().join("report.json")).unwrap())
+                .unwrap();
+        assert_eq!(report["years"], 10.0);
+        assert!(report["eroded_volume"].as_f64().unwrap() > 0.0);
+        let grids = crate::io::vdb::read_vdb(&dir.path().join("weathered.vdb")).unwrap();
+        assert!(grids.iter().any(|g| g.grid.name == "density") && grids.len() >= 5);
     }
 }

@@ -9,7 +9,7 @@ fn help_lists_the_subcommands_and_version_matches_the_crate() {
     let out = stoneweather(&[&"--help"]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    for cmd in ["inspect", "convert", "voxelize", "demo"] {
+    for cmd in ["inspect", "convert", "voxelize", "weather", "demo"] {
         assert!(text.contains(cmd), "--help does not list {cmd}:\n{text}");
     }
     let out = stoneweather(&[&"--version"]);

@@ -1,6 +1,7 @@
 //! The weathering simulation on meshes made here: calibration against
 //! Meierding's marble tombstones, the paper's effects as scenarios, and
 //! monotonicity in time. Each check asserts a measured number.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 

@@ -73,6 +73,7 @@ pub fn evaporate(lat: &Lattice, med: &Medium, zones: &[Zone], state: &mut State)
 }
 
 /// Salt and soot from the environment for `dt` seconds at season `season`.
+#[allow(clippy::too_many_arguments)]
 pub fn deposit(
     lat: &Lattice,
     med: &Medium,

@@ -50,12 +50,12 @@ pub fn step(
                     continue;
                 }
                 let w = med.storage * lat.volume[a] * p[a].max(0.0);
-                if !(w > 0.0) {
+                if w.is_nan() || w <= 0.0 {
                     continue;
                 }
                 for (i, sp) in med.species.iter().enumerate() {
                     let k = rates[i];
-                    if !(k > 0.0) {
+                    if k.is_nan() || k <= 0.0 {
                         continue;
                     }
                     let at = l * ns + i;

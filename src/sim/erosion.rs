@@ -123,7 +123,7 @@ pub fn erode(
         .into_par_iter()
         .map(|a| {
             let s = state.density[a];
-            if !(s > 0.0) {
+            if s.is_nan() || s <= 0.0 {
                 return 0.0;
             }
             let mut hit = events[a] as f64 * params.event_core;
@@ -148,7 +148,7 @@ pub fn erode(
             for l in 0..per {
                 let a = s * per + l;
                 let r = removed_density[a];
-                if !(r > 0.0) {
+                if r.is_nan() || r <= 0.0 {
                     continue;
                 }
                 let keep = if r >= den[l] {

@@ -28,6 +28,7 @@ use super::state::{Medium, Zone};
 use rayon::prelude::*;
 
 /// Advances the front for `dt` seconds: new progress and wet flags.
+#[allow(clippy::too_many_arguments)]
 pub fn advance(
     lat: &Lattice,
     med: &Medium,

@@ -37,7 +37,7 @@ pub fn adjust(species: &mut [Species]) {
         if IRON_MINERALS.contains(&s.name.as_str()) {
             s.rate = RELEASE_RATE;
             s.saturation = FERROUS_SATURATION;
-            if !(s.diffusivity > 0.0) {
+            if s.diffusivity.is_nan() || s.diffusivity <= 0.0 {
                 s.diffusivity = 6e-10;
             }
         }

@@ -144,7 +144,7 @@ impl Lattice {
                             match full {
                                 Some(st) => {
                                     for (o, &w) in st.offsets.iter().zip(&st.weights).skip(1) {
-                                        if !(w > 0.0) {
+                                        if w.is_nan() || w <= 0.0 {
                                             continue;
                                         }
                                         if let Some(b) =

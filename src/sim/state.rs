@@ -288,7 +288,7 @@ impl State {
     }
 
     fn zone_of(&self, lattice: &Lattice, a: usize) -> Zone {
-        if !(self.density[a] > 0.0) {
+        if self.density[a].is_nan() || self.density[a] <= 0.0 {
             return Zone::Air;
         }
         if exposed_faces(lattice, &self.density, a) > 0 {
@@ -315,7 +315,7 @@ pub fn exposed_mask(lattice: &Lattice, density: &[f64], a: usize) -> u8 {
         let air = if b == super::lattice::NONE {
             d == 4
         } else {
-            !(density[b as usize] > 0.0)
+            density[b as usize].is_nan() || density[b as usize] <= 0.0
         };
         if air {
             m |= 1 << d;

@@ -253,8 +253,8 @@ impl State {
         solid.par_chunks_mut(ns).enumerate().for_each(|(a, out)| {
             let s = stone.sample(lattice.center[a]);
             let bulk = lattice.volume[a] * medium.density0[a] * (1.0 - s.porosity);
-            for i in 0..nm {
-                out[i] = bulk * s.fractions[i] * medium.species[i].density;
+            for (i, o) in out.iter_mut().enumerate().take(nm) {
+                *o = bulk * s.fractions[i] * medium.species[i].density;
             }
         });
         State {

@@ -31,6 +31,7 @@ fn mass_is_conserved_without_erosion() {
     let salt = t.iter().find(|s| s.name == "salt").unwrap();
     assert!(salt.crust > 0.0, "{salt:?}");
     for (name, err) in sim.mass_balance() {
+        eprintln!("conservation {name}: {err:.2e}");
         assert!(err < 1e-6, "{name}: {err}");
     }
 }
@@ -48,6 +49,7 @@ fn water_balances_inflow_evaporation_and_front() {
     let net = w.inflow - w.evaporation - w.front_uptake - w.dried;
     assert!(w.inflow > 0.0 && w.evaporation > 0.0);
     let err = (stored - net).abs() / w.inflow;
+    eprintln!("water: {w:?}, stored {stored:.3e}, balance error {err:.2e}");
     assert!(err < 1e-9, "stored {stored}, net {net}, err {err}");
 }
 
@@ -74,6 +76,7 @@ fn pure_diffusion_obeys_the_maximum_principle() {
     let (lo, hi) = p
         .iter()
         .fold((1.0f64, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+    eprintln!("maximum principle: range [{lo}, {hi}] within [0.1, 0.9]");
     assert!(lo >= 0.1 - 1e-12 && hi <= 0.9 + 1e-12, "{lo} {hi}");
     // And it did smooth: the spread of the moist values shrank.
     let moist: Vec<f64> = (0..lat.len())
@@ -143,6 +146,7 @@ fn diffusion_into_a_half_space_follows_erfc() {
         let exact = erfc(x / (2.0 * (d * t).sqrt()));
         worst = worst.max((p[centre + k] - exact).abs());
     }
+    eprintln!("erfc: max |p - erfc| = {worst:.2e}");
     // The profile reaches well into the column and follows erfc closely.
     assert!(p[centre + n - 10] > 0.2, "{}", p[centre + n - 10]);
     assert!(worst < 0.01, "max |p - erfc| = {worst}");
@@ -167,6 +171,7 @@ fn the_front_advances_as_the_square_root_of_time() {
         samples.push((steps as f64, depth(&sim)));
     }
     let slope = (samples[2].1 / samples[0].1).ln() / (samples[2].0 / samples[0].0).ln();
+    eprintln!("front: {samples:?}, exponent {slope:.3}");
     assert!(samples[0].1 >= 3.0 && samples[2].1 < 39.0, "{samples:?}");
     assert!((slope - 0.5).abs() < 0.12, "depth ~ t^{slope}: {samples:?}");
 }

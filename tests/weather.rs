@@ -242,3 +242,30 @@ fn a_column_in_the_rain_erodes_more_on_its_front() {
     eprintln!("column eroded: front {front:.3e} m³, back {back:.3e} m³");
     assert!(front > 1.5 * back, "{front} {back}");
 }
+
+#[test]
+fn weathers_every_shared_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in [
+        "chess-rook.usdc",
+        "fandisk.obj",
+        "spot.obj",
+        "stanford-bunny.glb",
+        "teapot.obj",
+        "utah-teapot.usda",
+    ] {
+        let out = dir.path().join(name);
+        let mut j = Job::new(common::shared_mesh(name), out.clone());
+        j.slabs = 30;
+        j.resolution = [3, 3];
+        j.years = 2.0;
+        j.rays = 4;
+        j.intensity = 50.0;
+        let r = stoneweather::pipeline::weather::run(&j).unwrap();
+        assert!(r.voxels > 0 && r.steps == 32, "{name}: {r}");
+        for (mineral, err) in &r.mass_balance {
+            assert!(*err < 1e-9, "{name}: {mineral} {err}");
+        }
+        assert!(out.join("weathered.vdb").exists() && out.join("report.json").exists());
+    }
+}

@@ -31,11 +31,12 @@ pub const RELEASE_RATE: f64 = 1e-4;
 /// Saturation of ferrous iron in pore water, kg/m³.
 pub const FERROUS_SATURATION: f64 = 1e-3;
 
-/// Gives the iron-bearing minerals their mobile-iron constants.
-pub fn adjust(species: &mut [Species]) {
+/// Gives the iron-bearing minerals their mobile-iron constants (the rate
+/// scaled by the intensity).
+pub fn adjust(species: &mut [Species], intensity: f64) {
     for s in species.iter_mut() {
         if IRON_MINERALS.contains(&s.name.as_str()) {
-            s.rate = RELEASE_RATE;
+            s.rate = RELEASE_RATE * intensity;
             s.saturation = FERROUS_SATURATION;
             if s.diffusivity.is_nan() || s.diffusivity <= 0.0 {
                 s.diffusivity = 6e-10;

@@ -130,7 +130,8 @@ impl Simulation {
         let medium = Medium::new(
             &lattice,
             inputs,
-            params.rate_scale * params.intensity,
+            params.rate_scale,
+            params.intensity,
             params.climate.pollution,
         );
         let state = State::new(&lattice, &medium, inputs.stone);

@@ -156,7 +156,13 @@ fn carry_down(map: &mut [f64], lattice: &Lattice) {
 
 impl Medium {
     /// Samples the stone at every voxel centre and the maps at the surface.
-    pub fn new(lat: &Lattice, inputs: &Inputs, rate_scale: f64, pollution: f64) -> Medium {
+    pub fn new(
+        lat: &Lattice,
+        inputs: &Inputs,
+        rate_scale: f64,
+        intensity: f64,
+        pollution: f64,
+    ) -> Medium {
         let stone = inputs.stone;
         let mut species: Vec<Species> = stone
             .minerals
@@ -166,7 +172,7 @@ impl Medium {
                 Species {
                     name: m.name.clone(),
                     density: m.density,
-                    rate: m.solubility * rate_scale,
+                    rate: m.solubility * rate_scale * intensity,
                     saturation: m.saturation
                         * if carbonate {
                             1.0 + 4.0 * pollution
@@ -178,7 +184,7 @@ impl Medium {
                 }
             })
             .collect();
-        super::iron::adjust(&mut species);
+        super::iron::adjust(&mut species, intensity);
         species.push(Species {
             name: EXTERNAL[SALT].into(),
             density: 2170.0,

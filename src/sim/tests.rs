@@ -217,6 +217,30 @@ fn resuming_a_checkpoint_equals_running_through() {
     bad[200] ^= 1;
     assert!(resumed.resume(&bad).is_err());
     assert!(resumed.resume(&bytes[..bytes.len() - 1]).is_err());
+    let mut newer = bytes.clone();
+    newer[8..12].copy_from_slice(&2u32.to_le_bytes());
+    assert_eq!(
+        checkpoint::decode(
+            &newer,
+            resumed.lattice.len(),
+            resumed.medium.species_count(),
+            resumed.key()
+        ),
+        Err(checkpoint::CheckpointError::Version(2))
+    );
+    assert_eq!(
+        checkpoint::decode(b"not a checkpoint at all, no", 1, 1, 0),
+        Err(checkpoint::CheckpointError::Magic)
+    );
+    // A voxel count that does not match is refused before anything is read.
+    let mut huge = bytes.clone();
+    huge[16..24].copy_from_slice(&u64::MAX.to_le_bytes());
+    assert!(matches!(
+        resumed.resume(&huge),
+        Err(SimError::Checkpoint(checkpoint::CheckpointError::Mismatch(
+            _
+        )))
+    ));
     let other = plate.simulation(params, 8);
     assert!(matches!(
         other.clone().resume(&bytes),

@@ -46,7 +46,11 @@ fn main() {
     let density = stoneweather::slab::density::density(&grids, |p| p.z - 0.02);
     let wet: Vec<Vec<f32>> = density
         .iter()
-        .map(|d| d.iter().map(|&v| if v > 0.0 && v < 1.0 { 1.0 } else { 0.0 }).collect())
+        .map(|d| {
+            d.iter()
+                .map(|&v| if v > 0.0 && v < 1.0 { 1.0 } else { 0.0 })
+                .collect()
+        })
         .collect();
     let stone = Stone::new(&StoneSpec::preset("marble").expect("preset"), 1);
     let inputs = Inputs {
@@ -57,8 +61,8 @@ fn main() {
         stone: &stone,
         up: DVec3::Z,
     };
-    let mut sim = Simulation::new(lattice, &inputs, Params::new(Environment::Urban), 1)
-        .expect("simulation");
+    let mut sim =
+        Simulation::new(lattice, &inputs, Params::new(Environment::Urban), 1).expect("simulation");
     let voxels = sim.lattice.len() as f64;
     let links = sim.lattice.link_to.len() as f64 / voxels;
     // Warm up so the front has moved and voxels are moist.

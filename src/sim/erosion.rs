@@ -52,8 +52,9 @@ pub fn weight(lat: &Lattice, med: &Medium, params: &Params, state: &State, a: us
     water * pores * (1.0 + 0.5 * salt)
 }
 
-/// Updates the averages and the decay index for `dt` seconds.
-pub fn decay(lat: &Lattice, med: &Medium, params: &Params, state: &mut State, dt: f64) {
+/// Updates the averages and the decay index for `dt` seconds; returns the
+/// decay weight Ω of every voxel (0 where there is no stone).
+pub fn decay(lat: &Lattice, med: &Medium, params: &Params, state: &mut State, dt: f64) -> Vec<f64> {
     let relax = 1.0 - (-dt / YEAR).exp();
     let p = &state.pressure;
     let density = &state.density;
@@ -79,14 +80,18 @@ pub fn decay(lat: &Lattice, med: &Medium, params: &Params, state: &mut State, dt
     for (d, w) in state.decay.iter_mut().zip(&omega) {
         *d += w * dt / YEAR;
     }
+    omega
 }
 
-/// Draws the step's erosion events and lowers the density.
+/// Draws the step's erosion events and lowers the density; `omega` are the
+/// decay weights [`decay`] returned this step.
+#[allow(clippy::too_many_arguments)]
 pub fn erode(
     lat: &Lattice,
     med: &Medium,
     params: &Params,
     zones: &[Zone],
+    omega: &[f64],
     seed: u64,
     state: &mut State,
     dt: f64,
@@ -107,7 +112,7 @@ pub fn erode(
                 .filter(|d| m & (1 << d) != 0)
                 .map(|d| 1.0 / e[d / 2].max(1e-12))
                 .sum();
-            let hazard = rate * weight(lat, med, params, state, a) * inv * dt;
+            let hazard = rate * omega[a] * inv * dt;
             let n = (hazard + uniform(seed, a as u64, step)).floor().max(0.0) as u32;
             (hazard, n)
         })

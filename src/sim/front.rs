@@ -27,7 +27,8 @@ use super::lattice::Lattice;
 use super::state::{Medium, Zone};
 use rayon::prelude::*;
 
-/// Advances the front for `dt` seconds: new progress and wet flags.
+/// Advances the front for `dt` seconds: new progress and wet flags. Returns
+/// whether any voxel turned moist.
 #[allow(clippy::too_many_arguments)]
 pub fn advance(
     lat: &Lattice,
@@ -38,13 +39,14 @@ pub fn advance(
     front: &mut [f64],
     wet: &mut [u8],
     dt: f64,
-) {
+) -> bool {
     let per = lat.per_slab;
     front
         .par_chunks_mut(per)
         .zip(wet.par_chunks_mut(per))
         .enumerate()
-        .for_each(|(s, (fr, we))| {
+        .map(|(s, (fr, we))| {
+            let mut moved = false;
             for l in 0..per {
                 let b = s * per + l;
                 if zones[b] != Zone::Dry {
@@ -74,9 +76,12 @@ pub fn advance(
                 if fr[l] >= 1.0 {
                     fr[l] = 0.0;
                     we[l] = 1;
+                    moved = true;
                 }
             }
-        });
+            moved
+        })
+        .reduce(|| false, |a, b| a || b)
 }
 
 /// Front depth along a set of voxels: the number of moist voxels (for tests

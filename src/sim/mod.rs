@@ -231,7 +231,7 @@ impl Simulation {
             st.water.inflow += w.inflow;
             st.water.evaporation += w.evaporation;
             st.water.front_uptake += w.front_uptake;
-            front::advance(
+            let moved = front::advance(
                 lat,
                 med,
                 &params,
@@ -241,7 +241,9 @@ impl Simulation {
                 &mut st.wet,
                 sub,
             );
-            zones = st.zones(lat);
+            if moved {
+                zones = st.zones(lat);
+            }
         }
         let rates: Vec<f64> = med.species.iter().map(|s| s.rate).collect();
         dissolution::step(
@@ -269,9 +271,9 @@ impl Simulation {
             dt,
             st,
         );
-        erosion::decay(lat, med, &params, st, dt);
+        let omega = erosion::decay(lat, med, &params, st, dt);
         if params.erosion {
-            erosion::erode(lat, med, &params, &zones, self.seed, st, dt);
+            erosion::erode(lat, med, &params, &zones, &omega, self.seed, st, dt);
             // Moist voxels that erosion uncovered give their water to the air.
             let after = st.zones(lat);
             for a in 0..lat.len() {

@@ -206,3 +206,15 @@ fn bad_input_gets_one_clear_message() {
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.obj"));
     assert!(!out.join("report.json").exists() && !out.join("weathered.vdb").exists());
 }
+
+#[test]
+fn zero_years_erode_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = mesh_file(dir.path());
+    let out = dir.path().join("zero");
+    ok(&weather(&mesh, &out, "2", &["--years", "0"]));
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["steps"], 0);
+    assert_eq!(report["eroded_volume"].as_f64(), Some(0.0));
+}

@@ -1,11 +1,16 @@
 //! Diagnostics of the automatic cage: why slabs invert, overlap or miss the
-//! surface. `cargo run --release --example cage_diag -- MESH [SLABS]`.
+//! surface. `cargo run --release --example cage_diag -- MESH [SLABS [MISSED.txt]]`
+//! prints the net's pinches and folded quads, inverted slabs with their
+//! corner qualities and extents, overlapping pairs, and where the uncovered
+//! surface samples lie (below the inner shell, above the outer, sideways);
+//! with a third argument it writes the uncovered samples (x y z area) there.
 use glam::DVec3;
 use stoneweather::mesh::{Bvh, WindingNumber};
 use stoneweather::slab::cage::{self, CageOptions, Target};
 use stoneweather::slab::index::{self, SlabIndex};
 
-const BURY: f64 = 1e-3;
+/// Winding-number probe distance for the bounding samples, as the cage uses.
+const BURY: f64 = 1e-4;
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let mesh = stoneweather::io::read_mesh(std::path::Path::new(&args[1]))?;
@@ -14,7 +19,6 @@ fn main() -> anyhow::Result<()> {
         target: Target::Count(n),
         ..Default::default()
     };
-    let _ = BURY;
     let c = cage::automatic(&mesh, &opts)?;
     let slabs = c.slabs();
     let (lo, hi) = mesh.bounds().unwrap();
@@ -24,14 +28,7 @@ fn main() -> anyhow::Result<()> {
         slabs.len(),
         c.repair_rounds
     );
-    let area: f64 = mesh
-        .triangles
-        .iter()
-        .map(|t| {
-            let p = t.map(|i| mesh.positions[i as usize]);
-            0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()
-        })
-        .sum();
+    let area = mesh.surface_area();
     net_report(&mesh, (area / n as f64).sqrt(), 0.015 * diag);
     let mut bad = 0;
     for (i, s) in slabs.iter().enumerate() {
@@ -109,7 +106,9 @@ fn main() -> anyhow::Result<()> {
             format!("{} {} {} {}\n", x.x, x.y, x.z, samples[m].1)
         })
         .collect();
-    std::fs::write("/tmp/missed.txt", dump)?;
+    if let Some(path) = args.get(3) {
+        std::fs::write(path, dump)?;
+    }
     // Classify by the slab whose inverse is nearest to the unit cube.
     let mut cls = [0usize; 5]; // below inner, above outer, sideways, no slab, bad inverse
     for &mi in &missed {
@@ -171,7 +170,7 @@ pub fn net_report(mesh: &stoneweather::mesh::Mesh, cell: f64, m: f64) {
         }
     }
     let nonman = edges.values().filter(|&&n| n != 2).count();
-    let rounds: u32 = std::env::var("ROUNDS").map_or(3, |s| s.parse().unwrap());
+    let rounds = 3;
     let (shell, dir) = cage::shell::shell(&bvh, &wn, net.clone(), m, rounds);
     let cd = cage::shell::column_directions(&shell, &dir, 2, 0.5);
     let bad_cols = shell

@@ -39,7 +39,11 @@ fn cage_on(mesh: &str, coverage: f64) {
     let doc = dir.path().join("report.json");
     std::fs::write(&doc, m.to_string()).unwrap();
     let schema = repo().join("schemas/slabs.schema.json");
-    run_python(&tools_python(), &script("validate_json.py"), &[&schema, &doc]);
+    run_python(
+        &tools_python(),
+        &script("validate_json.py"),
+        &[&schema, &doc],
+    );
     let count = m["slab_count"].as_u64().unwrap();
     // The net is sized to the request within the 10 % the cage aims for, or
     // the nearest of its six tries.
@@ -239,7 +243,11 @@ fn density_fills_the_teapot_cage() {
     let doc = dir.path().join("report.json");
     std::fs::write(&doc, m.to_string()).unwrap();
     let schema = repo().join("schemas/slabs.schema.json");
-    run_python(&tools_python(), &script("validate_json.py"), &[&schema, &doc]);
+    run_python(
+        &tools_python(),
+        &script("validate_json.py"),
+        &[&schema, &doc],
+    );
     assert_eq!(m["resolution"], serde_json::json!([4, 4, 6]));
     let mean = m["mean_density"].as_f64().unwrap();
     // The slabs straddle the surface: part stone, part air.

@@ -150,6 +150,17 @@ impl Mesh {
         Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
     }
 
+    /// Total area of the triangles, square meters.
+    pub fn surface_area(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let p = t.map(|i| self.positions[i as usize]);
+                0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()
+            })
+            .sum()
+    }
+
     /// Checks the invariants every reader guarantees: indices in range, finite
     /// positions, per-vertex arrays of the right length. Returns a description
     /// of the first violation.

@@ -347,14 +347,7 @@ pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJ
         })?;
         outputs.push(path);
     }
-    let area: f64 = mesh
-        .triangles
-        .iter()
-        .map(|t| {
-            let p = t.map(|i| mesh.positions[i as usize]);
-            0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()
-        })
-        .sum();
+    let area = mesh.surface_area();
     let report_path = job.output.join("report.json");
     outputs.push(report_path.clone());
     lap("write", &mut stages);

@@ -186,14 +186,7 @@ fn check_length(what: &'static str, l: Length) -> Result<(), CageError> {
 /// Surface area and bounding-box diagonal.
 fn measure(mesh: &Mesh) -> Result<(f64, DVec3, DVec3), CageError> {
     let (lo, hi) = mesh.bounds().ok_or(CageError::Empty)?;
-    let area: f64 = mesh
-        .triangles
-        .iter()
-        .map(|t| {
-            let p = t.map(|i| mesh.positions[i as usize]);
-            0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()
-        })
-        .sum();
+    let area = mesh.surface_area();
     if !((hi - lo).length() > 0.0) || !(area > 0.0) {
         return Err(CageError::Flat);
     }

@@ -198,9 +198,28 @@ fn iron_yellows_the_wet_surface() {
     );
 }
 
+/// The sandstone preset with its phases replaced by two kinds of bed that
+/// differ only in porosity and permeability (the same minerals), so that the
+/// test sees the effect of porosity alone.
+fn two_bed_sandstone(dir: &Path) -> std::path::PathBuf {
+    let preset =
+        std::fs::read_to_string(common::repo().join("fixtures/stones/sandstone.toml")).unwrap();
+    let head = &preset[..preset.find("[[phases]]").expect("the preset has phases")];
+    let comp = "{ quartz = 0.84, k_feldspar = 0.06, clay = 0.05, iron_oxide = 0.01, calcite = 0.04, gypsum = 0.0 }";
+    let text = format!(
+        "{head}[[phases]]\nname = \"sound_bed\"\nshare = 0.5\nporosity = 0.12\npermeability = 1e-13\ncomposition = {comp}\n\n\
+         [[phases]]\nname = \"porous_bed\"\nshare = 0.5\nporosity = 0.30\npermeability = 1e-12\ncomposition = {comp}\n"
+    );
+    let path = dir.join("two-bed-sandstone.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 #[test]
 fn sandstone_erodes_deeper_in_its_porous_beds() {
-    let mut j = job("sandstone", Environment::Industrial, 24, 6);
+    let dir = tempfile::tempdir().unwrap();
+    let stone = two_bed_sandstone(dir.path());
+    let mut j = job(stone.to_str().unwrap(), Environment::Industrial, 24, 6);
     j.intensity = 8.0;
     j.rain_dir = Some(DVec3::new(0.0, -0.5, -0.866));
     let mut p = prepared(&tombstone(), &j);

@@ -296,6 +296,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     // surface to be covered: a quarter of the way to the surface either side
     // of where the column meets it.
     let core: Vec<(f64, f64)> = limits.iter().map(|l| (1.25 * l.3, -0.75 * l.3)).collect();
+    let crossing: Vec<f64> = limits.iter().map(|l| l.3).collect();
     let limits: Vec<(f64, f64)> = limits.iter().map(|l| (l.0, l.1)).collect();
     Ok(extrude(
         mesh,
@@ -304,6 +305,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
         normals,
         (inner, outer, limits),
         Some(&core),
+        Some((&crossing, options.margin.meters(diagonal))),
         options,
         diagonal,
     ))
@@ -390,6 +392,7 @@ pub fn artist(mesh: &Mesh, quads: QuadMesh, options: &CageOptions) -> Result<Cag
         normals,
         (inner, outer, limits),
         None,
+        None,
         options,
         diagonal,
     ))
@@ -474,6 +477,7 @@ fn extrude(
     normals: Vec<DVec3>,
     (inner, outer, limits): (Vec<f64>, Vec<f64>, Vec<(f64, f64)>),
     core: Option<&[(f64, f64)]>,
+    tighten: Option<(&[f64], f64)>,
     options: &CageOptions,
     diagonal: f64,
 ) -> Cage {
@@ -499,6 +503,9 @@ fn extrude(
         if !repair::raise_for_coverage(&mut cage, &samples, &mut open, &limits, check) {
             break;
         }
+    }
+    if let Some((crossing, margin)) = tighten {
+        repair::tighten(&mut cage, &samples, crossing, margin, FINAL_CHECK.max(n));
     }
     cage.repair_rounds += repair::make_valid(&mut cage, FINAL_CHECK.max(n), core, 0);
     cage

@@ -240,3 +240,90 @@ pub fn raise_for_coverage(
     }
     raised.contains(&true)
 }
+
+/// Lowers the outer end of every column to `margin` above where it meets
+/// the surface (`crossing[v]` below the cage's surface point), so that slabs
+/// hug the surface wherever the shell stood higher (the shell's level is at
+/// least a fraction of a cell, far above a flat face of a coarse cage).
+/// Lowering is taken back, halving towards the old extents three times and
+/// then all the way, wherever it would invert a slab, make two overlap, or
+/// uncover a sample of `samples` that is covered now. Only lowers.
+pub fn tighten(cage: &mut Cage, samples: &[(DVec3, f64)], crossing: &[f64], margin: f64, n: u32) {
+    let old = cage.outer.clone();
+    let nv = old.len();
+    let slabs = cage.slabs();
+    let idx = SlabIndex::new(&slabs);
+    let covered: Vec<usize> = (0..samples.len())
+        .into_par_iter()
+        .filter(|&i| idx.locate(samples[i].0).is_some())
+        .collect();
+    let mut lowered = vec![false; nv];
+    for v in 0..nv {
+        let target = -(crossing[v] - margin);
+        if target < cage.outer[v] {
+            cage.outer[v] = target;
+            lowered[v] = true;
+        }
+    }
+    if !lowered.contains(&true) {
+        return;
+    }
+    let shell_tris: Vec<[DVec3; 3]> = cage
+        .surface
+        .quads
+        .iter()
+        .flat_map(|q| {
+            let p = q.map(|i| cage.surface.positions[i as usize]);
+            [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
+        })
+        .collect();
+    let shell = Bvh::new(&shell_tris[..]);
+    for attempt in 0..7 {
+        let changed: Vec<bool> = cage
+            .surface
+            .quads
+            .iter()
+            .map(|q| q.iter().any(|&v| lowered[v as usize]))
+            .collect();
+        let slabs = cage.slabs();
+        let bad = offenders(&slabs, n, Some(&changed));
+        let idx = SlabIndex::new(&slabs);
+        let lost: Vec<usize> = covered
+            .par_iter()
+            .copied()
+            .filter(|&i| idx.locate(samples[i].0).is_none())
+            .collect();
+        let mut back = vec![false; nv];
+        for (q, &(lo, hi)) in cage.surface.quads.iter().zip(&bad) {
+            if lo || hi {
+                for &v in q {
+                    back[v as usize] = true;
+                }
+            }
+        }
+        for &i in &lost {
+            if let Some(hit) = shell.closest(samples[i].0) {
+                for &v in &cage.surface.quads[hit.triangle as usize / 2] {
+                    back[v as usize] = true;
+                }
+            }
+        }
+        let todo: Vec<usize> = (0..nv).filter(|&v| back[v] && lowered[v]).collect();
+        if todo.is_empty() && bad.iter().all(|&(a, b)| !(a || b)) {
+            tracing::debug!("tightened, {} samples stayed covered", covered.len());
+            return;
+        }
+        if attempt == 6 || todo.is_empty() {
+            cage.outer = old;
+            return;
+        }
+        for v in todo {
+            if attempt < 3 {
+                cage.outer[v] = 0.5 * (cage.outer[v] + old[v]);
+            } else {
+                cage.outer[v] = old[v];
+                lowered[v] = false;
+            }
+        }
+    }
+}

@@ -17,10 +17,15 @@ command -v vdb_print >/dev/null 2>&1 || need_apt=1
 /usr/bin/python3 -c 'import pyopenvdb' >/dev/null 2>&1 || need_apt=1
 /usr/bin/python3 -c 'import venv, ensurepip' >/dev/null 2>&1 || need_apt=1
 command -v oiiotool >/dev/null 2>&1 || need_apt=1
+# pymeshlab's wheel links libGL, libOpenGL, fontconfig and X11 client libraries.
+for lib in libGL.so.1 libOpenGL.so.0 libfontconfig.so.1 libX11.so.6; do
+  ldconfig -p 2>/dev/null | grep -q "$lib" || need_apt=1
+done
 if [ "$need_apt" = 1 ]; then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
-  apt-get install -y -qq libopenvdb-tools python3-openvdb python3-venv python3-numpy openimageio-tools >/dev/null
+  apt-get install -y -qq libopenvdb-tools python3-openvdb python3-venv python3-numpy openimageio-tools \
+    libgl1 libopengl0 libglx0 libfontconfig1 libx11-6 >/dev/null
 fi
 
 venv="$tools/venv"

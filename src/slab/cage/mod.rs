@@ -40,7 +40,11 @@
 //! 5. Coverage ([`repair::raise_for_coverage`], up to [`COVERAGE_ROUNDS`]
 //!    rounds): surface samples outside every slab raise the extents of the
 //!    nearest quad's vertices past them, up to the thickness limits; a raise
-//!    that would invert a slab or make two overlap is taken back. A last
+//!    that would invert a slab or make two overlap is taken back.
+//! 6. Tightening ([`repair::tighten`]): the outer end of every column comes
+//!    down to the margin m above where it meets the surface, wherever that
+//!    keeps every slab valid and every covered sample covered, so that slabs
+//!    hug flat faces although the shell stood ℓ above them. A last
 //!    [`repair::make_valid`] on the measures' lattice ([`FINAL_CHECK`]³).
 //!
 //! What this does not reach: surface deeper under the shell than a valid

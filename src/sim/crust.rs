@@ -34,7 +34,13 @@ pub const WASH_RATE: f64 = 2.0;
 
 /// Exposed area of a surface voxel, m²: the voxel's face areas towards air.
 pub fn exposed_area(lat: &Lattice, density: &[f64], a: usize) -> f64 {
-    let m = exposed_mask(lat, density, a);
+    area_of_mask(lat, exposed_mask(lat, density, a), a)
+}
+
+/// [`exposed_area`] from the voxel's exposure mask `m`
+/// ([`super::state::exposed_mask`]).
+#[inline]
+pub fn area_of_mask(lat: &Lattice, m: u8, a: usize) -> f64 {
     let e = lat.edge[a];
     let face = [e[1] * e[2], e[0] * e[2], e[0] * e[1]];
     (0..6)
@@ -72,12 +78,15 @@ pub fn evaporate(lat: &Lattice, med: &Medium, zones: &[Zone], state: &mut State)
         });
 }
 
-/// Salt and soot from the environment for `dt` seconds at season `season`.
+/// Salt and soot from the environment for `dt` seconds at season `season`;
+/// `masks` are the exposure masks of the current density
+/// ([`super::state::exposed_masks`]).
 #[allow(clippy::too_many_arguments)]
 pub fn deposit(
     lat: &Lattice,
     med: &Medium,
     zones: &[Zone],
+    masks: &[u8],
     pollution: f64,
     intensity: f64,
     season: f64,
@@ -89,7 +98,6 @@ pub fn deposit(
     let (salt, carbon) = (nm + SALT, nm + CARBON);
     let per = lat.per_slab;
     let years = dt / YEAR;
-    let density = &state.density;
     let tallies: Vec<[f64; 3]> = state
         .dissolved
         .par_chunks_mut(per * ns)
@@ -102,7 +110,7 @@ pub fn deposit(
                 if zones[a] != Zone::Surface {
                     continue;
                 }
-                let area = exposed_area(lat, density, a);
+                let area = area_of_mask(lat, masks[a], a);
                 let ms = SALT_FLUX * med.salt[a] * intensity * years * area;
                 if ms > 0.0 {
                     dis[l * ns + salt] += ms;

@@ -39,6 +39,9 @@ pub fn step(
 ) {
     let ns = med.species_count();
     let per = lat.per_slab;
+    // e^{−k t} per species, the same for every voxel.
+    let decay: Vec<f64> = rates.iter().map(|&k| (-k * t).exp()).collect();
+    let decay = &decay;
     dissolved
         .par_chunks_mut(per * ns)
         .zip(solid.par_chunks_mut(per * ns))
@@ -60,7 +63,7 @@ pub fn step(
                     }
                     let at = l * ns + i;
                     let c = dis[at] / w;
-                    let target = sp.saturation + (c - sp.saturation) * (-k * t).exp();
+                    let target = sp.saturation + (c - sp.saturation) * decay[i];
                     let mut delta = (target - c) * w;
                     if delta > sol[at] {
                         delta = sol[at];

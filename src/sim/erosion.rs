@@ -43,18 +43,46 @@ pub fn uniform(seed: u64, voxel: u64, step: u64) -> f64 {
 
 /// The decay weight Ω of a stone voxel.
 pub fn weight(lat: &Lattice, med: &Medium, params: &Params, state: &State, a: usize) -> f64 {
+    weight_with_mask(
+        lat,
+        med,
+        params,
+        state,
+        a,
+        exposed_mask(lat, &state.density, a),
+    )
+}
+
+/// [`weight`] with the voxel's exposure mask `mask` of the current density.
+pub fn weight_with_mask(
+    lat: &Lattice,
+    med: &Medium,
+    params: &Params,
+    state: &State,
+    a: usize,
+    mask: u8,
+) -> f64 {
     let reference = (params.climate.rain * params.season_mean()).max(1e-9);
     let water = state.mean_water[a] / reference;
     let pores = med.porosity[a] / med.storage;
     let salt_at = (med.minerals() + super::state::SALT) + a * med.species_count();
-    let area = super::crust::exposed_area(lat, &state.density, a).max(1e-12);
+    let area = super::crust::area_of_mask(lat, mask, a).max(1e-12);
     let salt = (state.crust[salt_at] / area / 0.1).min(1.0);
     water * pores * (1.0 + 0.5 * salt)
 }
 
 /// Updates the averages and the decay index for `dt` seconds; returns the
-/// decay weight Ω of every voxel (0 where there is no stone).
-pub fn decay(lat: &Lattice, med: &Medium, params: &Params, state: &mut State, dt: f64) -> Vec<f64> {
+/// decay weight Ω of every voxel (0 where there is no stone). `masks` are
+/// the exposure masks of the current density
+/// ([`super::state::exposed_masks`]).
+pub fn decay(
+    lat: &Lattice,
+    med: &Medium,
+    params: &Params,
+    masks: &[u8],
+    state: &mut State,
+    dt: f64,
+) -> Vec<f64> {
     let relax = 1.0 - (-dt / YEAR).exp();
     let p = &state.pressure;
     let density = &state.density;
@@ -71,7 +99,7 @@ pub fn decay(lat: &Lattice, med: &Medium, params: &Params, state: &mut State, dt
         .into_par_iter()
         .map(|a| {
             if state.density[a] > 0.0 {
-                weight(lat, med, params, state, a)
+                weight_with_mask(lat, med, params, state, a, masks[a])
             } else {
                 0.0
             }
@@ -84,13 +112,15 @@ pub fn decay(lat: &Lattice, med: &Medium, params: &Params, state: &mut State, dt
 }
 
 /// Draws the step's erosion events and lowers the density; `omega` are the
-/// decay weights [`decay`] returned this step.
+/// decay weights [`decay`] returned this step, `masks` the exposure masks of
+/// the density before erosion ([`super::state::exposed_masks`]).
 #[allow(clippy::too_many_arguments)]
 pub fn erode(
     lat: &Lattice,
     med: &Medium,
     params: &Params,
     zones: &[Zone],
+    masks: &[u8],
     omega: &[f64],
     seed: u64,
     state: &mut State,
@@ -106,7 +136,7 @@ pub fn erode(
             if zones[a] != Zone::Surface {
                 return (0.0, 0);
             }
-            let m = exposed_mask(lat, &state.density, a);
+            let m = masks[a];
             let e = lat.edge[a];
             let inv: f64 = (0..6)
                 .filter(|d| m & (1 << d) != 0)

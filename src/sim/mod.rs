@@ -99,6 +99,17 @@ pub struct Simulation {
     pub max_rate: f64,
     /// κ of the moisture equation before capping, m²/s.
     pub kappa: f64,
+    /// Buffers a step reuses (no state: a step overwrites them first).
+    scratch: Scratch,
+}
+
+/// Buffers [`Simulation::step`] reuses from step to step.
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    masks: Vec<u8>,
+    zones: Vec<Zone>,
+    next: Vec<f64>,
+    conc: Vec<f64>,
 }
 
 impl Simulation {
@@ -149,6 +160,7 @@ impl Simulation {
             initial: Vec::new(),
             max_rate,
             kappa,
+            scratch: Scratch::default(),
         };
         sim.initial = sim.totals();
         Ok(sim)
@@ -194,6 +206,15 @@ impl Simulation {
     }
 
     /// One step of `params.dt()` seconds.
+    ///
+    /// The exposure masks ([`state::exposed_masks`]) are computed once from
+    /// the density at the start of the step and serve the zones, the
+    /// deposits, the decay weights and the erosion hazard (the density does
+    /// not change before erosion); the zones are re-derived from them only
+    /// when the front moved or voxels dried. Each sub-step runs moisture and
+    /// transport in one pass ([`transport::coupled_substep`]). Buffers live
+    /// in the simulation's scratch space, so the step loop does not allocate
+    /// per sub-step.
     pub fn step(&mut self) {
         let (n, sub, kappa, diffusivity) = self.substeps();
         let season = self.season(self.state.step);
@@ -203,11 +224,19 @@ impl Simulation {
         let dt = params.dt();
         let active = dt * params.active_fraction;
         let st = &mut self.state;
+        let Scratch {
+            masks,
+            zones,
+            next,
+            conc,
+        } = &mut self.scratch;
         // Surface pressure of the season.
-        let mut zones = st.zones(lat);
+        state::exposed_masks(lat, &st.density, masks);
+        st.zones_from(masks, zones);
         let rain = params.climate.rain;
         st.pressure
             .par_iter_mut()
+            .with_min_len(4096)
             .enumerate()
             .for_each(|(a, p)| match zones[a] {
                 Zone::Surface => *p = med.wetness[a] * rain * season,
@@ -215,19 +244,20 @@ impl Simulation {
                 Zone::Moist => {}
             });
         for _ in 0..n {
-            let (next, w) = moisture::substep(lat, med, &zones, &st.pressure, kappa, sub);
-            transport::substep(
+            let w = transport::coupled_substep(
                 lat,
                 med,
-                &zones,
+                zones,
                 &st.pressure,
                 kappa,
                 &diffusivity,
                 sub,
+                conc,
+                next,
                 &mut st.dissolved,
                 &mut st.solid,
             );
-            st.pressure = next;
+            std::mem::swap(&mut st.pressure, next);
             st.water.inflow += w.inflow;
             st.water.evaporation += w.evaporation;
             st.water.front_uptake += w.front_uptake;
@@ -235,21 +265,21 @@ impl Simulation {
                 lat,
                 med,
                 &params,
-                &zones,
+                zones,
                 &st.pressure,
                 &mut st.front,
                 &mut st.wet,
                 sub,
             );
             if moved {
-                zones = st.zones(lat);
+                st.zones_from(masks, zones);
             }
         }
         let rates: Vec<f64> = med.species.iter().map(|s| s.rate).collect();
         dissolution::step(
             lat,
             med,
-            &zones,
+            zones,
             &st.pressure,
             &rates,
             active,
@@ -257,23 +287,24 @@ impl Simulation {
             &mut st.solid,
         );
         if season == 0.0 {
-            self::dry_out(lat, med, &params, &zones, st);
-            zones = st.zones(lat);
+            self::dry_out(lat, med, &params, zones, st);
+            st.zones_from(masks, zones);
         }
-        crust::evaporate(lat, med, &zones, st);
+        crust::evaporate(lat, med, zones, st);
         crust::deposit(
             lat,
             med,
-            &zones,
+            zones,
+            masks,
             params.climate.pollution,
             params.intensity,
             season,
             dt,
             st,
         );
-        let omega = erosion::decay(lat, med, &params, st, dt);
+        let omega = erosion::decay(lat, med, &params, masks, st, dt);
         if params.erosion {
-            erosion::erode(lat, med, &params, &zones, &omega, self.seed, st, dt);
+            erosion::erode(lat, med, &params, zones, masks, &omega, self.seed, st, dt);
             // Moist voxels that erosion uncovered give their water to the air.
             let after = st.zones(lat);
             for a in 0..lat.len() {

@@ -67,6 +67,10 @@ pub struct Medium {
     pub salt: Vec<f64>,
     /// Initial density.
     pub density0: Vec<f64>,
+    /// Per link of the lattice (same order as `Lattice::link_to`): the
+    /// harmonic mean porosity φ_ab of its two voxels
+    /// ([`super::moisture::mean_porosity`]), fixed, so computed once.
+    pub link_phi: Vec<f64>,
     /// Storage coefficient: the stone's volume-mean porosity.
     pub storage: f64,
     /// Volume-mean permeability, m².
@@ -224,15 +228,26 @@ impl Medium {
             k += v * s.1;
         }
         let vol = vol.max(f64::MIN_POSITIVE);
+        let porosity: Vec<f64> = samples.iter().map(|s| s.0).collect();
+        let link_phi = (0..lat.len())
+            .into_par_iter()
+            .flat_map_iter(|a| {
+                let porosity = &porosity;
+                lat.links(a).map(move |k| {
+                    super::moisture::mean_porosity(porosity[a], porosity[lat.link_to[k] as usize])
+                })
+            })
+            .collect();
         Medium {
             species,
-            porosity: samples.iter().map(|s| s.0).collect(),
+            porosity,
             permeability: samples.iter().map(|s| s.1).collect(),
             phase: samples.iter().map(|s| s.2).collect(),
             wetness,
             deposit,
             salt,
             density0,
+            link_phi,
             storage: (phi / vol).max(1e-4),
             mean_permeability: k / vol,
             up: inputs.up.normalize_or(DVec3::Y),
@@ -293,6 +308,27 @@ impl State {
             .collect()
     }
 
+    /// [`State::zones`] into `out`, from the exposure masks of every voxel
+    /// ([`exposed_masks`] of the current density): the same zones, without
+    /// reading the neighbours again.
+    pub fn zones_from(&self, masks: &[u8], out: &mut Vec<Zone>) {
+        out.resize(masks.len(), Zone::Air);
+        out.par_iter_mut()
+            .with_min_len(4096)
+            .enumerate()
+            .for_each(|(a, z)| {
+                *z = if self.density[a].is_nan() || self.density[a] <= 0.0 {
+                    Zone::Air
+                } else if masks[a] != 0 {
+                    Zone::Surface
+                } else if self.wet[a] != 0 {
+                    Zone::Moist
+                } else {
+                    Zone::Dry
+                }
+            });
+    }
+
     fn zone_of(&self, lattice: &Lattice, a: usize) -> Zone {
         if self.density[a].is_nan() || self.density[a] <= 0.0 {
             return Zone::Air;
@@ -328,6 +364,15 @@ pub fn exposed_mask(lattice: &Lattice, density: &[f64], a: usize) -> u8 {
         }
     }
     m
+}
+
+/// [`exposed_mask`] of every voxel, into `out`.
+pub fn exposed_masks(lattice: &Lattice, density: &[f64], out: &mut Vec<u8>) {
+    out.resize(lattice.len(), 0);
+    out.par_iter_mut()
+        .with_min_len(4096)
+        .enumerate()
+        .for_each(|(a, m)| *m = exposed_mask(lattice, density, a));
 }
 
 pub fn exposed_faces(lattice: &Lattice, density: &[f64], a: usize) -> u32 {

@@ -20,8 +20,8 @@
 //! it holds.
 
 use super::lattice::Lattice;
-use super::moisture::{mean_porosity, water_flux};
-use super::state::{Medium, Zone};
+use super::moisture::water_flux;
+use super::state::{Medium, WaterBalance, Zone};
 use rayon::prelude::*;
 
 /// Water volume of voxel a (m³) at pressure p (0 for dry and air voxels).
@@ -90,7 +90,7 @@ pub fn substep(
                     any = true;
                     let q = water_flux(lat, med, p, a, k, kappa, dt);
                     let both = wet_a && wet_b;
-                    let phi = mean_porosity(med.porosity[a], med.porosity[b]);
+                    let phi = med.link_phi[k];
                     let film = if both {
                         dt * lat.link_g[k] * phi * med.storage * p[a].min(p[b]).max(0.0)
                     } else {
@@ -115,4 +115,153 @@ pub fn substep(
                 }
             }
         });
+}
+
+/// Concentrations C = M / W (kg/m³ of water) of every voxel and species at
+/// pressure `p`, into `conc` (0 where there is no water).
+fn concentrations(
+    lat: &Lattice,
+    med: &Medium,
+    zones: &[Zone],
+    p: &[f64],
+    dissolved: &[f64],
+    conc: &mut Vec<f64>,
+) {
+    let ns = med.species_count();
+    let per = lat.per_slab;
+    conc.resize(dissolved.len(), 0.0);
+    conc.par_chunks_mut(per * ns)
+        .zip(dissolved.par_chunks(per * ns))
+        .enumerate()
+        .for_each(|(s, (c, d))| {
+            for l in 0..per {
+                let w = water(lat, med, zones, p, s * per + l);
+                let (c, d) = (&mut c[l * ns..(l + 1) * ns], &d[l * ns..(l + 1) * ns]);
+                if w > 0.0 {
+                    for (c, d) in c.iter_mut().zip(d) {
+                        *c = d / w;
+                    }
+                } else {
+                    c.fill(0.0);
+                }
+            }
+        });
+}
+
+/// One sub-step of moisture and transport in one pass over the links: the
+/// same results, to the bit, as [`super::moisture::substep`] (into `next`,
+/// its water balance returned) followed by [`substep`] (on `dissolved` and
+/// `solid`), both from the pressure `p` the sub-step starts from. Each link's
+/// water flux q_ab is computed once and serves both equations; `conc` is
+/// scratch space for the concentrations (kept between calls so that the
+/// step loop does not allocate).
+#[allow(clippy::too_many_arguments)]
+pub fn coupled_substep(
+    lat: &Lattice,
+    med: &Medium,
+    zones: &[Zone],
+    p: &[f64],
+    kappa: f64,
+    diffusivity: &[f64],
+    dt: f64,
+    conc: &mut Vec<f64>,
+    next: &mut Vec<f64>,
+    dissolved: &mut [f64],
+    solid: &mut [f64],
+) -> WaterBalance {
+    let ns = med.species_count();
+    let per = lat.per_slab;
+    concentrations(lat, med, zones, p, dissolved, conc);
+    let conc = &conc[..];
+    next.resize(p.len(), 0.0);
+    let sk = med.storage * kappa;
+    let tallies: Vec<WaterBalance> = next
+        .par_chunks_mut(per)
+        .zip(dissolved.par_chunks_mut(per * ns))
+        .zip(solid.par_chunks_mut(per * ns))
+        .enumerate()
+        .map(|(s, ((out, dis), sol))| {
+            let mut w = WaterBalance::default();
+            let mut flux = vec![0.0; ns];
+            for l in 0..per {
+                let a = s * per + l;
+                let za = zones[a];
+                let pa = p[a];
+                out[l] = pa;
+                if za == Zone::Air {
+                    continue;
+                }
+                let wet_a = matches!(za, Zone::Moist | Zone::Surface);
+                flux.iter_mut().for_each(|f| *f = 0.0);
+                let mut any = false;
+                let mut sum = 0.0;
+                let ca = &conc[a * ns..(a + 1) * ns];
+                for k in lat.links(a) {
+                    let b = lat.link_to[k] as usize;
+                    let zb = zones[b];
+                    let wet_b = matches!(zb, Zone::Moist | Zone::Surface);
+                    if zb == Zone::Air || !(wet_a || wet_b) {
+                        continue;
+                    }
+                    any = true;
+                    let pb = p[b];
+                    let g = lat.link_g[k];
+                    let phi = med.link_phi[k];
+                    // moisture::water_flux, term by term.
+                    let q = sk * g * phi * (pa - pb) * dt;
+                    match za {
+                        Zone::Moist => {
+                            sum += q;
+                            match zb {
+                                Zone::Surface if q < 0.0 => w.inflow -= q,
+                                Zone::Surface => w.evaporation += q,
+                                Zone::Dry => w.front_uptake += q,
+                                _ => {}
+                            }
+                        }
+                        Zone::Surface if zb == Zone::Dry => {
+                            w.inflow += q;
+                            w.front_uptake += q;
+                        }
+                        _ => {}
+                    }
+                    let film = if wet_a && wet_b {
+                        dt * g * phi * med.storage * pa.min(pb).max(0.0)
+                    } else {
+                        0.0
+                    };
+                    let cb = &conc[b * ns..(b + 1) * ns];
+                    for i in 0..ns {
+                        let (ca, cb) = (ca[i], cb[i]);
+                        let adv = if q > 0.0 { q * ca } else { q * cb };
+                        let diff = film * diffusivity[i] * (ca - cb);
+                        flux[i] += adv + diff;
+                    }
+                }
+                if za == Zone::Moist {
+                    let v = med.storage * lat.volume[a];
+                    out[l] = pa - sum / v;
+                }
+                if !any {
+                    continue;
+                }
+                let pool = if za == Zone::Dry {
+                    &mut sol[l * ns..(l + 1) * ns]
+                } else {
+                    &mut dis[l * ns..(l + 1) * ns]
+                };
+                for (m, f) in pool.iter_mut().zip(&flux) {
+                    *m -= f;
+                }
+            }
+            w
+        })
+        .collect();
+    let mut total = WaterBalance::default();
+    for t in tallies {
+        total.inflow += t.inflow;
+        total.evaporation += t.evaporation;
+        total.front_uptake += t.front_uptake;
+    }
+    total
 }

@@ -4,9 +4,10 @@
 //!     cargo run --release --example weather_kernels -- [m] [n] [steps]
 //!
 //! Prints voxel updates per second of one moisture sub-step, one transport
-//! sub-step (all species) and one whole step (4 sub-steps and the rest), and
-//! the bytes each kernel streams per voxel (links: 4-byte index + 8-byte
-//! conductance + 8-byte length per link read; fields 8 bytes each).
+//! sub-step (all species), the two fused in one pass as a step runs them
+//! (`transport::coupled_substep`), and one whole step (4 sub-steps and the
+//! rest), and the bytes each kernel streams per voxel (links: 4-byte index +
+//! 8-byte conductance + 8-byte porosity per link read; fields 8 bytes each).
 
 use glam::DVec3;
 use std::time::Instant;
@@ -98,12 +99,34 @@ fn main() {
         );
     }
     let trans = reps as f64 * voxels / t.elapsed().as_secs_f64();
+    let (mut dis, mut sol) = (sim.state.dissolved.clone(), sim.state.solid.clone());
+    let (mut conc, mut next) = (Vec::new(), Vec::new());
+    let t = Instant::now();
+    for _ in 0..reps {
+        std::hint::black_box(transport::coupled_substep(
+            &sim.lattice,
+            &sim.medium,
+            &zones,
+            &sim.state.pressure,
+            kappa,
+            &diffusivity,
+            dt,
+            &mut conc,
+            &mut next,
+            &mut dis,
+            &mut sol,
+        ));
+    }
+    let coupled = reps as f64 * voxels / t.elapsed().as_secs_f64();
     let t = Instant::now();
     sim.run(steps as u64);
     let step = steps as f64 * voxels / t.elapsed().as_secs_f64();
     let ns = sim.medium.species_count() as f64;
     let moist_bytes = links * 20.0 + 8.0 * 4.0;
     let trans_bytes = links * 20.0 + 8.0 * (4.0 + 3.0 * ns);
+    // Links read once (index, conductance, porosity), p in/out, zones,
+    // volume, and per species dissolved in/out, concentration written and read.
+    let coupled_bytes = links * 20.0 + 8.0 * 4.0 + 8.0 * 4.0 * ns;
     println!(
         "{} slabs of {n}^3 = {voxels} voxels, {links:.1} links/voxel, {ns} species, lattice setup {setup:.2} s",
         m * m
@@ -119,6 +142,12 @@ fn main() {
         trans,
         trans_bytes,
         trans * trans_bytes / 1e9
+    );
+    println!(
+        "moisture + transport in one pass (coupled_substep): {:.3e} voxel updates/s (~{:.0} B/voxel, {:.2} GB/s)",
+        coupled,
+        coupled_bytes,
+        coupled * coupled_bytes / 1e9
     );
     println!("whole step: {step:.3e} voxel steps/s");
 }

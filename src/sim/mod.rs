@@ -18,8 +18,9 @@
 //! * [`checkpoint`]: saving and resuming the state.
 //!
 //! A step ([`Simulation::step`]) runs, in order: the surface pressure of the
-//! season; `n` sub-steps of moisture, transport and front over the step's
-//! active time; dissolution over the active time; drying in dry seasons;
+//! season; `n` sub-steps of moisture and transport (one fused pass over the
+//! links, [`transport::coupled_substep`]) and front over the step's active
+//! time; dissolution over the active time; drying in dry seasons;
 //! crust; deposits; decay; erosion. Every stage works slab by slab in
 //! parallel with rayon, each voxel reading the previous values of its
 //! neighbours and sums taken slab by slab in order, so the result is the

@@ -46,8 +46,7 @@ pub fn mean_porosity(a: f64, b: f64) -> f64 {
     }
 }
 
-/// Water volume (m³) moved from a to b through link `k` in `dt` seconds
-/// (φ_ab from [`Medium::link_phi`]).
+/// Water volume (m³) moved from a to b through link `k` in `dt` seconds.
 #[inline]
 pub fn water_flux(
     lat: &Lattice,
@@ -59,7 +58,7 @@ pub fn water_flux(
     dt: f64,
 ) -> f64 {
     let b = lat.link_to[k] as usize;
-    let phi = med.link_phi[k];
+    let phi = mean_porosity(med.porosity[a], med.porosity[b]);
     med.storage * kappa * lat.link_g[k] * phi * (p[a] - p[b]) * dt
 }
 

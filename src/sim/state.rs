@@ -69,7 +69,9 @@ pub struct Medium {
     pub density0: Vec<f64>,
     /// Per link of the lattice (same order as `Lattice::link_to`): the
     /// harmonic mean porosity φ_ab of its two voxels
-    /// ([`super::moisture::mean_porosity`]), fixed, so computed once.
+    /// ([`super::moisture::mean_porosity`]), computed once for
+    /// [`super::transport::coupled_substep`]; whoever changes `porosity`
+    /// calls [`Medium::refresh_link_phi`].
     pub link_phi: Vec<f64>,
     /// Storage coefficient: the stone's volume-mean porosity.
     pub storage: f64,
@@ -158,6 +160,18 @@ fn carry_down(map: &mut [f64], lattice: &Lattice) {
     });
 }
 
+/// φ_ab of every link.
+fn link_porosities(lat: &Lattice, porosity: &[f64]) -> Vec<f64> {
+    (0..lat.len())
+        .into_par_iter()
+        .flat_map_iter(|a| {
+            lat.links(a).map(move |k| {
+                super::moisture::mean_porosity(porosity[a], porosity[lat.link_to[k] as usize])
+            })
+        })
+        .collect()
+}
+
 impl Medium {
     /// Samples the stone at every voxel centre and the maps at the surface.
     pub fn new(
@@ -229,15 +243,7 @@ impl Medium {
         }
         let vol = vol.max(f64::MIN_POSITIVE);
         let porosity: Vec<f64> = samples.iter().map(|s| s.0).collect();
-        let link_phi = (0..lat.len())
-            .into_par_iter()
-            .flat_map_iter(|a| {
-                let porosity = &porosity;
-                lat.links(a).map(move |k| {
-                    super::moisture::mean_porosity(porosity[a], porosity[lat.link_to[k] as usize])
-                })
-            })
-            .collect();
+        let link_phi = link_porosities(lat, &porosity);
         Medium {
             species,
             porosity,
@@ -252,6 +258,11 @@ impl Medium {
             mean_permeability: k / vol,
             up: inputs.up.normalize_or(DVec3::Y),
         }
+    }
+
+    /// Recomputes [`Medium::link_phi`] from `porosity` (after changing it).
+    pub fn refresh_link_phi(&mut self, lat: &Lattice) {
+        self.link_phi = link_porosities(lat, &self.porosity);
     }
 
     pub fn species_count(&self) -> usize {

@@ -20,7 +20,7 @@
 //! it holds.
 
 use super::lattice::Lattice;
-use super::moisture::water_flux;
+use super::moisture::{mean_porosity, water_flux};
 use super::state::{Medium, WaterBalance, Zone};
 use rayon::prelude::*;
 
@@ -90,7 +90,7 @@ pub fn substep(
                     any = true;
                     let q = water_flux(lat, med, p, a, k, kappa, dt);
                     let both = wet_a && wet_b;
-                    let phi = med.link_phi[k];
+                    let phi = mean_porosity(med.porosity[a], med.porosity[b]);
                     let film = if both {
                         dt * lat.link_g[k] * phi * med.storage * p[a].min(p[b]).max(0.0)
                     } else {
@@ -154,7 +154,8 @@ fn concentrations(
 /// `solid`), both from the pressure `p` the sub-step starts from. Each link's
 /// water flux q_ab is computed once and serves both equations; `conc` is
 /// scratch space for the concentrations (kept between calls so that the
-/// step loop does not allocate).
+/// step loop does not allocate). φ_ab comes from [`Medium::link_phi`], which
+/// must match `med.porosity` (see [`Medium::refresh_link_phi`]).
 #[allow(clippy::too_many_arguments)]
 pub fn coupled_substep(
     lat: &Lattice,

@@ -20,6 +20,18 @@ fn json(out: &std::process::Output) -> serde_json::Value {
 /// surface that bounds the solid inside slabs. The issue asks for full
 /// coverage (to 1e-4); the floors are what the cage reaches now (measured
 /// at 300 slabs, less 0.01), so a regression fails.
+/// The report matches schemas/slabs.schema.json (Python jsonschema).
+fn matches_the_schema(dir: &std::path::Path, report: &serde_json::Value) {
+    let doc = dir.join("report.json");
+    std::fs::write(&doc, report.to_string()).unwrap();
+    let schema = repo().join("schemas/slabs.schema.json");
+    run_python(
+        &tools_python(),
+        &script("validate_json.py"),
+        &[&schema, &doc],
+    );
+}
+
 fn cage_on(mesh: &str, coverage: f64) {
     let slabs = 300u32;
     let dir = tempfile::tempdir().unwrap();
@@ -35,15 +47,7 @@ fn cage_on(mesh: &str, coverage: f64) {
     ]);
     let m = json(&out);
     eprintln!("{mesh}: {m}");
-    // The report matches its schema (Python jsonschema).
-    let doc = dir.path().join("report.json");
-    std::fs::write(&doc, m.to_string()).unwrap();
-    let schema = repo().join("schemas/slabs.schema.json");
-    run_python(
-        &tools_python(),
-        &script("validate_json.py"),
-        &[&schema, &doc],
-    );
+    matches_the_schema(dir.path(), &m);
     let count = m["slab_count"].as_u64().unwrap();
     // The net is sized to the request within the 10 % the cage aims for, or
     // the nearest of its six tries.
@@ -240,14 +244,7 @@ fn density_fills_the_teapot_cage() {
         &"--json",
     ]));
     eprintln!("teapot density: {m}");
-    let doc = dir.path().join("report.json");
-    std::fs::write(&doc, m.to_string()).unwrap();
-    let schema = repo().join("schemas/slabs.schema.json");
-    run_python(
-        &tools_python(),
-        &script("validate_json.py"),
-        &[&schema, &doc],
-    );
+    matches_the_schema(dir.path(), &m);
     assert_eq!(m["resolution"], serde_json::json!([4, 4, 6]));
     let mean = m["mean_density"].as_f64().unwrap();
     // The slabs straddle the surface: part stone, part air.

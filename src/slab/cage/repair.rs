@@ -125,6 +125,21 @@ pub fn make_valid(cage: &mut Cage, n: u32, core: Option<&[(f64, f64)]>, core_rou
     }
 }
 
+/// A BVH over the cage's surface quads, two triangles each (triangle t is
+/// quad t / 2), to find the quad nearest a sample.
+fn surface_bvh(cage: &Cage) -> Bvh {
+    let tris: Vec<[DVec3; 3]> = cage
+        .surface
+        .quads
+        .iter()
+        .flat_map(|q| {
+            let p = q.map(|i| cage.surface.positions[i as usize]);
+            [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
+        })
+        .collect();
+    Bvh::new(&tris[..])
+}
+
 /// Raises the extents of the nearest quad's vertices where a surface sample
 /// lies outside every slab (past the sample's offset along the column by 30 %
 /// of the column's length, up to the `limits` (inner, outer) per vertex),
@@ -156,16 +171,7 @@ pub fn raise_for_coverage(
     if missed.is_empty() {
         return false;
     }
-    let shell_tris: Vec<[DVec3; 3]> = cage
-        .surface
-        .quads
-        .iter()
-        .flat_map(|q| {
-            let p = q.map(|i| cage.surface.positions[i as usize]);
-            [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
-        })
-        .collect();
-    let shell = Bvh::new(&shell_tris[..]);
+    let shell = surface_bvh(cage);
     let old = (cage.inner.clone(), cage.outer.clone());
     let nv = cage.surface.positions.len();
     let mut raised = vec![false; nv];
@@ -268,16 +274,7 @@ pub fn tighten(cage: &mut Cage, samples: &[(DVec3, f64)], crossing: &[f64], marg
     if !lowered.contains(&true) {
         return;
     }
-    let shell_tris: Vec<[DVec3; 3]> = cage
-        .surface
-        .quads
-        .iter()
-        .flat_map(|q| {
-            let p = q.map(|i| cage.surface.positions[i as usize]);
-            [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
-        })
-        .collect();
-    let shell = Bvh::new(&shell_tris[..]);
+    let shell = surface_bvh(cage);
     for attempt in 0..7 {
         let changed: Vec<bool> = cage
             .surface

@@ -32,7 +32,7 @@ fn main() -> anyhow::Result<()> {
     net_report(&mesh, (area / n as f64).sqrt(), 0.015 * diag);
     let mut bad = 0;
     for (i, s) in slabs.iter().enumerate() {
-        let (jl, jh) = index::scaled_jacobian_halves(s, 8);
+        let (jl, jh) = cage::repair::halves(s);
         if jl <= 0.0 || jh <= 0.0 {
             bad += 1;
             let q = c.surface.quads[i];

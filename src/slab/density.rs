@@ -75,7 +75,7 @@ impl SdfField {
 /// voxel edges at its centre, meters.
 pub fn median_voxel_edge(grids: &SlabGrids) -> f64 {
     let (t, n) = (grids.tangential.max(1) as f64, grids.normal.max(1) as f64);
-    let mut e: Vec<f64> = grids
+    let e: Vec<f64> = grids
         .slabs
         .iter()
         .map(|s| {
@@ -86,12 +86,7 @@ pub fn median_voxel_edge(grids: &SlabGrids) -> f64 {
         })
         .filter(|e| e.is_finite() && *e > 0.0)
         .collect();
-    if e.is_empty() {
-        return 0.0;
-    }
-    let mid = e.len() / 2;
-    e.select_nth_unstable_by(mid, f64::total_cmp);
-    e[mid]
+    super::median(e)
 }
 
 /// Sub-points per axis for the covered fraction.

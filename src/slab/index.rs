@@ -178,14 +178,20 @@ pub fn coverage(index: &SlabIndex, samples: &[(DVec3, f64)]) -> (f64, Vec<usize>
     (frac, missed)
 }
 
-/// The smallest scaled Jacobian det J / (|J_u| |J_v| |J_w|) at the cell
-/// centres of an n³ lattice: 1 for a box, ≤ 0 where the slab is inverted.
-pub fn min_scaled_jacobian(slab: &Slab, n: u32) -> f64 {
-    min_scaled_jacobian_res(slab, [n; 3])
+/// The scaled Jacobian det J / (|J_u| |J_v| |J_w|) of `slab` at `uvw`: 1 for
+/// a box, ≤ 0 where the slab is inverted (0 where a column vanishes).
+pub fn scaled_jacobian(slab: &Slab, uvw: DVec3) -> f64 {
+    let jm = slab.jacobian(uvw);
+    let l = jm.col(0).length() * jm.col(1).length() * jm.col(2).length();
+    if l > 0.0 {
+        jm.determinant() / l
+    } else {
+        0.0
+    }
 }
 
-/// As [`min_scaled_jacobian`] on a lattice of `res` cells per axis (the voxel
-/// centres of a slab grid).
+/// The smallest [`scaled_jacobian`] at the voxel centres of a grid of `res`
+/// cells per axis.
 pub fn min_scaled_jacobian_res(slab: &Slab, res: [u32; 3]) -> f64 {
     let r = res.map(|n| n.max(1));
     let mut m = f64::INFINITY;
@@ -194,29 +200,22 @@ pub fn min_scaled_jacobian_res(slab: &Slab, res: [u32; 3]) -> f64 {
             for k in 0..r[2] {
                 let c = (DVec3::new(i as f64, j as f64, k as f64) + 0.5)
                     / DVec3::new(r[0] as f64, r[1] as f64, r[2] as f64);
-                let jm = slab.jacobian(c);
-                let l = jm.col(0).length() * jm.col(1).length() * jm.col(2).length();
-                let s = if l > 0.0 { jm.determinant() / l } else { 0.0 };
-                m = m.min(s);
+                m = m.min(scaled_jacobian(slab, c));
             }
         }
     }
     m
 }
 
-/// The smallest scaled Jacobian over the lower (w < ½) and the upper half of
-/// an n³ lattice of cell centres.
-pub fn scaled_jacobian_halves(slab: &Slab, n: u32) -> (f64, f64) {
-    let n = n.max(2);
+/// The smallest [`scaled_jacobian`] over the points (u, v, w) with every
+/// coordinate in `coords`, on the lower (w < ½) and the upper half.
+pub fn scaled_jacobian_halves(slab: &Slab, coords: &[f64]) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::INFINITY);
-    for i in 0..n {
-        for j in 0..n {
-            for k in 0..n {
-                let c = (DVec3::new(i as f64, j as f64, k as f64) + 0.5) / n as f64;
-                let jm = slab.jacobian(c);
-                let l = jm.col(0).length() * jm.col(1).length() * jm.col(2).length();
-                let s = if l > 0.0 { jm.determinant() / l } else { 0.0 };
-                if c.z < 0.5 {
+    for &u in coords {
+        for &v in coords {
+            for &w in coords {
+                let s = scaled_jacobian(slab, DVec3::new(u, v, w));
+                if w < 0.5 {
                     lo = lo.min(s);
                 } else {
                     hi = hi.min(s);

@@ -16,3 +16,13 @@ pub mod index;
 pub mod laplacian;
 
 pub use geometry::{Inverse, Slab};
+
+/// The median of `values` (the upper one of an even count), 0 when empty.
+pub(crate) fn median(mut values: Vec<f64>) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let mid = values.len() / 2;
+    values.select_nth_unstable_by(mid, f64::total_cmp);
+    values[mid]
+}

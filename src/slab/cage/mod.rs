@@ -101,7 +101,9 @@ pub struct CageOptions {
     pub depth: Length,
     /// Outer margin above the surface (default 1.5 % of the diagonal).
     pub margin: Length,
-    /// Lattice n³ at which inversion and overlaps are checked while repairing.
+    /// Lattice n³ on which overlaps are checked while repairing (default 6;
+    /// inversion is checked at the points of [`repair::halves`], and the
+    /// finished cage on [`FINAL_CHECK`]³).
     pub check_resolution: u32,
 }
 
@@ -328,18 +330,13 @@ pub const LEVEL_PER_CELL: f64 = 0.75;
 /// The cell size a net was made at: its median edge length (a net's edges
 /// run about one cell).
 fn net_cell(net: &QuadMesh) -> f64 {
-    let mut e: Vec<f64> = net
+    let e: Vec<f64> = net
         .quads
         .iter()
         .flat_map(|q| (0..4).map(move |k| (q[k], q[(k + 1) % 4])))
         .map(|(a, b)| net.positions[a as usize].distance(net.positions[b as usize]))
         .collect();
-    if e.is_empty() {
-        return 0.0;
-    }
-    let mid = e.len() / 2;
-    e.select_nth_unstable_by(mid, f64::total_cmp);
-    e[mid]
+    super::median(e)
 }
 
 /// The artist's cage `quads` extruded around `mesh` (vertices stay where the
@@ -367,11 +364,7 @@ pub fn artist(mesh: &Mesh, quads: QuadMesh, options: &CageOptions) -> Result<Cag
         }
     }
     let bvh = Bvh::new(mesh);
-    let ring = shell::rings(&quads);
-    let mut normals = vertex_normals(&quads);
-    smooth(&mut normals, &ring, None);
-    smooth(&mut normals, &ring, None);
-    shell::turn_towards_quads(&quads, &mut normals, 0.3);
+    let normals = shell::column_directions(&quads, &vertex_normals(&quads), 2, 0.3);
     let diagonal = (hi - lo).length();
     let depth = options.depth.meters(diagonal);
     let margin = options.margin.meters(diagonal);
@@ -402,27 +395,16 @@ pub fn artist(mesh: &Mesh, quads: QuadMesh, options: &CageOptions) -> Result<Cag
     ))
 }
 
+/// Area-weighted vertex normals of a quad mesh.
 fn vertex_normals(q: &QuadMesh) -> Vec<DVec3> {
     let mut n = vec![DVec3::ZERO; q.positions.len()];
     for quad in &q.quads {
-        let p = quad.map(|i| q.positions[i as usize]);
-        let qn = 0.5 * (p[2] - p[0]).cross(p[3] - p[1]);
+        let qn = shell::quad_normal(&quad.map(|i| q.positions[i as usize]));
         for &i in quad {
             n[i as usize] += qn;
         }
     }
     n.iter().map(|v| v.normalize_or(DVec3::Z)).collect()
-}
-
-fn smooth(normals: &mut [DVec3], rings: &[Vec<u32>], only: Option<&[bool]>) {
-    let old = normals.to_vec();
-    for (v, n) in normals.iter_mut().enumerate() {
-        if only.is_some_and(|o| !o[v]) {
-            continue;
-        }
-        let s: DVec3 = rings[v].iter().map(|&j| old[j as usize]).sum();
-        *n = (old[v] * 2.0 + s).normalize_or(old[v]);
-    }
 }
 
 /// As [`thickness_limit`] for a march that starts at `start`, off the

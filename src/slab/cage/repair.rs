@@ -22,25 +22,10 @@ pub const MIN_SCALED_JACOBIAN: f64 = 0.02;
 /// voxel centres of a 32³ grid) and through the middle.
 const CHECK: [f64; 5] = [1.0 / 64.0, 0.25, 0.5, 0.75, 63.0 / 64.0];
 
-/// The smallest scaled Jacobian det J / (|J_u| |J_v| |J_w|) at the check
-/// points of the lower (w < ½) and upper halves of `slab`.
+/// The smallest scaled Jacobian at the check points of the lower (w < ½)
+/// and upper halves of `slab`.
 pub fn halves(slab: &Slab) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::INFINITY);
-    for &u in &CHECK {
-        for &v in &CHECK {
-            for &w in &CHECK {
-                let jm = slab.jacobian(DVec3::new(u, v, w));
-                let l = jm.col(0).length() * jm.col(1).length() * jm.col(2).length();
-                let s = if l > 0.0 { jm.determinant() / l } else { 0.0 };
-                if w < 0.5 {
-                    lo = lo.min(s);
-                } else {
-                    hi = hi.min(s);
-                }
-            }
-        }
-    }
-    (lo, hi)
+    index::scaled_jacobian_halves(slab, &CHECK)
 }
 
 /// Per slab: (lower half bad, upper half bad), counting overlaps (checked on

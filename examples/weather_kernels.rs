@@ -107,6 +107,7 @@ fn main() {
             &sim.lattice,
             &sim.medium,
             &zones,
+            stoneweather::sim::active::Visit::All,
             &sim.state.pressure,
             kappa,
             &diffusivity,

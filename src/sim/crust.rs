@@ -21,6 +21,7 @@
 //! too.
 
 use super::environment::YEAR;
+use super::active::Visit;
 use super::lattice::Lattice;
 use super::state::{exposed_mask, Medium, State, Zone, CARBON, SALT};
 use rayon::prelude::*;
@@ -49,8 +50,9 @@ pub fn area_of_mask(lat: &Lattice, m: u8, a: usize) -> f64 {
         .sum()
 }
 
-/// Moves supersaturated dissolved mass to the crust in surface voxels.
-pub fn evaporate(lat: &Lattice, med: &Medium, zones: &[Zone], state: &mut State) {
+/// Moves supersaturated dissolved mass to the crust in the surface voxels
+/// of `visit`.
+pub fn evaporate(lat: &Lattice, med: &Medium, zones: &[Zone], visit: Visit, state: &mut State) {
     let p = &state.pressure;
     let ns = med.species_count();
     let per = lat.per_slab;
@@ -60,10 +62,10 @@ pub fn evaporate(lat: &Lattice, med: &Medium, zones: &[Zone], state: &mut State)
         .zip(state.crust.par_chunks_mut(per * ns))
         .enumerate()
         .for_each(|(s, (dis, cr))| {
-            for l in 0..per {
+            visit.each(s, per, |l| {
                 let a = s * per + l;
                 if zones[a] != Zone::Surface {
-                    continue;
+                    return;
                 }
                 let w = med.storage * lat.volume[a] * p[a].max(0.0);
                 for (i, sp) in med.species.iter().enumerate() {
@@ -74,18 +76,19 @@ pub fn evaporate(lat: &Lattice, med: &Medium, zones: &[Zone], state: &mut State)
                         cr[at] += excess;
                     }
                 }
-            }
+            })
         });
 }
 
-/// Salt and soot from the environment for `dt` seconds at season `season`;
-/// `masks` are the exposure masks of the current density
-/// ([`super::state::exposed_masks`]).
+/// Salt and soot from the environment on the surface voxels of `visit` for
+/// `dt` seconds at season `season`; `masks` are the exposure masks of the
+/// current density ([`super::state::exposed_masks`]).
 #[allow(clippy::too_many_arguments)]
 pub fn deposit(
     lat: &Lattice,
     med: &Medium,
     zones: &[Zone],
+    visit: Visit,
     masks: &[u8],
     pollution: f64,
     intensity: f64,
@@ -105,10 +108,10 @@ pub fn deposit(
         .enumerate()
         .map(|(s, (dis, cr))| {
             let mut t = [0.0; 3];
-            for l in 0..per {
+            visit.each(s, per, |l| {
                 let a = s * per + l;
                 if zones[a] != Zone::Surface {
-                    continue;
+                    return;
                 }
                 let area = area_of_mask(lat, masks[a], a);
                 let ms = SALT_FLUX * med.salt[a] * intensity * years * area;
@@ -123,7 +126,7 @@ pub fn deposit(
                     * cr[l * ns + carbon];
                 cr[l * ns + carbon] -= wash;
                 t[2] += wash;
-            }
+            });
             t
         })
         .collect();

@@ -20,17 +20,19 @@
 //! already near saturation and dissolves little, so the difference is only
 //! where transport has carried saturated water away.
 
+use super::active::Visit;
 use super::lattice::Lattice;
 use super::state::{Medium, Zone};
 use rayon::prelude::*;
 
-/// Dissolves or recrystallizes in every moist and surface voxel for `t`
-/// seconds; `rates[i]` are the k_i in 1/s.
+/// Dissolves or recrystallizes in every moist and surface voxel of `visit`
+/// for `t` seconds; `rates[i]` are the k_i in 1/s.
 #[allow(clippy::too_many_arguments)]
 pub fn step(
     lat: &Lattice,
     med: &Medium,
     zones: &[Zone],
+    visit: Visit,
     p: &[f64],
     rates: &[f64],
     t: f64,
@@ -47,14 +49,14 @@ pub fn step(
         .zip(solid.par_chunks_mut(per * ns))
         .enumerate()
         .for_each(|(s, (dis, sol))| {
-            for l in 0..per {
+            visit.each(s, per, |l| {
                 let a = s * per + l;
                 if !matches!(zones[a], Zone::Moist | Zone::Surface) {
-                    continue;
+                    return;
                 }
                 let w = med.storage * lat.volume[a] * p[a].max(0.0);
                 if w.is_nan() || w <= 0.0 {
-                    continue;
+                    return;
                 }
                 for (i, sp) in med.species.iter().enumerate() {
                     let k = rates[i];
@@ -74,6 +76,6 @@ pub fn step(
                     sol[at] -= delta;
                     dis[at] += delta;
                 }
-            }
+            })
         });
 }

@@ -25,6 +25,7 @@
 //!   neighbours become surface: the surface moves inward.
 
 use super::environment::{Params, YEAR};
+use super::active::Visit;
 use super::lattice::{Lattice, NONE};
 use super::state::{exposed_mask, Medium, State, Zone};
 use rayon::prelude::*;
@@ -71,49 +72,63 @@ pub fn weight_with_mask(
     water * pores * (1.0 + 0.5 * salt)
 }
 
-/// Updates the averages and the decay index for `dt` seconds; returns the
-/// decay weight Ω of every voxel (0 where there is no stone). `masks` are
-/// the exposure masks of the current density
+/// Updates the averages and the decay index of the voxels of `ever` (those
+/// whose time-averaged water may be non-zero: elsewhere Ω = 0 and nothing
+/// changes) for `dt` seconds, and writes their decay weight Ω into `omega`
+/// (0 where there is no stone; other entries are left as they are). `masks`
+/// are the exposure masks of the current density
 /// ([`super::state::exposed_masks`]).
+#[allow(clippy::too_many_arguments)]
 pub fn decay(
     lat: &Lattice,
     med: &Medium,
     params: &Params,
     masks: &[u8],
+    ever: Visit,
     state: &mut State,
     dt: f64,
-) -> Vec<f64> {
+    omega: &mut Vec<f64>,
+) {
     let relax = 1.0 - (-dt / YEAR).exp();
+    let per = lat.per_slab;
     let p = &state.pressure;
     let density = &state.density;
     state
         .mean_water
-        .par_iter_mut()
+        .par_chunks_mut(per)
         .enumerate()
-        .for_each(|(a, m)| {
-            if density[a] > 0.0 {
-                *m += (p[a] - *m) * relax;
-            }
+        .for_each(|(s, m)| {
+            ever.each(s, per, |l| {
+                if density[s * per + l] > 0.0 {
+                    m[l] += (p[s * per + l] - m[l]) * relax;
+                }
+            })
         });
-    let omega: Vec<f64> = (0..lat.len())
-        .into_par_iter()
-        .map(|a| {
-            if state.density[a] > 0.0 {
-                weight_with_mask(lat, med, params, state, a, masks[a])
+    omega.resize(lat.len(), 0.0);
+    let st = &*state;
+    omega.par_chunks_mut(per).enumerate().for_each(|(s, o)| {
+        ever.each(s, per, |l| {
+            let a = s * per + l;
+            o[l] = if st.density[a] > 0.0 {
+                weight_with_mask(lat, med, params, st, a, masks[a])
             } else {
                 0.0
-            }
+            };
         })
-        .collect();
-    for (d, w) in state.decay.iter_mut().zip(&omega) {
-        *d += w * dt / YEAR;
-    }
-    omega
+    });
+    let omega = &omega[..];
+    state
+        .decay
+        .par_chunks_mut(per)
+        .enumerate()
+        .for_each(|(s, d)| ever.each(s, per, |l| d[l] += omega[s * per + l] * dt / YEAR));
 }
 
-/// Draws the step's erosion events and lowers the density; `omega` are the
-/// decay weights [`decay`] returned this step, `masks` the exposure masks of
-/// the density before erosion ([`super::state::exposed_masks`]).
+/// Draws the step's erosion events on the surface voxels of `visit` and
+/// lowers the density; `omega` are the decay weights [`decay`] wrote this
+/// step, `masks` the exposure masks of the density before erosion
+/// ([`super::state::exposed_masks`]). Returns the voxels whose density fell
+/// to 0, in increasing order.
 #[allow(clippy::too_many_arguments)]
 pub fn erode(
     lat: &Lattice,
@@ -122,70 +137,94 @@ pub fn erode(
     zones: &[Zone],
     masks: &[u8],
     omega: &[f64],
+    visit: Visit,
     seed: u64,
     state: &mut State,
     dt: f64,
-) {
+) -> Vec<u32> {
     let delta = params.event_core + 5.0 * params.event_halo;
     let rate = params.intensity * params.climate.recession / delta.max(1e-12);
     let step = state.step;
-    // Phase 1: hazard and events per voxel.
-    let drawn: Vec<(f64, u32)> = (0..lat.len())
-        .into_par_iter()
-        .map(|a| {
-            if zones[a] != Zone::Surface {
-                return (0.0, 0);
-            }
-            let m = masks[a];
-            let e = lat.edge[a];
-            let inv: f64 = (0..6)
-                .filter(|d| m & (1 << d) != 0)
-                .map(|d| 1.0 / e[d / 2].max(1e-12))
-                .sum();
-            let hazard = rate * omega[a] * inv * dt;
-            let n = (hazard + uniform(seed, a as u64, step)).floor().max(0.0) as u32;
-            (hazard, n)
-        })
-        .collect();
-    for (o, &(h, n)) in state.owed.iter_mut().zip(&drawn) {
-        *o += h - n as f64;
-    }
-    let events: Vec<u32> = drawn.iter().map(|d| d.1).collect();
-    // Phase 2: every voxel gathers the events of itself and its neighbours.
-    let ns = med.species_count();
     let per = lat.per_slab;
-    let removed_density: Vec<f64> = (0..lat.len())
-        .into_par_iter()
-        .map(|a| {
-            let s = state.density[a];
-            if s.is_nan() || s <= 0.0 {
-                return 0.0;
-            }
-            let mut hit = events[a] as f64 * params.event_core;
-            for &b in &lat.axis[a] {
-                if b != NONE {
-                    hit += events[b as usize] as f64 * params.event_halo;
+    // Phase 1: hazard and events per surface voxel.
+    let drawn: Vec<Vec<(u32, u32)>> = state
+        .owed
+        .par_chunks_mut(per)
+        .enumerate()
+        .map(|(s, owed)| {
+            let mut events = Vec::new();
+            visit.each(s, per, |l| {
+                let a = s * per + l;
+                if zones[a] != Zone::Surface {
+                    return;
                 }
-            }
-            hit.min(s)
+                let m = masks[a];
+                let e = lat.edge[a];
+                let inv: f64 = (0..6)
+                    .filter(|d| m & (1 << d) != 0)
+                    .map(|d| 1.0 / e[d / 2].max(1e-12))
+                    .sum();
+                let hazard = rate * omega[a] * inv * dt;
+                let n = (hazard + uniform(seed, a as u64, step)).floor().max(0.0) as u32;
+                owed[l] += hazard - n as f64;
+                if n > 0 {
+                    events.push((a as u32, n));
+                }
+            });
+            events
         })
         .collect();
+    let events: Vec<(u32, u32)> = drawn.concat();
+    if events.is_empty() {
+        return Vec::new();
+    }
+    let count = |b: u32| -> u32 {
+        events
+            .binary_search_by_key(&b, |e| e.0)
+            .map_or(0, |i| events[i].1)
+    };
+    // Phase 2: the voxels of the events and their zones of influence gather
+    // the events of themselves and their axis neighbours.
+    let mut hit: Vec<u32> = Vec::with_capacity(events.len() * 7);
+    for &(a, _) in &events {
+        hit.push(a);
+        hit.extend(lat.axis[a as usize].iter().copied().filter(|&b| b != NONE));
+    }
+    hit.sort_unstable();
+    hit.dedup();
+    let mut by_slab: Vec<Vec<(usize, f64)>> = vec![Vec::new(); lat.slabs];
+    for &a in &hit {
+        let s = state.density[a as usize];
+        if s.is_nan() || s <= 0.0 {
+            continue;
+        }
+        let mut h = count(a) as f64 * params.event_core;
+        for &b in &lat.axis[a as usize] {
+            if b != NONE {
+                h += count(b) as f64 * params.event_halo;
+            }
+        }
+        let r = h.min(s);
+        if r.is_nan() || r <= 0.0 {
+            continue;
+        }
+        by_slab[a as usize / per].push((a as usize % per, r));
+    }
+    let ns = med.species_count();
     let density = &mut state.density;
-    let parts: Vec<(f64, Vec<f64>)> = density
+    let parts: Vec<(f64, Vec<f64>, Vec<u32>)> = density
         .par_chunks_mut(per)
         .zip(state.solid.par_chunks_mut(per * ns))
         .zip(state.dissolved.par_chunks_mut(per * ns))
         .zip(state.crust.par_chunks_mut(per * ns))
+        .zip(by_slab.par_iter())
         .enumerate()
-        .map(|(s, (((den, sol), dis), cr))| {
+        .map(|(s, ((((den, sol), dis), cr), list))| {
             let mut vol = 0.0;
             let mut removed = vec![0.0; ns];
-            for l in 0..per {
+            let mut gone = Vec::new();
+            for &(l, r) in list {
                 let a = s * per + l;
-                let r = removed_density[a];
-                if r.is_nan() || r <= 0.0 {
-                    continue;
-                }
                 let keep = if r >= den[l] {
                     0.0
                 } else {
@@ -193,6 +232,9 @@ pub fn erode(
                 };
                 vol += r * lat.volume[a];
                 den[l] = if keep == 0.0 { 0.0 } else { den[l] - r };
+                if den[l] == 0.0 {
+                    gone.push(a as u32);
+                }
                 for i in 0..ns {
                     for pool in [&mut *sol, &mut *dis, &mut *cr] {
                         let v = pool[l * ns + i];
@@ -202,13 +244,16 @@ pub fn erode(
                     }
                 }
             }
-            (vol, removed)
+            (vol, removed, gone)
         })
         .collect();
-    for (vol, removed) in parts {
+    let mut gone = Vec::new();
+    for (vol, removed, g) in parts {
         state.eroded_volume += vol;
         for (t, r) in state.removed.iter_mut().zip(removed) {
             *t += r;
         }
+        gone.extend(g);
     }
+    gone
 }

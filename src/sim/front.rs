@@ -23,34 +23,37 @@
 //! recrystallizes in its pores).
 
 use super::environment::Params;
+use super::active::Visit;
 use super::lattice::Lattice;
 use super::state::{Medium, Zone};
 use rayon::prelude::*;
 
-/// Advances the front for `dt` seconds: new progress and wet flags. Returns
-/// whether any voxel turned moist.
+/// Advances the front for `dt` seconds: new progress and wet flags of the
+/// dry voxels `visit` holds (a dry voxel with no wet neighbour does not
+/// move). Returns the voxels that turned moist, in increasing order.
 #[allow(clippy::too_many_arguments)]
 pub fn advance(
     lat: &Lattice,
     med: &Medium,
     params: &Params,
     zones: &[Zone],
+    visit: Visit,
     p: &[f64],
     front: &mut [f64],
     wet: &mut [u8],
     dt: f64,
-) -> bool {
+) -> Vec<u32> {
     let per = lat.per_slab;
-    front
+    let parts: Vec<Vec<u32>> = front
         .par_chunks_mut(per)
         .zip(wet.par_chunks_mut(per))
         .enumerate()
         .map(|(s, (fr, we))| {
-            let mut moved = false;
-            for l in 0..per {
+            let mut moved = Vec::new();
+            visit.each(s, per, |l| {
                 let b = s * per + l;
                 if zones[b] != Zone::Dry {
-                    continue;
+                    return;
                 }
                 let mut best = 0.0f64;
                 for k in lat.links(b) {
@@ -76,12 +79,13 @@ pub fn advance(
                 if fr[l] >= 1.0 {
                     fr[l] = 0.0;
                     we[l] = 1;
-                    moved = true;
+                    moved.push(b as u32);
                 }
-            }
+            });
             moved
         })
-        .reduce(|| false, |a, b| a || b)
+        .collect();
+    parts.concat()
 }
 
 /// Front depth along a set of voxels: the number of moist voxels (for tests

@@ -15,7 +15,8 @@
 //! * [`crust`]: recrystallization at the surface, salts, soot;
 //! * [`iron`]: mobile iron and yellowing;
 //! * [`erosion`]: decay index and erosion events;
-//! * [`checkpoint`]: saving and resuming the state.
+//! * [`checkpoint`]: saving and resuming the state;
+//! * [`active`]: the voxels a step visits (the wet skin and its front).
 //!
 //! A step ([`Simulation::step`]) runs, in order: the surface pressure of the
 //! season; `n` sub-steps of moisture and transport (one fused pass over the
@@ -26,6 +27,7 @@
 //! neighbours and sums taken slab by slab in order, so the result is the
 //! same to the bit whatever the thread count.
 
+pub mod active;
 pub mod checkpoint;
 pub mod crust;
 pub mod dissolution;
@@ -104,13 +106,15 @@ pub struct Simulation {
     scratch: Scratch,
 }
 
-/// Buffers [`Simulation::step`] reuses from step to step.
+/// What [`Simulation::run`] keeps from step to step: the visit sets with
+/// the zones and exposure masks ([`active::Active`], built from the state at
+/// the start of every run) and buffers each step overwrites before reading.
 #[derive(Clone, Debug, Default)]
 struct Scratch {
-    masks: Vec<u8>,
-    zones: Vec<Zone>,
+    active: Option<active::Active>,
     next: Vec<f64>,
     conc: Vec<f64>,
+    omega: Vec<f64>,
 }
 
 impl Simulation {
@@ -206,17 +210,39 @@ impl Simulation {
         (n, dt, kappa, diffusivity)
     }
 
-    /// One step of `params.dt()` seconds.
-    ///
-    /// The exposure masks ([`state::exposed_masks`]) are computed once from
-    /// the density at the start of the step and serve the zones, the
-    /// deposits, the decay weights and the erosion hazard (the density does
-    /// not change before erosion); the zones are re-derived from them only
-    /// when the front moved or voxels dried. Each sub-step runs moisture and
-    /// transport in one pass ([`transport::coupled_substep`]). Buffers live
-    /// in the simulation's scratch space, so the step loop does not allocate
-    /// per sub-step.
+    /// One step of `params.dt()` seconds (a run of one step).
     pub fn step(&mut self) {
+        self.run(1);
+    }
+
+    /// Runs `steps` steps.
+    ///
+    /// The visit sets ([`active`]) are built from the state first, so a run
+    /// sees whatever was changed from outside since the last one (a
+    /// resumed checkpoint, a test that edits a field). Each step then visits
+    /// only the wet voxels and the front (and, for the decay index, the
+    /// voxels whose time-averaged water is non-zero), and keeps the sets up
+    /// to date from the zone changes of the front, drying and erosion. The
+    /// result is the same, to the bit, as a step over every voxel.
+    pub fn run(&mut self, steps: u64) {
+        if steps == 0 {
+            return;
+        }
+        self.scratch.active = Some(active::Active::build(&self.lattice, &mut self.state));
+        for _ in 0..steps {
+            self.advance();
+        }
+        self.scratch.active = None;
+    }
+
+    /// One step with the visit sets built.
+    ///
+    /// Runs, in order: the surface pressure of the season; `n` sub-steps of
+    /// moisture and transport in one pass ([`transport::coupled_substep`])
+    /// each followed by the front; dissolution over the active time; drying
+    /// in dry seasons; crust; deposits; decay; erosion. The exposure masks do
+    /// not change before erosion, which updates them where it made air.
+    fn advance(&mut self) {
         let (n, sub, kappa, diffusivity) = self.substeps();
         let season = self.season(self.state.step);
         let lat = &self.lattice;
@@ -226,29 +252,41 @@ impl Simulation {
         let active = dt * params.active_fraction;
         let st = &mut self.state;
         let Scratch {
-            masks,
-            zones,
+            active: sets,
             next,
             conc,
+            omega,
         } = &mut self.scratch;
-        // Surface pressure of the season.
-        state::exposed_masks(lat, &st.density, masks);
-        st.zones_from(masks, zones);
+        let Some(sets) = sets.as_mut() else {
+            return;
+        };
+        let per = lat.per_slab;
+        // Surface pressure of the season; air left by the last erosion to 0.
         let rain = params.climate.rain;
-        st.pressure
-            .par_iter_mut()
-            .with_min_len(4096)
-            .enumerate()
-            .for_each(|(a, p)| match zones[a] {
-                Zone::Surface => *p = med.wetness[a] * rain * season,
-                Zone::Dry | Zone::Air => *p = 0.0,
-                Zone::Moist => {}
-            });
+        {
+            let (zones, visit) = (&sets.zones, sets.visit());
+            st.pressure
+                .par_chunks_mut(per)
+                .enumerate()
+                .for_each(|(s, p)| {
+                    visit.each(s, per, |l| {
+                        let a = s * per + l;
+                        if zones[a] == Zone::Surface {
+                            p[l] = med.wetness[a] * rain * season;
+                        }
+                    })
+                });
+        }
+        for a in std::mem::take(&mut sets.to_zero) {
+            st.pressure[a as usize] = 0.0;
+        }
         for _ in 0..n {
+            let visit = sets.visit();
             let w = transport::coupled_substep(
                 lat,
                 med,
-                zones,
+                &sets.zones,
+                visit,
                 &st.pressure,
                 kappa,
                 &diffusivity,
@@ -258,7 +296,11 @@ impl Simulation {
                 &mut st.dissolved,
                 &mut st.solid,
             );
-            std::mem::swap(&mut st.pressure, next);
+            let fresh = &next[..];
+            st.pressure
+                .par_chunks_mut(per)
+                .enumerate()
+                .for_each(|(s, p)| visit.each(s, per, |l| p[l] = fresh[s * per + l]));
             st.water.inflow += w.inflow;
             st.water.evaporation += w.evaporation;
             st.water.front_uptake += w.front_uptake;
@@ -266,21 +308,25 @@ impl Simulation {
                 lat,
                 med,
                 &params,
-                zones,
+                &sets.zones,
+                visit,
                 &st.pressure,
                 &mut st.front,
                 &mut st.wet,
                 sub,
             );
-            if moved {
-                st.zones_from(masks, zones);
-            }
+            let changes: Vec<active::Change> = moved
+                .into_iter()
+                .map(|a| (a, Zone::Dry, Zone::Moist))
+                .collect();
+            sets.apply(lat, &changes);
         }
         let rates: Vec<f64> = med.species.iter().map(|s| s.rate).collect();
         dissolution::step(
             lat,
             med,
-            zones,
+            &sets.zones,
+            sets.visit(),
             &st.pressure,
             &rates,
             active,
@@ -288,40 +334,49 @@ impl Simulation {
             &mut st.solid,
         );
         if season == 0.0 {
-            self::dry_out(lat, med, &params, zones, st);
-            st.zones_from(masks, zones);
+            let dried = self::dry_out(lat, med, &params, &sets.zones, sets.visit(), st);
+            sets.apply(lat, &dried);
         }
-        crust::evaporate(lat, med, zones, st);
+        crust::evaporate(lat, med, &sets.zones, sets.visit(), st);
         crust::deposit(
             lat,
             med,
-            zones,
-            masks,
+            &sets.zones,
+            sets.visit(),
+            &sets.masks,
             params.climate.pollution,
             params.intensity,
             season,
             dt,
             st,
         );
-        let omega = erosion::decay(lat, med, &params, masks, st, dt);
+        erosion::decay(lat, med, &params, &sets.masks, sets.ever(), st, dt, omega);
         if params.erosion {
-            erosion::erode(lat, med, &params, zones, masks, &omega, self.seed, st, dt);
-            // Moist voxels that erosion uncovered give their water to the air.
-            let after = st.zones(lat);
-            for a in 0..lat.len() {
-                if zones[a] == Zone::Moist && after[a] != Zone::Moist {
-                    st.water.evaporation += med.storage * lat.volume[a] * st.pressure[a];
+            let gone = erosion::erode(
+                lat,
+                med,
+                &params,
+                &sets.zones,
+                &sets.masks,
+                omega,
+                sets.visit(),
+                self.seed,
+                st,
+                dt,
+            );
+            if !gone.is_empty() {
+                let changes = sets.eroded(lat, st, &gone);
+                // Moist voxels that erosion uncovered give their water to the air.
+                for &(a, before, after) in &changes {
+                    if before == Zone::Moist && after != Zone::Moist {
+                        let a = a as usize;
+                        st.water.evaporation += med.storage * lat.volume[a] * st.pressure[a];
+                    }
                 }
+                sets.apply(lat, &changes);
             }
         }
         st.step += 1;
-    }
-
-    /// Runs `steps` steps.
-    pub fn run(&mut self, steps: u64) {
-        for _ in 0..steps {
-            self.step();
-        }
     }
 
     /// Totals per species, summed slab by slab in order.
@@ -423,12 +478,20 @@ impl Simulation {
     }
 }
 
-/// In a dry season: moist voxels whose pressure fell below the threshold dry
-/// out; their water evaporates in place and their load recrystallizes.
-fn dry_out(lat: &Lattice, med: &Medium, params: &Params, zones: &[Zone], st: &mut State) {
+/// In a dry season: moist voxels (of `visit`) whose pressure fell below the
+/// threshold dry out; their water evaporates in place and their load
+/// recrystallizes. Returns their zone changes, in increasing order.
+fn dry_out(
+    lat: &Lattice,
+    med: &Medium,
+    params: &Params,
+    zones: &[Zone],
+    visit: active::Visit,
+    st: &mut State,
+) -> Vec<active::Change> {
     let ns = med.species_count();
     let per = lat.per_slab;
-    let parts: Vec<f64> = st
+    let parts: Vec<(f64, Vec<active::Change>)> = st
         .wet
         .par_chunks_mut(per)
         .zip(st.pressure.par_chunks_mut(per))
@@ -437,7 +500,8 @@ fn dry_out(lat: &Lattice, med: &Medium, params: &Params, zones: &[Zone], st: &mu
         .enumerate()
         .map(|(s, (((wet, p), sol), dis))| {
             let mut dried = 0.0;
-            for l in 0..per {
+            let mut changes = Vec::new();
+            visit.each(s, per, |l| {
                 let a = s * per + l;
                 if zones[a] == Zone::Moist && p[l] < params.dry_threshold {
                     dried += med.storage * lat.volume[a] * p[l];
@@ -447,12 +511,14 @@ fn dry_out(lat: &Lattice, med: &Medium, params: &Params, zones: &[Zone], st: &mu
                         sol[l * ns + i] += dis[l * ns + i];
                         dis[l * ns + i] = 0.0;
                     }
+                    changes.push((a as u32, Zone::Moist, Zone::Dry));
                 }
-            }
-            dried
+            });
+            (dried, changes)
         })
         .collect();
-    st.water.dried += parts.iter().sum::<f64>();
+    st.water.dried += parts.iter().map(|p| p.0).sum::<f64>();
+    parts.into_iter().flat_map(|p| p.1).collect()
 }
 
 #[cfg(test)]

@@ -21,6 +21,7 @@
 
 use super::lattice::Lattice;
 use super::moisture::{mean_porosity, water_flux};
+use super::active::Visit;
 use super::state::{Medium, WaterBalance, Zone};
 use rayon::prelude::*;
 
@@ -117,14 +118,17 @@ pub fn substep(
         });
 }
 
-/// Concentrations C = M / W (kg/m³ of water) of every voxel and species at
-/// pressure `p`, into `conc` (0 where there is no water).
+/// Concentrations C = M / W (kg/m³ of water) of the visited voxels and
+/// every species at pressure `p`, into `conc` (0 where there is no water;
+/// entries of voxels not visited are left as they are).
+#[allow(clippy::too_many_arguments)]
 fn concentrations(
     lat: &Lattice,
     med: &Medium,
     zones: &[Zone],
     p: &[f64],
     dissolved: &[f64],
+    visit: Visit,
     conc: &mut Vec<f64>,
 ) {
     let ns = med.species_count();
@@ -134,7 +138,7 @@ fn concentrations(
         .zip(dissolved.par_chunks(per * ns))
         .enumerate()
         .for_each(|(s, (c, d))| {
-            for l in 0..per {
+            visit.each(s, per, |l| {
                 let w = water(lat, med, zones, p, s * per + l);
                 let (c, d) = (&mut c[l * ns..(l + 1) * ns], &d[l * ns..(l + 1) * ns]);
                 if w > 0.0 {
@@ -144,7 +148,7 @@ fn concentrations(
                 } else {
                     c.fill(0.0);
                 }
-            }
+            })
         });
 }
 
@@ -156,11 +160,17 @@ fn concentrations(
 /// scratch space for the concentrations (kept between calls so that the
 /// step loop does not allocate). φ_ab comes from [`Medium::link_phi`], which
 /// must match `med.porosity` (see [`Medium::refresh_link_phi`]).
+///
+/// Only the voxels of `visit` are updated, and only their entries of `next`
+/// are written: with [`Visit::All`] `next` is the whole new pressure; with
+/// the step's visit set ([`super::active`]: the wet voxels and the front,
+/// the only ones a sub-step changes) the caller copies those entries back.
 #[allow(clippy::too_many_arguments)]
 pub fn coupled_substep(
     lat: &Lattice,
     med: &Medium,
     zones: &[Zone],
+    visit: Visit,
     p: &[f64],
     kappa: f64,
     diffusivity: &[f64],
@@ -172,7 +182,7 @@ pub fn coupled_substep(
 ) -> WaterBalance {
     let ns = med.species_count();
     let per = lat.per_slab;
-    concentrations(lat, med, zones, p, dissolved, conc);
+    concentrations(lat, med, zones, p, dissolved, visit, conc);
     let conc = &conc[..];
     next.resize(p.len(), 0.0);
     let sk = med.storage * kappa;
@@ -184,13 +194,13 @@ pub fn coupled_substep(
         .map(|(s, ((out, dis), sol))| {
             let mut w = WaterBalance::default();
             let mut flux = vec![0.0; ns];
-            for l in 0..per {
+            visit.each(s, per, |l| {
                 let a = s * per + l;
                 let za = zones[a];
                 let pa = p[a];
                 out[l] = pa;
                 if za == Zone::Air {
-                    continue;
+                    return;
                 }
                 let wet_a = matches!(za, Zone::Moist | Zone::Surface);
                 flux.iter_mut().for_each(|f| *f = 0.0);
@@ -244,7 +254,7 @@ pub fn coupled_substep(
                     out[l] = pa - sum / v;
                 }
                 if !any {
-                    continue;
+                    return;
                 }
                 let pool = if za == Zone::Dry {
                     &mut sol[l * ns..(l + 1) * ns]
@@ -254,7 +264,7 @@ pub fn coupled_substep(
                 for (m, f) in pool.iter_mut().zip(&flux) {
                     *m -= f;
                 }
-            }
+            });
             w
         })
         .collect();

@@ -1,0 +1,79 @@
+//! How much of the slab lattice the water reaches, and how long each stage of
+//! a `weather` run takes, on a real mesh.
+//!
+//!     cargo run --release --example sim_reach -- MESH SLABS RES STEPS [EVERY]
+//!
+//! Prepares the job as `stoneweather weather` does (exposure, cage, density,
+//! lattice), then runs STEPS steps and prints, every EVERY steps, the zone
+//! counts (air, dry, moist, surface), the voxels ever wetted (time-averaged
+//! water > 0) and the seconds per step.
+
+use std::path::PathBuf;
+use std::time::Instant;
+use stoneweather::pipeline::weather::{prepare, Job};
+use stoneweather::sim::Zone;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mesh_path = PathBuf::from(
+        args.first()
+            .cloned()
+            .unwrap_or_else(|| "../shared/meshes/stanford-bunny.obj".into()),
+    );
+    let num = |i: usize, d: u64| args.get(i).and_then(|a| a.parse().ok()).unwrap_or(d);
+    let slabs = num(1, 281) as u32;
+    let res = num(2, 32) as u32;
+    let steps = num(3, 16);
+    let every = num(4, 4).max(1);
+    let mesh = stoneweather::io::read_mesh(&mesh_path).expect("mesh");
+    let mut job = Job::new(mesh_path.clone(), "/tmp/sim_reach".into());
+    job.slabs = slabs;
+    job.resolution = [res, res];
+    let t = Instant::now();
+    let mut prepared = prepare(&mesh, &mesh_path, &job).expect("prepare");
+    println!(
+        "prepared in {:.1} s: {:?}",
+        t.elapsed().as_secs_f64(),
+        prepared.stages
+    );
+    let sim = &mut prepared.sim;
+    let n = sim.lattice.len();
+    println!("{} slabs, {n} voxels", sim.lattice.slabs);
+    let t = Instant::now();
+    let mut last = Instant::now();
+    let mut s = 0;
+    while s < steps {
+        let chunk = every.min(steps - s);
+        sim.run(chunk);
+        s += chunk;
+        {
+            let zones = sim.state.zones(&sim.lattice);
+            let mut count = [0usize; 4];
+            for z in &zones {
+                count[match z {
+                    Zone::Air => 0,
+                    Zone::Dry => 1,
+                    Zone::Moist => 2,
+                    Zone::Surface => 3,
+                }] += 1;
+            }
+            let ever = sim.state.mean_water.iter().filter(|&&m| m != 0.0).count();
+            let pct = |c: usize| 100.0 * c as f64 / n as f64;
+            println!(
+                "step {s}: air {:.1}% dry {:.1}% moist {:.1}% surface {:.1}% ever-wet {:.1}%; {:.2} s/step",
+                pct(count[0]),
+                pct(count[1]),
+                pct(count[2]),
+                pct(count[3]),
+                pct(ever),
+                last.elapsed().as_secs_f64() / chunk as f64
+            );
+            last = Instant::now();
+        }
+    }
+    println!(
+        "{steps} steps in {:.1} s, eroded {:.4e} m3",
+        t.elapsed().as_secs_f64(),
+        sim.state.eroded_volume
+    );
+}

@@ -1,0 +1,291 @@
+//! The part of the lattice a step has to visit.
+//!
+//! Water reaches only a thin skin of the stone: on the sphinx-sized bunny
+//! (288 slabs of 32³) 46 % of the voxels are air, 49 to 51 % dry stone the
+//! front never reaches, and 3 to 5 % surface or moist (`examples/sim_reach.rs`).
+//! A voxel whose zone is dry and that has no wet neighbour takes part in no
+//! flux, no front advance, no dissolution and no crust: visiting it changes
+//! nothing, to the bit. So each step visits only
+//!
+//! * `visit`: the wet voxels W (moist or surface) and the front F (dry voxels
+//!   with a wet link neighbour): moisture, transport, front, dissolution,
+//!   drying, crust, deposits and the erosion hazard;
+//! * `ever`: the voxels whose time-averaged water may be non-zero (every
+//!   voxel that has been wet since the sets were built, and those whose
+//!   average was non-zero then): the decay index.
+//!
+//! The sets are bit sets, one run of 64-bit words per slab, so each slab
+//! walks its members in increasing order: sums are taken in the same order
+//! as a walk over every voxel, and a step gives the same bytes as one that
+//! visits everything. They are kept up to date from the zone changes each
+//! stage reports ([`Active::apply`]): a voxel that turns wet or dry changes
+//! the wet-neighbour count of its link neighbours, which moves them into or
+//! out of the front. [`Active::build`] makes them from the state (at the
+//! start of every [`super::Simulation::run`], so a state changed from
+//! outside, or resumed from a checkpoint, is always seen whole).
+
+use super::lattice::{Lattice, NONE};
+use super::state::{exposed_mask, exposed_masks, State, Zone};
+use rayon::prelude::*;
+
+/// Which voxels of each slab a pass visits.
+#[derive(Clone, Copy, Debug)]
+pub enum Visit<'a> {
+    /// Every voxel.
+    All,
+    /// The set bits of a bit set, `words` words per slab.
+    Bits { bits: &'a [u64], words: usize },
+}
+
+impl Visit<'_> {
+    /// Calls `f` with the local index of every visited voxel of slab `s` (of
+    /// `per` voxels), in increasing order.
+    #[inline]
+    pub fn each(&self, s: usize, per: usize, mut f: impl FnMut(usize)) {
+        match *self {
+            Visit::All => (0..per).for_each(f),
+            Visit::Bits { bits, words } => {
+                for (w, &word) in bits[s * words..(s + 1) * words].iter().enumerate() {
+                    let mut m = word;
+                    while m != 0 {
+                        f(w * 64 + m.trailing_zeros() as usize);
+                        m &= m - 1;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A zone change of one voxel (global index, before, after).
+pub type Change = (u32, Zone, Zone);
+
+/// The visit sets and the zone and exposure caches they come from.
+#[derive(Clone, Debug, Default)]
+pub struct Active {
+    /// Words per slab.
+    pub words: usize,
+    per: usize,
+    /// W ∪ F.
+    pub visit: Vec<u64>,
+    /// Voxels whose time-averaged water may be non-zero.
+    pub ever: Vec<u64>,
+    /// Zone of every voxel (as [`State::zones`] would give).
+    pub zones: Vec<Zone>,
+    /// Exposure mask of every voxel ([`exposed_mask`] of the density).
+    pub masks: Vec<u8>,
+    /// Wet link neighbours of every voxel.
+    nwet: Vec<u16>,
+    /// Pairs (b, a) with b = axis neighbour of a but a not an axis neighbour
+    /// of b, sorted: with `axis[b]` they list every voxel whose exposure mask
+    /// reads b's density.
+    reverse_extra: Vec<(u32, u32)>,
+    /// Voxels eroded to air in the last step: their pressure is set to 0 at
+    /// the start of the next, as for every air voxel.
+    pub to_zero: Vec<u32>,
+}
+
+#[inline]
+fn wet(z: Zone) -> bool {
+    matches!(z, Zone::Moist | Zone::Surface)
+}
+
+#[inline]
+fn set(bits: &mut [u64], words: usize, per: usize, a: usize, on: bool) {
+    let (s, l) = (a / per, a % per);
+    let w = s * words + l / 64;
+    let m = 1u64 << (l % 64);
+    if on {
+        bits[w] |= m;
+    } else {
+        bits[w] &= !m;
+    }
+}
+
+impl Active {
+    /// The sets of `state` on `lat`. Also sets the pressure of air and dry
+    /// voxels to 0, as every step does first.
+    pub fn build(lat: &Lattice, state: &mut State) -> Active {
+        let per = lat.per_slab;
+        let words = per.div_ceil(64);
+        let mut masks = Vec::new();
+        exposed_masks(lat, &state.density, &mut masks);
+        let mut zones = Vec::new();
+        state.zones_from(&masks, &mut zones);
+        let nwet: Vec<u16> = (0..lat.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|a| {
+                lat.links(a)
+                    .filter(|&k| wet(zones[lat.link_to[k] as usize]))
+                    .count()
+                    .min(u16::MAX as usize) as u16
+            })
+            .collect();
+        let mut visit = vec![0u64; lat.slabs * words];
+        let mut ever = vec![0u64; lat.slabs * words];
+        let mw = &state.mean_water;
+        visit
+            .par_chunks_mut(words)
+            .zip(ever.par_chunks_mut(words))
+            .enumerate()
+            .for_each(|(s, (v, e))| {
+                for l in 0..per {
+                    let a = s * per + l;
+                    let z = zones[a];
+                    let (w, m) = (l / 64, 1u64 << (l % 64));
+                    if wet(z) || (z == Zone::Dry && nwet[a] > 0) {
+                        v[w] |= m;
+                    }
+                    if wet(z) || mw[a] != 0.0 {
+                        e[w] |= m;
+                    }
+                }
+            });
+        state
+            .pressure
+            .par_iter_mut()
+            .with_min_len(4096)
+            .zip(zones.par_iter())
+            .for_each(|(p, z)| {
+                if matches!(z, Zone::Dry | Zone::Air) {
+                    *p = 0.0;
+                }
+            });
+        let mut reverse_extra: Vec<(u32, u32)> = (0..lat.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .flat_map_iter(|a| {
+                lat.axis[a].iter().filter_map(move |&b| {
+                    (b != NONE && !lat.axis[b as usize].contains(&(a as u32)))
+                        .then_some((b, a as u32))
+                })
+            })
+            .collect();
+        reverse_extra.sort_unstable();
+        Active {
+            words,
+            per,
+            visit,
+            ever,
+            zones,
+            masks,
+            nwet,
+            reverse_extra,
+            to_zero: Vec::new(),
+        }
+    }
+
+    /// The visit set.
+    pub fn visit(&self) -> Visit<'_> {
+        Visit::Bits {
+            bits: &self.visit,
+            words: self.words,
+        }
+    }
+
+    /// The decay set.
+    pub fn ever(&self) -> Visit<'_> {
+        Visit::Bits {
+            bits: &self.ever,
+            words: self.words,
+        }
+    }
+
+    /// Records zone changes (in any order; each voxel at most once): the
+    /// zones, the wet-neighbour counts and the sets.
+    pub fn apply(&mut self, lat: &Lattice, changes: &[Change]) {
+        let (words, per) = (self.words, self.per);
+        for &(a, before, after) in changes {
+            let a = a as usize;
+            self.zones[a] = after;
+            if wet(after) {
+                set(&mut self.ever, words, per, a, true);
+            }
+            if wet(before) != wet(after) {
+                for k in lat.links(a) {
+                    let b = lat.link_to[k] as usize;
+                    if wet(after) {
+                        self.nwet[b] = self.nwet[b].saturating_add(1);
+                    } else {
+                        self.nwet[b] = self.nwet[b].saturating_sub(1);
+                    }
+                    self.refresh(b);
+                }
+            }
+            self.refresh(a);
+        }
+    }
+
+    fn refresh(&mut self, a: usize) {
+        let z = self.zones[a];
+        let on = wet(z) || (z == Zone::Dry && self.nwet[a] > 0);
+        set(&mut self.visit, self.words, self.per, a, on);
+    }
+
+    /// After erosion: `gone` are the voxels (sorted) whose density fell to
+    /// 0 this step. Recomputes the exposure masks and zones of the voxels
+    /// that read their density and returns the zone changes, sorted by voxel.
+    pub fn eroded(&mut self, lat: &Lattice, state: &State, gone: &[u32]) -> Vec<Change> {
+        let mut touched: Vec<u32> = Vec::with_capacity(gone.len() * 7);
+        for &b in gone {
+            touched.push(b);
+            touched.extend(lat.axis[b as usize].iter().copied().filter(|&a| a != NONE));
+            let from = self.reverse_extra.partition_point(|&(x, _)| x < b);
+            touched.extend(
+                self.reverse_extra[from..]
+                    .iter()
+                    .take_while(|&&(x, _)| x == b)
+                    .map(|&(_, a)| a),
+            );
+        }
+        touched.sort_unstable();
+        touched.dedup();
+        let mut changes = Vec::new();
+        for &a in &touched {
+            let i = a as usize;
+            self.masks[i] = exposed_mask(lat, &state.density, i);
+            let d = state.density[i];
+            let z = if d.is_nan() || d <= 0.0 {
+                Zone::Air
+            } else if self.masks[i] != 0 {
+                Zone::Surface
+            } else if state.wet[i] != 0 {
+                Zone::Moist
+            } else {
+                Zone::Dry
+            };
+            if z != self.zones[i] {
+                changes.push((a, self.zones[i], z));
+            }
+        }
+        self.to_zero.extend_from_slice(gone);
+        changes
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn visit_walks_set_bits_in_order_per_slab() {
+        // Two slabs of 70 voxels: two words each.
+        let per = 70;
+        let words = per.div_ceil(64);
+        let mut bits = vec![0u64; 2 * words];
+        for a in [0usize, 5, 63, 64, 69, 70, 71, 139] {
+            set(&mut bits, words, per, a, true);
+        }
+        set(&mut bits, words, per, 5, false);
+        let v = Visit::Bits { bits: &bits, words };
+        let mut got = Vec::new();
+        for s in 0..2 {
+            v.each(s, per, |l| got.push(s * per + l));
+        }
+        assert_eq!(got, vec![0, 63, 64, 69, 70, 71, 139]);
+        let mut all = 0;
+        Visit::All.each(1, per, |_| all += 1);
+        assert_eq!(all, per);
+    }
+}

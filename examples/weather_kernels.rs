@@ -108,6 +108,7 @@ fn main() {
             &sim.medium,
             &zones,
             stoneweather::sim::active::Visit::All,
+            &(0..sim.medium.species_count()).collect::<Vec<_>>(),
             &sim.state.pressure,
             kappa,
             &diffusivity,

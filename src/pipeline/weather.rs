@@ -401,23 +401,71 @@ pub fn world_grids(grids: &SlabGrids, sim: &Simulation) -> Vec<Grid> {
     let index = SlabIndex::new(&grids.slabs);
     let (t, n) = (grids.tangential as f64, grids.normal as f64);
     // Per slab: the world voxels whose centre it holds, with their voxel.
+    // A trilinear voxel lies in the box of its 8 corners, so only world
+    // voxels in one of those boxes (grown by the tolerance of the inside
+    // test) are looked up; the first slab in order that holds a centre gets
+    // it, as `SlabIndex::locate` says.
+    let (tu, nu) = (grids.tangential as usize, grids.normal as usize);
     let hits: Vec<Vec<([i32; 3], usize)>> = (0..grids.slabs.len())
         .into_par_iter()
         .map(|s| {
-            let (lo, hi) = grids.slabs[s].bounds();
+            let slab = &grids.slabs[s];
+            let (lo, hi) = slab.bounds();
             let a = (lo / vs).floor();
             let b = (hi / vs).ceil();
-            let mut out = Vec::new();
-            for i in a.x as i32..=b.x as i32 {
-                for j in a.y as i32..=b.y as i32 {
-                    for k in a.z as i32..=b.z as i32 {
-                        let p = DVec3::new(i as f64, j as f64, k as f64) * vs;
-                        let Some((o, uvw)) = index.locate(p) else {
-                            continue;
+            let base = [a.x as i32, a.y as i32, a.z as i32];
+            let dims = [0, 1, 2].map(|d| (b[d] - a[d]) as usize + 1);
+            let mut marked = vec![false; dims[0] * dims[1] * dims[2]];
+            let grow = 1e-4 * slab.size();
+            let cid = |i: usize, j: usize, k: usize| (i * (tu + 1) + j) * (nu + 1) + k;
+            let mut corner = vec![DVec3::ZERO; (tu + 1) * (tu + 1) * (nu + 1)];
+            for i in 0..=tu {
+                for j in 0..=tu {
+                    for k in 0..=nu {
+                        corner[cid(i, j, k)] =
+                            slab.point(DVec3::new(i as f64 / t, j as f64 / t, k as f64 / n));
+                    }
+                }
+            }
+            for i in 0..tu {
+                for j in 0..tu {
+                    for k in 0..nu {
+                        let (mut cl, mut ch) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+                        for m in 0..8 {
+                            let c = corner[cid(i + (m & 1), j + ((m >> 1) & 1), k + (m >> 2))];
+                            cl = cl.min(c);
+                            ch = ch.max(c);
+                        }
+                        let from = ((cl - grow) / vs).ceil();
+                        let to = ((ch + grow) / vs).floor();
+                        let r = |d: usize| {
+                            let f = (from[d] as i64 - base[d] as i64).max(0);
+                            let t = (to[d] as i64 - base[d] as i64).min(dims[d] as i64 - 1);
+                            f as usize..(t + 1).max(f) as usize
                         };
-                        if o as usize != s {
+                        for x in r(0) {
+                            for y in r(1) {
+                                for z in r(2) {
+                                    marked[(x * dims[1] + y) * dims[2] + z] = true;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            let mut out = Vec::new();
+            for x in 0..dims[0] {
+                for y in 0..dims[1] {
+                    for z in 0..dims[2] {
+                        if !marked[(x * dims[1] + y) * dims[2] + z] {
                             continue;
                         }
+                        let [i, j, k] =
+                            [base[0] + x as i32, base[1] + y as i32, base[2] + z as i32];
+                        let p = DVec3::new(i as f64, j as f64, k as f64) * vs;
+                        let Some(uvw) = index.locate_as(s as u32, p) else {
+                            continue;
+                        };
                         let c = |x: f64, m: f64| ((x * m).floor() as i32).clamp(0, m as i32 - 1);
                         let ijk = [c(uvw.x, t), c(uvw.y, t), c(uvw.z, n)];
                         let a = s * lat.per_slab + grids.linear(ijk);

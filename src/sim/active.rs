@@ -25,7 +25,7 @@
 //! outside, or resumed from a checkpoint, is always seen whole).
 
 use super::lattice::{Lattice, NONE};
-use super::state::{exposed_mask, exposed_masks, State, Zone};
+use super::state::{exposed_mask, exposed_masks, Medium, State, Zone, SALT};
 use rayon::prelude::*;
 
 /// Which voxels of each slab a pass visits.
@@ -83,6 +83,30 @@ pub struct Active {
     /// Voxels eroded to air in the last step: their pressure is set to 0 at
     /// the start of the next, as for every air voxel.
     pub to_zero: Vec<u32>,
+    /// Moist voxels.
+    pub moist: usize,
+    /// The species transport moves ([`mobile_species`]).
+    pub mobile: Vec<usize>,
+}
+
+/// The species whose dissolved pool may be non-zero: those that dissolve
+/// (rate > 0), salt (which the environment brings in solution), and any
+/// with dissolved mass now. The others (graphite, soot) stay at +0 in
+/// solution, and transport leaves them alone.
+pub fn mobile_species(med: &Medium, dissolved: &[f64]) -> Vec<usize> {
+    let ns = med.species_count();
+    let salt = med.minerals() + SALT;
+    (0..ns)
+        .filter(|&i| {
+            med.species[i].rate > 0.0
+                || i == salt
+                || dissolved
+                    .par_iter()
+                    .skip(i)
+                    .step_by(ns)
+                    .any(|d| d.to_bits() != 0)
+        })
+        .collect()
 }
 
 #[inline]
@@ -105,7 +129,7 @@ fn set(bits: &mut [u64], words: usize, per: usize, a: usize, on: bool) {
 impl Active {
     /// The sets of `state` on `lat`. Also sets the pressure of air and dry
     /// voxels to 0, as every step does first.
-    pub fn build(lat: &Lattice, state: &mut State) -> Active {
+    pub fn build(lat: &Lattice, med: &Medium, state: &mut State) -> Active {
         let per = lat.per_slab;
         let words = per.div_ceil(64);
         let mut masks = Vec::new();
@@ -163,6 +187,8 @@ impl Active {
             })
             .collect();
         reverse_extra.sort_unstable();
+        let moist = zones.par_iter().filter(|&&z| z == Zone::Moist).count();
+        let mobile = mobile_species(med, &state.dissolved);
         Active {
             words,
             per,
@@ -173,6 +199,8 @@ impl Active {
             nwet,
             reverse_extra,
             to_zero: Vec::new(),
+            moist,
+            mobile,
         }
     }
 
@@ -199,6 +227,8 @@ impl Active {
         for &(a, before, after) in changes {
             let a = a as usize;
             self.zones[a] = after;
+            self.moist =
+                self.moist + (after == Zone::Moist) as usize - (before == Zone::Moist) as usize;
             if wet(after) {
                 set(&mut self.ever, words, per, a, true);
             }
@@ -271,7 +301,7 @@ mod tests {
     #[test]
     fn visit_walks_set_bits_in_order_per_slab() {
         // Two slabs of 70 voxels: two words each.
-        let per = 70;
+        let per: usize = 70;
         let words = per.div_ceil(64);
         let mut bits = vec![0u64; 2 * words];
         for a in [0usize, 5, 63, 64, 69, 70, 71, 139] {

@@ -20,8 +20,8 @@
 //! Brought and washed masses are counted, so the external species balance
 //! too.
 
-use super::environment::YEAR;
 use super::active::Visit;
+use super::environment::YEAR;
 use super::lattice::Lattice;
 use super::state::{exposed_mask, Medium, State, Zone, CARBON, SALT};
 use rayon::prelude::*;

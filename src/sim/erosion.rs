@@ -24,8 +24,8 @@
 //!   erosion); where the density reaches 0 the stone is gone and its
 //!   neighbours become surface: the surface moves inward.
 
-use super::environment::{Params, YEAR};
 use super::active::Visit;
+use super::environment::{Params, YEAR};
 use super::lattice::{Lattice, NONE};
 use super::state::{exposed_mask, Medium, State, Zone};
 use rayon::prelude::*;

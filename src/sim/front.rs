@@ -22,8 +22,8 @@
 //! dries out (its water counts as evaporated in place, its dissolved load
 //! recrystallizes in its pores).
 
-use super::environment::Params;
 use super::active::Visit;
+use super::environment::Params;
 use super::lattice::Lattice;
 use super::state::{Medium, Zone};
 use rayon::prelude::*;

@@ -228,7 +228,11 @@ impl Simulation {
         if steps == 0 {
             return;
         }
-        self.scratch.active = Some(active::Active::build(&self.lattice, &mut self.state));
+        self.scratch.active = Some(active::Active::build(
+            &self.lattice,
+            &self.medium,
+            &mut self.state,
+        ));
         for _ in 0..steps {
             self.advance();
         }
@@ -282,25 +286,36 @@ impl Simulation {
         }
         for _ in 0..n {
             let visit = sets.visit();
-            let w = transport::coupled_substep(
-                lat,
-                med,
-                &sets.zones,
-                visit,
-                &st.pressure,
-                kappa,
-                &diffusivity,
-                sub,
-                conc,
-                next,
-                &mut st.dissolved,
-                &mut st.solid,
-            );
-            let fresh = &next[..];
-            st.pressure
-                .par_chunks_mut(per)
-                .enumerate()
-                .for_each(|(s, p)| visit.each(s, per, |l| p[l] = fresh[s * per + l]));
+            // In a dry season with no moist voxel every pressure the
+            // sub-step reads is 0: no water or solute moves (only the front,
+            // by gravity), so the pass would change nothing.
+            let still = season == 0.0 && sets.moist == 0;
+            let w = if still {
+                state::WaterBalance::default()
+            } else {
+                transport::coupled_substep(
+                    lat,
+                    med,
+                    &sets.zones,
+                    visit,
+                    &sets.mobile,
+                    &st.pressure,
+                    kappa,
+                    &diffusivity,
+                    sub,
+                    conc,
+                    next,
+                    &mut st.dissolved,
+                    &mut st.solid,
+                )
+            };
+            if !still {
+                let fresh = &next[..];
+                st.pressure
+                    .par_chunks_mut(per)
+                    .enumerate()
+                    .for_each(|(s, p)| visit.each(s, per, |l| p[l] = fresh[s * per + l]));
+            }
             st.water.inflow += w.inflow;
             st.water.evaporation += w.evaporation;
             st.water.front_uptake += w.front_uptake;

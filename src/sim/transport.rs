@@ -19,9 +19,9 @@
 //! Within the sub-step bound of [`super::moisture`] no voxel loses more than
 //! it holds.
 
+use super::active::Visit;
 use super::lattice::Lattice;
 use super::moisture::{mean_porosity, water_flux};
-use super::active::Visit;
 use super::state::{Medium, WaterBalance, Zone};
 use rayon::prelude::*;
 
@@ -118,9 +118,10 @@ pub fn substep(
         });
 }
 
-/// Concentrations C = M / W (kg/m³ of water) of the visited voxels and
-/// every species at pressure `p`, into `conc` (0 where there is no water;
-/// entries of voxels not visited are left as they are).
+/// Concentrations C = M / W (kg/m³ of water) of the visited voxels and the
+/// species `mobile` at pressure `p`, into `conc` as `[voxel × mobile]` (0
+/// where there is no water; entries of voxels not visited are left as they
+/// are).
 #[allow(clippy::too_many_arguments)]
 fn concentrations(
     lat: &Lattice,
@@ -128,22 +129,27 @@ fn concentrations(
     zones: &[Zone],
     p: &[f64],
     dissolved: &[f64],
+    mobile: &[usize],
     visit: Visit,
     conc: &mut Vec<f64>,
 ) {
     let ns = med.species_count();
+    let nm = mobile.len();
     let per = lat.per_slab;
-    conc.resize(dissolved.len(), 0.0);
-    conc.par_chunks_mut(per * ns)
+    conc.resize(lat.len() * nm, 0.0);
+    if nm == 0 {
+        return;
+    }
+    conc.par_chunks_mut(per * nm)
         .zip(dissolved.par_chunks(per * ns))
         .enumerate()
         .for_each(|(s, (c, d))| {
             visit.each(s, per, |l| {
                 let w = water(lat, med, zones, p, s * per + l);
-                let (c, d) = (&mut c[l * ns..(l + 1) * ns], &d[l * ns..(l + 1) * ns]);
+                let (c, d) = (&mut c[l * nm..(l + 1) * nm], &d[l * ns..(l + 1) * ns]);
                 if w > 0.0 {
-                    for (c, d) in c.iter_mut().zip(d) {
-                        *c = d / w;
+                    for (c, &i) in c.iter_mut().zip(mobile) {
+                        *c = d[i] / w;
                     }
                 } else {
                     c.fill(0.0);
@@ -165,12 +171,16 @@ fn concentrations(
 /// are written: with [`Visit::All`] `next` is the whole new pressure; with
 /// the step's visit set ([`super::active`]: the wet voxels and the front,
 /// the only ones a sub-step changes) the caller copies those entries back.
+/// Only the species `mobile` are transported: the others must have no
+/// dissolved mass anywhere (to the bit: +0), which transport keeps
+/// ([`super::active::mobile_species`] finds them).
 #[allow(clippy::too_many_arguments)]
 pub fn coupled_substep(
     lat: &Lattice,
     med: &Medium,
     zones: &[Zone],
     visit: Visit,
+    mobile: &[usize],
     p: &[f64],
     kappa: f64,
     diffusivity: &[f64],
@@ -182,8 +192,10 @@ pub fn coupled_substep(
 ) -> WaterBalance {
     let ns = med.species_count();
     let per = lat.per_slab;
-    concentrations(lat, med, zones, p, dissolved, visit, conc);
+    concentrations(lat, med, zones, p, dissolved, mobile, visit, conc);
     let conc = &conc[..];
+    let nm = mobile.len();
+    let dm: Vec<f64> = mobile.iter().map(|&i| diffusivity[i]).collect();
     next.resize(p.len(), 0.0);
     let sk = med.storage * kappa;
     let tallies: Vec<WaterBalance> = next
@@ -193,7 +205,8 @@ pub fn coupled_substep(
         .enumerate()
         .map(|(s, ((out, dis), sol))| {
             let mut w = WaterBalance::default();
-            let mut flux = vec![0.0; ns];
+            let mut flux = vec![0.0; nm];
+            let mut fd = vec![0.0; nm];
             visit.each(s, per, |l| {
                 let a = s * per + l;
                 let za = zones[a];
@@ -206,7 +219,7 @@ pub fn coupled_substep(
                 flux.iter_mut().for_each(|f| *f = 0.0);
                 let mut any = false;
                 let mut sum = 0.0;
-                let ca = &conc[a * ns..(a + 1) * ns];
+                let ca = &conc[a * nm..(a + 1) * nm];
                 for k in lat.links(a) {
                     let b = lat.link_to[k] as usize;
                     let zb = zones[b];
@@ -241,12 +254,21 @@ pub fn coupled_substep(
                     } else {
                         0.0
                     };
-                    let cb = &conc[b * ns..(b + 1) * ns];
-                    for i in 0..ns {
-                        let (ca, cb) = (ca[i], cb[i]);
-                        let adv = if q > 0.0 { q * ca } else { q * cb };
-                        let diff = film * diffusivity[i] * (ca - cb);
-                        flux[i] += adv + diff;
+                    // Upwind advection, and diffusion through the water
+                    // film (a term of exactly 0 changes no sum: skipped).
+                    let cb = &conc[b * nm..(b + 1) * nm];
+                    let up = if q > 0.0 { ca } else { cb };
+                    if film == 0.0 {
+                        for (f, &c) in flux.iter_mut().zip(up) {
+                            *f += q * c;
+                        }
+                    } else {
+                        for (d, &dj) in fd.iter_mut().zip(&dm) {
+                            *d = film * dj;
+                        }
+                        for j in 0..nm {
+                            flux[j] += q * up[j] + fd[j] * (ca[j] - cb[j]);
+                        }
                     }
                 }
                 if za == Zone::Moist {
@@ -261,8 +283,8 @@ pub fn coupled_substep(
                 } else {
                     &mut dis[l * ns..(l + 1) * ns]
                 };
-                for (m, f) in pool.iter_mut().zip(&flux) {
-                    *m -= f;
+                for (&i, f) in mobile.iter().zip(&flux) {
+                    pool[i] -= f;
                 }
             });
             w

@@ -90,11 +90,32 @@ impl<'a> SlabIndex<'a> {
 
     /// The first slab (lowest index) containing `p`, with its local coordinates.
     pub fn locate(&self, p: DVec3) -> Option<(u32, DVec3)> {
-        self.candidates(p).find_map(|s| {
-            let slab = &self.slabs[s as usize];
-            let inv = slab.inverse(p);
-            (inv.residual <= 1e-5 * slab.size() && inv.inside(INSIDE_EPS)).then_some((s, inv.uvw))
-        })
+        self.candidates(p)
+            .find_map(|s| self.contains(s, p).map(|uvw| (s, uvw)))
+    }
+
+    /// The local coordinates of `p` in slab `s` if it lies there (inverse
+    /// within 1e-5 of the slab's size, coordinates within [`INSIDE_EPS`]).
+    fn contains(&self, s: u32, p: DVec3) -> Option<DVec3> {
+        let slab = &self.slabs[s as usize];
+        let inv = slab.inverse(p);
+        (inv.residual <= 1e-5 * slab.size() && inv.inside(INSIDE_EPS)).then_some(inv.uvw)
+    }
+
+    /// [`SlabIndex::locate`] when it gives slab `s`: the local coordinates
+    /// of `p` in `s` if `s` is the first slab containing it, else `None`.
+    /// Inverts only `s` unless `p` lies in it, then the lower candidates.
+    pub fn locate_as(&self, s: u32, p: DVec3) -> Option<DVec3> {
+        let (a, b) = self.slabs[s as usize].bounds();
+        if !(p.cmpge(a).all() && p.cmple(b).all()) {
+            return None;
+        }
+        let uvw = self.contains(s, p)?;
+        let lower = self
+            .candidates(p)
+            .take_while(|&c| c < s)
+            .any(|c| self.contains(c, p).is_some());
+        (!lower).then_some(uvw)
     }
 }
 

@@ -14,6 +14,9 @@ use stoneweather::pipeline::weather::{prepare, Job};
 use stoneweather::sim::Zone;
 
 fn main() {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .init();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mesh_path = PathBuf::from(
         args.first()

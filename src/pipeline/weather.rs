@@ -25,7 +25,7 @@
 
 use crate::io::vdb::{write_vdb, VdbError, WriteOptions};
 use crate::io::{read_mesh, ReadError};
-use crate::mesh::{Bvh, Mesh, WindingNumber};
+use crate::mesh::{Bvh, Mesh};
 use crate::pipeline::exposure::{maps_for, ExposureJobError};
 use crate::pipeline::quarry::{load_stone, QuarryJobError};
 use crate::quarry::Stone;
@@ -104,6 +104,12 @@ pub enum WeatherJobError {
     },
     #[error("{0}")]
     Option(String),
+    #[error("{}: signed distance field: {source}", path.display())]
+    Field {
+        path: PathBuf,
+        #[source]
+        source: crate::voxelize::VoxelizeError,
+    },
     #[error("{}: {source}", path.display())]
     Sim {
         path: PathBuf,
@@ -261,8 +267,18 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     let grids = SlabGrids::new(cage.slabs(), &cage.surface.quads, rt, rn);
     lap("cage", &mut stages);
     let bvh = Bvh::new(&with_maps);
-    let winding = WindingNumber::new(&bvh);
-    let dens = density::density(&grids, |p| density::signed_distance(&bvh, &winding, p));
+    // The voxelizer's narrow band at half the slabs' voxel edge, sampled at
+    // the voxel corners (as `stoneweather slabs --density` does): a few
+    // seconds where exact distances and winding numbers at every corner of
+    // a sphinx-sized lattice took most of a minute.
+    let field = density::SdfField::for_grids(mesh, &grids, 0.5).map_err(|source| {
+        WeatherJobError::Field {
+            path: label.to_path_buf(),
+            source,
+        }
+    })?;
+    let dens = density::density(&grids, |p| field.at(p));
+    drop(field);
     let surface = |name| density::surface_map(&grids, &with_maps, &bvh, name, &dens);
     let (wet, dep, salt) = (surface("wetness"), surface("deposit"), surface("salt"));
     let inputs = Inputs {

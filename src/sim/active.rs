@@ -57,6 +57,51 @@ impl Visit<'_> {
     }
 }
 
+/// How many visited voxels ahead [`Visit::each_ahead`] looks.
+pub const AHEAD: usize = 4;
+
+impl Visit<'_> {
+    /// [`Visit::each`], also passing the local index of the visited voxel
+    /// [`AHEAD`] places later (the last one near the end), so that a pass can
+    /// prefetch what it will read there: the visited voxels of a slab are a
+    /// thin sheet scattered through its arrays, and each one's links and
+    /// pools are cache misses that prefetching overlaps.
+    #[inline]
+    pub fn each_ahead(&self, s: usize, per: usize, mut f: impl FnMut(usize, usize)) {
+        let mut ring = [0usize; AHEAD];
+        let mut seen = 0usize;
+        self.each(s, per, |l| {
+            if seen >= AHEAD {
+                f(ring[seen % AHEAD], l);
+            }
+            ring[seen % AHEAD] = l;
+            seen += 1;
+        });
+        let last = if seen > 0 {
+            ring[(seen - 1) % AHEAD]
+        } else {
+            0
+        };
+        for i in seen.saturating_sub(AHEAD)..seen {
+            f(ring[i % AHEAD], last);
+        }
+    }
+}
+
+/// Asks the processor to bring `v[i]` into cache (a hint: no effect on the
+/// result, nothing if `i` is out of range or the target has no such hint).
+#[inline(always)]
+pub fn prefetch<T>(v: &[T], i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if i < v.len() {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        // SAFETY: a prefetch never faults, and the pointer is in bounds.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(v.as_ptr().add(i) as *const i8) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (v, i);
+}
+
 /// A zone change of one voxel (global index, before, after).
 pub type Change = (u32, Zone, Zone);
 
@@ -314,6 +359,22 @@ mod tests {
             v.each(s, per, |l| got.push(s * per + l));
         }
         assert_eq!(got, vec![0, 63, 64, 69, 70, 71, 139]);
+        // The look-ahead sees the same voxels, each with the one AHEAD places
+        // on (or the slab's last).
+        for extra in [1usize, 2, 3, 10, 20, 40] {
+            set(&mut bits, words, per, extra, true);
+        }
+        let v = Visit::Bits { bits: &bits, words };
+        for s in 0..2 {
+            let mut list = Vec::new();
+            v.each(s, per, |l| list.push(l));
+            let want: Vec<(usize, usize)> = (0..list.len())
+                .map(|i| (list[i], list[(i + AHEAD).min(list.len() - 1)]))
+                .collect();
+            let mut pairs = Vec::new();
+            v.each_ahead(s, per, |l, next| pairs.push((l, next)));
+            assert_eq!(pairs, want, "slab {s}");
+        }
         let mut all = 0;
         Visit::All.each(1, per, |_| all += 1);
         assert_eq!(all, per);

@@ -22,7 +22,7 @@
 //! dries out (its water counts as evaporated in place, its dissolved load
 //! recrystallizes in its pores).
 
-use super::active::Visit;
+use super::active::{prefetch, Visit};
 use super::environment::Params;
 use super::lattice::Lattice;
 use super::state::{Medium, Zone};
@@ -50,7 +50,12 @@ pub fn advance(
         .enumerate()
         .map(|(s, (fr, we))| {
             let mut moved = Vec::new();
-            visit.each(s, per, |l| {
+            visit.each_ahead(s, per, |l, ahead| {
+                let c = s * per + ahead;
+                let kc = lat.link_start[c] as usize;
+                prefetch(&lat.link_to, kc);
+                prefetch(&lat.link_len, kc);
+                prefetch(&lat.link_len, kc + 8);
                 let b = s * per + l;
                 if zones[b] != Zone::Dry {
                     return;

@@ -247,6 +247,7 @@ impl Simulation {
     /// in dry seasons; crust; deposits; decay; erosion. The exposure masks do
     /// not change before erosion, which updates them where it made air.
     fn advance(&mut self) {
+        let clock = std::time::Instant::now();
         let (n, sub, kappa, diffusivity) = self.substeps();
         let season = self.season(self.state.step);
         let lat = &self.lattice;
@@ -391,6 +392,18 @@ impl Simulation {
                 sets.apply(lat, &changes);
             }
         }
+        tracing::debug!(
+            step = st.step,
+            season,
+            visited = sets
+                .visit
+                .iter()
+                .map(|w| w.count_ones() as u64)
+                .sum::<u64>(),
+            moist = sets.moist,
+            seconds = clock.elapsed().as_secs_f64(),
+            "step"
+        );
         st.step += 1;
     }
 

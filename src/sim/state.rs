@@ -276,17 +276,19 @@ impl Medium {
 }
 
 impl State {
-    /// Fresh stone: every mineral solid, no water, nothing dissolved.
+    /// Fresh stone: every mineral solid, no water, nothing dissolved. The
+    /// composition is that of the quarry phase [`Medium::new`] sampled at
+    /// each voxel (the stone is not sampled again).
     pub fn new(lattice: &Lattice, medium: &Medium, stone: &Stone) -> State {
         let n = lattice.len();
         let ns = medium.species_count();
         let nm = medium.minerals();
         let mut solid = vec![0.0; n * ns];
         solid.par_chunks_mut(ns).enumerate().for_each(|(a, out)| {
-            let s = stone.sample(lattice.center[a]);
-            let bulk = lattice.volume[a] * medium.density0[a] * (1.0 - s.porosity);
+            let ph = &stone.phases[medium.phase[a] as usize];
+            let bulk = lattice.volume[a] * medium.density0[a] * (1.0 - ph.porosity);
             for (i, o) in out.iter_mut().enumerate().take(nm) {
-                *o = bulk * s.fractions[i] * medium.species[i].density;
+                *o = bulk * ph.fractions[i] * medium.species[i].density;
             }
         });
         State {

@@ -19,7 +19,7 @@
 //! Within the sub-step bound of [`super::moisture`] no voxel loses more than
 //! it holds.
 
-use super::active::Visit;
+use super::active::{prefetch, Visit};
 use super::lattice::Lattice;
 use super::moisture::{mean_porosity, water_flux};
 use super::state::{Medium, WaterBalance, Zone};
@@ -144,7 +144,8 @@ fn concentrations(
         .zip(dissolved.par_chunks(per * ns))
         .enumerate()
         .for_each(|(s, (c, d))| {
-            visit.each(s, per, |l| {
+            visit.each_ahead(s, per, |l, ahead| {
+                prefetch(d, ahead * ns);
                 let w = water(lat, med, zones, p, s * per + l);
                 let (c, d) = (&mut c[l * nm..(l + 1) * nm], &d[l * ns..(l + 1) * ns]);
                 if w > 0.0 {
@@ -207,7 +208,16 @@ pub fn coupled_substep(
             let mut w = WaterBalance::default();
             let mut flux = vec![0.0; nm];
             let mut fd = vec![0.0; nm];
-            visit.each(s, per, |l| {
+            visit.each_ahead(s, per, |l, ahead| {
+                let c = s * per + ahead;
+                let kc = lat.link_start[c] as usize;
+                prefetch(&lat.link_to, kc);
+                prefetch(&lat.link_g, kc);
+                prefetch(&lat.link_g, kc + 8);
+                prefetch(&med.link_phi, kc);
+                prefetch(&med.link_phi, kc + 8);
+                prefetch(dis, ahead * ns);
+                prefetch(sol, ahead * ns);
                 let a = s * per + l;
                 let za = zones[a];
                 let pa = p[a];
@@ -229,6 +239,12 @@ pub fn coupled_substep(
                     }
                     any = true;
                     let pb = p[b];
+                    if pa == 0.0 && pb == 0.0 {
+                        // No pressure either side: no water moves and no
+                        // film joins them (q = 0, film = 0), so every term
+                        // below is 0 and would change no sum.
+                        continue;
+                    }
                     let g = lat.link_g[k];
                     let phi = med.link_phi[k];
                     // moisture::water_flux, term by term.

@@ -132,6 +132,9 @@ pub struct Active {
     pub moist: usize,
     /// The species transport moves ([`mobile_species`]).
     pub mobile: Vec<usize>,
+    /// Every voxel and species is visited (the sweep a step would be
+    /// without these sets; for the checks that the sets change nothing).
+    pub sweep: bool,
 }
 
 /// The species whose dissolved pool may be non-zero: those that dissolve
@@ -174,7 +177,9 @@ fn set(bits: &mut [u64], words: usize, per: usize, a: usize, on: bool) {
 impl Active {
     /// The sets of `state` on `lat`. Also sets the pressure of air and dry
     /// voxels to 0, as every step does first.
-    pub fn build(lat: &Lattice, med: &Medium, state: &mut State) -> Active {
+    ///
+    /// With `sweep`, the sets hold every voxel and every species moves.
+    pub fn build(lat: &Lattice, med: &Medium, state: &mut State, sweep: bool) -> Active {
         let per = lat.per_slab;
         let words = per.div_ceil(64);
         let mut masks = Vec::new();
@@ -203,10 +208,10 @@ impl Active {
                     let a = s * per + l;
                     let z = zones[a];
                     let (w, m) = (l / 64, 1u64 << (l % 64));
-                    if wet(z) || (z == Zone::Dry && nwet[a] > 0) {
+                    if sweep || wet(z) || (z == Zone::Dry && nwet[a] > 0) {
                         v[w] |= m;
                     }
-                    if wet(z) || mw[a] != 0.0 {
+                    if sweep || wet(z) || mw[a] != 0.0 {
                         e[w] |= m;
                     }
                 }
@@ -233,7 +238,11 @@ impl Active {
             .collect();
         reverse_extra.sort_unstable();
         let moist = zones.par_iter().filter(|&&z| z == Zone::Moist).count();
-        let mobile = mobile_species(med, &state.dissolved);
+        let mobile = if sweep {
+            (0..med.species_count()).collect()
+        } else {
+            mobile_species(med, &state.dissolved)
+        };
         Active {
             words,
             per,
@@ -246,6 +255,7 @@ impl Active {
             to_zero: Vec::new(),
             moist,
             mobile,
+            sweep,
         }
     }
 
@@ -294,7 +304,7 @@ impl Active {
 
     fn refresh(&mut self, a: usize) {
         let z = self.zones[a];
-        let on = wet(z) || (z == Zone::Dry && self.nwet[a] > 0);
+        let on = self.sweep || wet(z) || (z == Zone::Dry && self.nwet[a] > 0);
         set(&mut self.visit, self.words, self.per, a, on);
     }
 

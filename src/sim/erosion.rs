@@ -63,7 +63,23 @@ pub fn weight_with_mask(
     a: usize,
     mask: u8,
 ) -> f64 {
-    let reference = (params.climate.rain * params.season_mean()).max(1e-9);
+    weight_from(lat, med, water_reference(params), state, a, mask)
+}
+
+/// The water level at which Ω's water factor is 1: rain × mean season.
+fn water_reference(params: &Params) -> f64 {
+    (params.climate.rain * params.season_mean()).max(1e-9)
+}
+
+/// [`weight_with_mask`] with its [`water_reference`] computed once.
+fn weight_from(
+    lat: &Lattice,
+    med: &Medium,
+    reference: f64,
+    state: &State,
+    a: usize,
+    mask: u8,
+) -> f64 {
     let water = state.mean_water[a] / reference;
     let pores = med.porosity[a] / med.storage;
     let salt_at = (med.minerals() + super::state::SALT) + a * med.species_count();
@@ -106,11 +122,12 @@ pub fn decay(
         });
     omega.resize(lat.len(), 0.0);
     let st = &*state;
+    let reference = water_reference(params);
     omega.par_chunks_mut(per).enumerate().for_each(|(s, o)| {
         ever.each(s, per, |l| {
             let a = s * per + l;
             o[l] = if st.density[a] > 0.0 {
-                weight_with_mask(lat, med, params, st, a, masks[a])
+                weight_from(lat, med, reference, st, a, masks[a])
             } else {
                 0.0
             };

@@ -25,7 +25,10 @@
 //! crust; deposits; decay; erosion. Every stage works slab by slab in
 //! parallel with rayon, each voxel reading the previous values of its
 //! neighbours and sums taken slab by slab in order, so the result is the
-//! same to the bit whatever the thread count.
+//! same to the bit whatever the thread count. Each stage visits only the
+//! voxels where something can change ([`active`]: the wet skin and its
+//! front), in the order a sweep over every voxel would take, which gives
+//! the same bytes as that sweep at a fraction of its cost.
 
 pub mod active;
 pub mod checkpoint;
@@ -225,6 +228,17 @@ impl Simulation {
     /// to date from the zone changes of the front, drying and erosion. The
     /// result is the same, to the bit, as a step over every voxel.
     pub fn run(&mut self, steps: u64) {
+        self.run_with(steps, false);
+    }
+
+    /// [`Simulation::run`] visiting every voxel and transporting every
+    /// species in every sub-step: what a step would do without the visit
+    /// sets, for the checks that they change nothing.
+    pub fn run_sweeping(&mut self, steps: u64) {
+        self.run_with(steps, true);
+    }
+
+    fn run_with(&mut self, steps: u64, sweep: bool) {
         if steps == 0 {
             return;
         }
@@ -232,6 +246,7 @@ impl Simulation {
             &self.lattice,
             &self.medium,
             &mut self.state,
+            sweep,
         ));
         for _ in 0..steps {
             self.advance();
@@ -290,7 +305,7 @@ impl Simulation {
             // In a dry season with no moist voxel every pressure the
             // sub-step reads is 0: no water or solute moves (only the front,
             // by gravity), so the pass would change nothing.
-            let still = season == 0.0 && sets.moist == 0;
+            let still = season == 0.0 && sets.moist == 0 && !sets.sweep;
             let w = if still {
                 state::WaterBalance::default()
             } else {

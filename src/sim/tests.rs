@@ -198,6 +198,32 @@ fn the_same_seed_gives_the_same_state_on_one_and_two_threads() {
 }
 
 #[test]
+fn visiting_the_wet_skin_equals_sweeping_every_voxel() {
+    // Sandstone and marble, with erosion strong enough to make air and move
+    // the surface inward, over wet and dry seasons: the visit sets give the
+    // same state, to the bit, as sweeps over every voxel and species.
+    for (stone, steps) in [("marble", 40), ("sandstone", 24)] {
+        let plate = wet_plate(stone);
+        let mut params = Params::new(Environment::Industrial);
+        params.intensity = 400.0;
+        let mut skin = plate.simulation(params, 5);
+        let mut sweep = plate.simulation(params, 5);
+        skin.run(steps);
+        sweep.run_sweeping(steps);
+        let air = |s: &Simulation| s.state.density.iter().filter(|&&d| d == 0.0).count();
+        assert!(
+            air(&skin) > air(&plate.simulation(params, 5)),
+            "{stone}: nothing eroded to air"
+        );
+        assert!(
+            skin.state.water.front_uptake > 0.0,
+            "{stone}: the front did not move"
+        );
+        assert_eq!(skin.state, sweep.state, "{stone}");
+    }
+}
+
+#[test]
 fn resuming_a_checkpoint_equals_running_through() {
     let plate = wet_plate("marble");
     let mut params = Params::new(Environment::Industrial);

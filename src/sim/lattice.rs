@@ -166,7 +166,7 @@ impl Lattice {
                                         }
                                         let q = grids.center(
                                             (b as usize / per_slab) as u32,
-                                            ijk_of(grids, b as usize % per_slab),
+                                            grids.ijk(b as usize % per_slab),
                                         );
                                         let d2 = q.distance_squared(p.center[l]);
                                         if d2 > 0.0 {
@@ -252,11 +252,6 @@ impl Lattice {
     }
 }
 
-/// (i, j, k) of a linear index (k fastest).
-fn ijk_of(grids: &SlabGrids, l: usize) -> [i32; 3] {
-    let (t, n) = (grids.tangential as usize, grids.normal as usize);
-    [(l / (t * n)) as i32, ((l / n) % t) as i32, (l % n) as i32]
-}
 
 #[cfg(test)]
 mod tests {

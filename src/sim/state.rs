@@ -147,14 +147,19 @@ fn flatten(maps: Option<&[Vec<f32>]>, lattice: &Lattice) -> Vec<f64> {
 /// below it (towards w = 0), so that stone that erosion uncovers has the
 /// exposure of the surface above it.
 fn carry_down(map: &mut [f64], lattice: &Lattice) {
+    // Layer k of a slab is the run [k t², (k + 1) t²) (`SlabGrids::linear`).
     let n = lattice.normal as usize;
-    map.par_chunks_mut(n).for_each(|col| {
-        let mut v = 0.0;
-        for k in (0..n).rev() {
-            if col[k] > 0.0 {
-                v = col[k];
-            } else {
-                col[k] = v;
+    let layer = (lattice.tangential as usize).pow(2);
+    map.par_chunks_mut(lattice.per_slab).for_each(|slab| {
+        for c in 0..layer {
+            let mut v = 0.0;
+            for k in (0..n).rev() {
+                let at = k * layer + c;
+                if slab[at] > 0.0 {
+                    v = slab[at];
+                } else {
+                    slab[at] = v;
+                }
             }
         }
     });

@@ -119,7 +119,7 @@ fn diffusion_into_a_half_space_follows_erfc() {
     let n = 40;
     let zones: Vec<Zone> = (0..lat.len())
         .map(|a| {
-            if a % n == n - 1 {
+            if grids.ijk(a % lat.per_slab)[2] == n as i32 - 1 {
                 Zone::Surface
             } else {
                 Zone::Moist
@@ -140,11 +140,10 @@ fn diffusion_into_a_half_space_follows_erfc() {
     }
     let t = dt * steps as f64;
     let mut worst = 0.0f64;
-    let centre = grids.linear([1, 1, 0]) - grids.linear([1, 1, 0]) % n;
     for k in 0..n - 1 {
         let x = (n - 1 - k) as f64 * h;
         let exact = erfc(x / (2.0 * (d * t).sqrt()));
-        worst = worst.max((p[centre + k] - exact).abs());
+        worst = worst.max((p[grids.linear([1, 1, k as i32])] - exact).abs());
     }
     eprintln!("erfc: max |p - erfc| = {worst:.2e}");
     // The profile reaches well into the column and follows erfc closely.
@@ -159,10 +158,11 @@ fn the_front_advances_as_the_square_root_of_time() {
     params.erosion = false;
     let mut sim = plate.simulation(params, 1);
     sim.wetting = Wetting::Constant;
-    let column = plate.grids.linear([1, 1, 0]);
     let depth = |sim: &Simulation| {
         let z = sim.state.zones(&sim.lattice);
-        (0..40).filter(|&k| z[column + k] == Zone::Moist).count() as f64
+        (0..40)
+            .filter(|&k| z[plate.grids.linear([1, 1, k])] == Zone::Moist)
+            .count() as f64
     };
     let mut samples = Vec::new();
     for steps in [10u64, 40, 160] {

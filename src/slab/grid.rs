@@ -70,10 +70,20 @@ impl SlabGrids {
         (self.tangential * self.tangential * self.normal) as usize
     }
 
-    /// Linear index of (i, j, k) in a slab's grid (k fastest).
+    /// Linear index of (i, j, k) in a slab's grid: layer by layer along w
+    /// (k slowest, j fastest), so that a layer of constant depth is one run
+    /// of memory. The weathering happens in a thin skin at roughly constant
+    /// depth in each slab; stored this way its voxels, links and pools are
+    /// long runs that the processor streams, not one short piece per column.
     pub fn linear(&self, ijk: [i32; 3]) -> usize {
-        let (t, n) = (self.tangential as usize, self.normal as usize);
-        (ijk[0] as usize * t + ijk[1] as usize) * n + ijk[2] as usize
+        let t = self.tangential as usize;
+        (ijk[2] as usize * t + ijk[0] as usize) * t + ijk[1] as usize
+    }
+
+    /// (i, j, k) of a linear index ([`SlabGrids::linear`]).
+    pub fn ijk(&self, l: usize) -> [i32; 3] {
+        let t = self.tangential as usize;
+        [((l / t) % t) as i32, (l % t) as i32, (l / (t * t)) as i32]
     }
 
     /// World position of a voxel centre.

@@ -135,6 +135,14 @@ pub struct Active {
     /// Every voxel and species is visited (the sweep a step would be
     /// without these sets; for the checks that the sets change nothing).
     pub sweep: bool,
+    /// In a dry season: the moist voxels and their visited neighbours, the
+    /// only ones whose pressure or load a sub-step can change (every other
+    /// pressure is 0). Rebuilt by [`Active::mark_busy`].
+    pub busy: Vec<u64>,
+    /// Per voxel: the front's advance per sub-step when every wet neighbour
+    /// has p = 0 (gravity alone), or NaN when not known; kept until a
+    /// neighbour turns wet or dry ([`super::front::advance`]).
+    pub still_advance: Vec<f64>,
 }
 
 /// The species whose dissolved pool may be non-zero: those that dissolve
@@ -172,6 +180,12 @@ fn set(bits: &mut [u64], words: usize, per: usize, a: usize, on: bool) {
     } else {
         bits[w] &= !m;
     }
+}
+
+#[inline]
+fn get(bits: &[u64], words: usize, per: usize, a: usize) -> bool {
+    let (s, l) = (a / per, a % per);
+    bits[s * words + l / 64] >> (l % 64) & 1 != 0
 }
 
 impl Active {
@@ -256,6 +270,8 @@ impl Active {
             moist,
             mobile,
             sweep,
+            busy: vec![0u64; lat.slabs * words],
+            still_advance: vec![f64::NAN; lat.len()],
         }
     }
 
@@ -264,6 +280,38 @@ impl Active {
         Visit::Bits {
             bits: &self.visit,
             words: self.words,
+        }
+    }
+
+    /// The busy set ([`Active::mark_busy`]).
+    pub fn busy(&self) -> Visit<'_> {
+        Visit::Bits {
+            bits: &self.busy,
+            words: self.words,
+        }
+    }
+
+    /// Marks the moist voxels and their visited link neighbours as busy.
+    pub fn mark_busy(&mut self, lat: &Lattice) {
+        self.busy.fill(0);
+        let (words, per) = (self.words, self.per);
+        let mut moist = Vec::new();
+        for s in 0..lat.slabs {
+            moist.clear();
+            self.visit().each(s, per, |l| {
+                if self.zones[s * per + l] == Zone::Moist {
+                    moist.push(s * per + l);
+                }
+            });
+            for &a in &moist {
+                set(&mut self.busy, words, per, a, true);
+                for k in lat.links(a) {
+                    let b = lat.link_to[k] as usize;
+                    if get(&self.visit, words, per, b) {
+                        set(&mut self.busy, words, per, b, true);
+                    }
+                }
+            }
         }
     }
 
@@ -287,9 +335,11 @@ impl Active {
             if wet(after) {
                 set(&mut self.ever, words, per, a, true);
             }
+            self.still_advance[a] = f64::NAN;
             if wet(before) != wet(after) {
                 for k in lat.links(a) {
                     let b = lat.link_to[k] as usize;
+                    self.still_advance[b] = f64::NAN;
                     if wet(after) {
                         self.nwet[b] = self.nwet[b].saturating_add(1);
                     } else {

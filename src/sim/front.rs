@@ -28,6 +28,18 @@ use super::lattice::Lattice;
 use super::state::{Medium, Zone};
 use rayon::prelude::*;
 
+/// Where the front may reuse what it found in an earlier sub-step: in a
+/// dry season, every wet neighbour of a dry voxel outside `busy_bits` has
+/// p = 0, so its advance per sub-step is gravity's alone and depends only on
+/// which neighbours are wet; `cache` keeps it (NaN: not known), and whoever
+/// changes a voxel's wetness sets its neighbours' entries to NaN
+/// ([`super::active::Active::apply`]).
+pub struct Still<'a> {
+    pub busy_bits: &'a [u64],
+    pub words: usize,
+    pub cache: &'a mut [f64],
+}
+
 /// Advances the front for `dt` seconds: new progress and wet flags of the
 /// dry voxels `visit` holds (a dry voxel with no wet neighbour does not
 /// move). Returns the voxels that turned moist, in increasing order.
@@ -39,16 +51,30 @@ pub fn advance(
     zones: &[Zone],
     visit: Visit,
     p: &[f64],
+    still: Option<Still>,
     front: &mut [f64],
     wet: &mut [u8],
     dt: f64,
 ) -> Vec<u32> {
     let per = lat.per_slab;
+    let (busy, words, cache): (&[u64], usize, &mut [f64]) = match still {
+        Some(st) => (st.busy_bits, st.words, st.cache),
+        None => (&[], 0, &mut []),
+    };
+    let cached = words > 0;
+    let mut none: Vec<&mut [f64]> = Vec::new();
+    let caches: Vec<&mut [f64]> = if cached {
+        cache.chunks_mut(per).collect()
+    } else {
+        none.resize_with(lat.slabs, || &mut []);
+        none
+    };
     let parts: Vec<Vec<u32>> = front
         .par_chunks_mut(per)
         .zip(wet.par_chunks_mut(per))
+        .zip(caches.into_par_iter())
         .enumerate()
-        .map(|(s, (fr, we))| {
+        .map(|(s, ((fr, we), cache))| {
             let mut moved = Vec::new();
             visit.each_ahead(s, per, |l, ahead| {
                 let c = s * per + ahead;
@@ -58,6 +84,17 @@ pub fn advance(
                 prefetch(&lat.link_len, kc + 8);
                 let b = s * per + l;
                 if zones[b] != Zone::Dry {
+                    return;
+                }
+                let reuse = cached && busy[s * words + l / 64] >> (l % 64) & 1 == 0;
+                if reuse && !cache[l].is_nan() {
+                    let best = cache[l];
+                    fr[l] += best.min(1.0);
+                    if fr[l] >= 1.0 {
+                        fr[l] = 0.0;
+                        we[l] = 1;
+                        moved.push(b as u32);
+                    }
                     return;
                 }
                 let mut best = 0.0f64;
@@ -79,6 +116,9 @@ pub fn advance(
                             - params.water_density * params.gravity * med.up.dot(e));
                     let phi = med.porosity[b].max(1e-4);
                     best = best.max(v / phi * dt / len);
+                }
+                if reuse {
+                    cache[l] = best;
                 }
                 fr[l] += best.min(1.0);
                 if fr[l] >= 1.0 {

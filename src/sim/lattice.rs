@@ -252,7 +252,6 @@ impl Lattice {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -301,11 +301,22 @@ impl Simulation {
             st.pressure[a as usize] = 0.0;
         }
         for _ in 0..n {
-            let visit = sets.visit();
+            // In a dry season only the moist voxels can hold a pressure:
+            // the sub-step changes nothing but them and their neighbours
+            // (`busy`), and the rest of the front advances by gravity alone.
+            // (Marking them costs a walk of their links: worth it while
+            // they are few, as on marble, not in a soaked sandstone.)
+            let dry = season == 0.0
+                && !sets.sweep
+                && sets.moist * 8 < sets.visit.iter().map(|w| w.count_ones() as usize).sum();
+            if dry {
+                sets.mark_busy(lat);
+            }
+            let visit = if dry { sets.busy() } else { sets.visit() };
             // In a dry season with no moist voxel every pressure the
             // sub-step reads is 0: no water or solute moves (only the front,
             // by gravity), so the pass would change nothing.
-            let still = season == 0.0 && sets.moist == 0 && !sets.sweep;
+            let still = dry && sets.moist == 0;
             let w = if still {
                 state::WaterBalance::default()
             } else {
@@ -335,6 +346,11 @@ impl Simulation {
             st.water.inflow += w.inflow;
             st.water.evaporation += w.evaporation;
             st.water.front_uptake += w.front_uptake;
+            let words = sets.words;
+            let visit = active::Visit::Bits {
+                bits: &sets.visit,
+                words,
+            };
             let moved = front::advance(
                 lat,
                 med,
@@ -342,6 +358,11 @@ impl Simulation {
                 &sets.zones,
                 visit,
                 &st.pressure,
+                dry.then_some(front::Still {
+                    busy_bits: &sets.busy,
+                    words,
+                    cache: &mut sets.still_advance,
+                }),
                 &mut st.front,
                 &mut st.wet,
                 sub,

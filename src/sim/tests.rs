@@ -147,7 +147,8 @@ fn diffusion_into_a_half_space_follows_erfc() {
     }
     eprintln!("erfc: max |p - erfc| = {worst:.2e}");
     // The profile reaches well into the column and follows erfc closely.
-    assert!(p[centre + n - 10] > 0.2, "{}", p[centre + n - 10]);
+    let deep = grids.linear([1, 1, n as i32 - 10]);
+    assert!(p[deep] > 0.2, "{}", p[deep]);
     assert!(worst < 0.01, "max |p - erfc| = {worst}");
 }
 

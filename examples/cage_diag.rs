@@ -12,6 +12,10 @@ use stoneweather::slab::index::{self, SlabIndex};
 /// Winding-number probe distance for the bounding samples, as the cage uses.
 const BURY: f64 = 1e-4;
 fn main() -> anyhow::Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .init();
     let args: Vec<String> = std::env::args().collect();
     let mesh = stoneweather::io::read_mesh(std::path::Path::new(&args[1]))?;
     let n: u32 = args.get(2).map_or(Ok(300), |s| s.parse())?;
@@ -66,7 +70,9 @@ fn main() -> anyhow::Result<()> {
         .collect();
     let bvh = Bvh::new(&mesh);
     let wn = WindingNumber::new(&bvh);
-    let samples = index::bounding_samples(&tris, &wn, BURY * diag).0;
+    let exposed = index::exposed_samples(&tris, &bvh, &wn, BURY * diag);
+    println!("buried {:.5} sealed {:.5}", exposed.buried, exposed.sealed);
+    let samples = exposed.samples;
     let (frac, missed) = index::coverage(&idx, &samples);
     // Classify misses: above the outer shell / below the inner shell / other.
     let shell_tris: Vec<[DVec3; 3]> = c

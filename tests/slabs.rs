@@ -19,7 +19,9 @@ fn json(out: &std::process::Output) -> serde_json::Value {
 /// any voxel centre, no two slabs overlapping, and at least `coverage` of the
 /// surface that bounds the solid inside slabs. The issue asks for full
 /// coverage (to 1e-4); the floors are what the cage reaches now (measured
-/// at 300 slabs, less 0.01), so a regression fails.
+/// at 300 slabs, less 0.01), so a regression fails. The surface to cover
+/// is what bounds the solid and faces the outside air: sheets buried in the
+/// solid and walls of sealed pockets are left out (and reported).
 /// The report matches schemas/slabs.schema.json (Python jsonschema).
 fn matches_the_schema(dir: &std::path::Path, report: &serde_json::Value) {
     let doc = dir.join("report.json");
@@ -32,7 +34,7 @@ fn matches_the_schema(dir: &std::path::Path, report: &serde_json::Value) {
     );
 }
 
-fn cage_on(mesh: &str, coverage: f64) {
+fn cage_on(mesh: &str, coverage: f64) -> serde_json::Value {
     let slabs = 300u32;
     let dir = tempfile::tempdir().unwrap();
     let usda = dir.path().join("cage.usda");
@@ -63,6 +65,8 @@ fn cage_on(mesh: &str, coverage: f64) {
     assert_eq!(m["overlaps"].as_u64(), Some(0), "slabs overlap");
     let buried = m["buried_area"].as_f64().unwrap();
     assert!((0.0..0.1).contains(&buried), "buried {buried}");
+    let sealed = m["sealed_area"].as_f64().unwrap();
+    assert!((0.0..0.3).contains(&sealed), "sealed {sealed}");
     assert!(m["min_jacobian"].as_f64().unwrap() <= 1.0 + 1e-9);
     assert!(m["max_aspect"].as_f64().unwrap() >= 1.0);
     // usd-core opens the cage: outer and inner shells of one quad per slab,
@@ -84,23 +88,27 @@ fn cage_on(mesh: &str, coverage: f64) {
     // fewer where edges are shared by four quads, never more than 4.
     let walls = meshes[2]["faces"].as_u64().unwrap();
     assert!(walls >= count && walls <= 4 * count, "{walls} walls");
+    m
 }
 
 #[test]
 fn cage_of_the_bunny_obj() {
-    cage_on("stanford-bunny.obj", 0.92);
+    // The scan is open (holes in its base): its hollow is outside air, and
+    // nothing is sealed.
+    let m = cage_on("stanford-bunny.obj", 0.938);
+    assert_eq!(m["sealed_area"].as_f64(), Some(0.0));
 }
 #[test]
 fn cage_of_the_bunny_glb() {
-    cage_on("stanford-bunny.glb", 0.92);
+    cage_on("stanford-bunny.glb", 0.938);
 }
 #[test]
 fn cage_of_the_teapot() {
-    cage_on("teapot.obj", 0.93);
+    cage_on("teapot.obj", 0.966);
 }
 #[test]
 fn cage_of_fandisk() {
-    cage_on("fandisk.obj", 0.965);
+    cage_on("fandisk.obj", 0.968);
 }
 #[test]
 fn cage_of_spot() {
@@ -108,11 +116,15 @@ fn cage_of_spot() {
 }
 #[test]
 fn cage_of_the_chess_rook() {
-    cage_on("chess-rook.usdc", 0.71);
+    // Five closed parts stacked, with flat voids between base, ring, body,
+    // ring and top: a quarter of the area faces sealed air (measured 0.246).
+    let m = cage_on("chess-rook.usdc", 0.953);
+    let sealed = m["sealed_area"].as_f64().unwrap();
+    assert!(sealed > 0.2, "sealed {sealed}");
 }
 #[test]
 fn cage_of_the_usd_teapot() {
-    cage_on("utah-teapot.usda", 0.93);
+    cage_on("utah-teapot.usda", 0.963);
 }
 
 #[test]

@@ -8,6 +8,7 @@
 
 pub mod bvh;
 pub mod closest;
+pub mod exterior;
 pub mod ray;
 mod topology;
 mod triangulate;

@@ -64,13 +64,17 @@ pub struct Metrics {
     pub min_jacobian: f64,
     /// Largest ratio of the longest to the shortest voxel edge (slab centres).
     pub max_aspect: f64,
-    /// Fraction of the input surface area that bounds the solid and lies
-    /// inside slabs.
+    /// Fraction of the input surface area that bounds the solid, faces the
+    /// outside air, and lies inside slabs.
     pub surface_coverage: f64,
     /// Fraction of the input surface area buried inside (or floating outside)
     /// the solid, which no skin of slabs around it can reach: left out of
     /// `surface_coverage`.
     pub buried_area: f64,
+    /// Fraction of the input surface area that bounds the solid but faces a
+    /// sealed pocket of air (the voids between stacked parts), which no
+    /// weather reaches: left out of `surface_coverage`.
+    pub sealed_area: f64,
     /// Pairs of slabs that overlap (checked at up to 8³ points per slab).
     pub overlaps: usize,
 }
@@ -143,7 +147,8 @@ pub fn measure(cage: &Cage, mesh: &crate::mesh::Mesh, res: [u32; 3]) -> Metrics 
     let bvh = crate::mesh::Bvh::new(mesh);
     let winding = crate::mesh::WindingNumber::new(&bvh);
     let diagonal = mesh.bounds().map_or(0.0, |(lo, hi)| (hi - lo).length());
-    let (samples, buried_area) = index::bounding_samples(&tris, &winding, 1e-4 * diagonal);
+    let exposed = index::exposed_samples(&tris, &bvh, &winding, 1e-4 * diagonal);
+    let samples = exposed.samples;
     let slabs = cage.slabs();
     let idx = SlabIndex::new(&slabs);
     let (coverage, _) = index::coverage(&idx, &samples);
@@ -160,7 +165,8 @@ pub fn measure(cage: &Cage, mesh: &crate::mesh::Mesh, res: [u32; 3]) -> Metrics 
         min_jacobian,
         max_aspect,
         surface_coverage: coverage,
-        buried_area,
+        buried_area: exposed.buried,
+        sealed_area: exposed.sealed,
         overlaps,
     }
 }

@@ -134,45 +134,91 @@ pub fn surface_samples(tris: &[[DVec3; 3]]) -> Vec<(DVec3, f64)> {
     out
 }
 
-/// The samples of [`surface_samples`] that bound the solid: the generalized
-/// winding number a distance `eps` off the triangle is inside (> ½) on one
-/// side and outside on the other. Sheets buried inside the solid (the
-/// teapot's spout and handle running on inside its body) or outside it are
-/// left out; the second value is their share of the area.
-pub fn bounding_samples(
+/// Lattice spacing of the sealed-pocket fill, as a fraction of the mesh's
+/// bounding-box diagonal.
+pub const SEALED_SPACING: f64 = 1.0 / 256.0;
+
+/// The surface samples a skin of slabs must cover, and the shares of the
+/// area left out (fractions of the whole input surface area).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Exposed {
+    /// (point, area) of each sample that bounds the solid and faces air
+    /// connected to the outside.
+    pub samples: Vec<(DVec3, f64)>,
+    /// Area of sheets buried inside (or floating outside) the solid.
+    pub buried: f64,
+    /// Area that bounds the solid but faces a sealed pocket of air
+    /// ([`crate::mesh::exterior`]): the voids between stacked parts.
+    pub sealed: f64,
+}
+
+/// The samples of [`surface_samples`] that bound the solid and face the
+/// outside air. A sample bounds the solid where the generalized winding
+/// number a distance `eps` off its triangle is inside (> ½) on one side and
+/// outside on the other; sheets buried inside the solid (the teapot's spout
+/// and handle running on inside its body) or outside it are left out
+/// (`buried`). Of those, samples whose air side is a sealed pocket (by a
+/// flood fill of the outside air at [`SEALED_SPACING`] of the diagonal) are
+/// left out too (`sealed`): no weather reaches them.
+pub fn exposed_samples(
     tris: &[[DVec3; 3]],
+    bvh: &crate::mesh::Bvh,
     winding: &crate::mesh::WindingNumber,
     eps: f64,
-) -> (Vec<(DVec3, f64)>, f64) {
+) -> Exposed {
     let all = surface_samples(tris);
-    let keep: Vec<bool> = all
+    let total: f64 = all.iter().map(|s| s.1).sum();
+    let (lo, hi) = tris.iter().flatten().fold(
+        (DVec3::INFINITY, DVec3::NEG_INFINITY),
+        |(a, b), p| (a.min(*p), b.max(*p)),
+    );
+    let diagonal = (hi - lo).length();
+    // The air side of each bounding sample (None: buried or degenerate).
+    let air: Vec<Option<DVec3>> = all
         .par_iter()
         .enumerate()
         .map(|(n, (p, _))| {
             let t = &tris[n / 4];
             let nrm = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
             if nrm == DVec3::ZERO {
-                return false;
+                return None;
             }
             let a = winding.at(*p + nrm * eps) > 0.5;
             let b = winding.at(*p - nrm * eps) > 0.5;
-            a != b
+            (a != b).then_some(if a { -nrm } else { nrm })
         })
         .collect();
-    let total: f64 = all.iter().map(|s| s.1).sum();
-    let kept: Vec<(DVec3, f64)> = all
-        .into_iter()
-        .zip(&keep)
-        .filter(|(_, &k)| k)
-        .map(|(s, _)| s)
+    let exterior = (diagonal > 0.0 && air.iter().any(Option::is_some)).then(|| {
+        crate::mesh::exterior::Exterior::new(bvh, lo, hi, SEALED_SPACING * diagonal)
+    });
+    let sealed: Vec<bool> = all
+        .par_iter()
+        .zip(&air)
+        .map(|((p, _), a)| match (a, &exterior) {
+            (Some(n), Some(ext)) => ext.sealed(winding, *p + *n * (0.75 * ext.spacing())),
+            _ => false,
+        })
         .collect();
-    let kept_area: f64 = kept.iter().map(|s| s.1).sum();
-    let buried = if total > 0.0 {
-        1.0 - kept_area / total
-    } else {
-        0.0
+    let share = |keep: &dyn Fn(usize) -> bool| -> f64 {
+        let a: f64 = (0..all.len()).filter(|&i| keep(i)).map(|i| all[i].1).sum();
+        // (+ 0.0: an empty sum is -0.0.)
+        if total > 0.0 {
+            a / total + 0.0
+        } else {
+            0.0
+        }
     };
-    (kept, buried)
+    let buried = share(&|i| air[i].is_none());
+    let sealed_share = share(&|i| air[i].is_some() && sealed[i]);
+    let samples = (0..all.len())
+        .filter(|&i| air[i].is_some() && !sealed[i])
+        .map(|i| all[i])
+        .collect();
+    Exposed {
+        samples,
+        buried,
+        sealed: sealed_share,
+    }
 }
 
 /// Fraction of the total area of `samples` inside some slab, and the indices

@@ -18,7 +18,8 @@
 //!    size the net directly rather than subdividing a coarser one with
 //!    Catmull-Clark: a coarser net loses the thin parts for good.
 //! 2. [`shell::split_pinches`] gives every fan of quads around a pinched net
-//!    vertex its own vertex; [`shell::shell`] moves the vertices onto φ = ℓ
+//!    vertex its own vertex, and [`shell::fill_quad_holes`] closes the
+//!    one-quad holes that splitting can leave where two sheets touched; [`shell::shell`] moves the vertices onto φ = ℓ
 //!    and relaxes them along it; columns run along the distance gradient
 //!    there (the direction to the closest point), averaged over the one-ring
 //!    and turned to within 60° of every adjacent quad
@@ -39,19 +40,29 @@
 //!    overlapping.
 //! 5. Coverage ([`repair::raise_for_coverage`], up to [`COVERAGE_ROUNDS`]
 //!    rounds): surface samples outside every slab raise the extents of the
-//!    nearest quad's vertices past them, up to the thickness limits; a raise
-//!    that would invert a slab or make two overlap is taken back.
+//!    nearest quad's vertices past them, up to the column's reach (3 d or
+//!    15 % of the diagonal, whichever is more, either way); a raise that
+//!    would invert a slab or make two overlap is taken back. The thickness
+//!    limits bound only the initial depth: as bounds on the raises they
+//!    kept slabs out of surface they could cover validly (coverage at 300
+//!    slabs: teapot 0.943 → 0.976, rook 0.936 → 0.963, bunny 0.934 → 0.949).
 //! 6. Tightening ([`repair::tighten`]): the outer end of every column comes
 //!    down to the margin m above where it meets the surface, wherever that
 //!    keeps every slab valid and every covered sample covered, so that slabs
 //!    hug flat faces although the shell stood ℓ above them. A last
 //!    [`repair::make_valid`] on the measures' lattice ([`FINAL_CHECK`]³).
 //!
+//! Which surface must be covered: what bounds the solid and faces air
+//! connected to the outside ([`index::exposed_samples`]). Sheets buried in
+//! the solid and the walls of sealed pockets (the flat voids between the
+//! chess rook's stacked parts, a quarter of its area) are left out and
+//! reported apart (`buried_area`, `sealed_area`).
+//!
 //! What this does not reach: surface deeper under the shell than a valid
-//! single layer of slabs can reach at the requested slab size: narrow
-//! crevices (between the chess rook's stacked parts), the bunny's ears
-//! (thinner than a cell and close together, they share one fattened shell),
-//! deep valleys. `stoneweather slabs --json` reports the covered fraction.
+//! single layer of slabs can reach at the requested slab size: the bunny's
+//! ears (thinner than a cell and close together, they share one fattened
+//! shell), the teapot's handle gap, deep valleys. `stoneweather slabs
+//! --json` reports the covered fraction.
 //!
 //! An artist's cage skips steps 1 to 3: its vertices stay where the artist
 //! put them, normals are the area-weighted quad normals smoothed twice, and
@@ -265,22 +276,61 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     }
     let cell = net_cell(&net);
     let margin = level_for(cell);
-    let net = shell::split_pinches(net);
+    let (net, holes) = shell::fill_quad_holes(shell::split_pinches(net));
+    tracing::debug!("{holes} one-quad holes in the net filled");
     let (mut outer_shell, gradient) = shell::shell(&bvh, &winding, net, margin, 3);
     let mut normals = shell::column_directions(&outer_shell, &gradient, 2, 0.5);
     let tangled = shell::untangle(&bvh, &winding, &mut outer_shell, &mut normals, margin, 20);
     tracing::debug!("{tangled} shell quads do not face their columns");
-    // Each column runs from its shell vertex o (the cage's surface point,
-    // outer extent 0) down along -n, through the mesh where a ray meets it
-    // (or m below o where it passes through a hole), and on into the solid
-    // up to the inner depth and the local thickness.
     let depth = options.depth.meters(diagonal);
+    let cols = columns(&bvh, &winding, &outer_shell, &normals, margin, depth, diagonal);
+    let outer = vec![0.0; cols.inner.len()];
+    Ok(extrude(
+        mesh,
+        &bvh,
+        outer_shell,
+        normals,
+        (cols.inner, outer, cols.limits),
+        Some(&cols.core),
+        Some((&cols.crossing, options.margin.meters(diagonal))),
+        options,
+        diagonal,
+    ))
+}
+
+/// The columns of a shell ([`columns`]).
+pub(crate) struct Columns {
+    /// Inner extent per vertex (below the shell vertex), meters.
+    pub inner: Vec<f64>,
+    /// (inner, outer) limits for the coverage repair.
+    pub limits: Vec<(f64, f64)>,
+    /// The stretch that must stay inside the slab: (inner, outer) extents a
+    /// quarter of the way to the surface either side of the crossing.
+    pub core: Vec<(f64, f64)>,
+    /// Where the column meets the surface, below the shell vertex.
+    pub crossing: Vec<f64>,
+}
+
+/// Each column runs from its shell vertex o (the cage's surface point,
+/// outer extent 0) down along -n, through the mesh where a ray meets it (or
+/// `level` below o where it passes through a hole), and on into the solid
+/// up to the inner `depth` and the local thickness.
+pub(crate) fn columns(
+    bvh: &Bvh,
+    winding: &WindingNumber,
+    shell: &QuadMesh,
+    normals: &[DVec3],
+    level: f64,
+    depth: f64,
+    diagonal: f64,
+) -> Columns {
+    let margin = level;
     let reach_in = (3.0 * depth).max(0.15 * diagonal);
     let reach_out = (3.0 * margin).max(0.15 * diagonal);
-    let limits: Vec<(f64, f64, f64, f64)> = outer_shell
+    let limits: Vec<(f64, f64, f64, f64)> = shell
         .positions
         .par_iter()
-        .zip(&normals)
+        .zip(normals)
         .map(|(&o, &n)| {
             // A hit that does not lead inside (by the winding number just
             // past it) means the column went in through a hole or along a
@@ -290,31 +340,19 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
                 .filter(|h| winding.at(o - n * (h.t + 1e-4 * margin)) > 0.5)
                 .map_or(margin, |h| h.t.max(0.25 * margin));
             let base = o - n * t;
-            let foot = bvh.closest(o).map_or(base, |h| h.point);
-            let below = inner_limit(&bvh, base, n, reach_in);
-            let above = thickness_limit_from(&bvh, foot, o, n, reach_out);
-            (t + below, above, t + depth.min(below), t)
+            let below = inner_limit(bvh, base, n, reach_in);
+            (t + reach_in, reach_out, t + depth.min(below), t)
         })
         .collect();
-    let inner: Vec<f64> = limits.iter().map(|l| l.2).collect();
-    let outer = vec![0.0; inner.len()];
-    // The stretch of each column that must stay inside its slab for the
-    // surface to be covered: a quarter of the way to the surface either side
-    // of where the column meets it.
-    let core: Vec<(f64, f64)> = limits.iter().map(|l| (1.25 * l.3, -0.75 * l.3)).collect();
-    let crossing: Vec<f64> = limits.iter().map(|l| l.3).collect();
-    let limits: Vec<(f64, f64)> = limits.iter().map(|l| (l.0, l.1)).collect();
-    Ok(extrude(
-        mesh,
-        &bvh,
-        outer_shell,
-        normals,
-        (inner, outer, limits),
-        Some(&core),
-        Some((&crossing, options.margin.meters(diagonal))),
-        options,
-        diagonal,
-    ))
+    Columns {
+        inner: limits.iter().map(|l| l.2).collect(),
+        // The stretch of each column that must stay inside its slab for the
+        // surface to be covered: a quarter of the way to the surface either
+        // side of where the column meets it.
+        core: limits.iter().map(|l| (1.25 * l.3, -0.75 * l.3)).collect(),
+        crossing: limits.iter().map(|l| l.3).collect(),
+        limits: limits.iter().map(|l| (l.0, l.1)).collect(),
+    }
 }
 
 /// Lattice n³ on which the finished cage is checked for inversion and
@@ -407,23 +445,6 @@ fn vertex_normals(q: &QuadMesh) -> Vec<DVec3> {
     n.iter().map(|v| v.normalize_or(DVec3::Z)).collect()
 }
 
-/// As [`thickness_limit`] for a march that starts at `start`, off the
-/// surface, whose closest point on the mesh is `foot`: the closest point
-/// must stay within 1.2 (t + |start - foot|) of the foot.
-fn thickness_limit_from(bvh: &Bvh, foot: DVec3, start: DVec3, dir: DVec3, reach: f64) -> f64 {
-    let steps = 24;
-    let off = start.distance(foot);
-    let mut ok = 0.0;
-    for s in 1..=steps {
-        let t = reach * s as f64 / steps as f64;
-        match bvh.closest(start + dir * t) {
-            Some(h) if h.point.distance(foot) <= 1.2 * (t + off) => ok = t,
-            _ => break,
-        }
-    }
-    (0.8 * ok).max(reach / (4.0 * steps as f64))
-}
-
 /// Thickness limit along `dir` from surface point p: the last step (of 24,
 /// up to `reach`) at which the mesh's closest point stays within 1.2 t of p,
 /// times 0.8.
@@ -474,11 +495,7 @@ fn extrude(
         normals,
         repair_rounds: 0,
     };
-    let tris: Vec<[DVec3; 3]> = (0..mesh.triangles.len())
-        .map(|t| mesh.triangles[t].map(|i| mesh.positions[i as usize]))
-        .collect();
-    let winding = WindingNumber::new(bvh);
-    let samples = index::bounding_samples(&tris, &winding, 1e-4 * diagonal).0;
+    let samples = cover_samples(mesh, bvh, diagonal);
     // Repair on a coarser lattice (fast), check raises and the final cage
     // on the lattice the measures use (FINAL_CHECK³).
     let n = options.check_resolution.max(2);
@@ -495,6 +512,15 @@ fn extrude(
     }
     cage.repair_rounds += repair::make_valid(&mut cage, FINAL_CHECK.max(n), core, 0);
     cage
+}
+
+/// The surface samples a cage must cover ([`index::exposed_samples`]).
+fn cover_samples(mesh: &Mesh, bvh: &Bvh, diagonal: f64) -> Vec<(DVec3, f64)> {
+    let tris: Vec<[DVec3; 3]> = (0..mesh.triangles.len())
+        .map(|t| mesh.triangles[t].map(|i| mesh.positions[i as usize]))
+        .collect();
+    let winding = WindingNumber::new(bvh);
+    index::exposed_samples(&tris, bvh, &winding, 1e-4 * diagonal).samples
 }
 
 #[cfg(test)]

@@ -318,6 +318,58 @@ pub fn split_pinches(net: QuadMesh) -> QuadMesh {
     QuadMesh { positions, quads }
 }
 
+/// Closes the holes of one quad in a net: a loop of four boundary edges
+/// (edges of one quad only), each vertex on one boundary edge out and one
+/// in, gets the quad that fills it, oriented like its neighbours. Splitting
+/// the pinches where two sheets of the net touch along an edge can leave
+/// such a hole; a slab missing there leaves the surface under it uncovered.
+/// Returns the net and the quads added.
+pub fn fill_quad_holes(net: QuadMesh) -> (QuadMesh, usize) {
+    let QuadMesh {
+        positions,
+        mut quads,
+    } = net;
+    let mut uses: std::collections::HashMap<(u32, u32), u32> = std::collections::HashMap::new();
+    for q in &quads {
+        for e in 0..4 {
+            let (a, b) = (q[e], q[(e + 1) % 4]);
+            *uses.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    // The hole runs against its neighbours' boundary edges: a -> b in a
+    // quad is b -> a in the hole.
+    let mut succ: std::collections::BTreeMap<u32, Vec<u32>> = std::collections::BTreeMap::new();
+    for q in &quads {
+        for e in 0..4 {
+            let (a, b) = (q[e], q[(e + 1) % 4]);
+            if uses[&(a.min(b), a.max(b))] == 1 {
+                succ.entry(b).or_default().push(a);
+            }
+        }
+    }
+    let one = |v: u32| match succ.get(&v).map(Vec::as_slice) {
+        Some([w]) => Some(*w),
+        _ => None,
+    };
+    let mut added = 0;
+    let mut done = std::collections::BTreeSet::new();
+    for &x0 in succ.keys() {
+        if done.contains(&x0) {
+            continue;
+        }
+        let Some(x1) = one(x0) else { continue };
+        let Some(x2) = one(x1) else { continue };
+        let Some(x3) = one(x2) else { continue };
+        if one(x3) != Some(x0) || [x0, x1, x2].contains(&x3) || x0 == x2 || x1 == x3 {
+            continue;
+        }
+        done.extend([x0, x1, x2, x3]);
+        quads.push([x0, x1, x2, x3]);
+        added += 1;
+    }
+    (QuadMesh { positions, quads }, added)
+}
+
 /// Moves the vertices of quads that do not face their columns (worst corner
 /// cosine ≤ 0.3) towards their one-ring centroids (a quarter, half, three
 /// quarters or all the way, each also snapped onto φ = `level`), keeping the
@@ -402,6 +454,27 @@ pub fn untangle(
 mod tests {
     use super::super::nets::{surface_net, tests_support::box_tris};
     use super::*;
+
+    #[test]
+    fn a_one_quad_hole_is_filled_the_right_way_round() {
+        let (lo, hi) = (DVec3::ZERO, DVec3::new(1.0, 0.6, 0.4));
+        let tris = box_tris(lo, hi);
+        let bvh = Bvh::new(&tris[..]);
+        let wn = WindingNumber::new(&bvh);
+        let net = surface_net(&bvh, &wn, lo, hi, 0.1, 0.05).unwrap();
+        let (same, none) = fill_quad_holes(net.clone());
+        assert_eq!((none, &same), (0, &net));
+        let mut holed = net.clone();
+        let gone = holed.quads.remove(17);
+        let (filled, added) = fill_quad_holes(holed);
+        assert_eq!(added, 1);
+        let back = *filled.quads.last().unwrap();
+        // The same quad, up to where its corners start.
+        let turns: Vec<[u32; 4]> = (0..4)
+            .map(|r| [0, 1, 2, 3].map(|k| gone[(k + r) % 4]))
+            .collect();
+        assert!(turns.contains(&back), "{back:?} vs {gone:?}");
+    }
 
     #[test]
     fn snapped_shell_of_a_box_lies_at_the_margin() {

@@ -20,6 +20,53 @@ pub struct SlabIndex<'a> {
     cell: f64,
     dims: [usize; 3],
     cells: Vec<Vec<u32>>,
+    /// Per slab: its corners' bounding box and [`Hull`].
+    boxes: Vec<(DVec3, DVec3)>,
+    hulls: Vec<Hull>,
+}
+
+/// A box around a slab in its own frame (axes along its mean u edge, the
+/// part of its mean v edge across that, and their cross product): the
+/// corners' extents along each axis, padded by 1e-5 of the slab's size. A
+/// trilinear volume lies in the convex hull of its corners, so a point
+/// outside this box is outside the slab, and the Newton inversion (with its
+/// fallback of 125 seeds when the first try fails, as it mostly does for
+/// points outside) need not run. A slab slanted across the world axes fills
+/// a small part of its axis-aligned box; this box is much tighter.
+#[derive(Clone, Copy, Debug)]
+struct Hull {
+    axes: [DVec3; 3],
+    lo: [f64; 3],
+    hi: [f64; 3],
+}
+
+impl Hull {
+    fn new(s: &Slab) -> Self {
+        let c = &s.corners;
+        let du = c[1] - c[0] + c[3] - c[2] + c[5] - c[4] + c[7] - c[6];
+        let dv = c[2] - c[0] + c[3] - c[1] + c[6] - c[4] + c[7] - c[5];
+        let e0 = du.normalize_or(DVec3::X);
+        let e1 = (dv - e0 * dv.dot(e0)).normalize_or(e0.any_orthonormal_vector());
+        let axes = [e0, e1, e0.cross(e1)];
+        let pad = 1e-5 * s.size();
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in c {
+            for a in 0..3 {
+                let x = p.dot(axes[a]);
+                lo[a] = lo[a].min(x - pad);
+                hi[a] = hi[a].max(x + pad);
+            }
+        }
+        Hull { axes, lo, hi }
+    }
+
+    fn holds(&self, p: DVec3) -> bool {
+        (0..3).all(|a| {
+            let x = p.dot(self.axes[a]);
+            x >= self.lo[a] && x <= self.hi[a]
+        })
+    }
 }
 
 impl<'a> SlabIndex<'a> {
@@ -39,6 +86,8 @@ impl<'a> SlabIndex<'a> {
                 cell: 1.0,
                 dims: [0; 3],
                 cells: Vec::new(),
+                boxes: Vec::new(),
+                hulls: Vec::new(),
             };
         }
         mean /= slabs.len() as f64;
@@ -53,6 +102,8 @@ impl<'a> SlabIndex<'a> {
             cell,
             dims,
             cells: Vec::new(),
+            boxes: slabs.iter().map(Slab::bounds).collect(),
+            hulls: slabs.iter().map(Hull::new).collect(),
         };
         for (n, s) in slabs.iter().enumerate() {
             let (a, b) = s.bounds();
@@ -74,7 +125,7 @@ impl<'a> SlabIndex<'a> {
         [0, 1, 2].map(|a| (r[a].max(0.0) as usize).min(self.dims[a].saturating_sub(1)))
     }
 
-    /// Slabs whose bounding box contains `p`.
+    /// Slabs whose bounding box and [`Hull`] contain `p`.
     pub fn candidates(&self, p: DVec3) -> impl Iterator<Item = u32> + '_ {
         let list: &[u32] = if self.cells.is_empty() {
             &[]
@@ -83,8 +134,8 @@ impl<'a> SlabIndex<'a> {
             &self.cells[(c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]]
         };
         list.iter().copied().filter(move |&s| {
-            let (a, b) = self.slabs[s as usize].bounds();
-            p.cmpge(a).all() && p.cmple(b).all()
+            let (a, b) = self.boxes[s as usize];
+            p.cmpge(a).all() && p.cmple(b).all() && self.hulls[s as usize].holds(p)
         })
     }
 
@@ -97,6 +148,9 @@ impl<'a> SlabIndex<'a> {
     /// The local coordinates of `p` in slab `s` if it lies there (inverse
     /// within 1e-5 of the slab's size, coordinates within [`INSIDE_EPS`]).
     fn contains(&self, s: u32, p: DVec3) -> Option<DVec3> {
+        if !self.hulls[s as usize].holds(p) {
+            return None;
+        }
         let slab = &self.slabs[s as usize];
         let inv = slab.inverse(p);
         (inv.residual <= 1e-5 * slab.size() && inv.inside(INSIDE_EPS)).then_some(inv.uvw)
@@ -106,7 +160,7 @@ impl<'a> SlabIndex<'a> {
     /// of `p` in `s` if `s` is the first slab containing it, else `None`.
     /// Inverts only `s` unless `p` lies in it, then the lower candidates.
     pub fn locate_as(&self, s: u32, p: DVec3) -> Option<DVec3> {
-        let (a, b) = self.slabs[s as usize].bounds();
+        let (a, b) = self.boxes[s as usize];
         if !(p.cmpge(a).all() && p.cmple(b).all()) {
             return None;
         }

@@ -45,7 +45,8 @@
 //!    would invert a slab or make two overlap is taken back. The thickness
 //!    limits bound only the initial depth: as bounds on the raises they
 //!    kept slabs out of surface they could cover validly (coverage at 300
-//!    slabs: teapot 0.943 → 0.976, rook 0.936 → 0.963, bunny 0.934 → 0.949).
+//!    slabs, 16 rounds: teapot 0.943 → 0.976, rook 0.936 → 0.963, bunny
+//!    0.934 → 0.949; 24 rounds give 0.980, 0.967, 0.954).
 //! 6. Tightening ([`repair::tighten`]): the outer end of every column comes
 //!    down to the margin m above where it meets the surface, wherever that
 //!    keeps every slab valid and every covered sample covered, so that slabs
@@ -360,7 +361,7 @@ pub(crate) fn columns(
 pub const FINAL_CHECK: u32 = 8;
 
 /// Most rounds of raising extents towards uncovered surface samples.
-pub const COVERAGE_ROUNDS: u32 = 16;
+pub const COVERAGE_ROUNDS: u32 = 24;
 
 /// The shell's level is at least this many net cells above the surface.
 pub const LEVEL_PER_CELL: f64 = 0.75;

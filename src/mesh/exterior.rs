@@ -98,7 +98,8 @@ impl Exterior {
         for k in 0..nz {
             for j in 0..ny {
                 for i in 0..nx {
-                    let face = i == 0 || j == 0 || k == 0 || i + 1 == nx || j + 1 == ny || k + 1 == nz;
+                    let face =
+                        i == 0 || j == 0 || k == 0 || i + 1 == nx || j + 1 == ny || k + 1 == nz;
                     let a = self.index(i, j, k);
                     if face && self.state[a] == 1 {
                         self.state[a] = 2;
@@ -175,43 +176,22 @@ impl Exterior {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::Mesh;
+    use crate::slab::cage::nets::tests_support::box_tris;
 
     /// Triangles of an axis-aligned box, outward (`flip` turns them inward,
     /// for the wall of a void inside a solid).
-    fn box_mesh(lo: DVec3, hi: DVec3, flip: bool, mesh: &mut Mesh) {
-        let base = mesh.positions.len() as u32;
-        for n in 0..8 {
-            mesh.positions.push(DVec3::new(
-                if n & 1 == 0 { lo.x } else { hi.x },
-                if n & 2 == 0 { lo.y } else { hi.y },
-                if n & 4 == 0 { lo.z } else { hi.z },
-            ));
-        }
-        let faces: [[u32; 4]; 6] = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        for f in faces {
-            let f = f.map(|i| i + base);
-            let (t1, t2) = ([f[0], f[1], f[2]], [f[0], f[2], f[3]]);
-            for t in [t1, t2] {
-                mesh.triangles
-                    .push(if flip { [t[0], t[2], t[1]] } else { t });
-            }
+    fn box_mesh(lo: DVec3, hi: DVec3, flip: bool, tris: &mut Vec<[DVec3; 3]>) {
+        for t in box_tris(lo, hi) {
+            tris.push(if flip { [t[0], t[2], t[1]] } else { t });
         }
     }
 
     #[test]
     fn a_void_inside_a_cube_is_sealed_and_the_outside_is_not() {
-        let mut mesh = Mesh::from_triangles(Vec::new(), Vec::new());
-        box_mesh(DVec3::ZERO, DVec3::ONE, false, &mut mesh);
-        box_mesh(DVec3::splat(0.3), DVec3::splat(0.6), true, &mut mesh);
-        let bvh = Bvh::new(&mesh);
+        let mut tris = Vec::new();
+        box_mesh(DVec3::ZERO, DVec3::ONE, false, &mut tris);
+        box_mesh(DVec3::splat(0.3), DVec3::splat(0.6), true, &mut tris);
+        let bvh = Bvh::new(&tris[..]);
         let wn = WindingNumber::new(&bvh);
         let ext = Exterior::new(&bvh, DVec3::ZERO, DVec3::ONE, 0.02);
         // Inside the void, and outside the cube.
@@ -224,15 +204,46 @@ mod tests {
     }
 
     #[test]
-    fn a_void_with_a_wide_door_is_not_sealed() {
-        // A cup: a box whose top face is missing, so the fill runs in.
-        let mut mesh = Mesh::from_triangles(Vec::new(), Vec::new());
-        box_mesh(DVec3::ZERO, DVec3::ONE, false, &mut mesh);
-        mesh.triangles.remove(2);
-        mesh.triangles.remove(2);
-        let bvh = Bvh::new(&mesh);
+    fn a_well_open_at_the_top_is_not_sealed_and_closed_it_is() {
+        // A cube with a well [0.3, 0.7]² × [0.4, 1] cut from its top, and
+        // the same cube with the well closed 0.1 below the top (a void).
+        let q = DVec3::new(0.5, 0.5, 0.7);
+        let mut open = box_tris(DVec3::ZERO, DVec3::ONE);
+        // Triangles 2 and 3 of a box are its face at z = hi.
+        open.drain(2..4);
+        let mut well = Vec::new();
+        box_mesh(
+            DVec3::new(0.3, 0.3, 0.4),
+            DVec3::new(0.7, 0.7, 1.0),
+            true,
+            &mut well,
+        );
+        well.drain(2..4);
+        open.extend(well);
+        let o = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+        let i = [(0.3, 0.3), (0.7, 0.3), (0.7, 0.7), (0.3, 0.7)];
+        let at = |(x, y): (f64, f64)| DVec3::new(x, y, 1.0);
+        for k in 0..4 {
+            let (a, b, c, d) = (at(o[k]), at(o[(k + 1) % 4]), at(i[(k + 1) % 4]), at(i[k]));
+            open.push([a, b, c]);
+            open.push([a, c, d]);
+        }
+        let bvh = Bvh::new(&open[..]);
         let wn = WindingNumber::new(&bvh);
-        let ext = Exterior::new(&bvh, DVec3::ZERO, DVec3::ONE, 0.05);
-        assert!(!ext.sealed(&wn, DVec3::splat(0.5)));
+        assert!(wn.at(q) < 0.5, "the well is air");
+        let ext = Exterior::new(&bvh, DVec3::ZERO, DVec3::ONE, 0.025);
+        assert!(!ext.sealed(&wn, q));
+        let mut closed = Vec::new();
+        box_mesh(DVec3::ZERO, DVec3::ONE, false, &mut closed);
+        box_mesh(
+            DVec3::new(0.3, 0.3, 0.4),
+            DVec3::new(0.7, 0.7, 0.9),
+            true,
+            &mut closed,
+        );
+        let bvh = Bvh::new(&closed[..]);
+        let wn = WindingNumber::new(&bvh);
+        let ext = Exterior::new(&bvh, DVec3::ZERO, DVec3::ONE, 0.025);
+        assert!(ext.sealed(&wn, q));
     }
 }

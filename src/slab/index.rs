@@ -222,10 +222,12 @@ pub fn exposed_samples(
 ) -> Exposed {
     let all = surface_samples(tris);
     let total: f64 = all.iter().map(|s| s.1).sum();
-    let (lo, hi) = tris.iter().flatten().fold(
-        (DVec3::INFINITY, DVec3::NEG_INFINITY),
-        |(a, b), p| (a.min(*p), b.max(*p)),
-    );
+    let (lo, hi) = tris
+        .iter()
+        .flatten()
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| {
+            (a.min(*p), b.max(*p))
+        });
     let diagonal = (hi - lo).length();
     // The air side of each bounding sample (None: buried or degenerate).
     let air: Vec<Option<DVec3>> = all
@@ -242,9 +244,8 @@ pub fn exposed_samples(
             (a != b).then_some(if a { -nrm } else { nrm })
         })
         .collect();
-    let exterior = (diagonal > 0.0 && air.iter().any(Option::is_some)).then(|| {
-        crate::mesh::exterior::Exterior::new(bvh, lo, hi, SEALED_SPACING * diagonal)
-    });
+    let exterior = (diagonal > 0.0 && air.iter().any(Option::is_some))
+        .then(|| crate::mesh::exterior::Exterior::new(bvh, lo, hi, SEALED_SPACING * diagonal));
     let sealed: Vec<bool> = all
         .par_iter()
         .zip(&air)

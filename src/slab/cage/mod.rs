@@ -284,7 +284,15 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     let tangled = shell::untangle(&bvh, &winding, &mut outer_shell, &mut normals, margin, 20);
     tracing::debug!("{tangled} shell quads do not face their columns");
     let depth = options.depth.meters(diagonal);
-    let cols = columns(&bvh, &winding, &outer_shell, &normals, margin, depth, diagonal);
+    let cols = columns(
+        &bvh,
+        &winding,
+        &outer_shell,
+        &normals,
+        margin,
+        depth,
+        diagonal,
+    );
     let outer = vec![0.0; cols.inner.len()];
     Ok(extrude(
         mesh,

@@ -238,6 +238,18 @@ pub fn turn_towards_quads(q: &QuadMesh, normals: &mut [DVec3], min_cos: f64) {
     }
 }
 
+/// How many quads use each edge (a, b), a < b.
+fn edge_uses(quads: &[[u32; 4]]) -> std::collections::HashMap<(u32, u32), u32> {
+    let mut uses = std::collections::HashMap::new();
+    for q in quads {
+        for e in 0..4 {
+            let (a, b) = (q[e], q[(e + 1) % 4]);
+            *uses.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    uses
+}
+
 /// Splits the vertices where the net pinches (its quads around a vertex form
 /// more than one fan, joined through edges used by exactly two quads): each
 /// fan after the first gets its own copy of the vertex, moved a fifth of the
@@ -248,13 +260,7 @@ pub fn split_pinches(net: QuadMesh) -> QuadMesh {
         mut positions,
         mut quads,
     } = net;
-    let mut uses: std::collections::HashMap<(u32, u32), u32> = std::collections::HashMap::new();
-    for q in &quads {
-        for e in 0..4 {
-            let (a, b) = (q[e], q[(e + 1) % 4]);
-            *uses.entry((a.min(b), a.max(b))).or_insert(0) += 1;
-        }
-    }
+    let uses = edge_uses(&quads);
     let mut around: Vec<Vec<(u32, u8)>> = vec![Vec::new(); positions.len()];
     for (qi, q) in quads.iter().enumerate() {
         for (c, &v) in q.iter().enumerate() {
@@ -329,13 +335,7 @@ pub fn fill_quad_holes(net: QuadMesh) -> (QuadMesh, usize) {
         positions,
         mut quads,
     } = net;
-    let mut uses: std::collections::HashMap<(u32, u32), u32> = std::collections::HashMap::new();
-    for q in &quads {
-        for e in 0..4 {
-            let (a, b) = (q[e], q[(e + 1) % 4]);
-            *uses.entry((a.min(b), a.max(b))).or_insert(0) += 1;
-        }
-    }
+    let uses = edge_uses(&quads);
     // The hole runs against its neighbours' boundary edges: a -> b in a
     // quad is b -> a in the hole.
     let mut succ: std::collections::BTreeMap<u32, Vec<u32>> = std::collections::BTreeMap::new();

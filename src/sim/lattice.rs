@@ -86,7 +86,6 @@ impl Lattice {
         let (t, n) = (grids.tangential as i32, grids.normal as i32);
         let per_slab = grids.voxels_per_slab();
         let slabs = grids.slabs.len();
-        let stencils = grids.stencils();
         let global = |(s, ijk): (u32, [i32; 3])| (s as usize * per_slab + grids.linear(ijk)) as u32;
         struct PerSlab {
             volume: Vec<f64>,
@@ -99,6 +98,7 @@ impl Lattice {
             .into_par_iter()
             .map(|s| {
                 let slab = &grids.slabs[s];
+                let stencils = grids.slab_stencils(s as u32);
                 let mut p = PerSlab {
                     volume: vec![0.0; per_slab],
                     center: vec![DVec3::ZERO; per_slab],
@@ -138,7 +138,7 @@ impl Lattice {
                                     .map_or(NONE, global);
                             }
                             let me = (s * per_slab + l) as u32;
-                            let full = stencils[s][l]
+                            let full = stencils[l]
                                 .as_ref()
                                 .filter(|st| grids.full_stencil(s as u32, [i, j, k], st));
                             match full {
@@ -199,7 +199,9 @@ impl Lattice {
                     .map(|(a, b, c)| (a.min(b), a.max(b), c)),
             );
         }
-        pairs.sort_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)).then(x.2.total_cmp(&y.2)));
+        // Entries that compare equal are equal to the bit, so an unstable
+        // (parallel) sort gives the same order as a stable one.
+        pairs.par_sort_unstable_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)).then(x.2.total_cmp(&y.2)));
         let mut merged: Vec<(u32, u32, f64)> = Vec::new();
         for (a, b, c) in pairs {
             match merged.last_mut() {

@@ -178,20 +178,24 @@ impl SlabGrids {
         use rayon::prelude::*;
         (0..self.slabs.len() as u32)
             .into_par_iter()
-            .map(|s| {
-                let mut out = vec![None; self.voxels_per_slab()];
-                for i in 0..self.tangential as i32 {
-                    for j in 0..self.tangential as i32 {
-                        for k in 0..self.normal as i32 {
-                            let pos =
-                                |x: [i32; 3]| self.resolve(s, x).map(|(b, y)| self.center(b, y));
-                            out[self.linear([i, j, k])] = stencil_at(pos, [i, j, k]);
-                        }
-                    }
-                }
-                out
-            })
+            .map(|s| self.slab_stencils(s))
             .collect()
+    }
+
+    /// The stencils of slab `s`'s voxels, in [`SlabGrids::linear`] order
+    /// (one slab at a time: all of a sphinx-sized lattice's at once would
+    /// take 2.5 GB).
+    pub fn slab_stencils(&self, s: u32) -> Vec<Option<Stencil>> {
+        let mut out = vec![None; self.voxels_per_slab()];
+        for i in 0..self.tangential as i32 {
+            for j in 0..self.tangential as i32 {
+                for k in 0..self.normal as i32 {
+                    let pos = |x: [i32; 3]| self.resolve(s, x).map(|(b, y)| self.center(b, y));
+                    out[self.linear([i, j, k])] = stencil_at(pos, [i, j, k]);
+                }
+            }
+        }
+        out
     }
 
     /// Whether every point of the voxel's 13-point stencil exists.

@@ -407,6 +407,29 @@ mod tests {
         Slab::from_shells(inner, inner.map(|p| p + DVec3::Z))
     }
 
+    proptest::proptest! {
+        /// Every point of a distorted, tilted slab lies in its frame box
+        /// (the box may only reject points outside the slab), and a point
+        /// well outside the corners' hull is rejected.
+        #[test]
+        fn the_frame_box_holds_every_point_of_its_slab(
+            jitter in proptest::collection::vec(-0.3f64..0.3, 24),
+            tilt in 0.0f64..3.0,
+            uvw in proptest::array::uniform3(0.0f64..=1.0),
+        ) {
+            let rot = glam::DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), tilt);
+            let corners: [DVec3; 8] = std::array::from_fn(|c| {
+                let base = DVec3::new((c & 1) as f64, ((c >> 1) & 1) as f64, 0.2 * (c >> 2) as f64);
+                rot * (base + DVec3::new(jitter[3 * c], jitter[3 * c + 1], 0.3 * jitter[3 * c + 2]))
+            });
+            let slab = Slab::new(corners);
+            let hull = Hull::new(&slab);
+            proptest::prop_assert!(hull.holds(slab.point(DVec3::from(uvw))));
+            let centre = slab.point(DVec3::splat(0.5));
+            proptest::prop_assert!(!hull.holds(centre + rot * DVec3::new(5.0, 0.0, 0.0)));
+        }
+    }
+
     #[test]
     fn neighbours_do_not_overlap_and_shifted_copies_do() {
         let slabs = vec![

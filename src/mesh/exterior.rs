@@ -56,7 +56,7 @@ impl Exterior {
         let origin = lo - DVec3::splat(2.0 * h);
         let r = BLOCK * h;
         let plane = dims[0] * dims[1];
-        // Blocked nodes, a z-plane at a time; a row far from every triangle
+        // Blocked nodes, a row along x at a time; a row far from every triangle
         // (by the distance at its middle, 1-Lipschitz) is open without a
         // query per node.
         let mut state: Vec<u8> = vec![1; plane * dims[2]];

@@ -19,8 +19,9 @@
 //!    Catmull-Clark: a coarser net loses the thin parts for good.
 //! 2. [`shell::split_pinches`] gives every fan of quads around a pinched net
 //!    vertex its own vertex, and [`shell::fill_quad_holes`] closes the
-//!    one-quad holes that splitting can leave where two sheets touched; [`shell::shell`] moves the vertices onto φ = ℓ
-//!    and relaxes them along it; columns run along the distance gradient
+//!    one-quad holes that splitting can leave where two sheets touched;
+//!    [`shell::shell`] moves the vertices onto φ = ℓ and relaxes them along
+//!    it; columns run along the distance gradient
 //!    there (the direction to the closest point), averaged over the one-ring
 //!    and turned to within 60° of every adjacent quad
 //!    ([`shell::column_directions`]); [`shell::untangle`] moves the vertices
@@ -308,23 +309,23 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
 }
 
 /// The columns of a shell ([`columns`]).
-pub(crate) struct Columns {
+struct Columns {
     /// Inner extent per vertex (below the shell vertex), meters.
-    pub inner: Vec<f64>,
+    inner: Vec<f64>,
     /// (inner, outer) limits for the coverage repair.
-    pub limits: Vec<(f64, f64)>,
+    limits: Vec<(f64, f64)>,
     /// The stretch that must stay inside the slab: (inner, outer) extents a
     /// quarter of the way to the surface either side of the crossing.
-    pub core: Vec<(f64, f64)>,
+    core: Vec<(f64, f64)>,
     /// Where the column meets the surface, below the shell vertex.
-    pub crossing: Vec<f64>,
+    crossing: Vec<f64>,
 }
 
 /// Each column runs from its shell vertex o (the cage's surface point,
 /// outer extent 0) down along -n, through the mesh where a ray meets it (or
 /// `level` below o where it passes through a hole), and on into the solid
 /// up to the inner `depth` and the local thickness.
-pub(crate) fn columns(
+fn columns(
     bvh: &Bvh,
     winding: &WindingNumber,
     shell: &QuadMesh,
@@ -333,9 +334,8 @@ pub(crate) fn columns(
     depth: f64,
     diagonal: f64,
 ) -> Columns {
-    let margin = level;
     let reach_in = (3.0 * depth).max(0.15 * diagonal);
-    let reach_out = (3.0 * margin).max(0.15 * diagonal);
+    let reach_out = (3.0 * level).max(0.15 * diagonal);
     let limits: Vec<(f64, f64, f64, f64)> = shell
         .positions
         .par_iter()
@@ -343,11 +343,11 @@ pub(crate) fn columns(
         .map(|(&o, &n)| {
             // A hit that does not lead inside (by the winding number just
             // past it) means the column went in through a hole or along a
-            // sheet: it then counts as meeting the surface at m.
+            // sheet: it then counts as meeting the surface at the level.
             let t = bvh
-                .closest_hit(o, -n, 0.0, margin + reach_in)
-                .filter(|h| winding.at(o - n * (h.t + 1e-4 * margin)) > 0.5)
-                .map_or(margin, |h| h.t.max(0.25 * margin));
+                .closest_hit(o, -n, 0.0, level + reach_in)
+                .filter(|h| winding.at(o - n * (h.t + 1e-4 * level)) > 0.5)
+                .map_or(level, |h| h.t.max(0.25 * level));
             let base = o - n * t;
             let below = inner_limit(bvh, base, n, reach_in);
             (t + reach_in, reach_out, t + depth.min(below), t)

@@ -39,15 +39,74 @@ fn main() {
         t.elapsed().as_secs_f64(),
         prepared.stages
     );
+    if std::env::var("LAYOUT").is_ok() {
+        let sim = &prepared.sim;
+        let zones = sim.state.zones(&sim.lattice);
+        let per = sim.lattice.per_slab;
+        let (t, n) = (sim.lattice.tangential as usize, sim.lattice.normal as usize);
+        let wet = |z: Zone| matches!(z, Zone::Surface | Zone::Moist);
+        let (mut visited, mut lines8, mut spread) = (0usize, 0usize, Vec::new());
+        for s in 0..sim.lattice.slabs {
+            let base = s * per;
+            let vis: Vec<bool> = (0..per)
+                .map(|l| {
+                    let a = base + l;
+                    wet(zones[a])
+                        || (zones[a] == Zone::Dry
+                            && sim
+                                .lattice
+                                .links(a)
+                                .any(|k| wet(zones[sim.lattice.link_to[k] as usize])))
+                })
+                .collect();
+            visited += vis.iter().filter(|&&v| v).count();
+            lines8 += vis.chunks(8).filter(|c| c.iter().any(|&v| v)).count();
+            // Layers (k) holding surface voxels, per slab.
+            let mut ks: Vec<usize> = (0..per)
+                .filter(|&l| zones[base + l] == Zone::Surface)
+                .map(|l| l / (t * t))
+                .collect();
+            ks.sort();
+            if let (Some(a), Some(b)) = (ks.first(), ks.last()) {
+                spread.push(b - a + 1);
+            }
+        }
+        spread.sort();
+        println!("visited {visited}, 8-voxel lines touched {lines8} (occupancy {:.2}), surface layers per slab: median {} p90 {} of {n}",
+            visited as f64 / (8 * lines8) as f64, spread[spread.len() / 2], spread[spread.len() * 9 / 10]);
+        return;
+    }
+    // REPEAT=N: run the STEPS steps N times from the same prepared state
+    // (resumed from a checkpoint), for timings on a noisy machine.
+    if let Some(times) = std::env::var("REPEAT")
+        .ok()
+        .and_then(|r| r.parse::<u32>().ok())
+    {
+        let start = prepared.sim.checkpoint();
+        for _ in 0..times {
+            prepared.sim.resume(&start).expect("resume");
+            let run = Instant::now();
+            prepared.sim.run(steps);
+            println!(
+                "{steps} steps: {:.2} s, state fnv1a {:016x}",
+                run.elapsed().as_secs_f64(),
+                stoneweather::sim::checkpoint::fnv1a(&prepared.sim.checkpoint())
+            );
+        }
+        return;
+    }
     let sim = &mut prepared.sim;
     let n = sim.lattice.len();
     println!("{} slabs, {n} voxels", sim.lattice.slabs);
     let t = Instant::now();
     let mut last = Instant::now();
+    let mut stepping = 0.0;
     let mut s = 0;
     while s < steps {
         let chunk = every.min(steps - s);
+        let run = Instant::now();
         sim.run(chunk);
+        stepping += run.elapsed().as_secs_f64();
         s += chunk;
         {
             let zones = sim.state.zones(&sim.lattice);
@@ -75,8 +134,14 @@ fn main() {
         }
     }
     println!(
-        "{steps} steps in {:.1} s, eroded {:.4e} m3",
+        "{steps} steps in {:.1} s ({stepping:.2} s stepping), eroded {:.4e} m3",
         t.elapsed().as_secs_f64(),
         sim.state.eroded_volume
+    );
+    // The state's hash: equal hashes before and after a change to the
+    // kernels show that it gives the same bytes.
+    println!(
+        "state fnv1a {:016x}",
+        stoneweather::sim::checkpoint::fnv1a(&sim.checkpoint())
     );
 }

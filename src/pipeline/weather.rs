@@ -289,13 +289,16 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         stone: &stone,
         up: mesh.provenance.up_axis.vector(),
     };
-    let sim =
-        Simulation::new(Lattice::new(&grids), &inputs, params, job.seed).map_err(|source| {
-            WeatherJobError::Sim {
-                path: label.to_path_buf(),
-                source,
-            }
-        })?;
+    let sim = Simulation::new(
+        Lattice::skin_first(&grids, &dens),
+        &inputs,
+        params,
+        job.seed,
+    )
+    .map_err(|source| WeatherJobError::Sim {
+        path: label.to_path_buf(),
+        source,
+    })?;
     lap("setup", &mut stages);
     Ok(Prepared {
         grids,
@@ -484,7 +487,7 @@ pub fn world_grids(grids: &SlabGrids, sim: &Simulation) -> Vec<Grid> {
                         };
                         let c = |x: f64, m: f64| ((x * m).floor() as i32).clamp(0, m as i32 - 1);
                         let ijk = [c(uvw.x, t), c(uvw.y, t), c(uvw.z, n)];
-                        let a = s * lat.per_slab + grids.linear(ijk);
+                        let a = lat.index(s, grids.linear(ijk));
                         if st.density[a] > 0.0 {
                             out.push(([i, j, k], a));
                         }

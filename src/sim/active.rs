@@ -143,6 +143,8 @@ pub struct Active {
     /// has p = 0 (gravity alone), or NaN when not known; kept until a
     /// neighbour turns wet or dry ([`super::front::advance`]).
     pub still_advance: Vec<f64>,
+    /// Per slab: the front's fixed link factors ([`super::front::LinkFactors`]).
+    pub front_factors: Vec<super::front::LinkFactors>,
 }
 
 /// The species whose dissolved pool may be non-zero: those that dissolve
@@ -272,6 +274,9 @@ impl Active {
             sweep,
             busy: vec![0u64; lat.slabs * words],
             still_advance: vec![f64::NAN; lat.len()],
+            front_factors: (0..lat.slabs)
+                .map(|_| super::front::LinkFactors::new(per))
+                .collect(),
         }
     }
 

@@ -24,7 +24,7 @@
 
 use super::active::{prefetch, Visit};
 use super::environment::Params;
-use super::lattice::Lattice;
+use super::lattice::{Lattice, NONE};
 use super::state::{Medium, Zone};
 use rayon::prelude::*;
 
@@ -40,6 +40,58 @@ pub struct Still<'a> {
     pub cache: &'a mut [f64],
 }
 
+/// The fixed factors of the front's speed across the links of the dry
+/// voxels of one slab that the front has visited, filled on a voxel's first
+/// visit: for link k from dry b to a, K_ab / η (m² / (Pa s)) and ρ |g| (up ·
+/// e) (Pa/m), each computed exactly as [`advance`] would from the voxel
+/// centres and permeabilities, so that reading them gives the same bits and
+/// spares the walk the random reads of the neighbours' centres and
+/// permeabilities. A cache: built empty with every run, it holds nothing a
+/// checkpoint needs.
+#[derive(Clone, Debug, Default)]
+pub struct LinkFactors {
+    /// Per local voxel: where its links start in `factors` ([`NONE`]: not
+    /// filled yet).
+    slot: Vec<u32>,
+    /// (K_ab / η, ρ |g| up · e) per link, a voxel's links in CSR order.
+    factors: Vec<(f64, f64)>,
+}
+
+impl LinkFactors {
+    /// Empty, for a slab of `per` voxels.
+    pub fn new(per: usize) -> LinkFactors {
+        LinkFactors {
+            slot: vec![NONE; per],
+            factors: Vec::new(),
+        }
+    }
+
+    /// Where the links of dry voxel b (local index l) start in `factors`,
+    /// filling them on first use.
+    fn of(&mut self, lat: &Lattice, med: &Medium, params: &Params, l: usize, b: usize) -> usize {
+        if self.slot[l] == NONE {
+            // A slab's links number below u32::MAX (the lattice's CSR is u32).
+            self.slot[l] = self.factors.len() as u32;
+            for k in lat.links(b) {
+                let a = lat.link_to[k] as usize;
+                let len = lat.link_len[k].max(f64::MIN_POSITIVE);
+                let e = (lat.center[b] - lat.center[a]) / len;
+                let (ka, kb) = (med.permeability[a], med.permeability[b]);
+                let perm = if ka + kb > 0.0 {
+                    2.0 * ka * kb / (ka + kb)
+                } else {
+                    0.0
+                };
+                self.factors.push((
+                    perm / params.viscosity,
+                    params.water_density * params.gravity * med.up.dot(e),
+                ));
+            }
+        }
+        self.slot[l] as usize
+    }
+}
+
 /// Advances the front for `dt` seconds: new progress and wet flags of the
 /// dry voxels `visit` holds (a dry voxel with no wet neighbour does not
 /// move). Returns the voxels that turned moist, in increasing order.
@@ -52,6 +104,7 @@ pub fn advance(
     visit: Visit,
     p: &[f64],
     still: Option<Still>,
+    factors: &mut [LinkFactors],
     front: &mut [f64],
     wet: &mut [u8],
     dt: f64,
@@ -73,8 +126,9 @@ pub fn advance(
         .par_chunks_mut(per)
         .zip(wet.par_chunks_mut(per))
         .zip(caches.into_par_iter())
+        .zip(factors.par_iter_mut())
         .enumerate()
-        .map(|(s, ((fr, we), cache))| {
+        .map(|(s, (((fr, we), cache), fac))| {
             let mut moved = Vec::new();
             visit.each_ahead(s, per, |l, ahead| {
                 let c = s * per + ahead;
@@ -98,23 +152,19 @@ pub fn advance(
                     return;
                 }
                 let mut best = 0.0f64;
-                for k in lat.links(b) {
+                let start = fac.of(lat, med, params, l, b);
+                let phi = med.porosity[b].max(1e-4);
+                let links = lat.links(b);
+                let first = links.start;
+                for k in links {
                     let a = lat.link_to[k] as usize;
                     if !matches!(zones[a], Zone::Moist | Zone::Surface) {
                         continue;
                     }
                     let len = lat.link_len[k].max(f64::MIN_POSITIVE);
-                    let e = (lat.center[b] - lat.center[a]) / len;
-                    let (ka, kb) = (med.permeability[a], med.permeability[b]);
-                    let perm = if ka + kb > 0.0 {
-                        2.0 * ka * kb / (ka + kb)
-                    } else {
-                        0.0
-                    };
-                    let v = perm / params.viscosity
-                        * (params.reference_pressure * p[a] / len
-                            - params.water_density * params.gravity * med.up.dot(e));
-                    let phi = med.porosity[b].max(1e-4);
+                    // v · e = (K/η)(p_ref p_a / L − ρ |g| up · e).
+                    let (k_eta, gravity) = fac.factors[start + (k - first)];
+                    let v = k_eta * (params.reference_pressure * p[a] / len - gravity);
                     best = best.max(v / phi * dt / len);
                 }
                 if reuse {

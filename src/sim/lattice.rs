@@ -65,6 +65,10 @@ pub struct Lattice {
     pub link_g: Vec<f64>,
     /// Distance between the two centres, meters.
     pub link_len: Vec<f64>,
+    /// Lattice index of each voxel by grid position, `slab × per_slab +`
+    /// [`SlabGrids::linear`]; empty when the two are the same (see
+    /// [`Lattice::skin_first`]). A voxel stays in its slab's run either way.
+    pub order: Vec<u32>,
 }
 
 impl Lattice {
@@ -80,9 +84,90 @@ impl Lattice {
         self.link_start[a] as usize..self.link_start[a + 1] as usize
     }
 
+    /// Lattice index of voxel `l` ([`SlabGrids::linear`]) of slab `s`.
+    #[inline]
+    pub fn index(&self, s: usize, l: usize) -> usize {
+        let g = s * self.per_slab + l;
+        if self.order.is_empty() {
+            g
+        } else {
+            self.order[g] as usize
+        }
+    }
+
+    /// `v`, one value per voxel in grid order (slab by slab, each in
+    /// [`SlabGrids::linear`] order), in lattice order.
+    pub fn from_grid_order<T: Copy + Default + Send + Sync>(&self, v: &[T]) -> Vec<T> {
+        if self.order.is_empty() {
+            return v.to_vec();
+        }
+        let mut out = vec![T::default(); v.len()];
+        for (g, &x) in v.iter().enumerate() {
+            out[self.order[g] as usize] = x;
+        }
+        out
+    }
+
+    /// The lattice of `grids` with each slab's voxels stored by depth below
+    /// the stone's surface, the skin first: for column (i, j) of a slab let
+    /// k_s be the outermost layer whose voxel has density ≥ ½ (n − 1 for a
+    /// column with none); the voxel in layer k has depth d = k_s − k, and a
+    /// slab's voxels are stored by increasing d, then in grid order.
+    ///
+    /// Why: water reaches only a thin skin, and the surface crosses a median
+    /// of 16 of a slab's 32 layers on the sphinx-sized bunny (the cage
+    /// follows a simplified shape), so in grid order ([`Lattice::new`]) the
+    /// voxels a step visits are short pieces scattered through half of the
+    /// slab. By depth, the surface and the few layers under it are one run
+    /// of memory, with their links and pools. The physics is the same; sums
+    /// over links and voxels are taken in the new order, so the bytes differ
+    /// from those of grid order in the last bits, and the erosion draws,
+    /// made in voxel order, fall differently.
+    pub fn skin_first(grids: &SlabGrids, density: &[Vec<f32>]) -> Lattice {
+        let per = grids.voxels_per_slab();
+        let (t, n) = (grids.tangential as usize, grids.normal as usize);
+        let layer = t * t;
+        let mut order = vec![0u32; per * grids.slabs.len()];
+        order.par_chunks_mut(per).enumerate().for_each(|(s, out)| {
+            let dens = density.get(s);
+            let at = |l: usize| dens.and_then(|d| d.get(l)).copied().unwrap_or(0.0);
+            // Layer k of a slab is the run [k t², (k + 1) t²).
+            let top: Vec<usize> = (0..layer)
+                .map(|c| {
+                    (0..n)
+                        .rev()
+                        .find(|&k| at(k * layer + c) >= 0.5)
+                        .unwrap_or(n - 1)
+                })
+                .collect();
+            // d + n − 1 in 0..2n − 1: count, offsets, then place in
+            // grid order within each depth.
+            let depth = |l: usize| top[l % layer] + n - 1 - l / layer;
+            let mut start = vec![0usize; 2 * n];
+            for l in 0..per {
+                start[depth(l) + 1] += 1;
+            }
+            for d in 0..2 * n - 1 {
+                start[d + 1] += start[d];
+            }
+            for (l, o) in out.iter_mut().enumerate() {
+                let d = depth(l);
+                *o = (s * per + start[d]) as u32;
+                start[d] += 1;
+            }
+        });
+        Lattice::ordered(grids, order)
+    }
+
     /// The lattice of `grids` (stencils fitted over positions resolved
-    /// across slabs).
+    /// across slabs), voxels in grid order.
     pub fn new(grids: &SlabGrids) -> Lattice {
+        Lattice::ordered(grids, Vec::new())
+    }
+
+    /// The lattice of `grids` with voxel `g` (grid order) at `order[g]`
+    /// (empty: at g).
+    fn ordered(grids: &SlabGrids, order: Vec<u32>) -> Lattice {
         let (t, n) = (grids.tangential as i32, grids.normal as i32);
         let per_slab = grids.voxels_per_slab();
         let slabs = grids.slabs.len();
@@ -182,22 +267,31 @@ impl Lattice {
             })
             .collect();
         let total = slabs * per_slab;
-        let mut volume = Vec::with_capacity(total);
-        let mut center = Vec::with_capacity(total);
-        let mut edge = Vec::with_capacity(total);
-        let mut axis = Vec::with_capacity(total);
+        let map = |g: u32| {
+            if g == NONE || order.is_empty() {
+                g
+            } else {
+                order[g as usize]
+            }
+        };
+        let mut volume = vec![0.0; total];
+        let mut center = vec![DVec3::ZERO; total];
+        let mut edge = vec![[0.0; 3]; total];
+        let mut axis = vec![[NONE; 6]; total];
         // Unordered pairs; the larger of the two directed contributions.
         let mut pairs: Vec<(u32, u32, f64)> = Vec::new();
-        for p in parts {
-            volume.extend(p.volume);
-            center.extend(p.center);
-            edge.extend(p.edge);
-            axis.extend(p.axis);
-            pairs.extend(
-                p.directed
-                    .into_iter()
-                    .map(|(a, b, c)| (a.min(b), a.max(b), c)),
-            );
+        for (s, p) in parts.into_iter().enumerate() {
+            for l in 0..per_slab {
+                let a = map((s * per_slab + l) as u32) as usize;
+                volume[a] = p.volume[l];
+                center[a] = p.center[l];
+                edge[a] = p.edge[l];
+                axis[a] = p.axis[l].map(map);
+            }
+            pairs.extend(p.directed.into_iter().map(|(a, b, c)| {
+                let (a, b) = (map(a), map(b));
+                (a.min(b), a.max(b), c)
+            }));
         }
         // Entries that compare equal are equal to the bit, so an unstable
         // (parallel) sort gives the same order as a stable one.
@@ -250,6 +344,7 @@ impl Lattice {
             link_to,
             link_g,
             link_len,
+            order,
         }
     }
 }

@@ -300,7 +300,11 @@ impl Simulation {
         for a in std::mem::take(&mut sets.to_zero) {
             st.pressure[a as usize] = 0.0;
         }
+        // Seconds in the sub-steps' moisture and transport pass and in the
+        // front, for the step's debug log.
+        let (mut in_pass, mut in_front) = (0.0, 0.0);
         for _ in 0..n {
+            let pass = std::time::Instant::now();
             // In a dry season only the moist voxels can hold a pressure:
             // the sub-step changes nothing but them and their neighbours
             // (`busy`), and the rest of the front advances by gravity alone.
@@ -346,6 +350,8 @@ impl Simulation {
             st.water.inflow += w.inflow;
             st.water.evaporation += w.evaporation;
             st.water.front_uptake += w.front_uptake;
+            in_pass += pass.elapsed().as_secs_f64();
+            let front_clock = std::time::Instant::now();
             let words = sets.words;
             let visit = active::Visit::Bits {
                 bits: &sets.visit,
@@ -363,6 +369,7 @@ impl Simulation {
                     words,
                     cache: &mut sets.still_advance,
                 }),
+                &mut sets.front_factors,
                 &mut st.front,
                 &mut st.wet,
                 sub,
@@ -372,6 +379,7 @@ impl Simulation {
                 .map(|a| (a, Zone::Dry, Zone::Moist))
                 .collect();
             sets.apply(lat, &changes);
+            in_front += front_clock.elapsed().as_secs_f64();
         }
         let rates: Vec<f64> = med.species.iter().map(|s| s.rate).collect();
         dissolution::step(
@@ -437,6 +445,8 @@ impl Simulation {
                 .map(|w| w.count_ones() as u64)
                 .sum::<u64>(),
             moist = sets.moist,
+            pass = in_pass,
+            front = in_front,
             seconds = clock.elapsed().as_secs_f64(),
             "step"
         );

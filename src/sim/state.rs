@@ -145,7 +145,8 @@ fn flatten(maps: Option<&[Vec<f32>]>, lattice: &Lattice) -> Vec<f64> {
 
 /// Carries each column's outermost non-zero map value down to the voxels
 /// below it (towards w = 0), so that stone that erosion uncovers has the
-/// exposure of the surface above it.
+/// exposure of the surface above it. `map` is in grid order (not yet
+/// [`Lattice::from_grid_order`]).
 fn carry_down(map: &mut [f64], lattice: &Lattice) {
     // Layer k of a slab is the run [k t², (k + 1) t²) (`SlabGrids::linear`).
     let n = lattice.normal as usize;
@@ -232,12 +233,15 @@ impl Medium {
                 (s.porosity, s.permeability, s.phase as u16)
             })
             .collect();
-        let density0 = flatten(Some(inputs.density), lat);
+        // The maps come in grid order; carried down their columns there,
+        // then stored in lattice order.
+        let density0 = lat.from_grid_order(&flatten(Some(inputs.density), lat));
         let mut wetness = flatten(inputs.wetness, lat);
         let mut deposit = flatten(inputs.deposit, lat);
         let mut salt = flatten(inputs.salt, lat);
         for m in [&mut wetness, &mut deposit, &mut salt] {
             carry_down(m, lat);
+            *m = lat.from_grid_order(m);
         }
         let (mut vol, mut phi, mut k) = (0.0, 0.0, 0.0);
         for (a, s) in samples.iter().enumerate() {

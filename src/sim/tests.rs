@@ -37,6 +37,82 @@ fn mass_is_conserved_without_erosion() {
 }
 
 #[test]
+fn storing_the_skin_first_changes_only_the_order_of_sums() {
+    let plate = wet_plate("sandstone");
+    let mut params = Params::new(Environment::Industrial);
+    params.erosion = false;
+    params.intensity = 50.0;
+    let skin = Lattice::skin_first(&plate.grids, &plate.density);
+    // A permutation of each slab's voxels, and not the grid order.
+    let per = skin.per_slab;
+    for (s, run) in skin.order.chunks(per).enumerate() {
+        let mut run: Vec<u32> = run.to_vec();
+        run.sort_unstable();
+        assert!(run
+            .iter()
+            .enumerate()
+            .all(|(l, &a)| a as usize == s * per + l));
+    }
+    let moved = skin
+        .order
+        .iter()
+        .enumerate()
+        .filter(|&(g, &a)| g != a as usize)
+        .count();
+    assert!(moved > per, "{moved} voxels moved");
+    let mut by_grid = plate.simulation(params, 1);
+    let mut by_depth = plate.simulation_on(skin, params, 1);
+    // The medium is the same, voxel for voxel.
+    let (m, n) = (&by_grid.medium, &by_depth.medium);
+    for (g, &at) in by_depth.lattice.order.iter().enumerate() {
+        let at = at as usize;
+        for (what, x, y) in [
+            ("density", &m.density0, &n.density0),
+            ("wetness", &m.wetness, &n.wetness),
+            ("deposit", &m.deposit, &n.deposit),
+            ("salt", &m.salt, &n.salt),
+            ("porosity", &m.porosity, &n.porosity),
+        ] {
+            assert_eq!(x[g].to_bits(), y[at].to_bits(), "{what} of voxel {g}");
+        }
+        assert_eq!(
+            by_grid.lattice.volume[g].to_bits(),
+            by_depth.lattice.volume[at].to_bits()
+        );
+    }
+    by_grid.run(24);
+    by_depth.run(24);
+    let (a, b) = (&by_grid.state, &by_depth.state);
+    let order = &by_depth.lattice.order;
+    let ns = by_grid.medium.species_count();
+    assert!(by_grid.moist_water() > 0.0 && by_grid.totals()[0].crust > 0.0);
+    let close = |what: &str, x: &[f64], y: &[f64], width: usize| {
+        let scale = x
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+            .max(f64::MIN_POSITIVE);
+        for (g, &at) in order.iter().enumerate() {
+            for i in 0..width {
+                let (u, v) = (x[g * width + i], y[at as usize * width + i]);
+                assert!(
+                    (u - v).abs() <= 1e-9 * scale,
+                    "{what} of voxel {g}: {u} vs {v}"
+                );
+            }
+        }
+    };
+    close("pressure", &a.pressure, &b.pressure, 1);
+    close("front", &a.front, &b.front, 1);
+    close("dissolved", &a.dissolved, &b.dissolved, ns);
+    close("solid", &a.solid, &b.solid, ns);
+    close("crust", &a.crust, &b.crust, ns);
+    close("mean water", &a.mean_water, &b.mean_water, 1);
+    for (g, &at) in order.iter().enumerate() {
+        assert_eq!(a.wet[g], b.wet[at as usize], "wet flag of voxel {g}");
+    }
+}
+
+#[test]
 fn water_balances_inflow_evaporation_and_front() {
     let plate = wet_plate("sandstone");
     let mut params = Params::new(Environment::Rural);

@@ -84,6 +84,11 @@ impl Plate {
     }
 
     pub fn simulation(&self, params: Params, seed: u64) -> Simulation {
+        self.simulation_on(Lattice::new(&self.grids), params, seed)
+    }
+
+    /// [`Plate::simulation`] on a given lattice of the plate's grids.
+    pub fn simulation_on(&self, lattice: Lattice, params: Params, seed: u64) -> Simulation {
         let inputs = Inputs {
             density: &self.density,
             wetness: Some(&self.wetness),
@@ -92,6 +97,6 @@ impl Plate {
             stone: &self.stone,
             up: DVec3::Z,
         };
-        Simulation::new(Lattice::new(&self.grids), &inputs, params, seed).unwrap()
+        Simulation::new(lattice, &inputs, params, seed).unwrap()
     }
 }

@@ -40,6 +40,7 @@ fn main() {
         prepared.stages
     );
     if std::env::var("LAYOUT").is_ok() {
+        prepared.sim.run(2);
         let sim = &prepared.sim;
         let zones = sim.state.zones(&sim.lattice);
         let per = sim.lattice.per_slab;
@@ -72,6 +73,20 @@ fn main() {
             }
         }
         spread.sort();
+        let lat = &sim.lattice;
+        let (mut front, mut near_moist) = (0usize, 0usize);
+        for a in 0..lat.len() {
+            if zones[a] == Zone::Dry && lat.links(a).any(|k| wet(zones[lat.link_to[k] as usize])) {
+                front += 1;
+                if lat
+                    .links(a)
+                    .any(|k| zones[lat.link_to[k] as usize] == Zone::Moist)
+                {
+                    near_moist += 1;
+                }
+            }
+        }
+        println!("front {front}, of them next to a moist voxel {near_moist}");
         println!("visited {visited}, 8-voxel lines touched {lines8} (occupancy {:.2}), surface layers per slab: median {} p90 {} of {n}",
             visited as f64 / (8 * lines8) as f64, spread[spread.len() / 2], spread[spread.len() * 9 / 10]);
         return;

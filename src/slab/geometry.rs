@@ -119,17 +119,8 @@ impl Slab {
         // Robust fallback: restart from the seed of a 5³ lattice (extended a
         // little beyond the slab) whose image is nearest p.
         let mut best = first;
-        let mut seeds: Vec<(f64, DVec3)> = Vec::with_capacity(125);
-        for i in 0..5 {
-            for j in 0..5 {
-                for k in 0..5 {
-                    let s = DVec3::new(i as f64, j as f64, k as f64) * 0.3 - DVec3::splat(0.1);
-                    seeds.push((self.point(s).distance_squared(p), s));
-                }
-            }
-        }
-        seeds.sort_by(|a, b| a.0.total_cmp(&b.0));
-        for &(_, s) in seeds.iter().take(4) {
+        let seeds = self.nearest_seeds(p);
+        for &(_, s) in &seeds {
             let r = self.newton(p, s, tol);
             if r.residual < best.residual {
                 best = r;
@@ -139,6 +130,30 @@ impl Slab {
             }
         }
         best
+    }
+
+    /// The 4 seeds of a 5³ lattice over [−0.1, 1.1]³ whose images are
+    /// nearest `p`, nearest first, ties in lattice order: what a stable sort
+    /// of all 125 by distance would put first, kept by insertion instead.
+    fn nearest_seeds(&self, p: DVec3) -> [(f64, DVec3); 4] {
+        let mut seeds = [(f64::INFINITY, DVec3::ZERO); 4];
+        let mut kept = 0;
+        for i in 0..5 {
+            for j in 0..5 {
+                for k in 0..5 {
+                    let s = DVec3::new(i as f64, j as f64, k as f64) * 0.3 - DVec3::splat(0.1);
+                    let d = self.point(s).distance_squared(p);
+                    // After every kept seed that is not farther.
+                    let at = seeds[..kept].partition_point(|e| e.0.total_cmp(&d).is_le());
+                    if at < 4 {
+                        kept = (kept + 1).min(4);
+                        seeds.copy_within(at..kept - 1, at + 1);
+                        seeds[at] = (d, s);
+                    }
+                }
+            }
+        }
+        seeds
     }
 
     /// Damped Newton iteration from `start`: the full step, halved until the
@@ -242,6 +257,37 @@ mod tests {
     }
 
     proptest! {
+        /// The fallback's seeds are the first 4 of a stable sort of all 125
+        /// by distance, to the bit; `snap` rounds p onto a coarse grid so
+        /// that ties between seeds occur.
+        #[test]
+        fn nearest_seeds_are_a_stable_sorts_first_four(
+            offsets in prop::collection::vec(-1.0..1.0f64, 24),
+            x in -1.0..3.0f64, y in -1.0..2.5f64, z in -1.0..1.3f64,
+            snap in prop::bool::ANY,
+        ) {
+            let slab = if snap { distorted(&[0.0; 24], 0.0) } else { distorted(&offsets, 0.09) };
+            let mut p = DVec3::new(x, y, z) + DVec3::new(100.0, -40.0, 7.0);
+            if snap {
+                p = slab.point((DVec3::new(x, y, z) * 5.0).round() * 0.15 - DVec3::splat(0.1));
+            }
+            let mut all: Vec<(f64, DVec3)> = Vec::new();
+            for i in 0..5 {
+                for j in 0..5 {
+                    for k in 0..5 {
+                        let s = DVec3::new(i as f64, j as f64, k as f64) * 0.3 - DVec3::splat(0.1);
+                        all.push((slab.point(s).distance_squared(p), s));
+                    }
+                }
+            }
+            all.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let got = slab.nearest_seeds(p);
+            for (g, w) in got.iter().zip(&all) {
+                prop_assert_eq!(g.0.to_bits(), w.0.to_bits());
+                prop_assert_eq!(g.1, w.1);
+            }
+        }
+
         /// inverse(forward(uvw)) = uvw on randomly distorted (but not
         /// inverted) slabs, to 1e-6 of the slab size in world space.
         #[test]

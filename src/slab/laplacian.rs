@@ -135,53 +135,76 @@ pub fn stencil_at(position: impl Fn([i32; 3]) -> Option<DVec3>, at: [i32; 3]) ->
 }
 
 /// Weights for the offsets `d` (d[0] = 0, the centre; `None` = no point).
+///
+/// Works in arrays on the stack (it runs once per voxel: 9.5 million times
+/// on a sphinx-sized lattice), with the same arithmetic, in the same order,
+/// as the textbook form: the KKT system below, solved by Gaussian
+/// elimination with partial pivoting.
 pub fn fit(d: &[Option<DVec3>; POINTS]) -> Option<[f64; POINTS]> {
-    let present: Vec<usize> = (1..POINTS).filter(|&k| d[k].is_some()).collect();
-    if present.len() < 9 {
+    /// Most neighbours, hard rows, unknowns.
+    const MAXN: usize = POINTS - 1;
+    const M: usize = 9;
+    const MAXS: usize = MAXN + M;
+    let mut present = [0usize; MAXN];
+    let mut n = 0;
+    for (k, v) in d.iter().enumerate().skip(1) {
+        if v.is_some() {
+            present[n] = k;
+            n += 1;
+        }
+    }
+    if n < 9 {
         return None;
     }
+    let present = &present[..n];
     // Scale so offsets are O(1).
     let h2 = present
         .iter()
         .map(|&k| d[k].map_or(0.0, |v| v.length_squared()))
         .sum::<f64>()
-        / present.len() as f64;
+        / n as f64;
     if !(h2 > 0.0 && h2.is_finite()) {
         return None;
     }
     let h = h2.sqrt();
-    let ys: Vec<DVec3> = present
-        .iter()
-        .map(|&k| d[k].unwrap_or_default() / h)
-        .collect();
+    let mut ys = [DVec3::ZERO; MAXN];
+    for (y, &k) in ys.iter_mut().zip(present) {
+        *y = d[k].unwrap_or_default() / h;
+    }
+    let ys = &ys[..n];
     // Unknowns: the weights of the present neighbours; the centre weight is
     // minus their sum (the condition on f = 1), so the remaining hard rows
     // are x, y, z, x², y², z², xy, xz, yz.
-    let n = ys.len();
-    let hard: Vec<(Vec<f64>, f64)> = vec![
-        (ys.iter().map(|y| y.x).collect(), 0.0),
-        (ys.iter().map(|y| y.y).collect(), 0.0),
-        (ys.iter().map(|y| y.z).collect(), 0.0),
-        (ys.iter().map(|y| y.x * y.x).collect(), 2.0),
-        (ys.iter().map(|y| y.y * y.y).collect(), 2.0),
-        (ys.iter().map(|y| y.z * y.z).collect(), 2.0),
-        (ys.iter().map(|y| y.x * y.y).collect(), 0.0),
-        (ys.iter().map(|y| y.x * y.z).collect(), 0.0),
-        (ys.iter().map(|y| y.y * y.z).collect(), 0.0),
+    let row = |f: fn(DVec3) -> f64| -> [f64; MAXN] {
+        let mut r = [0.0; MAXN];
+        for (r, &y) in r.iter_mut().zip(ys) {
+            *r = f(y);
+        }
+        r
+    };
+    let hard: [([f64; MAXN], f64); M] = [
+        (row(|y| y.x), 0.0),
+        (row(|y| y.y), 0.0),
+        (row(|y| y.z), 0.0),
+        (row(|y| y.x * y.x), 2.0),
+        (row(|y| y.y * y.y), 2.0),
+        (row(|y| y.z * y.z), 2.0),
+        (row(|y| y.x * y.y), 0.0),
+        (row(|y| y.x * y.z), 0.0),
+        (row(|y| y.y * y.z), 0.0),
     ];
-    let soft: Vec<Vec<f64>> = vec![
-        ys.iter().map(|y| y.x * y.x * y.x).collect(),
-        ys.iter().map(|y| y.x * y.x * y.y).collect(),
-        ys.iter().map(|y| y.x * y.y * y.y).collect(),
-        ys.iter().map(|y| y.z * y.z * y.z).collect(),
+    let soft: [[f64; MAXN]; 4] = [
+        row(|y| y.x * y.x * y.x),
+        row(|y| y.x * y.x * y.y),
+        row(|y| y.x * y.y * y.y),
+        row(|y| y.z * y.z * y.z),
     ];
     let eps = 1e-8;
     // KKT system: [2(CᵀC + εI)  Aᵀ] [w]   [0]
     //             [A            0 ] [λ] = [b]
-    let m = hard.len();
-    let size = n + m;
-    let mut a = vec![0.0; size * size];
-    let mut rhs = vec![0.0; size];
+    let size = n + M;
+    let mut a = [0.0; MAXS * MAXS];
+    let mut rhs = [0.0; MAXS];
     for r in 0..n {
         for c in 0..n {
             let mut v: f64 = soft.iter().map(|row| row[r] * row[c]).sum();
@@ -198,7 +221,8 @@ pub fn fit(d: &[Option<DVec3>; POINTS]) -> Option<[f64; POINTS]> {
         }
         rhs[n + i] = *b;
     }
-    let sol = solve(&mut a, &mut rhs, size)?;
+    let mut sol = [0.0; MAXS];
+    solve(&mut a[..size * size], &mut rhs[..size], &mut sol[..size])?;
     let mut w = [0.0; POINTS];
     for (i, &k) in present.iter().enumerate() {
         w[k] = sol[i] / h2;
@@ -207,8 +231,10 @@ pub fn fit(d: &[Option<DVec3>; POINTS]) -> Option<[f64; POINTS]> {
     w.iter().all(|v| v.is_finite()).then_some(w)
 }
 
-/// Gaussian elimination with partial pivoting; `None` when singular.
-fn solve(a: &mut [f64], b: &mut [f64], n: usize) -> Option<Vec<f64>> {
+/// Gaussian elimination with partial pivoting of the n × n system `a` (row
+/// major), `b`, into `x`; `None` when singular.
+fn solve(a: &mut [f64], b: &mut [f64], x: &mut [f64]) -> Option<()> {
+    let n = b.len();
     let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     if !(scale > 0.0) {
         return None;
@@ -236,12 +262,11 @@ fn solve(a: &mut [f64], b: &mut [f64], n: usize) -> Option<Vec<f64>> {
             }
         }
     }
-    let mut x = vec![0.0; n];
     for r in (0..n).rev() {
         let s: f64 = (r + 1..n).map(|c| a[r * n + c] * x[c]).sum();
         x[r] = (b[r] - s) / a[r * n + r];
     }
-    Some(x)
+    Some(())
 }
 
 /// Central-difference gradient at lattice index `at`, 1/m times the field's

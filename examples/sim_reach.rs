@@ -6,7 +6,17 @@
 //! Prepares the job as `stoneweather weather` does (exposure, cage, density,
 //! lattice), then runs STEPS steps and prints, every EVERY steps, the zone
 //! counts (air, dry, moist, surface), the voxels ever wetted (time-averaged
-//! water > 0) and the seconds per step.
+//! water > 0) and the seconds per step, and at the end a hash of the state
+//! (equal hashes before and after a change to the kernels: the same bytes).
+//!
+//! With `REPEAT=N` it instead runs the STEPS steps N times from the same
+//! prepared state (a checkpoint resumed), printing seconds and hash each time:
+//! alternate two builds this way on a noisy machine. With `LAYOUT=1` it runs
+//! 2 steps (a wet one) and prints how the visited voxels lie in memory (the
+//! share of touched 8-voxel lines they fill) and how many front voxels touch
+//! a moist one. `RUST_LOG=stoneweather::sim=debug` logs every step: visited
+//! and moist voxels, and the seconds of the moisture-transport pass, of the
+//! front, and of the whole step.
 
 use std::path::PathBuf;
 use std::time::Instant;

@@ -182,7 +182,10 @@ pub fn erode(
                     .map(|d| 1.0 / e[d / 2].max(1e-12))
                     .sum();
                 let hazard = rate * omega[a] * inv * dt;
-                let n = (hazard + uniform(seed, a as u64, step)).floor().max(0.0) as u32;
+                // Keyed by the voxel's place in its slab grid, not by where
+                // the lattice stores it: the draws do not depend on the order.
+                let key = lat.grid_index(a) as u64;
+                let n = (hazard + uniform(seed, key, step)).floor().max(0.0) as u32;
                 owed[l] += hazard - n as f64;
                 if n > 0 {
                     events.push((a as u32, n));

@@ -29,7 +29,10 @@
 //!
 //! # Halo exchange
 //!
-//! Voxels are numbered globally, slab-major (`slab × per_slab + linear`).
+//! Voxels are numbered globally, slab-major: slab s holds the run
+//! `s × per_slab .. (s + 1) × per_slab`, in grid order ([`SlabGrids::linear`], [`Lattice::new`])
+//! or by depth below the surface ([`Lattice::skin_first`]; [`Lattice::index`]
+//! maps between them).
 //! The halo of each slab (the neighbour voxels its stencils read across its
 //! sides and vertices) is resolved once, here, through
 //! [`SlabGrids::resolve`], into link indices; each step then reads the
@@ -69,6 +72,9 @@ pub struct Lattice {
     /// [`SlabGrids::linear`]; empty when the two are the same (see
     /// [`Lattice::skin_first`]). A voxel stays in its slab's run either way.
     pub order: Vec<u32>,
+    /// The inverse of `order`: grid position (`slab × per_slab +`
+    /// [`SlabGrids::linear`]) of each lattice voxel; empty with `order`.
+    pub grid: Vec<u32>,
 }
 
 impl Lattice {
@@ -92,6 +98,17 @@ impl Lattice {
             g
         } else {
             self.order[g] as usize
+        }
+    }
+
+    /// Grid position (`slab × per_slab +` [`SlabGrids::linear`]) of lattice
+    /// voxel `a`.
+    #[inline]
+    pub fn grid_index(&self, a: usize) -> usize {
+        if self.grid.is_empty() {
+            a
+        } else {
+            self.grid[a] as usize
         }
     }
 
@@ -331,6 +348,10 @@ impl Lattice {
             put(a, b, g, len);
             put(b, a, g, len);
         }
+        let mut grid = vec![0u32; if order.is_empty() { 0 } else { total }];
+        for (g, &a) in order.iter().enumerate() {
+            grid[a as usize] = g as u32;
+        }
         Lattice {
             slabs,
             per_slab,
@@ -344,6 +365,7 @@ impl Lattice {
             link_to,
             link_g,
             link_len,
+            grid,
             order,
         }
     }

@@ -109,6 +109,24 @@ fn storing_the_skin_first_changes_only_the_order_of_sums() {
     close("mean water", &a.mean_water, &b.mean_water, 1);
     for (g, &at) in order.iter().enumerate() {
         assert_eq!(a.wet[g], b.wet[at as usize], "wet flag of voxel {g}");
+        assert_eq!(by_depth.lattice.grid_index(at as usize), g);
+    }
+    // With erosion, the draws are keyed by grid position: the same events
+    // fall on the same voxels in either order.
+    params.erosion = true;
+    let mut by_grid = plate.simulation(params, 7);
+    let mut by_depth =
+        plate.simulation_on(Lattice::skin_first(&plate.grids, &plate.density), params, 7);
+    by_grid.run(48);
+    by_depth.run(48);
+    let (e, f) = (by_grid.eroded(), by_depth.eroded());
+    let total: f64 = e.iter().sum();
+    assert!(total > 0.0, "nothing eroded");
+    for (g, &at) in by_depth.lattice.order.iter().enumerate() {
+        assert!(
+            (e[g] - f[at as usize]).abs() <= 1e-9 * total,
+            "eroded at voxel {g}"
+        );
     }
 }
 

@@ -30,9 +30,10 @@
 //! # Halo exchange
 //!
 //! Voxels are numbered globally, slab-major: slab s holds the run
-//! `s × per_slab .. (s + 1) × per_slab`, in grid order ([`SlabGrids::linear`], [`Lattice::new`])
-//! or by depth below the surface ([`Lattice::skin_first`]; [`Lattice::index`]
-//! maps between them).
+//! `s × per_slab .. (s + 1) × per_slab`, in grid order
+//! ([`SlabGrids::linear`], [`Lattice::new`]) or by depth below the surface
+//! ([`Lattice::skin_first`]; [`Lattice::index`] and [`Lattice::grid_index`]
+//! map between them).
 //! The halo of each slab (the neighbour voxels its stencils read across its
 //! sides and vertices) is resolved once, here, through
 //! [`SlabGrids::resolve`], into link indices; each step then reads the
@@ -138,8 +139,9 @@ impl Lattice {
     /// slab. By depth, the surface and the few layers under it are one run
     /// of memory, with their links and pools. The physics is the same; sums
     /// over links and voxels are taken in the new order, so the bytes differ
-    /// from those of grid order in the last bits, and the erosion draws,
-    /// made in voxel order, fall differently.
+    /// from those of grid order in the last bits. The erosion draws are
+    /// keyed by grid position ([`Lattice::grid_index`]), so they fall on the
+    /// same voxels in either order.
     pub fn skin_first(grids: &SlabGrids, density: &[Vec<f32>]) -> Lattice {
         let per = grids.voxels_per_slab();
         let (t, n) = (grids.tangential as usize, grids.normal as usize);

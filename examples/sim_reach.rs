@@ -14,7 +14,8 @@
 //! alternate two builds this way on a noisy machine. With `LAYOUT=1` it runs
 //! 2 steps (a wet one) and prints how the visited voxels lie in memory (the
 //! share of touched 8-voxel lines they fill) and how many front voxels touch
-//! a moist one. `RUST_LOG=stoneweather::sim=debug` logs every step: visited
+//! a moist one. `HUGE=0` turns off the huge-page advice ([`stoneweather::alloc`]).
+//! `RUST_LOG=stoneweather::sim=debug` logs every step: visited
 //! and moist voxels, and the seconds of the moisture-transport pass, of the
 //! front, and of the whole step.
 
@@ -23,7 +24,14 @@ use std::time::Instant;
 use stoneweather::pipeline::weather::{prepare, Job};
 use stoneweather::sim::Zone;
 
+#[global_allocator]
+static ALLOC: stoneweather::alloc::HugePages = stoneweather::alloc::HugePages;
+
 fn main() {
+    // HUGE=0: ordinary pages (to compare with the huge-page advice).
+    if std::env::var("HUGE").is_ok_and(|v| v == "0") {
+        stoneweather::alloc::set_huge_pages(false);
+    }
     tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .init();

@@ -7,6 +7,7 @@
 //! Only [`io`] and [`pipeline`] touch files; every other module is pure and
 //! deterministic.
 
+pub mod alloc;
 pub mod exposure;
 pub mod io;
 pub mod mesh;

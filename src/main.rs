@@ -6,6 +6,11 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// Large blocks on huge pages ([`stoneweather::alloc`]): the same bytes, fewer
+/// TLB misses in the weathering step.
+#[global_allocator]
+static ALLOC: stoneweather::alloc::HugePages = stoneweather::alloc::HugePages;
+
 /// Weathered stone for asset pipelines: reads a production mesh, builds slabs
 /// around its surface, weathers procedural stone inside them, and writes
 /// OpenVDB, USD, glTF, OBJ, PLY and EXR for other tools.

@@ -42,18 +42,22 @@ pub struct Still<'a> {
 
 /// The fixed factors of the front's speed across the links of the dry
 /// voxels of one slab that the front has visited, filled on a voxel's first
-/// visit: for link k from dry b to a, K_ab / η (m² / (Pa s)) and ρ |g| (up ·
-/// e) (Pa/m), each computed exactly as [`advance`] would from the voxel
-/// centres and permeabilities, so that reading them gives the same bits and
-/// spares the walk the random reads of the neighbours' centres and
-/// permeabilities. A cache: built empty with every run, it holds nothing a
-/// checkpoint needs.
+/// visit. For link k from dry b to a, of length L, with K_ab the harmonic
+/// mean permeability:
+///
+///   α_k = (K_ab/η) p_ref / L²   (1/s),   β_k = (K_ab/η) ρ |g| (up · e) / L   (1/s),
+///
+/// so that the front's speed across the link, in links per second times the
+/// porosity, is α_k p_a − β_k = (v · e) / L. The walk then reads one pair per
+/// link, in the order it visits them, instead of the neighbours' centres and
+/// permeabilities and the link's length. A cache: built empty with every
+/// run, it holds nothing a checkpoint needs.
 #[derive(Clone, Debug, Default)]
 pub struct LinkFactors {
     /// Per local voxel: where its links start in `factors` ([`NONE`]: not
     /// filled yet).
     slot: Vec<u32>,
-    /// (K_ab / η, ρ |g| up · e) per link, a voxel's links in CSR order.
+    /// (α_k, β_k) per link, a voxel's links in CSR order.
     factors: Vec<(f64, f64)>,
 }
 
@@ -82,9 +86,10 @@ impl LinkFactors {
                 } else {
                     0.0
                 };
+                let k_eta = perm / params.viscosity;
                 self.factors.push((
-                    perm / params.viscosity,
-                    params.water_density * params.gravity * med.up.dot(e),
+                    k_eta * params.reference_pressure / len / len,
+                    k_eta * params.water_density * params.gravity * med.up.dot(e) / len,
                 ));
             }
         }
@@ -131,11 +136,18 @@ pub fn advance(
         .map(|(s, (((fr, we), cache), fac))| {
             let mut moved = Vec::new();
             visit.each_ahead(s, per, |l, ahead| {
+                // Only a dry voxel walks its links: fetch those of the dry
+                // voxel ahead, and its factors if it has them.
                 let c = s * per + ahead;
-                let kc = lat.link_start[c] as usize;
-                prefetch(&lat.link_to, kc);
-                prefetch(&lat.link_len, kc);
-                prefetch(&lat.link_len, kc + 8);
+                if zones[c] == Zone::Dry {
+                    prefetch(&lat.link_to, lat.link_start[c] as usize);
+                    if let Some(&slot) = fac.slot.get(ahead).filter(|&&f| f != NONE) {
+                        let f = slot as usize;
+                        prefetch(&fac.factors, f);
+                        prefetch(&fac.factors, f + 4);
+                        prefetch(&fac.factors, f + 8);
+                    }
+                }
                 let b = s * per + l;
                 if zones[b] != Zone::Dry {
                     return;
@@ -153,19 +165,16 @@ pub fn advance(
                 }
                 let mut best = 0.0f64;
                 let start = fac.of(lat, med, params, l, b);
-                let phi = med.porosity[b].max(1e-4);
+                // Links crossed per second times φ_b, to links per sub-step.
+                let per_phi = dt / med.porosity[b].max(1e-4);
                 let links = lat.links(b);
-                let first = links.start;
-                for k in links {
+                for (k, &(alpha, beta)) in links.zip(&fac.factors[start..]) {
                     let a = lat.link_to[k] as usize;
                     if !matches!(zones[a], Zone::Moist | Zone::Surface) {
                         continue;
                     }
-                    let len = lat.link_len[k].max(f64::MIN_POSITIVE);
-                    // v · e = (K/η)(p_ref p_a / L − ρ |g| up · e).
-                    let (k_eta, gravity) = fac.factors[start + (k - first)];
-                    let v = k_eta * (params.reference_pressure * p[a] / len - gravity);
-                    best = best.max(v / phi * dt / len);
+                    // (v · e) / L = (K/η)(p_ref p_a / L − ρ |g| up · e) / L.
+                    best = best.max((alpha * p[a] - beta) * per_phi);
                 }
                 if reuse {
                     cache[l] = best;

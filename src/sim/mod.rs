@@ -439,6 +439,7 @@ impl Simulation {
         tracing::debug!(
             step = st.step,
             season,
+            substeps = n,
             visited = sets
                 .visit
                 .iter()

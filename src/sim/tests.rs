@@ -387,3 +387,92 @@ fn erosion_draws_are_uniform() {
     assert!((mean - 0.5).abs() < 0.01, "{mean}");
     assert!((100..300).contains(&hi), "{hi}");
 }
+
+#[test]
+fn wet_voxels_book_the_loads_the_dry_voxels_used_to_compute() {
+    // One sub-step of the coupled pass, in which only wet voxels walk their
+    // links, against the separate moisture and transport sub-steps, in which
+    // every dry voxel at the front walks its own: the pressure, the water
+    // balance and the dissolved pools to the bit, and the load left in the
+    // dry voxels' solid to round-off, in their own slab and across slabs.
+    let plate = wet_plate("marble");
+    let mut params = Params::new(Environment::Rural);
+    params.erosion = false;
+    let mut sim = plate.simulation(params, 1);
+    sim.run(2);
+    let (lat, med) = (&sim.lattice, &sim.medium);
+    let zones = sim.state.zones(lat);
+    let (_, dt, kappa, diffusivity) = sim.substeps();
+    let p = &sim.state.pressure;
+    let (p_ref, w_ref) = moisture::substep(lat, med, &zones, p, kappa, dt);
+    let (mut dis_ref, mut sol_ref) = (sim.state.dissolved.clone(), sim.state.solid.clone());
+    transport::substep(
+        lat,
+        med,
+        &zones,
+        p,
+        kappa,
+        &diffusivity,
+        dt,
+        &mut dis_ref,
+        &mut sol_ref,
+    );
+    let (mut dis, mut sol) = (sim.state.dissolved.clone(), sim.state.solid.clone());
+    let (mut conc, mut next) = (Vec::new(), Vec::new());
+    let every: Vec<usize> = (0..med.species_count()).collect();
+    let w = transport::coupled_substep(
+        lat,
+        med,
+        &zones,
+        active::Visit::All,
+        &every,
+        p,
+        kappa,
+        &diffusivity,
+        dt,
+        &mut conc,
+        &mut next,
+        &mut dis,
+        &mut sol,
+    );
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&next), bits(&p_ref), "pressure");
+    assert_eq!(bits(&dis), bits(&dis_ref), "dissolved");
+    assert_eq!(
+        [w.inflow, w.evaporation, w.front_uptake].map(f64::to_bits),
+        [w_ref.inflow, w_ref.evaporation, w_ref.front_uptake].map(f64::to_bits)
+    );
+    let ns = med.species_count();
+    let per = lat.per_slab;
+    let (mut here, mut across) = (0, 0);
+    for a in 0..lat.len() {
+        for i in 0..ns {
+            let (got, want, before) = (
+                sol[a * ns + i],
+                sol_ref[a * ns + i],
+                sim.state.solid[a * ns + i],
+            );
+            let ulp = f64::EPSILON * before.abs().max(want.abs());
+            assert!(
+                (got - want).abs() <= 4.0 * ulp,
+                "voxel {a} species {i}: {got} against {want}"
+            );
+            // A load well above round-off, so that a missing one would show.
+            if zones[a] == Zone::Dry && (want - before).abs() > 1e3 * ulp {
+                let other = lat.links(a).any(|k| {
+                    let b = lat.link_to[k] as usize;
+                    b / per != a / per && matches!(zones[b], Zone::Moist | Zone::Surface)
+                });
+                if other {
+                    across += 1;
+                } else {
+                    here += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        here > 0 && across > 0,
+        "loads in dry voxels: {here} in-slab, {across} across slabs"
+    );
+}

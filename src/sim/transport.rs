@@ -160,9 +160,16 @@ fn concentrations(
 }
 
 /// One sub-step of moisture and transport in one pass over the links: the
-/// same results, to the bit, as [`super::moisture::substep`] (into `next`,
-/// its water balance returned) followed by [`substep`] (on `dissolved` and
-/// `solid`), both from the pressure `p` the sub-step starts from. Each link's
+/// same results as [`super::moisture::substep`] (into `next`, its water
+/// balance returned) followed by [`substep`] (on `dissolved` and `solid`),
+/// both from the pressure `p` the sub-step starts from: the pressure, the
+/// balance and the dissolved pools to the bit, the solid of the dry voxels
+/// at the front up to the order of its sum. Only wet voxels walk their
+/// links: each exchange between a wet voxel and a dry one is the wet
+/// side's, negated to the bit, so the wet side adds it to the dry voxel's
+/// solid (directly in its own slab, after the pass across slabs, in slab
+/// order, so the sum's order does not depend on the threads), and the dry
+/// voxels (about 40 % of those a wet step visits) are skipped. Each link's
 /// water flux q_ab is computed once and serves both equations; `conc` is
 /// scratch space for the concentrations (kept between calls so that the
 /// step loop does not allocate). φ_ab comes from [`Medium::link_phi`], which
@@ -199,33 +206,43 @@ pub fn coupled_substep(
     let dm: Vec<f64> = mobile.iter().map(|&i| diffusivity[i]).collect();
     next.resize(p.len(), 0.0);
     let sk = med.storage * kappa;
-    let tallies: Vec<WaterBalance> = next
+    // Per slab: the water balance, and the loads its wet voxels left in dry
+    // voxels of other slabs (voxel, species, kg), added after the pass.
+    type Tally = (WaterBalance, Vec<(u32, u32, f64)>);
+    let tallies: Vec<Tally> = next
         .par_chunks_mut(per)
         .zip(dissolved.par_chunks_mut(per * ns))
         .zip(solid.par_chunks_mut(per * ns))
         .enumerate()
         .map(|(s, ((out, dis), sol))| {
             let mut w = WaterBalance::default();
+            let mut elsewhere = Vec::new();
             let mut flux = vec![0.0; nm];
             let mut fd = vec![0.0; nm];
+            let here = s * per..(s + 1) * per;
             visit.each_ahead(s, per, |l, ahead| {
                 let c = s * per + ahead;
-                let kc = lat.link_start[c] as usize;
-                prefetch(&lat.link_to, kc);
-                prefetch(&lat.link_g, kc);
-                prefetch(&lat.link_g, kc + 8);
-                prefetch(&med.link_phi, kc);
-                prefetch(&med.link_phi, kc + 8);
-                prefetch(dis, ahead * ns);
-                prefetch(sol, ahead * ns);
+                // Only a wet voxel walks its links (see below): fetch those
+                // of the wet voxel ahead.
+                if matches!(zones[c], Zone::Moist | Zone::Surface) {
+                    let kc = lat.link_start[c] as usize;
+                    prefetch(&lat.link_to, kc);
+                    prefetch(&lat.link_g, kc);
+                    prefetch(&lat.link_g, kc + 8);
+                    prefetch(&med.link_phi, kc);
+                    prefetch(&med.link_phi, kc + 8);
+                    prefetch(dis, ahead * ns);
+                }
                 let a = s * per + l;
                 let za = zones[a];
                 let pa = p[a];
                 out[l] = pa;
-                if za == Zone::Air {
+                // A dry voxel (p = 0) exchanges only with its wet neighbours,
+                // and every such exchange is the wet side's, negated to the
+                // bit: the wet side books it into the dry voxel's solid.
+                if matches!(za, Zone::Air | Zone::Dry) {
                     return;
                 }
-                let wet_a = matches!(za, Zone::Moist | Zone::Surface);
                 flux.iter_mut().for_each(|f| *f = 0.0);
                 let mut any = false;
                 let mut sum = 0.0;
@@ -233,8 +250,7 @@ pub fn coupled_substep(
                 for k in lat.links(a) {
                     let b = lat.link_to[k] as usize;
                     let zb = zones[b];
-                    let wet_b = matches!(zb, Zone::Moist | Zone::Surface);
-                    if zb == Zone::Air || !(wet_a || wet_b) {
+                    if zb == Zone::Air {
                         continue;
                     }
                     any = true;
@@ -265,7 +281,8 @@ pub fn coupled_substep(
                         }
                         _ => {}
                     }
-                    let film = if wet_a && wet_b {
+                    let wet_b = matches!(zb, Zone::Moist | Zone::Surface);
+                    let film = if wet_b {
                         dt * g * phi * med.storage * pa.min(pb).max(0.0)
                     } else {
                         0.0
@@ -286,6 +303,21 @@ pub fn coupled_substep(
                             flux[j] += q * up[j] + fd[j] * (ca[j] - cb[j]);
                         }
                     }
+                    if zb == Zone::Dry {
+                        // Water that runs into dry stone leaves its load in
+                        // the dry voxel's solid (C = 0 there, so up = C_a
+                        // whenever anything moves).
+                        if here.contains(&b) {
+                            let pool = &mut sol[(b - s * per) * ns..(b - s * per + 1) * ns];
+                            for (&i, &c) in mobile.iter().zip(up) {
+                                pool[i] += q * c;
+                            }
+                        } else {
+                            for (&i, &c) in mobile.iter().zip(up) {
+                                elsewhere.push((b as u32, i as u32, q * c));
+                            }
+                        }
+                    }
                 }
                 if za == Zone::Moist {
                     let v = med.storage * lat.volume[a];
@@ -294,23 +326,22 @@ pub fn coupled_substep(
                 if !any {
                     return;
                 }
-                let pool = if za == Zone::Dry {
-                    &mut sol[l * ns..(l + 1) * ns]
-                } else {
-                    &mut dis[l * ns..(l + 1) * ns]
-                };
+                let pool = &mut dis[l * ns..(l + 1) * ns];
                 for (&i, f) in mobile.iter().zip(&flux) {
                     pool[i] -= f;
                 }
             });
-            w
+            (w, elsewhere)
         })
         .collect();
     let mut total = WaterBalance::default();
-    for t in tallies {
+    for (t, elsewhere) in tallies {
         total.inflow += t.inflow;
         total.evaporation += t.evaporation;
         total.front_uptake += t.front_uptake;
+        for (b, i, m) in elsewhere {
+            solid[b as usize * ns + i as usize] += m;
+        }
     }
     total
 }

@@ -117,6 +117,58 @@ fn main() -> anyhow::Result<()> {
     }
     // Classify by the slab whose inverse is nearest to the unit cube.
     let mut cls = [0usize; 5]; // below inner, above outer, sideways, no slab, bad inverse
+                               // Below the inner shell: would deepening that slab's four columns past
+                               // the sample (by 10 %) invert a slab, make two overlap, or neither?
+    let mut why = [0usize; 3]; // inverts, overlaps, fits
+    for &mi in missed.iter().step_by(8) {
+        let x = samples[mi].0;
+        let Some(si) = slabs.iter().enumerate().find_map(|(si, s)| {
+            let inv = s.inverse(x);
+            let uvw = inv.uvw;
+            (inv.residual <= 1e-5 * s.size()
+                && (0.0..=1.0).contains(&uvw.x)
+                && (0.0..=1.0).contains(&uvw.y)
+                && uvw.z < 0.0
+                && uvw.z > -2.0)
+                .then_some(si)
+        }) else {
+            continue;
+        };
+        let mut d = c.clone();
+        let q = c.surface.quads[si];
+        for &v in &q {
+            let v = v as usize;
+            let off = (x - c.surface.positions[v]).dot(c.normals[v]);
+            d.inner[v] = d.inner[v].max(-off * 1.1);
+        }
+        let ds = d.slabs();
+        let touched: Vec<bool> = d
+            .surface
+            .quads
+            .iter()
+            .map(|qq| qq.iter().any(|v| q.contains(v)))
+            .collect();
+        let inverts = ds.iter().zip(&touched).any(|(s, &t)| {
+            t && {
+                let (lo, hi) = cage::repair::halves(s);
+                lo <= cage::repair::MIN_SCALED_JACOBIAN || hi <= cage::repair::MIN_SCALED_JACOBIAN
+            }
+        });
+        if inverts {
+            why[0] += 1;
+            continue;
+        }
+        let didx = SlabIndex::new(&ds);
+        if !index::overlapping_pairs_of(&ds, &didx, 8, Some(&touched)).is_empty() {
+            why[1] += 1;
+        } else {
+            why[2] += 1;
+        }
+    }
+    println!(
+        "below inner, every 8th, deepening its slab past it: inverts {}, overlaps {}, fits {}",
+        why[0], why[1], why[2]
+    );
     for &mi in &missed {
         let x = samples[mi].0;
         let mut best: Option<(f64, DVec3)> = None;
@@ -178,7 +230,7 @@ pub fn net_report(mesh: &stoneweather::mesh::Mesh, cell: f64, m: f64) {
     let nonman = edges.values().filter(|&&n| n != 2).count();
     let rounds = 3;
     let (shell, dir) = cage::shell::shell(&bvh, &wn, net.clone(), m, rounds);
-    let cd = cage::shell::column_directions(&shell, &dir, 2, 0.5);
+    let cd = cage::shell::column_directions(&shell, &dir, cage::COLUMN_SMOOTHING, 0.5);
     let bad_cols = shell
         .quads
         .iter()

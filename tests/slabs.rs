@@ -95,12 +95,12 @@ fn cage_on(mesh: &str, coverage: f64) -> serde_json::Value {
 fn cage_of_the_bunny_obj() {
     // The scan is open (holes in its base): its hollow is outside air, and
     // nothing is sealed.
-    let m = cage_on("stanford-bunny.obj", 0.943);
+    let m = cage_on("stanford-bunny.obj", 0.948);
     assert_eq!(m["sealed_area"].as_f64(), Some(0.0));
 }
 #[test]
 fn cage_of_the_bunny_glb() {
-    cage_on("stanford-bunny.glb", 0.943);
+    cage_on("stanford-bunny.glb", 0.946);
 }
 #[test]
 fn cage_of_the_teapot() {
@@ -108,23 +108,23 @@ fn cage_of_the_teapot() {
 }
 #[test]
 fn cage_of_fandisk() {
-    cage_on("fandisk.obj", 0.969);
+    cage_on("fandisk.obj", 0.986);
 }
 #[test]
 fn cage_of_spot() {
-    cage_on("spot.obj", 0.967);
+    cage_on("spot.obj", 0.975);
 }
 #[test]
 fn cage_of_the_chess_rook() {
     // Five closed parts stacked, with flat voids between base, ring, body,
     // ring and top: a quarter of the area faces sealed air (measured 0.246).
-    let m = cage_on("chess-rook.usdc", 0.956);
+    let m = cage_on("chess-rook.usdc", 0.954);
     let sealed = m["sealed_area"].as_f64().unwrap();
     assert!(sealed > 0.2, "sealed {sealed}");
 }
 #[test]
 fn cage_of_the_usd_teapot() {
-    cage_on("utah-teapot.usda", 0.964);
+    cage_on("utah-teapot.usda", 0.965);
 }
 
 #[test]

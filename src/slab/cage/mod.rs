@@ -23,7 +23,7 @@
 //!    [`shell::shell`] moves the vertices onto φ = ℓ and relaxes them along
 //!    it; columns run along the distance gradient
 //!    there (the direction to the closest point), averaged over the one-ring
-//!    and turned to within 60° of every adjacent quad
+//!    [`COLUMN_SMOOTHING`] times and turned to within 60° of every adjacent quad
 //!    ([`shell::column_directions`]); [`shell::untangle`] moves the vertices
 //!    of quads that still do not face their columns.
 //! 3. Columns: each runs from its shell vertex (the cage's surface point,
@@ -281,7 +281,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     let (net, holes) = shell::fill_quad_holes(shell::split_pinches(net));
     tracing::debug!("{holes} one-quad holes in the net filled");
     let (mut outer_shell, gradient) = shell::shell(&bvh, &winding, net, margin, 3);
-    let mut normals = shell::column_directions(&outer_shell, &gradient, 2, 0.5);
+    let mut normals = shell::column_directions(&outer_shell, &gradient, COLUMN_SMOOTHING, 0.5);
     let tangled = shell::untangle(&bvh, &winding, &mut outer_shell, &mut normals, margin, 20);
     tracing::debug!("{tangled} shell quads do not face their columns");
     let depth = options.depth.meters(diagonal);
@@ -373,6 +373,21 @@ pub const COVERAGE_ROUNDS: u32 = 24;
 
 /// The shell's level is at least this many net cells above the surface.
 pub const LEVEL_PER_CELL: f64 = 0.75;
+
+/// Rounds of one-ring averaging of the automatic cage's column directions
+/// ([`shell::column_directions`]). Coverage at 300 slabs, after 0 / 1 / 2 /
+/// 3 / 4 / 6 rounds on the bunny: 0.825 / 0.922 / 0.954 / 0.958 / 0.961 /
+/// 0.948. With 2 rounds against 3, the others are teapot 0.980 / 0.980,
+/// fandisk 0.980 / 0.996, spot 0.978 / 0.986, rook 0.967 / 0.965, USD teapot
+/// 0.974 / 0.975. Four rounds do better on the bunny, fandisk and spot, but
+/// lose the teapot (0.966) and the rook (0.959). Too few rounds and the
+/// columns follow the distance gradient, which turns sharply where two parts
+/// of the surface are equally near. Of the bunny's samples below a slab's
+/// inner shell (2 rounds), 83 % would invert that slab or a neighbour if its
+/// columns were deepened past them (`examples/cage_diag.rs`). Too many and
+/// the slabs lean, leaving gaps beside them: at 6 rounds, 5,989 samples lie
+/// beside every slab, against 4,136 at 2.
+pub const COLUMN_SMOOTHING: u32 = 3;
 
 /// The cell size a net was made at: its median edge length (a net's edges
 /// run about one cell).

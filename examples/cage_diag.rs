@@ -116,9 +116,10 @@ fn main() -> anyhow::Result<()> {
         std::fs::write(path, dump)?;
     }
     // Classify by the slab whose inverse is nearest to the unit cube.
-    let mut cls = [0usize; 5]; // below inner, above outer, sideways, no slab, bad inverse
-                               // Below the inner shell: would deepening that slab's four columns past
-                               // the sample (by 10 %) invert a slab, make two overlap, or neither?
+    // Below inner, above outer, sideways, no slab, bad inverse.
+    let mut cls = [0usize; 5];
+    // Below the inner shell: would deepening that slab's four columns past
+    // the sample (by 10 %) invert a slab, make two overlap, or neither?
     let mut why = [0usize; 3]; // inverts, overlaps, fits
     for &mi in missed.iter().step_by(8) {
         let x = samples[mi].0;

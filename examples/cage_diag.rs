@@ -2,8 +2,10 @@
 //! surface. `cargo run --release --example cage_diag -- MESH [SLABS [MISSED.txt]]`
 //! prints the net's pinches and folded quads, inverted slabs with their
 //! corner qualities and extents, overlapping pairs, and where the uncovered
-//! surface samples lie (below the inner shell, above the outer, sideways);
-//! with a third argument it writes the uncovered samples (x y z area) there.
+//! surface samples lie (below the inner shell, above the outer, sideways),
+//! and for the first few missed samples whose slab cannot be deepened past
+//! them, which slabs that would invert; with a third argument it writes the
+//! uncovered samples (x y z area) there.
 use glam::DVec3;
 use stoneweather::mesh::{Bvh, WindingNumber};
 use stoneweather::slab::cage::{self, CageOptions, Target};
@@ -155,6 +157,42 @@ fn main() -> anyhow::Result<()> {
                 lo <= cage::repair::MIN_SCALED_JACOBIAN || hi <= cage::repair::MIN_SCALED_JACOBIAN
             }
         });
+        // The first 12 that invert: which slabs turn bad, and by how much.
+        if inverts && why[0] < 12 {
+            let bads: Vec<(usize, f64, f64)> = ds
+                .iter()
+                .zip(&touched)
+                .enumerate()
+                .filter(|(_, (_, t))| **t)
+                .filter_map(|(k, (s, _))| {
+                    let (lo, hi) = cage::repair::halves(s);
+                    (lo <= cage::repair::MIN_SCALED_JACOBIAN
+                        || hi <= cage::repair::MIN_SCALED_JACOBIAN)
+                        .then_some((k, lo, hi))
+                })
+                .collect();
+            let nn = q.map(|v| c.normals[v as usize]);
+            let cosmin = (0..4)
+                .flat_map(|a| (0..4).map(move |b| (a, b)))
+                .map(|(a, b)| nn[a].dot(nn[b]))
+                .fold(1.0, f64::min);
+            let old_in: Vec<f64> = q.iter().map(|&v| c.inner[v as usize] / diag).collect();
+            let new_in: Vec<f64> = q.iter().map(|&v| d.inner[v as usize] / diag).collect();
+            let (l0, h0) = cage::repair::halves(&slabs[si]);
+            // The slabs that turn bad, with the scaled Jacobians of their
+            // lower / upper halves; * marks the deepened slab itself.
+            let bad: Vec<String> = bads
+                .iter()
+                .map(|&(k, lo, hi)| {
+                    let own = if k == si { "*" } else { "" };
+                    format!("{own}{k}:{lo:.3}/{hi:.3}")
+                })
+                .collect();
+            println!(
+                "slab {si} J before {l0:.3}/{h0:.3} cos_min {cosmin:.3} \
+                 inner/diag {old_in:.3?} -> {new_in:.3?}; bad {bad:?}"
+            );
+        }
         if inverts {
             why[0] += 1;
             continue;

@@ -34,7 +34,8 @@ fn matches_the_schema(dir: &std::path::Path, report: &serde_json::Value) {
     );
 }
 
-fn cage_on(mesh: &str, coverage: f64) -> serde_json::Value {
+/// Returns the measures and the directory holding the cage (`cage.usda`).
+fn cage_on(mesh: &str, coverage: f64) -> (serde_json::Value, tempfile::TempDir) {
     let slabs = 300u32;
     let dir = tempfile::tempdir().unwrap();
     let usda = dir.path().join("cage.usda");
@@ -74,6 +75,7 @@ fn cage_on(mesh: &str, coverage: f64) -> serde_json::Value {
     let report = run_python(&tools_python(), &script("usd_cage_check.py"), &[&usda]);
     let r: serde_json::Value = serde_json::from_str(&report).unwrap();
     assert_eq!(r["default_prim"], "/Cage");
+    assert_eq!(r["validation_errors"], serde_json::json!([]), "UsdValidation");
     let meshes = r["meshes"].as_array().unwrap();
     let paths: Vec<&str> = meshes.iter().map(|m| m["path"].as_str().unwrap()).collect();
     assert_eq!(paths, ["/Cage/outer", "/Cage/inner", "/Cage/sides"]);
@@ -88,15 +90,62 @@ fn cage_on(mesh: &str, coverage: f64) -> serde_json::Value {
     // fewer where edges are shared by four quads, never more than 4.
     let walls = meshes[2]["faces"].as_u64().unwrap();
     assert!(walls >= count && walls <= 4 * count, "{walls} walls");
-    m
+    // The surface no slab covers is marked, one point per uncovered sample,
+    // each with a positive width: as many as --json counts, and some
+    // wherever the coverage falls short of 1.
+    let marks = r["points"].as_array().unwrap();
+    assert_eq!(marks.len(), 1, "{marks:?}");
+    let u = &marks[0];
+    assert_eq!(u["path"], "/Cage/uncovered");
+    assert_eq!(u["points"], m["uncovered_points"]);
+    assert_eq!(u["widths"], m["uncovered_points"]);
+    assert_eq!(u["widths_interpolation"], "vertex");
+    assert_eq!(u["finite"], true);
+    let n = m["uncovered_points"].as_u64().unwrap();
+    assert_eq!(n > 0, cov < 1.0, "{n} uncovered points at coverage {cov}");
+    if n > 0 {
+        assert!(u["min_width"].as_f64().unwrap() > 0.0);
+    }
+    (m, dir)
 }
 
 #[test]
 fn cage_of_the_bunny_obj() {
     // The scan is open (holes in its base): its hollow is outside air, and
     // nothing is sealed.
-    let m = cage_on("stanford-bunny.obj", 0.948);
+    let (m, dir) = cage_on("stanford-bunny.obj", 0.948);
     assert_eq!(m["sealed_area"].as_f64(), Some(0.0));
+    // The marked points, read back by usd-core, lie on the input mesh
+    // (libigl's point-mesh distance) and stand for the uncovered area:
+    // the sum of their widths squared is (1 - coverage) of the area that
+    // must be covered (the whole area less the buried and sealed shares;
+    // trimesh's area of the mesh).
+    let report = run_python(
+        &tools_python(),
+        &script("uncovered_on_surface.py"),
+        &[
+            &shared_mesh("stanford-bunny.obj"),
+            &dir.path().join("cage.usda"),
+        ],
+    );
+    let r: serde_json::Value = serde_json::from_str(&report).unwrap();
+    eprintln!("uncovered points on the bunny: {r}");
+    assert_eq!(r["points"], m["uncovered_points"]);
+    let diag = r["diagonal"].as_f64().unwrap();
+    let far = r["max_distance"].as_f64().unwrap();
+    assert!(
+        far <= 1e-6 * diag,
+        "an uncovered point lies {far} m off the mesh"
+    );
+    let cov = m["surface_coverage"].as_f64().unwrap();
+    let must = r["mesh_area"].as_f64().unwrap()
+        * (1.0 - m["buried_area"].as_f64().unwrap() - m["sealed_area"].as_f64().unwrap());
+    let want = (1.0 - cov) * must;
+    let got = r["area"].as_f64().unwrap();
+    assert!(
+        (got - want).abs() <= 1e-4 * want,
+        "uncovered area {got} m², expected {want} m²"
+    );
 }
 #[test]
 fn cage_of_the_bunny_glb() {
@@ -118,7 +167,7 @@ fn cage_of_spot() {
 fn cage_of_the_chess_rook() {
     // Five closed parts stacked, with flat voids between base, ring, body,
     // ring and top: a quarter of the area faces sealed air (measured 0.246).
-    let m = cage_on("chess-rook.usdc", 0.954);
+    let (m, _dir) = cage_on("chess-rook.usdc", 0.954);
     let sealed = m["sealed_area"].as_f64().unwrap();
     assert!(sealed > 0.2, "sealed {sealed}");
 }

@@ -13,6 +13,14 @@ pub struct Part<'a> {
     pub mesh: &'a QuadMesh,
 }
 
+/// Points to mark in a written cage (USD only), such as the surface samples
+/// no slab covers: each a position (meters) and the area it stands for
+/// (square meters), drawn as a red disc of width √area.
+pub struct Marks<'a> {
+    pub name: &'a str,
+    pub points: &'a [(glam::DVec3, f64)],
+}
+
 /// Reads an all-quad mesh. The readers split each quad into two consecutive
 /// triangles sharing a diagonal; this pairs them again and refuses files
 /// whose polygons are not all quads.
@@ -76,8 +84,9 @@ pub fn obj_text(parts: &[Part]) -> String {
 }
 
 /// The parts as a text USD layer: `/Cage` (an Xform, the default prim) with
-/// one `Mesh` per part, in meters, Y up unless `z_up`.
-pub fn usda_text(parts: &[Part], z_up: bool) -> String {
+/// one `Mesh` per part and one `Points` per set of marks, in meters, Y up
+/// unless `z_up`.
+pub fn usda_text(parts: &[Part], marks: &[Marks], z_up: bool) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -106,12 +115,38 @@ pub fn usda_text(parts: &[Part], z_up: bool) -> String {
             part.name
         );
     }
+    for m in marks {
+        let points = m
+            .points
+            .iter()
+            .map(|(p, _)| format!("({:.9}, {:.9}, {:.9})", p.x, p.y, p.z))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let widths = m
+            .points
+            .iter()
+            .map(|(_, a)| format!("{:.6e}", a.max(0.0).sqrt()))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let _ = writeln!(
+            s,
+            "    def Points \"{}\"\n    {{\n        point3f[] points = [{points}]\n        float[] widths = [{widths}] (\n            interpolation = \"vertex\"\n        )\n        color3f[] primvars:displayColor = [(1, 0, 0)] (\n            interpolation = \"constant\"\n        )\n    }}",
+            m.name
+        );
+    }
     s.push_str("}\n");
     s
 }
 
-/// Writes the parts to `path` (.obj or .usda by extension), atomically.
-pub fn write_cage(path: &Path, parts: &[Part], z_up: bool) -> Result<(), CageWriteError> {
+/// Writes the parts to `path` (.obj or .usda by extension), atomically. The
+/// marks go into a .usda only: OBJ has no point primitive that the tools
+/// our users open it in (Blender, Houdini, trimesh) read.
+pub fn write_cage(
+    path: &Path,
+    parts: &[Part],
+    marks: &[Marks],
+    z_up: bool,
+) -> Result<(), CageWriteError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -119,7 +154,7 @@ pub fn write_cage(path: &Path, parts: &[Part], z_up: bool) -> Result<(), CageWri
         .unwrap_or_default();
     let text = match ext.as_str() {
         "obj" => obj_text(parts),
-        "usda" => usda_text(parts, z_up),
+        "usda" => usda_text(parts, marks, z_up),
         _ => {
             return Err(CageWriteError::Extension {
                 path: path.to_path_buf(),
@@ -177,6 +212,7 @@ mod tests {
                     mesh: &sq,
                 },
             ],
+            &[],
             false,
         )
         .unwrap();
@@ -189,7 +225,7 @@ mod tests {
             let rot: Vec<u32> = (0..4).map(|i| q[(r + i) % 4]).collect();
             assert_eq!(rot, want);
         }
-        assert!(write_cage(&dir.path().join("q.stl"), &[], false).is_err());
+        assert!(write_cage(&dir.path().join("q.stl"), &[], &[], false).is_err());
         assert!(!dir.path().join("q.stl").exists());
     }
 

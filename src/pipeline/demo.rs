@@ -101,7 +101,7 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
         .iter()
         .map(|(name, mesh)| crate::io::cage::Part { name, mesh })
         .collect();
-    crate::io::cage::write_cage(&cage_path, &refs, false)?;
+    crate::io::cage::write_cage(&cage_path, &refs, &[], false)?;
     let maps_path = out.join("maps.ply");
     let (maps, _) = crate::pipeline::exposure::maps_for(&mesh, None, 32, false, label)?;
     crate::pipeline::exposure::write_maps(

@@ -2,7 +2,7 @@
 //! artist's quad mesh extruded), written so that a person can look at it
 //! (outer shell, inner shell and the walls between slabs), with its measures.
 
-use crate::io::cage::{read_quads, write_cage, CageWriteError, Part};
+use crate::io::cage::{read_quads, write_cage, CageWriteError, Marks, Part};
 use crate::io::{read_mesh, ReadError};
 use crate::mesh::UpAxis;
 use crate::slab::cage::{self, Cage, CageError, CageOptions, Length, QuadMesh, Target};
@@ -77,6 +77,10 @@ pub struct Metrics {
     pub sealed_area: f64,
     /// Pairs of slabs that overlap (checked at up to 8³ points per slab).
     pub overlaps: usize,
+    /// Surface samples (four per input triangle) that must be covered and
+    /// lie in no slab; a .usda cage marks them as the `Points` prim
+    /// `/Cage/uncovered`.
+    pub uncovered_points: usize,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -137,8 +141,13 @@ pub fn parse_length(s: &str) -> Result<Length, String> {
     })
 }
 
-/// Measures `cage` around the triangles `tris` at grid resolution `res`.
-pub fn measure(cage: &Cage, mesh: &crate::mesh::Mesh, res: [u32; 3]) -> Metrics {
+/// Measures `cage` around `mesh` at grid resolution `res`; also returns the
+/// surface samples (point, area) that no slab covers.
+pub fn measure(
+    cage: &Cage,
+    mesh: &crate::mesh::Mesh,
+    res: [u32; 3],
+) -> (Metrics, Vec<(glam::DVec3, f64)>) {
     let tris: Vec<[glam::DVec3; 3]> = mesh
         .triangles
         .iter()
@@ -151,7 +160,8 @@ pub fn measure(cage: &Cage, mesh: &crate::mesh::Mesh, res: [u32; 3]) -> Metrics 
     let samples = exposed.samples;
     let slabs = cage.slabs();
     let idx = SlabIndex::new(&slabs);
-    let (coverage, _) = index::coverage(&idx, &samples);
+    let (coverage, missed) = index::coverage(&idx, &samples);
+    let uncovered: Vec<(glam::DVec3, f64)> = missed.iter().map(|&i| samples[i]).collect();
     let min_jacobian = slabs
         .par_iter()
         .map(|s| index::min_scaled_jacobian_res(s, res))
@@ -159,7 +169,7 @@ pub fn measure(cage: &Cage, mesh: &crate::mesh::Mesh, res: [u32; 3]) -> Metrics 
     let max_aspect = slabs.iter().map(|s| s.aspect(res)).fold(0.0, f64::max);
     let check = res[0].min(res[2]).min(crate::slab::cage::FINAL_CHECK);
     let overlaps = index::overlapping_pairs(&slabs, &idx, check).len();
-    Metrics {
+    let metrics = Metrics {
         slab_count: slabs.len(),
         voxels: slabs.len() as u64 * res[0] as u64 * res[1] as u64 * res[2] as u64,
         min_jacobian,
@@ -168,7 +178,9 @@ pub fn measure(cage: &Cage, mesh: &crate::mesh::Mesh, res: [u32; 3]) -> Metrics 
         buried_area: exposed.buried,
         sealed_area: exposed.sealed,
         overlaps,
-    }
+        uncovered_points: uncovered.len(),
+    };
+    (metrics, uncovered)
 }
 
 /// The three parts a person looks at: outer shell, inner shell (facing
@@ -238,7 +250,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
     if voxels > MAX_VOXELS {
         return Err(SlabsJobError::Resolution(job.resolution));
     }
-    let metrics = measure(&cage, &mesh, res);
+    let (metrics, uncovered) = measure(&cage, &mesh, res);
     let (mut mean_density, mut surface_voxels) = (None, None);
     if job.density {
         use crate::slab::{density, grid::SlabGrids};
@@ -263,7 +275,16 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         .iter()
         .map(|(name, mesh)| Part { name, mesh })
         .collect();
-    write_cage(&job.output, &refs, mesh.provenance.up_axis == UpAxis::Z)?;
+    let marks = [Marks {
+        name: "uncovered",
+        points: &uncovered,
+    }];
+    write_cage(
+        &job.output,
+        &refs,
+        &marks,
+        mesh.provenance.up_axis == UpAxis::Z,
+    )?;
     Ok(Summary {
         output: job.output.clone(),
         metrics,

@@ -63,8 +63,12 @@
 //! What this does not reach: surface deeper under the shell than a valid
 //! single layer of slabs can reach at the requested slab size: the bunny's
 //! ears (thinner than a cell and close together, they share one fattened
-//! shell), the teapot's handle gap, deep valleys. `stoneweather slabs
-//! --json` reports the covered fraction.
+//! shell), the teapot's handle gap, deep valleys. Finer slabs reach most of
+//! that (the bunny at 10,000 slabs: 0.9995 covered), but not concave corners,
+//! where the columns under the shell converge before they reach the surface
+//! (fandisk: 0.997 from 5,000 slabs to 20,000; docs/benchmarks.md, session 8).
+//! `stoneweather slabs --json` reports the covered fraction, and a .usda
+//! cage marks the uncovered samples (`/Cage/uncovered`).
 //!
 //! An artist's cage skips steps 1 to 3: its vertices stay where the artist
 //! put them, normals are the area-weighted quad normals smoothed twice, and

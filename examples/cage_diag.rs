@@ -5,7 +5,10 @@
 //! surface samples lie (below the inner shell, above the outer, sideways),
 //! and for the first few missed samples whose slab cannot be deepened past
 //! them, which slabs that would invert; with a third argument it writes the
-//! uncovered samples (x y z area) there.
+//! uncovered samples (x y z area) there. With `PROBE=x,y,z` in the
+//! environment it also prints the 8 cage vertices nearest that point (their
+//! columns' extents and where the columns meet the mesh, in diagonals) and
+//! the point's (u, v, w) in every slab around them.
 use glam::DVec3;
 use stoneweather::mesh::{Bvh, WindingNumber};
 use stoneweather::slab::cage::{self, CageOptions, Target};
@@ -36,6 +39,50 @@ fn main() -> anyhow::Result<()> {
     );
     let area = mesh.surface_area();
     net_report(&mesh, (area / n as f64).sqrt(), 0.015 * diag);
+    // PROBE=x,y,z: the columns and slabs around one point (a missed sample).
+    if let Ok(probe) = std::env::var("PROBE") {
+        let v: Vec<f64> = probe.split(',').filter_map(|t| t.parse().ok()).collect();
+        let &[px, py, pz] = v.as_slice() else {
+            anyhow::bail!("PROBE must be x,y,z (three numbers), not {probe:?}");
+        };
+        let x = DVec3::new(px, py, pz);
+        let bvh = Bvh::new(&mesh);
+        let mut near: Vec<(f64, usize)> = c
+            .surface
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p.distance(x), i))
+            .collect();
+        near.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for &(d, i) in near.iter().take(8) {
+            let o = c.surface.positions[i];
+            let n = c.normals[i];
+            let hit = bvh.closest_hit(o, -n, 0.0, diag).map(|h| h.t / diag);
+            println!(
+                "vertex {i}: {:.4} away, n {n:.3}, inner {:.4} outer {:.4} crossing {hit:.4?} (/diag)",
+                d / diag,
+                c.inner[i] / diag,
+                c.outer[i] / diag
+            );
+        }
+        for (si, s) in slabs.iter().enumerate() {
+            let q = c.surface.quads[si];
+            if !q
+                .iter()
+                .any(|&v| near.iter().take(8).any(|&(_, i)| i == v as usize))
+            {
+                continue;
+            }
+            let inv = s.inverse(x);
+            println!(
+                "slab {si} {q:?}: uvw {:.3} residual {:.1e} J {:.3?}",
+                inv.uvw,
+                inv.residual,
+                cage::repair::halves(s)
+            );
+        }
+    }
     let mut bad = 0;
     for (i, s) in slabs.iter().enumerate() {
         let (jl, jh) = cage::repair::halves(s);

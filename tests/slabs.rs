@@ -75,7 +75,11 @@ fn cage_on(mesh: &str, coverage: f64) -> (serde_json::Value, tempfile::TempDir) 
     let report = run_python(&tools_python(), &script("usd_cage_check.py"), &[&usda]);
     let r: serde_json::Value = serde_json::from_str(&report).unwrap();
     assert_eq!(r["default_prim"], "/Cage");
-    assert_eq!(r["validation_errors"], serde_json::json!([]), "UsdValidation");
+    assert_eq!(
+        r["validation_errors"],
+        serde_json::json!([]),
+        "UsdValidation"
+    );
     let meshes = r["meshes"].as_array().unwrap();
     let paths: Vec<&str> = meshes.iter().map(|m| m["path"].as_str().unwrap()).collect();
     assert_eq!(paths, ["/Cage/outer", "/Cage/inner", "/Cage/sides"]);

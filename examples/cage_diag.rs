@@ -66,6 +66,60 @@ fn main() -> anyhow::Result<()> {
                 c.outer[i] / diag
             );
         }
+        let shell_tris: Vec<[DVec3; 3]> = c
+            .surface
+            .quads
+            .iter()
+            .flat_map(|q| {
+                let p = q.map(|i| c.surface.positions[i as usize]);
+                [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
+            })
+            .collect();
+        if let Some(h) = Bvh::new(&shell_tris[..]).closest(x) {
+            println!(
+                "nearest shell quad (the one the coverage raise deepens): {}",
+                h.triangle / 2
+            );
+        }
+        // Deepen the slab whose column holds the point just past it (5 %):
+        // which slabs turn bad, and which pairs overlap?
+        // Of the slabs with the point in their column below them, the
+        // nearest (w closest to 0).
+        let below = slabs
+            .iter()
+            .enumerate()
+            .filter_map(|(si, s)| {
+                let inv = s.inverse(x);
+                (inv.residual <= 1e-5 * s.size()
+                    && (0.0..=1.0).contains(&inv.uvw.x)
+                    && (0.0..=1.0).contains(&inv.uvw.y)
+                    && inv.uvw.z < 0.0)
+                    .then_some((inv.uvw.z, si))
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((_, si)) = below {
+            let mut d = c.clone();
+            let q = c.surface.quads[si];
+            for &v in &q {
+                let v = v as usize;
+                let off = (x - c.surface.positions[v]).dot(c.normals[v]);
+                d.inner[v] = d.inner[v].max(-off * 1.05);
+            }
+            let ds = d.slabs();
+            let touched: Vec<bool> = d
+                .surface
+                .quads
+                .iter()
+                .map(|qq| qq.iter().any(|v| q.contains(v)))
+                .collect();
+            for (k, s) in ds.iter().enumerate().filter(|&(k, _)| touched[k]) {
+                let (lo, hi) = cage::repair::halves(s);
+                println!("deepened {si}: slab {k} J {lo:.3}/{hi:.3}");
+            }
+            let didx = SlabIndex::new(&ds);
+            let pairs = index::overlapping_pairs_of(&ds, &didx, 8, Some(&touched));
+            println!("deepened {si}: overlapping pairs {pairs:?}");
+        }
         for (si, s) in slabs.iter().enumerate() {
             let q = c.surface.quads[si];
             if !q

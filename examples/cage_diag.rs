@@ -173,7 +173,7 @@ fn main() -> anyhow::Result<()> {
         .collect();
     let bvh = Bvh::new(&mesh);
     let wn = WindingNumber::new(&bvh);
-    let exposed = index::exposed_samples(&tris, &bvh, &wn, BURY * diag);
+    let exposed = index::exposed_samples(&tris, &bvh, &wn, BURY * diag, index::SAMPLE_AREA);
     println!("buried {:.5} sealed {:.5}", exposed.buried, exposed.sealed);
     let samples = exposed.samples;
     let (frac, missed) = index::coverage(&idx, &samples);

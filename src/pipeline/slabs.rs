@@ -156,7 +156,8 @@ pub fn measure(
     let bvh = crate::mesh::Bvh::new(mesh);
     let winding = crate::mesh::WindingNumber::new(&bvh);
     let diagonal = mesh.bounds().map_or(0.0, |(lo, hi)| (hi - lo).length());
-    let exposed = index::exposed_samples(&tris, &bvh, &winding, 1e-4 * diagonal);
+    let exposed =
+        index::exposed_samples(&tris, &bvh, &winding, 1e-4 * diagonal, index::SAMPLE_AREA);
     let samples = exposed.samples;
     let slabs = cage.slabs();
     let idx = SlabIndex::new(&slabs);

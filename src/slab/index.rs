@@ -173,19 +173,68 @@ impl<'a> SlabIndex<'a> {
     }
 }
 
-/// Sample points on a triangle mesh: the centroids of the m² sub-triangles of
-/// each triangle (m = 2), with their areas.
+/// Most area one surface sample of the measures stands for, as a share of
+/// the whole surface: 1e-5, so that the coverage goal's 1e-4 is ten samples'
+/// worth even on a coarse mesh (one of the teapot's triangles is 6e-4 of its
+/// area, and four samples per triangle gave it samples of 1.6e-4).
+pub const SAMPLE_AREA: f64 = 1e-5;
+
+/// Sample points on a triangle mesh for the measures: [`samples_at`] with
+/// at most [`SAMPLE_AREA`] of the whole area per sample.
 pub fn surface_samples(tris: &[[DVec3; 3]]) -> Vec<(DVec3, f64)> {
+    samples_at(tris, SAMPLE_AREA).0
+}
+
+/// Sample points on a triangle mesh: the centroids of the m² congruent
+/// sub-triangles of each triangle, with their areas, and the index of each
+/// sample's triangle. m is 2, or more where a triangle is large: the least m
+/// that makes every sub-triangle at most `share` of the whole area
+/// (`f64::INFINITY`: m = 2 everywhere, four samples per triangle).
+pub fn samples_at(tris: &[[DVec3; 3]], share: f64) -> (Vec<(DVec3, f64)>, Vec<u32>) {
+    let area_of = |t: &[DVec3; 3]| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
+    let total: f64 = tris.iter().map(area_of).sum();
+    let most = share * total;
     let mut out = Vec::with_capacity(tris.len() * 4);
-    for t in tris {
-        let area = 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
+    let mut of = Vec::with_capacity(tris.len() * 4);
+    for (n, t) in tris.iter().enumerate() {
+        let area = area_of(t);
         let (a, b, c) = (t[0], t[1], t[2]);
-        let (ab, bc, ca) = ((a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5);
-        for s in [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]] {
-            out.push(((s[0] + s[1] + s[2]) / 3.0, area * 0.25));
+        // The sub-triangles per side; the cap keeps a degenerate mesh (one
+        // huge triangle among specks) from asking for billions.
+        let m = if most.is_finite() && most > 0.0 && area > 4.0 * most {
+            ((area / most).sqrt().ceil() as usize).min(1024)
+        } else {
+            2
+        };
+        if m == 2 {
+            let (ab, bc, ca) = ((a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5);
+            for s in [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]] {
+                out.push(((s[0] + s[1] + s[2]) / 3.0, area * 0.25));
+            }
+            of.extend([n as u32; 4]);
+            continue;
         }
+        // Barycentric grid of step 1/m: "up" sub-triangles have their
+        // centroid at ((i + 1/3)/m, (j + 1/3)/m), "down" ones at
+        // ((i + 2/3)/m, (j + 2/3)/m).
+        let (e1, e2) = (b - a, c - a);
+        let each = area / (m * m) as f64;
+        let mf = m as f64;
+        for j in 0..m {
+            for i in 0..m - j {
+                let (u, v) = ((i as f64 + 1.0 / 3.0) / mf, (j as f64 + 1.0 / 3.0) / mf);
+                out.push((a + e1 * u + e2 * v, each));
+            }
+        }
+        for j in 0..m - 1 {
+            for i in 0..m - 1 - j {
+                let (u, v) = ((i as f64 + 2.0 / 3.0) / mf, (j as f64 + 2.0 / 3.0) / mf);
+                out.push((a + e1 * u + e2 * v, each));
+            }
+        }
+        of.resize(out.len(), n as u32);
     }
-    out
+    (out, of)
 }
 
 /// Lattice spacing of the sealed-pocket fill, as a fraction of the mesh's
@@ -206,8 +255,8 @@ pub struct Exposed {
     pub sealed: f64,
 }
 
-/// The samples of [`surface_samples`] that bound the solid and face the
-/// outside air. A sample bounds the solid where the generalized winding
+/// The samples of [`samples_at`] (at most `share` of the area each) that
+/// bound the solid and face the outside air. A sample bounds the solid where the generalized winding
 /// number a distance `eps` off its triangle is inside (> ½) on one side and
 /// outside on the other; sheets buried inside the solid (the teapot's spout
 /// and handle running on inside its body) or outside it are left out
@@ -219,8 +268,9 @@ pub fn exposed_samples(
     bvh: &crate::mesh::Bvh,
     winding: &crate::mesh::WindingNumber,
     eps: f64,
+    share: f64,
 ) -> Exposed {
-    let all = surface_samples(tris);
+    let (all, of) = samples_at(tris, share);
     let total: f64 = all.iter().map(|s| s.1).sum();
     let (lo, hi) = tris
         .iter()
@@ -234,7 +284,7 @@ pub fn exposed_samples(
         .par_iter()
         .enumerate()
         .map(|(n, (p, _))| {
-            let t = &tris[n / 4];
+            let t = &tris[of[n] as usize];
             let nrm = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
             if nrm == DVec3::ZERO {
                 return None;
@@ -428,6 +478,48 @@ mod tests {
             let centre = slab.point(DVec3::splat(0.5));
             proptest::prop_assert!(!hull.holds(centre + rot * DVec3::new(5.0, 0.0, 0.0)));
         }
+    }
+
+    #[test]
+    fn large_triangles_are_sampled_finer_and_small_ones_as_before() {
+        // One large triangle among 1,000 specks: its samples each stand for
+        // at most SAMPLE_AREA of the whole, lie inside it, add up to its
+        // area and estimate the area on one side of a line to 1/m.
+        let big = [DVec3::ZERO, DVec3::X, DVec3::Y];
+        let mut tris = vec![big];
+        for k in 0..1000 {
+            let o = DVec3::new(2.0 + k as f64 * 1e-2, 0.0, 0.0);
+            tris.push([o, o + DVec3::X * 1e-3, o + DVec3::Y * 2e-3]);
+        }
+        let total = 0.5 + 1000.0 * 1e-6;
+        let samples = surface_samples(&tris);
+        let of_big: Vec<&(DVec3, f64)> = samples.iter().filter(|s| s.0.x < 1.5).collect();
+        let sum: f64 = of_big.iter().map(|s| s.1).sum();
+        assert!((sum - 0.5).abs() < 1e-12, "{sum}");
+        assert!(of_big
+            .iter()
+            .all(|s| s.1 <= SAMPLE_AREA * total * (1.0 + 1e-12)));
+        assert!(of_big.len() > 90_000, "{}", of_big.len());
+        assert!(of_big
+            .iter()
+            .all(|s| s.0.x > 0.0 && s.0.y > 0.0 && s.0.x + s.0.y < 1.0 && s.0.z == 0.0));
+        let mean = of_big.iter().map(|s| s.0 * s.1).sum::<DVec3>() / sum;
+        assert!(
+            mean.distance(DVec3::new(1.0, 1.0, 0.0) / 3.0) < 1e-9,
+            "{mean}"
+        );
+        let left: f64 = of_big.iter().filter(|s| s.0.x < 0.5).map(|s| s.1).sum();
+        assert!((left / sum - 0.75).abs() < 0.005, "{}", left / sum);
+        // A speck keeps the four midpoint-subdivision centroids.
+        let [a, b, c] = tris[1];
+        let (ab, bc, ca) = ((a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5);
+        let want = [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
+            .map(|t| (t[0] + t[1] + t[2]) / 3.0);
+        let got: Vec<DVec3> = samples[of_big.len()..of_big.len() + 4]
+            .iter()
+            .map(|s| s.0)
+            .collect();
+        assert_eq!(got, want);
     }
 
     #[test]

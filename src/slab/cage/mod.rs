@@ -542,13 +542,18 @@ fn extrude(
     cage
 }
 
-/// The surface samples a cage must cover ([`index::exposed_samples`]).
+/// The surface samples a cage must cover ([`index::exposed_samples`]), four
+/// per triangle. The measures sample large triangles finer
+/// ([`index::SAMPLE_AREA`]); the repair keeps four per triangle, since its
+/// greedy raises driven by the finer samples gave worse cages (fandisk at
+/// 300 slabs: 0.986 covered against 0.996, both by the finer measure) and
+/// cost more.
 fn cover_samples(mesh: &Mesh, bvh: &Bvh, diagonal: f64) -> Vec<(DVec3, f64)> {
     let tris: Vec<[DVec3; 3]> = (0..mesh.triangles.len())
         .map(|t| mesh.triangles[t].map(|i| mesh.positions[i as usize]))
         .collect();
     let winding = WindingNumber::new(bvh);
-    index::exposed_samples(&tris, bvh, &winding, 1e-4 * diagonal).samples
+    index::exposed_samples(&tris, bvh, &winding, 1e-4 * diagonal, f64::INFINITY).samples
 }
 
 #[cfg(test)]

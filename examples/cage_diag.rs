@@ -12,6 +12,7 @@
 use glam::DVec3;
 use stoneweather::mesh::{Bvh, WindingNumber};
 use stoneweather::slab::cage::{self, CageOptions, Target};
+use stoneweather::slab::geometry::Slab;
 use stoneweather::slab::index::{self, SlabIndex};
 
 /// Winding-number probe distance for the bounding samples, as the cage uses.
@@ -66,16 +67,7 @@ fn main() -> anyhow::Result<()> {
                 c.outer[i] / diag
             );
         }
-        let shell_tris: Vec<[DVec3; 3]> = c
-            .surface
-            .quads
-            .iter()
-            .flat_map(|q| {
-                let p = q.map(|i| c.surface.positions[i as usize]);
-                [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
-            })
-            .collect();
-        if let Some(h) = Bvh::new(&shell_tris[..]).closest(x) {
+        if let Some(h) = cage::repair::surface_bvh(&c).closest(x) {
             println!(
                 "nearest shell quad (the one the coverage raise deepens): {}",
                 h.triangle / 2
@@ -98,20 +90,7 @@ fn main() -> anyhow::Result<()> {
             })
             .max_by(|a, b| a.0.total_cmp(&b.0));
         if let Some((_, si)) = below {
-            let mut d = c.clone();
-            let q = c.surface.quads[si];
-            for &v in &q {
-                let v = v as usize;
-                let off = (x - c.surface.positions[v]).dot(c.normals[v]);
-                d.inner[v] = d.inner[v].max(-off * 1.05);
-            }
-            let ds = d.slabs();
-            let touched: Vec<bool> = d
-                .surface
-                .quads
-                .iter()
-                .map(|qq| qq.iter().any(|v| q.contains(v)))
-                .collect();
+            let (_, ds, touched) = deepened(&c, si, x, 1.05);
             for (k, s) in ds.iter().enumerate().filter(|&(k, _)| touched[k]) {
                 let (lo, hi) = cage::repair::halves(s);
                 println!("deepened {si}: slab {k} J {lo:.3}/{hi:.3}");
@@ -238,20 +217,8 @@ fn main() -> anyhow::Result<()> {
         }) else {
             continue;
         };
-        let mut d = c.clone();
         let q = c.surface.quads[si];
-        for &v in &q {
-            let v = v as usize;
-            let off = (x - c.surface.positions[v]).dot(c.normals[v]);
-            d.inner[v] = d.inner[v].max(-off * 1.1);
-        }
-        let ds = d.slabs();
-        let touched: Vec<bool> = d
-            .surface
-            .quads
-            .iter()
-            .map(|qq| qq.iter().any(|v| q.contains(v)))
-            .collect();
+        let (d, ds, touched) = deepened(&c, si, x, 1.1);
         let inverts = ds.iter().zip(&touched).any(|(s, &t)| {
             t && {
                 let (lo, hi) = cage::repair::halves(s);
@@ -352,6 +319,32 @@ fn main() -> anyhow::Result<()> {
     );
     println!("coverage {frac:.5}, missed {} samples; dist to outer shell /diag hist <.001 <.005 <.01 <.02 <.05 more: {hist:?}", missed.len());
     Ok(())
+}
+
+/// `c` with slab `si`'s columns deepened to `factor` times the depth of `x`
+/// below each column's surface point, its slabs, and which slabs share a
+/// vertex with slab `si`.
+fn deepened(
+    c: &cage::Cage,
+    si: usize,
+    x: DVec3,
+    factor: f64,
+) -> (cage::Cage, Vec<Slab>, Vec<bool>) {
+    let mut d = c.clone();
+    let q = c.surface.quads[si];
+    for &v in &q {
+        let v = v as usize;
+        let off = (x - c.surface.positions[v]).dot(c.normals[v]);
+        d.inner[v] = d.inner[v].max(-off * factor);
+    }
+    let touched = d
+        .surface
+        .quads
+        .iter()
+        .map(|qq| qq.iter().any(|v| q.contains(v)))
+        .collect();
+    let slabs = d.slabs();
+    (d, slabs, touched)
 }
 
 #[allow(dead_code)]

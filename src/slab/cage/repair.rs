@@ -112,7 +112,7 @@ pub fn make_valid(cage: &mut Cage, n: u32, core: Option<&[(f64, f64)]>, core_rou
 
 /// A BVH over the cage's surface quads, two triangles each (triangle t is
 /// quad t / 2), to find the quad nearest a sample.
-fn surface_bvh(cage: &Cage) -> Bvh {
+pub fn surface_bvh(cage: &Cage) -> Bvh {
     let tris: Vec<[DVec3; 3]> = cage
         .surface
         .quads

@@ -77,9 +77,9 @@ pub struct Metrics {
     pub sealed_area: f64,
     /// Pairs of slabs that overlap (checked at up to 8³ points per slab).
     pub overlaps: usize,
-    /// Surface samples (four per input triangle) that must be covered and
-    /// lie in no slab; a .usda cage marks them as the `Points` prim
-    /// `/Cage/uncovered`.
+    /// Surface samples (four per input triangle, more on triangles over
+    /// 4e-5 of the area: each at most 1e-5) that must be covered and lie in
+    /// no slab; a .usda cage marks them as the `Points` prim `/Cage/uncovered`.
     pub uncovered_points: usize,
 }
 

@@ -199,10 +199,10 @@ pub fn samples_at(tris: &[[DVec3; 3]], share: f64) -> (Vec<(DVec3, f64)>, Vec<u3
     for (n, t) in tris.iter().enumerate() {
         let area = area_of(t);
         let (a, b, c) = (t[0], t[1], t[2]);
-        // The sub-triangles per side; the cap keeps a degenerate mesh (one
-        // huge triangle among specks) from asking for billions.
+        // The sub-triangles per side. Over the mesh, Σ m² is at most
+        // 1/share + 2 √(n/share) + 4n for n triangles, whatever their sizes.
         let m = if most.is_finite() && most > 0.0 && area > 4.0 * most {
-            ((area / most).sqrt().ceil() as usize).min(1024)
+            (area / most).sqrt().ceil() as usize
         } else {
             2
         };
@@ -256,9 +256,10 @@ pub struct Exposed {
 }
 
 /// The samples of [`samples_at`] (at most `share` of the area each) that
-/// bound the solid and face the outside air. A sample bounds the solid where the generalized winding
-/// number a distance `eps` off its triangle is inside (> ½) on one side and
-/// outside on the other; sheets buried inside the solid (the teapot's spout
+/// bound the solid and face the outside air. A sample bounds the solid where
+/// the generalized winding number a distance `eps` off its triangle is
+/// inside (> ½) on one side and outside on the other; sheets buried inside
+/// the solid (the teapot's spout
 /// and handle running on inside its body) or outside it are left out
 /// (`buried`). Of those, samples whose air side is a sealed pocket (by a
 /// flood fill of the outside air at [`SEALED_SPACING`] of the diagonal) are

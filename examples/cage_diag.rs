@@ -7,8 +7,9 @@
 //! them, which slabs that would invert; with a third argument it writes the
 //! uncovered samples (x y z area) there. With `PROBE=x,y,z` in the
 //! environment it also prints the 8 cage vertices nearest that point (their
-//! columns' extents and where the columns meet the mesh, in diagonals) and
-//! the point's (u, v, w) in every slab around them.
+//! columns' extents and where the columns meet the mesh, in diagonals), the
+//! nearest shell quad, what deepening the slab over the point would invert
+//! or make overlap, and the point's (u, v, w) in every slab around them.
 use glam::DVec3;
 use stoneweather::mesh::{Bvh, WindingNumber};
 use stoneweather::slab::cage::{self, CageOptions, Target};
@@ -73,10 +74,9 @@ fn main() -> anyhow::Result<()> {
                 h.triangle / 2
             );
         }
-        // Deepen the slab whose column holds the point just past it (5 %):
-        // which slabs turn bad, and which pairs overlap?
-        // Of the slabs with the point in their column below them, the
-        // nearest (w closest to 0).
+        // Deepen the slab whose column holds the point (of those with the
+        // point below them, the nearest: w closest to 0) 5 % past it: which
+        // slabs turn bad, and which pairs overlap?
         let below = slabs
             .iter()
             .enumerate()
@@ -85,7 +85,8 @@ fn main() -> anyhow::Result<()> {
                 (inv.residual <= 1e-5 * s.size()
                     && (0.0..=1.0).contains(&inv.uvw.x)
                     && (0.0..=1.0).contains(&inv.uvw.y)
-                    && inv.uvw.z < 0.0)
+                    && inv.uvw.z < 0.0
+                    && inv.uvw.z > -2.0)
                     .then_some((inv.uvw.z, si))
             })
             .max_by(|a, b| a.0.total_cmp(&b.0));
@@ -219,26 +220,21 @@ fn main() -> anyhow::Result<()> {
         };
         let q = c.surface.quads[si];
         let (d, ds, touched) = deepened(&c, si, x, 1.1);
-        let inverts = ds.iter().zip(&touched).any(|(s, &t)| {
-            t && {
+        // The touched slabs that turn bad, with their halves' Jacobians.
+        let bads: Vec<(usize, f64, f64)> = ds
+            .iter()
+            .zip(&touched)
+            .enumerate()
+            .filter(|(_, (_, t))| **t)
+            .filter_map(|(k, (s, _))| {
                 let (lo, hi) = cage::repair::halves(s);
-                lo <= cage::repair::MIN_SCALED_JACOBIAN || hi <= cage::repair::MIN_SCALED_JACOBIAN
-            }
-        });
+                (lo <= cage::repair::MIN_SCALED_JACOBIAN || hi <= cage::repair::MIN_SCALED_JACOBIAN)
+                    .then_some((k, lo, hi))
+            })
+            .collect();
+        let inverts = !bads.is_empty();
         // The first 12 that invert: which slabs turn bad, and by how much.
         if inverts && why[0] < 12 {
-            let bads: Vec<(usize, f64, f64)> = ds
-                .iter()
-                .zip(&touched)
-                .enumerate()
-                .filter(|(_, (_, t))| **t)
-                .filter_map(|(k, (s, _))| {
-                    let (lo, hi) = cage::repair::halves(s);
-                    (lo <= cage::repair::MIN_SCALED_JACOBIAN
-                        || hi <= cage::repair::MIN_SCALED_JACOBIAN)
-                        .then_some((k, lo, hi))
-                })
-                .collect();
             let nn = q.map(|v| c.normals[v as usize]);
             let cosmin = (0..4)
                 .flat_map(|a| (0..4).map(move |b| (a, b)))

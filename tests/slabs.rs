@@ -117,7 +117,7 @@ fn cage_on(mesh: &str, coverage: f64) -> (serde_json::Value, tempfile::TempDir) 
 fn cage_of_the_bunny_obj() {
     // The scan is open (holes in its base): its hollow is outside air, and
     // nothing is sealed.
-    let (m, dir) = cage_on("stanford-bunny.obj", 0.948);
+    let (m, dir) = cage_on("stanford-bunny.obj", 0.965);
     assert_eq!(m["sealed_area"].as_f64(), Some(0.0));
     // The marked points, read back by usd-core, lie on the input mesh
     // (libigl's point-mesh distance) and stand for the uncovered area:
@@ -153,7 +153,7 @@ fn cage_of_the_bunny_obj() {
 }
 #[test]
 fn cage_of_the_bunny_glb() {
-    cage_on("stanford-bunny.glb", 0.946);
+    cage_on("stanford-bunny.glb", 0.965);
 }
 #[test]
 fn cage_of_the_teapot() {
@@ -161,23 +161,23 @@ fn cage_of_the_teapot() {
 }
 #[test]
 fn cage_of_fandisk() {
-    cage_on("fandisk.obj", 0.986);
+    cage_on("fandisk.obj", 0.99);
 }
 #[test]
 fn cage_of_spot() {
-    cage_on("spot.obj", 0.975);
+    cage_on("spot.obj", 0.995);
 }
 #[test]
 fn cage_of_the_chess_rook() {
     // Five closed parts stacked, with flat voids between base, ring, body,
     // ring and top: a quarter of the area faces sealed air (measured 0.246).
-    let (m, _dir) = cage_on("chess-rook.usdc", 0.954);
+    let (m, _dir) = cage_on("chess-rook.usdc", 0.978);
     let sealed = m["sealed_area"].as_f64().unwrap();
     assert!(sealed > 0.2, "sealed {sealed}");
 }
 #[test]
 fn cage_of_the_usd_teapot() {
-    cage_on("utah-teapot.usda", 0.965);
+    cage_on("utah-teapot.usda", 0.975);
 }
 
 #[test]

@@ -31,7 +31,11 @@
 //!    (a hit that does not lead inside, by the winding number, means a hole:
 //!    t = ℓ), and it goes on by the depth d, limited by the local thickness
 //!    (the medial axis, marched by closest points, or 0.45 of the distance to
-//!    the next wall; `inner_limit`).
+//!    the next wall; `inner_limit`). Its inner end is then relaxed along the
+//!    level set it ends on ([`inner::relax`], [`inner::INNER_RELAXATION`]
+//!    rounds), and the column becomes the segment from the shell vertex to
+//!    the relaxed end: columns bend apart where they converge, so fewer
+//!    slabs turn inside out and are pulled up short of the surface.
 //! 4. Validity first ([`repair::make_valid`]): slabs inverted at a check
 //!    point (scaled Jacobian ≤ 0.02 on a lattice through the voxel centres
 //!    nearest the corners) or overlapping another have their extents moved
@@ -74,6 +78,7 @@
 //! put them, normals are the area-weighted quad normals smoothed twice, and
 //! the extents are the requested ones within the thickness limits.
 
+pub mod inner;
 pub mod nets;
 pub mod repair;
 pub mod shell;
@@ -298,6 +303,28 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
         depth,
         diagonal,
     );
+    // Relax the columns' inner ends along their levels (bending the columns
+    // away from where they crowd), then find where the new columns meet the
+    // surface and how far they may reach.
+    let (normals, relaxed) = inner::relax(
+        &bvh,
+        &winding,
+        &outer_shell,
+        &normals,
+        &cols.inner,
+        &cols.crossing,
+        inner::INNER_RELAXATION,
+    );
+    let mut cols = columns(
+        &bvh,
+        &winding,
+        &outer_shell,
+        &normals,
+        margin,
+        depth,
+        diagonal,
+    );
+    cols.inner = relaxed;
     let outer = vec![0.0; cols.inner.len()];
     Ok(extrude(
         mesh,

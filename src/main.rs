@@ -117,6 +117,13 @@ enum Command {
         /// report it.
         #[arg(long)]
         density: bool,
+        /// Relax the automatic cage's inner shell this many rounds (20 is
+        /// what was measured): columns bend apart where they converge. At
+        /// about 300 slabs this covers more of the surface on most meshes
+        /// (chess rook 0.965 -> 0.985, spot 0.985 -> 0.9994), at 10,000
+        /// slabs less (see docs/benchmarks.md); 0, the default, for none.
+        #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=1000))]
+        relax_columns: u32,
         /// Print the measures as JSON.
         #[arg(long)]
         json: bool,
@@ -337,6 +344,7 @@ fn run(command: Command) -> Result<()> {
             normal_resolution,
             cage,
             density,
+            relax_columns,
             json,
         } => {
             use stoneweather::pipeline::slabs::{run, Job};
@@ -354,6 +362,7 @@ fn run(command: Command) -> Result<()> {
                 resolution: [resolution, normal_resolution.unwrap_or(resolution)],
                 cage,
                 density,
+                relax_columns,
             };
             let summary = run(&job)?;
             if json {

@@ -29,6 +29,9 @@ pub struct Job {
     pub cage: Option<PathBuf>,
     /// Also fill every slab's grid with density from the signed distance.
     pub density: bool,
+    /// Rounds of relaxation of the automatic cage's inner ends
+    /// ([`crate::slab::cage::inner`]; 0, the default, for none).
+    pub relax_columns: u32,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -231,6 +234,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         target: job.target,
         depth: job.depth,
         margin: job.margin,
+        inner_relaxation: job.relax_columns,
         ..Default::default()
     };
     let cage = match &job.cage {

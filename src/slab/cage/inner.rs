@@ -11,30 +11,35 @@
 //! since deepening them would invert a slab. The inner ends are therefore
 //! relaxed as the outer shell is ([`super::shell::shell`]): each moves
 //! halfway to the centroid of its one-ring's ends and back onto its own
-//! level set λ ([`super::shell::snap`]), for [`INNER_RELAXATION`] rounds.
+//! level set λ ([`super::shell::snap`]), for the rounds asked for.
 //! The column is then the segment from o to the relaxed end: it bends away
 //! from where its neighbours crowd it. A move is kept only while the new
 //! column stays within [`MAX_TILT`] of every shell quad at o and within 60°
 //! of its first direction, so that shell quads still face their columns.
 //!
-//! Why this reaches more of the surface: the surface φ = 0 lies between the
-//! outer shell (φ = ℓ > 0) and the inner ends (φ = λ < 0); where the slabs
-//! between them are valid, they cover it. Relaxation keeps the inner quads
-//! open, so fewer slabs are inverted and pulled up. Coverage at 300 slabs,
-//! before → after 20 rounds (`stoneweather slabs M -o c.usda --resolution 4
-//! --json`): bunny 0.958 → 0.972, teapot 0.979 → 0.974, fandisk 0.996 →
-//! 0.997, spot 0.985 → 0.9994, chess rook 0.965 → 0.985, USD teapot 0.975
-//! → 0.981 (docs/benchmarks.md, session 9). Ten rounds give a mean of 0.982
-//! against 0.983 at twenty; thirty give spot 1.0 but fandisk 0.982.
+//! Why this can reach more of the surface: the surface φ = 0 lies between
+//! the outer shell (φ = ℓ > 0) and the inner ends (φ = λ < 0); where the
+//! slabs between them are valid, they cover it. Relaxation keeps the inner
+//! quads open, so fewer slabs are inverted and pulled up.
+//!
+//! Off by default (`CageOptions::inner_relaxation` = 0), for what it does
+//! elsewhere. Measured (`stoneweather slabs M -o c.usda --resolution 4
+//! --json`, docs/benchmarks.md, session 9), coverage at 300 slabs without →
+//! with 20 rounds: bunny 0.958 → 0.972, teapot 0.979 → 0.974, fandisk
+//! 0.996 → 0.997, spot 0.985 → 0.9994, chess rook 0.965 → 0.985, USD teapot
+//! 0.975 → 0.981. But at 10,000 slabs (`--resolution 2`) it loses: rook
+//! 0.99977 → 0.9775, spot 0.9992 → 0.9948; a cap on how far an end may move
+//! (half an edge) keeps spot's 0.9992 there but loses the gains at 300; and
+//! it changes the calibrated 100-year recession of the tests' marble
+//! tombstone (24 slabs) from within Meierding's range to 0.175 mm rural,
+//! 1.13 mm industrial (tests/weather.rs). Why it loses at fine sizes is not
+//! known yet.
 
 use super::nets::QuadMesh;
 use super::shell::{quad_normal, rings, snap};
 use crate::mesh::{Bvh, WindingNumber};
 use glam::DVec3;
 use rayon::prelude::*;
-
-/// Rounds of relaxation of the inner ends.
-pub const INNER_RELAXATION: u32 = 20;
 
 /// Smallest cosine between a relaxed column and the normal of any shell
 /// quad at its vertex (0.5: 60°), as [`super::shell::column_directions`]

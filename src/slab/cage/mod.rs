@@ -31,11 +31,11 @@
 //!    (a hit that does not lead inside, by the winding number, means a hole:
 //!    t = ℓ), and it goes on by the depth d, limited by the local thickness
 //!    (the medial axis, marched by closest points, or 0.45 of the distance to
-//!    the next wall; `inner_limit`). Its inner end is then relaxed along the
-//!    level set it ends on ([`inner::relax`], [`inner::INNER_RELAXATION`]
-//!    rounds), and the column becomes the segment from the shell vertex to
-//!    the relaxed end: columns bend apart where they converge, so fewer
-//!    slabs turn inside out and are pulled up short of the surface.
+//!    the next wall; `inner_limit`). On request
+//!    ([`CageOptions::inner_relaxation`], `slabs --relax-columns`) its inner
+//!    end is then relaxed along the level set it ends on ([`inner::relax`]),
+//!    and the column becomes the segment from the shell vertex to the
+//!    relaxed end: columns bend apart where they converge.
 //! 4. Validity first ([`repair::make_valid`]): slabs inverted at a check
 //!    point (scaled Jacobian ≤ 0.02 on a lattice through the voxel centres
 //!    nearest the corners) or overlapping another have their extents moved
@@ -127,6 +127,10 @@ pub struct CageOptions {
     /// inversion is checked at the points of [`repair::halves`], and the
     /// finished cage on [`FINAL_CHECK`]³).
     pub check_resolution: u32,
+    /// Rounds of relaxation of the automatic cage's inner ends
+    /// ([`inner::relax`]; default 0, none: that module says why it is not
+    /// on by default).
+    pub inner_relaxation: u32,
 }
 
 impl Default for CageOptions {
@@ -136,6 +140,7 @@ impl Default for CageOptions {
             depth: Length::Fraction(0.03),
             margin: Length::Fraction(0.015),
             check_resolution: 6,
+            inner_relaxation: 0,
         }
     }
 }
@@ -303,28 +308,33 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
         depth,
         diagonal,
     );
-    // Relax the columns' inner ends along their levels (bending the columns
-    // away from where they crowd), then find where the new columns meet the
-    // surface and how far they may reach.
-    let (normals, relaxed) = inner::relax(
-        &bvh,
-        &winding,
-        &outer_shell,
-        &normals,
-        &cols.inner,
-        &cols.crossing,
-        inner::INNER_RELAXATION,
-    );
-    let mut cols = columns(
-        &bvh,
-        &winding,
-        &outer_shell,
-        &normals,
-        margin,
-        depth,
-        diagonal,
-    );
-    cols.inner = relaxed;
+    // On request, relax the columns' inner ends along their levels (bending
+    // the columns away from where they crowd), then find where the new
+    // columns meet the surface and how far they may reach.
+    let (normals, cols) = if options.inner_relaxation > 0 {
+        let (normals, relaxed) = inner::relax(
+            &bvh,
+            &winding,
+            &outer_shell,
+            &normals,
+            &cols.inner,
+            &cols.crossing,
+            options.inner_relaxation,
+        );
+        let mut cols = columns(
+            &bvh,
+            &winding,
+            &outer_shell,
+            &normals,
+            margin,
+            depth,
+            diagonal,
+        );
+        cols.inner = relaxed;
+        (normals, cols)
+    } else {
+        (normals, cols)
+    };
     let outer = vec![0.0; cols.inner.len()];
     Ok(extrude(
         mesh,

@@ -198,13 +198,15 @@ fn leaf_range(bvh: &Bvh, ni: usize) -> std::ops::Range<usize> {
     bvh.nodes[l].index as usize..(bvh.nodes[r].index + bvh.nodes[r].count) as usize
 }
 
+/// Meshes for tests here and in other modules.
 #[cfg(test)]
-mod tests {
-    use super::*;
+pub(crate) mod test_meshes {
+    use glam::DVec3;
+    use std::f64::consts::PI;
 
-    /// A UV sphere of radius 1, outward CCW, optionally with its top cap removed.
-    fn sphere(open: bool) -> Vec<[DVec3; 3]> {
-        let (nu, nv) = (24, 12);
+    /// A UV sphere of radius 1 (y up), `nu` segments round and `nv` rings,
+    /// outward CCW, optionally with its top cap removed.
+    pub(crate) fn uv_sphere(nu: usize, nv: usize, open: bool) -> Vec<[DVec3; 3]> {
         let p = |i: usize, j: usize| {
             let th = PI * j as f64 / nv as f64;
             let ph = 2.0 * PI * i as f64 / nu as f64;
@@ -224,10 +226,16 @@ mod tests {
         }
         t
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::test_meshes::uv_sphere;
+    use super::*;
 
     #[test]
     fn closed_sphere_is_one_inside_zero_outside() {
-        let tris = sphere(false);
+        let tris = uv_sphere(24, 12, false);
         let bvh = Bvh::new(&tris[..]);
         let w = WindingNumber::new(&bvh);
         for q in [
@@ -250,7 +258,7 @@ mod tests {
 
     #[test]
     fn fast_agrees_with_exact_on_an_open_sphere() {
-        let tris = sphere(true);
+        let tris = uv_sphere(24, 12, true);
         let bvh = Bvh::new(&tris[..]);
         let w = WindingNumber::new(&bvh);
         let mut worst: f64 = 0.0;

@@ -107,28 +107,6 @@ pub fn relax(
 mod tests {
     use super::*;
 
-    /// A sphere of radius r as a fine triangle mesh (UV sphere).
-    fn sphere(r: f64, n: usize) -> Vec<[DVec3; 3]> {
-        let p = |i: usize, j: usize| {
-            let th = std::f64::consts::PI * i as f64 / n as f64;
-            let ph = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
-            DVec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()) * r
-        };
-        let mut t = Vec::new();
-        for i in 0..n {
-            for j in 0..n {
-                let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
-                if i > 0 {
-                    t.push([a, b, d]);
-                }
-                if i + 1 < n {
-                    t.push([b, c, d]);
-                }
-            }
-        }
-        t
-    }
-
     /// Length along the ray p - n t at which it first reaches |x| = r.
     fn reach(p: DVec3, n: DVec3, r: f64) -> f64 {
         // |p|² - 2 t p·n + t² = r²
@@ -141,7 +119,7 @@ mod tests {
         // The cage's own shell of a unit sphere (a net of φ = 0.3, snapped),
         // columns along the distance gradient, except that those near the
         // top lean in towards the axis, crowding their inner ends together.
-        let tris = sphere(1.0, 64);
+        let tris = crate::mesh::winding::test_meshes::uv_sphere(64, 64, false);
         let bvh = Bvh::new(&tris[..]);
         let winding = WindingNumber::new(&bvh);
         let net = crate::slab::cage::nets::surface_net(

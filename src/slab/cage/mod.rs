@@ -299,15 +299,9 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     let tangled = shell::untangle(&bvh, &winding, &mut outer_shell, &mut normals, margin, 20);
     tracing::debug!("{tangled} shell quads do not face their columns");
     let depth = options.depth.meters(diagonal);
-    let cols = columns(
-        &bvh,
-        &winding,
-        &outer_shell,
-        &normals,
-        margin,
-        depth,
-        diagonal,
-    );
+    let columns_along =
+        |n: &[DVec3]| columns(&bvh, &winding, &outer_shell, n, margin, depth, diagonal);
+    let cols = columns_along(&normals);
     // On request, relax the columns' inner ends along their levels (bending
     // the columns away from where they crowd), then find where the new
     // columns meet the surface and how far they may reach.
@@ -321,15 +315,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
             &cols.crossing,
             options.inner_relaxation,
         );
-        let mut cols = columns(
-            &bvh,
-            &winding,
-            &outer_shell,
-            &normals,
-            margin,
-            depth,
-            diagonal,
-        );
+        let mut cols = columns_along(&normals);
         cols.inner = relaxed;
         (normals, cols)
     } else {

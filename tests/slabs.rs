@@ -45,7 +45,7 @@ fn cage_with(mesh: &str, coverage: f64, relax: u32) -> (serde_json::Value, tempf
     let slabs = 300u32;
     let dir = tempfile::tempdir().unwrap();
     let usda = dir.path().join("cage.usda");
-    let relax = relax.to_string();
+    let rounds = relax.to_string();
     let out = stoneweather(&[
         &"slabs",
         &shared_mesh(mesh),
@@ -54,11 +54,12 @@ fn cage_with(mesh: &str, coverage: f64, relax: u32) -> (serde_json::Value, tempf
         &"--resolution",
         &"4",
         &"--relax-columns",
-        &relax,
+        &rounds,
         &"--json",
     ]);
     let m = json(&out);
     eprintln!("{mesh}: {m}");
+    assert_eq!(m["relax_columns"].as_u64(), Some(relax as u64));
     matches_the_schema(dir.path(), &m);
     let count = m["slab_count"].as_u64().unwrap();
     // The net is sized to the request within the 10 % the cage aims for, or

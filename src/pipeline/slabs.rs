@@ -93,6 +93,9 @@ pub struct Summary {
     pub metrics: Metrics,
     pub resolution: [u32; 3],
     pub repair_rounds: u32,
+    /// Rounds of relaxation of the inner ends asked for (`--relax-columns`;
+    /// an artist's cage ignores it).
+    pub relax_columns: u32,
     /// With `--density`: mean voxel density and voxels the surface crosses.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_density: Option<f64>,
@@ -295,6 +298,11 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         metrics,
         resolution: res,
         repair_rounds: cage.repair_rounds,
+        relax_columns: if job.cage.is_some() {
+            0
+        } else {
+            job.relax_columns
+        },
         mean_density,
         surface_voxels,
         seconds: start.elapsed().as_secs_f64(),

@@ -24,8 +24,8 @@
 //!
 //! Off by default (`CageOptions::inner_relaxation` = 0), for what it does
 //! elsewhere. Measured (`stoneweather slabs M -o c.usda --resolution 4
-//! --json`, docs/benchmarks.md, session 9), coverage at 300 slabs without →
-//! with 20 rounds: bunny 0.958 → 0.972, teapot 0.979 → 0.974, fandisk
+//! --relax-columns R --json`, docs/benchmarks.md, session 9), coverage at
+//! 300 slabs with R = 0 → R = 20: bunny 0.958 → 0.972, teapot 0.979 → 0.974, fandisk
 //! 0.996 → 0.997, spot 0.985 → 0.9994, chess rook 0.965 → 0.985, USD teapot
 //! 0.975 → 0.981. But at 10,000 slabs (`--resolution 2`) it loses: rook
 //! 0.99977 → 0.9775, spot 0.9992 → 0.9948; a cap on how far an end may move

@@ -60,6 +60,16 @@ fn cage_with(mesh: &str, coverage: f64, relax: u32) -> (serde_json::Value, tempf
     let m = json(&out);
     eprintln!("{mesh}: {m}");
     assert_eq!(m["relax_columns"].as_u64(), Some(relax as u64));
+    // At about 300 slabs the shell stands 0.75 cell above the surface,
+    // which on every shared mesh is more than the margin: one shell.
+    let level = m["shell_level"]
+        .as_f64()
+        .expect("an automatic cage reports its shell");
+    let (lo, hi) = stoneweather::io::read_mesh(&shared_mesh(mesh))
+        .unwrap()
+        .bounds()
+        .unwrap();
+    assert!(level >= 0.015 * (hi - lo).length(), "shell {level}");
     matches_the_schema(dir.path(), &m);
     let count = m["slab_count"].as_u64().unwrap();
     // The net is sized to the request within the 10 % the cage aims for, or
@@ -193,6 +203,58 @@ fn relaxed_columns_cover_more_of_spot_and_the_rook() {
     cage_with("spot.obj", 0.998, 20);
     cage_with("chess-rook.usdc", 0.98, 20);
 }
+/// A fine cage (10,000 slabs asked for) of the Stanford bunny, an open scan
+/// with holes, covers its whole surface to the 1e-4, with no slab
+/// inverted and none overlapping. At that size the margin (1.5 % of the
+/// diagonal) is more than 0.75 of a net cell, so the cage is built on a
+/// shell at the margin and on one at 0.75 cell, and keeps the one that
+/// covers more: on the bunny the lower one (measured 0.99992 against
+/// 0.99952 on the margin's shell), which the report's `shell_level` must
+/// show.
+#[test]
+fn a_fine_cage_covers_all_of_the_bunny() {
+    let mesh = shared_mesh("stanford-bunny.obj");
+    let dir = tempfile::tempdir().unwrap();
+    let usda = dir.path().join("cage.usda");
+    let out = stoneweather(&[
+        &"slabs",
+        &mesh,
+        &"-o",
+        &usda,
+        &"--slabs",
+        &"10000",
+        &"--resolution",
+        &"2",
+        &"--json",
+    ]);
+    let m = json(&out);
+    eprintln!("bunny, 10,000 slabs: {m}");
+    matches_the_schema(dir.path(), &m);
+    let count = m["slab_count"].as_u64().unwrap();
+    assert!((9_000..=11_000).contains(&count), "{count}");
+    let cov = m["surface_coverage"].as_f64().unwrap();
+    assert!(cov >= 1.0 - 1e-4, "coverage {cov}");
+    assert!(m["min_jacobian"].as_f64().unwrap() > 0.0);
+    assert_eq!(m["overlaps"].as_u64(), Some(0), "slabs overlap");
+    // No degenerate slab (the shell at the margin left one with a zero-length
+    // column here: aspect 1.2e15).
+    assert!(
+        m["max_aspect"].as_f64().unwrap() < 100.0,
+        "{}",
+        m["max_aspect"]
+    );
+    let (lo, hi) = stoneweather::io::read_mesh(&mesh)
+        .unwrap()
+        .bounds()
+        .unwrap();
+    let margin = 0.015 * (hi - lo).length();
+    let level = m["shell_level"].as_f64().unwrap();
+    assert!(
+        level > 0.0 && level < 0.9 * margin,
+        "shell {level}, margin {margin}"
+    );
+}
+
 #[test]
 fn cage_of_the_usd_teapot() {
     cage_on("utah-teapot.usda", 0.965);
@@ -235,6 +297,9 @@ fn an_artist_cage_keeps_its_quads() {
     ]));
     eprintln!("artist cage on teapot.obj: {a}");
     assert_eq!(a["slab_count"], m["slab_count"]);
+    // The artist's quads are the cage's surface: no shell of ours.
+    assert!(m["shell_level"].as_f64().is_some_and(|l| l > 0.0));
+    assert!(a["shell_level"].is_null(), "{}", a["shell_level"]);
     let written = std::fs::read_to_string(&out).unwrap();
     assert_eq!(
         written.lines().filter(|l| l.starts_with("f ")).count() as u64,

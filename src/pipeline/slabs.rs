@@ -96,6 +96,11 @@ pub struct Summary {
     /// Rounds of relaxation of the inner ends asked for (`--relax-columns`;
     /// an artist's cage ignores it).
     pub relax_columns: u32,
+    /// Height of the automatic cage's shell above the surface, meters: the
+    /// margin or 0.75 of a net cell, whichever is more, or, for a fine cage
+    /// that covered more on it, 0.75 cell under the margin. `null` for an
+    /// artist's cage.
+    pub shell_level: Option<f64>,
     /// With `--density`: mean voxel density and voxels the surface crosses.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_density: Option<f64>,
@@ -303,6 +308,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         } else {
             job.relax_columns
         },
+        shell_level: cage.shell_level,
         mean_density,
         surface_voxels,
         seconds: start.elapsed().as_secs_f64(),

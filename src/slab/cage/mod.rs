@@ -12,8 +12,14 @@
 //!    a grid of cell c, with ℓ = max(m, [`LEVEL_PER_CELL`] · c). For a slab
 //!    count N the cell starts at √(A / N) (A the surface area) and is
 //!    corrected by √(quads / N) until the count is within 10 % (at most six
-//!    tries). The offset surface is smoother than the mesh (convex creases
-//!    become cylinders, parts thinner than a cell fatten into the net instead
+//!    tries). A fine cage, whose cells are so small that the margin sets
+//!    the level (0.75 c < m), is built a second time on a net and shell at
+//!    ℓ = 0.75 c (the same c, so a few % fewer quads: the lower offset has
+//!    less area), its outer ends then raised to the margin in step 6, and
+//!    the cage that covers more of the surface samples is kept (the first
+//!    on a tie; `--json` reports the level kept as `shell_level`). The
+//!    offset surface is smoother than the mesh (convex creases become
+//!    cylinders, parts thinner than a cell fatten into the net instead
 //!    of falling between its nodes), so a net at slab size follows it. We
 //!    size the net directly rather than subdividing a coarser one with
 //!    Catmull-Clark: a coarser net loses the thin parts for good.
@@ -55,7 +61,8 @@
 //! 6. Tightening ([`repair::tighten`]): the outer end of every column comes
 //!    down to the margin m above where it meets the surface, wherever that
 //!    keeps every slab valid and every covered sample covered, so that slabs
-//!    hug flat faces although the shell stood ℓ above them. A last
+//!    hug flat faces although the shell stood ℓ above them; on a shell below
+//!    the margin it goes up to it on the same terms. A last
 //!    [`repair::make_valid`] on the measures' lattice ([`FINAL_CHECK`]³).
 //!
 //! Which surface must be covered: what bounds the solid and faces air
@@ -181,6 +188,9 @@ pub struct Cage {
     pub outer: Vec<f64>,
     /// Repair rounds used.
     pub repair_rounds: u32,
+    /// The automatic cage's shell level above the surface, meters (`None`
+    /// for an artist's cage).
+    pub shell_level: Option<f64>,
 }
 
 impl Cage {
@@ -239,24 +249,24 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     // that parts thinner than a cell (the bunny's ears) fatten into the net
     // instead of falling between its grid nodes.
     let level_for = |cell: f64| margin.max(LEVEL_PER_CELL * cell);
-    let net_at = |cell: f64| {
-        nets::surface_net(&bvh, &winding, lo, hi, cell, level_for(cell))
+    let net_at = |cell: f64, level: f64| {
+        nets::surface_net(&bvh, &winding, lo, hi, cell, level)
             .ok_or(CageError::TooFine { size: cell })
     };
-    let net = match options.target {
+    let (net, cell) = match options.target {
         Target::Count(n) => {
             if n == 0 || n > MAX_SLABS {
                 return Err(CageError::Count(n));
             }
             let mut cell = (area / n as f64).sqrt();
-            let mut best: Option<QuadMesh> = None;
+            let mut best: Option<(QuadMesh, f64)> = None;
             for _ in 0..6 {
-                let net = net_at(cell)?;
+                let net = net_at(cell, level_for(cell))?;
                 let q = net.quads.len() as f64;
                 let err = |m: &QuadMesh| (m.quads.len() as f64 / n as f64).ln().abs();
                 let done = q > 0.0 && (q / n as f64 - 1.0).abs() <= 0.1;
-                if best.as_ref().is_none_or(|b| err(&net) < err(b)) {
-                    best = Some(net);
+                if best.as_ref().is_none_or(|b| err(&net) < err(&b.0)) {
+                    best = Some((net, cell));
                 }
                 if done {
                     break;
@@ -279,36 +289,80 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
             if area / (s * s) > 4.0 * MAX_SLABS as f64 {
                 return Err(CageError::TooFine { size: s });
             }
-            net_at(s)?
+            (net_at(s, level_for(s))?, s)
         }
     };
-    if net.quads.is_empty() {
-        return Err(CageError::NoSurface);
+    let checked = |net: QuadMesh| {
+        if net.quads.is_empty() {
+            return Err(CageError::NoSurface);
+        }
+        if net.quads.len() > MAX_SLABS as usize {
+            return Err(CageError::TooFine {
+                size: (area / net.quads.len() as f64).sqrt(),
+            });
+        }
+        Ok(net)
+    };
+    let net = checked(net)?;
+    let depth = options.depth.meters(diagonal);
+    let samples = cover_samples(mesh, &bvh, diagonal);
+    let shell_of = |net: QuadMesh, level: f64| {
+        let cage = from_net(
+            &bvh, &winding, net, level, margin, depth, diagonal, &samples, options,
+        );
+        let covered = covered_area(&cage, &samples);
+        (cage, covered)
+    };
+    let level = level_for(net_cell(&net));
+    let (cage, covered) = shell_of(net, level);
+    // A fine cage (cells so small that the margin sets the level) is also
+    // built on a shell at LEVEL_PER_CELL cells, with the margin kept by
+    // raising the outer ends, and the one that covers more is kept (ties
+    // keep the first). See `LEVEL_PER_CELL` for why both.
+    if LEVEL_PER_CELL * cell < margin {
+        let low = checked(net_at(cell, LEVEL_PER_CELL * cell)?)?;
+        let level = LEVEL_PER_CELL * net_cell(&low);
+        let (low_cage, low_covered) = shell_of(low, level);
+        tracing::debug!(
+            "shell at the margin covers {covered:.6}, at {level:.3e} m {low_covered:.6}"
+        );
+        if low_covered > covered {
+            return Ok(low_cage);
+        }
     }
-    if net.quads.len() > MAX_SLABS as usize {
-        return Err(CageError::TooFine {
-            size: (area / net.quads.len() as f64).sqrt(),
-        });
-    }
-    let cell = net_cell(&net);
-    let margin = level_for(cell);
+    Ok(cage)
+}
+
+/// The cage on `net` with its shell at `level` above the surface (steps 2
+/// to 6 of the module's doc); `margin` is the outer margin asked for.
+#[allow(clippy::too_many_arguments)]
+fn from_net(
+    bvh: &Bvh,
+    winding: &WindingNumber,
+    net: QuadMesh,
+    level: f64,
+    margin: f64,
+    depth: f64,
+    diagonal: f64,
+    samples: &[(DVec3, f64)],
+    options: &CageOptions,
+) -> Cage {
     let (net, holes) = shell::fill_quad_holes(shell::split_pinches(net));
     tracing::debug!("{holes} one-quad holes in the net filled");
-    let (mut outer_shell, gradient) = shell::shell(&bvh, &winding, net, margin, 3);
+    let (mut outer_shell, gradient) = shell::shell(bvh, winding, net, level, 3);
     let mut normals = shell::column_directions(&outer_shell, &gradient, COLUMN_SMOOTHING, 0.5);
-    let tangled = shell::untangle(&bvh, &winding, &mut outer_shell, &mut normals, margin, 20);
+    let tangled = shell::untangle(bvh, winding, &mut outer_shell, &mut normals, level, 20);
     tracing::debug!("{tangled} shell quads do not face their columns");
-    let depth = options.depth.meters(diagonal);
     let columns_along =
-        |n: &[DVec3]| columns(&bvh, &winding, &outer_shell, n, margin, depth, diagonal);
+        |n: &[DVec3]| columns(bvh, winding, &outer_shell, n, level, depth, diagonal);
     let cols = columns_along(&normals);
     // On request, relax the columns' inner ends along their levels (bending
     // the columns away from where they crowd), then find where the new
     // columns meet the surface and how far they may reach.
     let (normals, cols) = if options.inner_relaxation > 0 {
         let (normals, relaxed) = inner::relax(
-            &bvh,
-            &winding,
+            bvh,
+            winding,
             &outer_shell,
             &normals,
             &cols.inner,
@@ -322,17 +376,46 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
         (normals, cols)
     };
     let outer = vec![0.0; cols.inner.len()];
-    Ok(extrude(
-        mesh,
-        &bvh,
+    let mut cage = extrude(
         outer_shell,
         normals,
         (cols.inner, outer, cols.limits),
         Some(&cols.core),
-        Some((&cols.crossing, options.margin.meters(diagonal))),
+        Some(Tighten {
+            crossing: &cols.crossing,
+            margin,
+            raise: level < margin,
+        }),
+        samples,
         options,
-        diagonal,
-    ))
+    );
+    cage.shell_level = Some(level);
+    cage
+}
+
+/// The fraction of the samples' area that lies inside the cage's slabs.
+fn covered_area(cage: &Cage, samples: &[(DVec3, f64)]) -> f64 {
+    let slabs = cage.slabs();
+    let idx = index::SlabIndex::new(&slabs);
+    let (inside, total) = samples
+        .par_iter()
+        .map(|&(p, a)| (if idx.locate(p).is_some() { a } else { 0.0 }, a))
+        .reduce(|| (0.0, 0.0), |x, y| (x.0 + y.0, x.1 + y.1));
+    if total > 0.0 {
+        inside / total
+    } else {
+        1.0
+    }
+}
+
+/// Where [`extrude`] brings the outer ends to the margin ([`repair::tighten`]).
+struct Tighten<'a> {
+    /// Where each column meets the surface, below its shell vertex.
+    crossing: &'a [f64],
+    /// The outer margin asked for, meters.
+    margin: f64,
+    /// Raise outer ends that stand lower than the margin, too.
+    raise: bool,
 }
 
 /// The columns of a shell ([`columns`]).
@@ -399,6 +482,23 @@ pub const FINAL_CHECK: u32 = 8;
 pub const COVERAGE_ROUNDS: u32 = 24;
 
 /// The shell's level is at least this many net cells above the surface.
+///
+/// At fine sizes the margin (1.5 % of the diagonal by default) is many
+/// cells, and a shell at the margin bridges every notch and groove
+/// narrower than twice that: the columns under the bridge converge, and
+/// the slabs there must stop short of the surface, or are repaired down to
+/// nothing (the bunny at 10,000 slabs had a column of zero length, aspect
+/// 1.2e15). A shell at this many cells follows the notches, but its net
+/// also enters gaps it cannot line (the lid gaps of the teapots), so a
+/// fine cage is built on both and keeps the one that covers more. Coverage
+/// at 10,000 slabs asked for (`--resolution 2`), the margin's shell alone
+/// against the better of both: bunny 0.99951 / 0.99992 (9,440 slabs, the
+/// lower shell), teapot 0.99427 / 0.99695, fandisk 0.99534 / 0.99917,
+/// spot 0.99922 / 0.99944, chess rook 0.99977 / 0.99977 (the margin's),
+/// USD teapot 0.98931 / 0.99061; at about twice the time
+/// (docs/benchmarks.md, session 10). At about 300 slabs 0.75 cell is above
+/// the margin on every shared mesh, so there is one shell and the cage is
+/// the same as before.
 pub const LEVEL_PER_CELL: f64 = 0.75;
 
 /// Rounds of one-ring averaging of the automatic cage's column directions
@@ -471,16 +571,15 @@ pub fn artist(mesh: &Mesh, quads: QuadMesh, options: &CageOptions) -> Result<Cag
         .collect();
     let inner = limits.iter().map(|l| l.0.min(depth)).collect();
     let outer = limits.iter().map(|l| l.1.min(margin)).collect();
+    let samples = cover_samples(mesh, &bvh, diagonal);
     Ok(extrude(
-        mesh,
-        &bvh,
         quads,
         normals,
         (inner, outer, limits),
         None,
         None,
+        &samples,
         options,
-        diagonal,
     ))
 }
 
@@ -529,15 +628,13 @@ fn inner_limit(bvh: &Bvh, p: DVec3, n: DVec3, reach: f64) -> f64 {
 /// per vertex, then alternates coverage and repair rounds within the
 /// (inner, outer) limits.
 fn extrude(
-    mesh: &Mesh,
-    bvh: &Bvh,
     surface: QuadMesh,
     normals: Vec<DVec3>,
     (inner, outer, limits): (Vec<f64>, Vec<f64>, Vec<(f64, f64)>),
     core: Option<&[(f64, f64)]>,
-    tighten: Option<(&[f64], f64)>,
+    tighten: Option<Tighten>,
+    samples: &[(DVec3, f64)],
     options: &CageOptions,
-    diagonal: f64,
 ) -> Cage {
     let mut cage = Cage {
         inner,
@@ -545,8 +642,8 @@ fn extrude(
         surface,
         normals,
         repair_rounds: 0,
+        shell_level: None,
     };
-    let samples = cover_samples(mesh, bvh, diagonal);
     // Repair on a coarser lattice (fast), check raises and the final cage
     // on the lattice the measures use (FINAL_CHECK³).
     let n = options.check_resolution.max(2);
@@ -554,12 +651,13 @@ fn extrude(
     let mut open: Vec<usize> = (0..samples.len()).collect();
     for _ in 0..COVERAGE_ROUNDS {
         let check = FINAL_CHECK.max(n);
-        if !repair::raise_for_coverage(&mut cage, &samples, &mut open, &limits, check) {
+        if !repair::raise_for_coverage(&mut cage, samples, &mut open, &limits, check) {
             break;
         }
     }
-    if let Some((crossing, margin)) = tighten {
-        repair::tighten(&mut cage, &samples, crossing, margin, FINAL_CHECK.max(n));
+    if let Some(t) = tighten {
+        let check = FINAL_CHECK.max(n);
+        repair::tighten(&mut cage, samples, t.crossing, t.margin, t.raise, check);
     }
     cage.repair_rounds += repair::make_valid(&mut cage, FINAL_CHECK.max(n), core, 0);
     cage

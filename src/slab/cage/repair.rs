@@ -232,14 +232,24 @@ pub fn raise_for_coverage(
     raised.contains(&true)
 }
 
-/// Lowers the outer end of every column to `margin` above where it meets
-/// the surface (`crossing[v]` below the cage's surface point), so that slabs
-/// hug the surface wherever the shell stood higher (the shell's level is at
-/// least a fraction of a cell, far above a flat face of a coarse cage).
-/// Lowering is taken back, halving towards the old extents three times and
-/// then all the way, wherever it would invert a slab, make two overlap, or
-/// uncover a sample of `samples` that is covered now. Only lowers.
-pub fn tighten(cage: &mut Cage, samples: &[(DVec3, f64)], crossing: &[f64], margin: f64, n: u32) {
+/// Moves the outer end of every column to `margin` above where it meets the
+/// surface (`crossing[v]` below the cage's surface point). It lowers them
+/// wherever the shell stands higher, so that slabs hug the surface (the
+/// shell's level is 0.75 cell, far above a flat face of a coarse cage), and,
+/// if `raise`, it also raises them wherever the shell stands lower (a fine
+/// cage, whose shell lies under the margin), so that the slabs keep the
+/// margin asked for above the surface. A move is taken back, halving
+/// towards the old extents three times and then all the way, wherever it
+/// would invert a slab, make two overlap, or uncover a sample of `samples`
+/// that is covered now.
+pub fn tighten(
+    cage: &mut Cage,
+    samples: &[(DVec3, f64)],
+    crossing: &[f64],
+    margin: f64,
+    raise: bool,
+    n: u32,
+) {
     let old = cage.outer.clone();
     let nv = old.len();
     let slabs = cage.slabs();
@@ -251,7 +261,7 @@ pub fn tighten(cage: &mut Cage, samples: &[(DVec3, f64)], crossing: &[f64], marg
     let mut lowered = vec![false; nv];
     for v in 0..nv {
         let target = -(crossing[v] - margin);
-        if target < cage.outer[v] {
+        if target < cage.outer[v] || (raise && target > cage.outer[v]) {
             cage.outer[v] = target;
             lowered[v] = true;
         }
@@ -307,5 +317,119 @@ pub fn tighten(cage: &mut Cage, samples: &[(DVec3, f64)], crossing: &[f64], marg
                 lowered[v] = false;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::slab::cage::QuadMesh;
+
+    /// A sheet of k × k quads over [0, 1]² at height `z`, columns along
+    /// `up` (±z), inner extents `inner`, outer 0. Quads wind so that they
+    /// face `up`.
+    fn sheet(k: u32, z: f64, up: f64, inner: f64) -> Cage {
+        let mut positions = Vec::new();
+        for j in 0..=k {
+            for i in 0..=k {
+                positions.push(DVec3::new(i as f64 / k as f64, j as f64 / k as f64, z));
+            }
+        }
+        let id = |i: u32, j: u32| j * (k + 1) + i;
+        let quads = (0..k)
+            .flat_map(|j| (0..k).map(move |i| (i, j)))
+            .map(|(i, j)| {
+                let q = [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)];
+                if up > 0.0 {
+                    q
+                } else {
+                    [q[0], q[3], q[2], q[1]]
+                }
+            })
+            .collect();
+        let nv = positions.len();
+        Cage {
+            surface: QuadMesh { positions, quads },
+            normals: vec![DVec3::new(0.0, 0.0, up); nv],
+            inner: vec![inner; nv],
+            outer: vec![0.0; nv],
+            repair_rounds: 0,
+            shell_level: None,
+        }
+    }
+
+    /// Samples on the plane z = `z` inside the unit square, equal areas.
+    fn samples(z: f64) -> Vec<(DVec3, f64)> {
+        (0..8)
+            .flat_map(|j| (0..8).map(move |i| (i, j)))
+            .map(|(i, j)| {
+                let p = DVec3::new((i as f64 + 0.5) / 8.0, (j as f64 + 0.5) / 8.0, z);
+                (p, 1.0 / 64.0)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn tightening_raises_a_low_shell_to_the_margin_only_when_asked() {
+        // The surface is the plane z = 0; the shell stands 0.05 above it and
+        // the margin asked for is 0.1, so the outer ends belong 0.05 above
+        // the shell.
+        let crossing = vec![0.05; 25];
+        for raise in [false, true] {
+            let mut cage = sheet(4, 0.05, 1.0, 0.2);
+            tighten(&mut cage, &samples(0.0), &crossing, 0.1, raise, 4);
+            for v in 0..cage.outer.len() {
+                let top = cage.outer_point(v).z;
+                let want = if raise { 0.1 } else { 0.05 };
+                assert!((top - want).abs() < 1e-12, "raise {raise}: {top}");
+            }
+        }
+        // A shell above the margin is lowered either way.
+        let mut cage = sheet(4, 0.3, 1.0, 0.5);
+        tighten(&mut cage, &samples(0.0), &[0.3; 25], 0.1, true, 4);
+        assert!(cage.outer.iter().all(|&o| (o + 0.2).abs() < 1e-12));
+    }
+
+    #[test]
+    fn a_raise_into_the_slabs_across_a_gap_is_taken_back() {
+        // Two sheets face each other across an air gap z in (0, 0.12):
+        // the lower one's surface is z = 0 (shell at 0.04), the upper one's
+        // z = 0.12 (shell at 0.08, columns along -z). Raising both outer
+        // ends to a margin of 0.1 would make them overlap in the gap.
+        let lower = sheet(4, 0.04, 1.0, 0.2);
+        let upper = sheet(4, 0.08, -1.0, 0.2);
+        let nv = lower.surface.positions.len() as u32;
+        let mut cage = lower.clone();
+        cage.surface.positions.extend(&upper.surface.positions);
+        cage.surface
+            .quads
+            .extend(upper.surface.quads.iter().map(|q| q.map(|v| v + nv)));
+        cage.normals.extend(&upper.normals);
+        cage.inner.extend(&upper.inner);
+        cage.outer.extend(&upper.outer);
+        let mut both = samples(0.0);
+        both.extend(samples(0.12));
+        let crossing = vec![0.04; cage.outer.len()];
+        assert_eq!(offenders(&cage.slabs(), 4, None), vec![(false, false); 32]);
+        tighten(&mut cage, &both, &crossing, 0.1, true, 8);
+        let slabs = cage.slabs();
+        assert!(
+            offenders(&slabs, 8, None).iter().all(|&(a, b)| !(a || b)),
+            "an inverted or overlapping slab is left"
+        );
+        let idx = SlabIndex::new(&slabs);
+        assert!(both.iter().all(|s| idx.locate(s.0).is_some()));
+        // Every vertex of a sheet moves alike: the lower sheet's top stays
+        // under the upper sheet's bottom, and both rose part of the way.
+        let top = cage.outer_point(0).z;
+        let bottom = cage.outer_point(nv as usize).z;
+        for v in 0..nv as usize {
+            assert!((cage.outer_point(v).z - top).abs() < 1e-12);
+            assert!((cage.outer_point(v + nv as usize).z - bottom).abs() < 1e-12);
+        }
+        assert!(
+            top <= bottom && top > 0.04 && bottom < 0.08,
+            "{top} {bottom}"
+        );
     }
 }

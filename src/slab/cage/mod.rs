@@ -393,14 +393,22 @@ fn from_net(
     cage
 }
 
-/// The fraction of the samples' area that lies inside the cage's slabs.
+/// The fraction of the samples' area that lies inside the cage's slabs,
+/// summed in sample order (the same bits whatever the thread count, so the
+/// choice between two shells is deterministic).
 fn covered_area(cage: &Cage, samples: &[(DVec3, f64)]) -> f64 {
     let slabs = cage.slabs();
     let idx = index::SlabIndex::new(&slabs);
-    let (inside, total) = samples
+    let inside: Vec<bool> = samples
         .par_iter()
-        .map(|&(p, a)| (if idx.locate(p).is_some() { a } else { 0.0 }, a))
-        .reduce(|| (0.0, 0.0), |x, y| (x.0 + y.0, x.1 + y.1));
+        .map(|&(p, _)| idx.locate(p).is_some())
+        .collect();
+    let (inside, total) = samples
+        .iter()
+        .zip(&inside)
+        .fold((0.0, 0.0), |(i, t), (&(_, a), &hit)| {
+            (if hit { i + a } else { i }, t + a)
+        });
     if total > 0.0 {
         inside / total
     } else {

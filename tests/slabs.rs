@@ -236,8 +236,8 @@ fn a_fine_cage_covers_all_of_the_bunny() {
     assert!(cov >= 1.0 - 1e-4, "coverage {cov}");
     assert!(m["min_jacobian"].as_f64().unwrap() > 0.0);
     assert_eq!(m["overlaps"].as_u64(), Some(0), "slabs overlap");
-    // No degenerate slab (the shell at the margin left one with a zero-length
-    // column here: aspect 1.2e15).
+    // No degenerate slab (the shell at the margin left one here with no
+    // extent along one axis at its centre: aspect 1.2e15).
     assert!(
         m["max_aspect"].as_f64().unwrap() < 100.0,
         "{}",

@@ -495,8 +495,8 @@ pub const COVERAGE_ROUNDS: u32 = 24;
 /// cells, and a shell at the margin bridges every notch and groove
 /// narrower than twice that: the columns under the bridge converge, and
 /// the slabs there must stop short of the surface, or are repaired down to
-/// nothing (the bunny at 10,000 slabs had a column of zero length, aspect
-/// 1.2e15). A shell at this many cells follows the notches, but its net
+/// nothing (the bunny at 10,000 slabs had a slab of no extent along one
+/// axis at its centre: aspect 1.2e15). A shell at this many cells follows the notches, but its net
 /// also enters gaps it cannot line (the lid gaps of the teapots), so a
 /// fine cage is built on both and keeps the one that covers more. Coverage
 /// at 10,000 slabs asked for (`--resolution 2`), the margin's shell alone

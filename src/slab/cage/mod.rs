@@ -307,22 +307,22 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     let depth = options.depth.meters(diagonal);
     let samples = cover_samples(mesh, &bvh, diagonal);
     let shell_of = |net: QuadMesh, level: f64| {
-        let cage = from_net(
+        from_net(
             &bvh, &winding, net, level, margin, depth, diagonal, &samples, options,
-        );
-        let covered = covered_area(&cage, &samples);
-        (cage, covered)
+        )
     };
     let level = level_for(net_cell(&net));
-    let (cage, covered) = shell_of(net, level);
+    let cage = shell_of(net, level);
     // A fine cage (cells so small that the margin sets the level) is also
     // built on a shell at LEVEL_PER_CELL cells, with the margin kept by
     // raising the outer ends, and the one that covers more is kept (ties
     // keep the first). See `LEVEL_PER_CELL` for why both.
     if LEVEL_PER_CELL * cell < margin {
+        let covered = covered_area(&cage, &samples);
         let low = checked(net_at(cell, LEVEL_PER_CELL * cell)?)?;
         let level = LEVEL_PER_CELL * net_cell(&low);
-        let (low_cage, low_covered) = shell_of(low, level);
+        let low_cage = shell_of(low, level);
+        let low_covered = covered_area(&low_cage, &samples);
         tracing::debug!(
             "shell at the margin covers {covered:.6}, at {level:.3e} m {low_covered:.6}"
         );

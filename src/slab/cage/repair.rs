@@ -258,15 +258,15 @@ pub fn tighten(
         .into_par_iter()
         .filter(|&i| idx.locate(samples[i].0).is_some())
         .collect();
-    let mut lowered = vec![false; nv];
+    let mut moved = vec![false; nv];
     for v in 0..nv {
         let target = -(crossing[v] - margin);
         if target < cage.outer[v] || (raise && target > cage.outer[v]) {
             cage.outer[v] = target;
-            lowered[v] = true;
+            moved[v] = true;
         }
     }
-    if !lowered.contains(&true) {
+    if !moved.contains(&true) {
         return;
     }
     let shell = surface_bvh(cage);
@@ -275,7 +275,7 @@ pub fn tighten(
             .surface
             .quads
             .iter()
-            .map(|q| q.iter().any(|&v| lowered[v as usize]))
+            .map(|q| q.iter().any(|&v| moved[v as usize]))
             .collect();
         let slabs = cage.slabs();
         let bad = offenders(&slabs, n, Some(&changed));
@@ -300,7 +300,7 @@ pub fn tighten(
                 }
             }
         }
-        let todo: Vec<usize> = (0..nv).filter(|&v| back[v] && lowered[v]).collect();
+        let todo: Vec<usize> = (0..nv).filter(|&v| back[v] && moved[v]).collect();
         if todo.is_empty() && bad.iter().all(|&(a, b)| !(a || b)) {
             tracing::debug!("tightened, {} samples stayed covered", covered.len());
             return;
@@ -314,7 +314,7 @@ pub fn tighten(
                 cage.outer[v] = 0.5 * (cage.outer[v] + old[v]);
             } else {
                 cage.outer[v] = old[v];
-                lowered[v] = false;
+                moved[v] = false;
             }
         }
     }

@@ -121,7 +121,9 @@ enum Command {
         /// what was measured): columns bend apart where they converge. At
         /// about 300 slabs this covers more of the surface on most meshes
         /// (chess rook 0.965 -> 0.985, spot 0.985 -> 0.9994), at 10,000
-        /// slabs less (see docs/benchmarks.md); 0, the default, for none.
+        /// slabs less, and there it can leave slabs of no thickness (check
+        /// min_jacobian > 0 in --json; see docs/benchmarks.md); 0, the
+        /// default, for none.
         #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=1000))]
         relax_columns: u32,
         /// Print the measures as JSON.

@@ -393,27 +393,12 @@ fn from_net(
     cage
 }
 
-/// The fraction of the samples' area that lies inside the cage's slabs,
-/// summed in sample order (the same bits whatever the thread count, so the
-/// choice between two shells is deterministic).
+/// The fraction of the samples' area that lies inside the cage's slabs
+/// ([`index::coverage`], which sums in sample order: the same bits whatever
+/// the thread count, so the choice between two shells is deterministic).
 fn covered_area(cage: &Cage, samples: &[(DVec3, f64)]) -> f64 {
     let slabs = cage.slabs();
-    let idx = index::SlabIndex::new(&slabs);
-    let inside: Vec<bool> = samples
-        .par_iter()
-        .map(|&(p, _)| idx.locate(p).is_some())
-        .collect();
-    let (inside, total) = samples
-        .iter()
-        .zip(&inside)
-        .fold((0.0, 0.0), |(i, t), (&(_, a), &hit)| {
-            (if hit { i + a } else { i }, t + a)
-        });
-    if total > 0.0 {
-        inside / total
-    } else {
-        1.0
-    }
+    index::coverage(&index::SlabIndex::new(&slabs), samples).0
 }
 
 /// Where [`extrude`] brings the outer ends to the margin ([`repair::tighten`]).

@@ -70,6 +70,8 @@ fn cage_with(mesh: &str, coverage: f64, relax: u32) -> (serde_json::Value, tempf
         .bounds()
         .unwrap();
     assert!(level >= 0.015 * (hi - lo).length(), "shell {level}");
+    // Every slab was made valid: none had to be left out.
+    assert_eq!(m["removed_slabs"].as_u64(), Some(0));
     matches_the_schema(dir.path(), &m);
     let count = m["slab_count"].as_u64().unwrap();
     // The net is sized to the request within the 10 % the cage aims for, or

@@ -101,6 +101,9 @@ pub struct Summary {
     /// that covered more on it, 0.75 cell under the margin. `null` for an
     /// artist's cage.
     pub shell_level: Option<f64>,
+    /// Slabs the repair could not make valid (no thickness left) and left
+    /// out of the cage; 0 on every shared mesh at the default settings.
+    pub removed_slabs: u32,
     /// With `--density`: mean voxel density and voxels the surface crosses.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_density: Option<f64>,
@@ -309,6 +312,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
             job.relax_columns
         },
         shell_level: cage.shell_level,
+        removed_slabs: cage.removed_slabs,
         mean_density,
         surface_voxels,
         seconds: start.elapsed().as_secs_f64(),

@@ -27,17 +27,24 @@ pub struct SlabIndex<'a> {
 
 /// A box around a slab in its own frame (axes along its mean u edge, the
 /// part of its mean v edge across that, and their cross product): the
-/// corners' extents along each axis, padded by 1e-5 of the slab's size. A
-/// trilinear volume lies in the convex hull of its corners, so a point
-/// outside this box is outside the slab, and the Newton inversion (with its
-/// fallback of 125 seeds when the first try fails, as it mostly does for
-/// points outside) need not run. A slab slanted across the world axes fills
-/// a small part of its axis-aligned box; this box is much tighter.
+/// corners' extents along each axis, padded by 1e-5 of the slab's size;
+/// and the same extents along the normals of its six faces, padded by 1e-4.
+/// A trilinear volume lies in the convex hull of its corners (its weights
+/// are non-negative and sum to 1), so a point outside these nine slabs of
+/// space is outside the slab, and the Newton inversion (with its fallback
+/// of 125 seeds when the first try fails, as it mostly does for points
+/// outside) need not run. A slab slanted across the world axes fills a
+/// small part of its axis-aligned box; the box in its frame is much
+/// tighter, and the faces' normals cut off what lies just beyond a curved
+/// or tapered slab's faces, such as a surface sample under its inner shell.
+/// The test is exact: every point [`SlabIndex::contains`] accepts lies
+/// within 1.3e-5 of the size outside the corners' hull (a residual of 1e-5
+/// and coordinates [`INSIDE_EPS`] past the faces), inside the padding.
 #[derive(Clone, Copy, Debug)]
 struct Hull {
-    axes: [DVec3; 3],
-    lo: [f64; 3],
-    hi: [f64; 3],
+    axes: [DVec3; 9],
+    lo: [f64; 9],
+    hi: [f64; 9],
 }
 
 impl Hull {
@@ -47,12 +54,33 @@ impl Hull {
         let dv = c[2] - c[0] + c[3] - c[1] + c[6] - c[4] + c[7] - c[5];
         let e0 = du.normalize_or(DVec3::X);
         let e1 = (dv - e0 * dv.dot(e0)).normalize_or(e0.any_orthonormal_vector());
-        let axes = [e0, e1, e0.cross(e1)];
-        let pad = 1e-5 * s.size();
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
+        // The six faces' normals (the cross product of each face's
+        // diagonals), zero where a face has collapsed.
+        let face = |bit: usize| {
+            // The other two bits of the corner index (u = 1, v = 2, w = 4).
+            let (b1, b2) = match bit {
+                1 => (2, 4),
+                2 => (1, 4),
+                _ => (1, 2),
+            };
+            [0, bit].map(|f| {
+                let x = |i: usize, j: usize| c[f | i * b1 | j * b2];
+                (x(1, 1) - x(0, 0)).cross(x(0, 1) - x(1, 0)).normalize_or_zero()
+            })
+        };
+        let [u0, u1] = face(1);
+        let [v0, v1] = face(2);
+        let [w0, w1] = face(4);
+        let axes = [e0, e1, e0.cross(e1), u0, u1, v0, v1, w0, w1];
+        // The box (first three axes) pads by 1e-5 of the slab's size, as
+        // before; the faces' slabs by ten times that, more than any point
+        // that `contains` accepts can lie outside the corners' hull.
+        let size = s.size();
+        let mut lo = [f64::INFINITY; 9];
+        let mut hi = [f64::NEG_INFINITY; 9];
         for p in c {
-            for a in 0..3 {
+            for a in 0..9 {
+                let pad = if a < 3 { 1e-5 } else { 1e-4 } * size;
                 let x = p.dot(axes[a]);
                 lo[a] = lo[a].min(x - pad);
                 hi[a] = hi[a].max(x + pad);
@@ -62,7 +90,7 @@ impl Hull {
     }
 
     fn holds(&self, p: DVec3) -> bool {
-        (0..3).all(|a| {
+        (0..9).all(|a| {
             let x = p.dot(self.axes[a]);
             x >= self.lo[a] && x <= self.hi[a]
         })
@@ -458,6 +486,25 @@ mod tests {
         Slab::from_shells(inner, inner.map(|p| p + DVec3::Z))
     }
 
+    #[test]
+    fn the_faces_cut_off_what_the_frame_box_holds_beside_a_tapered_slab() {
+        // Columns spread from the unit square at z = 0 to [-0.5, 1.5]² at
+        // z = 1; beside the u = 0 face, at z = 0.1, the face is at x = -0.05.
+        let inner = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
+        let outer = inner.map(|p| (p - DVec3::new(0.5, 0.5, 0.0)) * 2.0 + DVec3::new(0.5, 0.5, 1.0));
+        let slab = Slab::from_shells(inner, outer);
+        let hull = Hull::new(&slab);
+        let beside = DVec3::new(-0.4, 0.5, 0.1);
+        let box_only = (0..3).all(|a| {
+            let x = beside.dot(hull.axes[a]);
+            x >= hull.lo[a] && x <= hull.hi[a]
+        });
+        assert!(box_only, "the frame box alone holds it");
+        assert!(!hull.holds(beside));
+        assert!(hull.holds(DVec3::new(-0.04, 0.5, 0.1)));
+        assert!(slab.inverse(beside).uvw.x < 0.0);
+    }
+
     proptest::proptest! {
         /// Every point of a distorted, tilted slab lies in its frame box
         /// (the box may only reject points outside the slab), and a point
@@ -476,6 +523,11 @@ mod tests {
             let slab = Slab::new(corners);
             let hull = Hull::new(&slab);
             proptest::prop_assert!(hull.holds(slab.point(DVec3::from(uvw))));
+            // So does every point `contains` could accept: coordinates up to
+            // INSIDE_EPS past a face, and a residual of 1e-5 of the size.
+            let past = DVec3::from(uvw) * (1.0 + 2.0 * INSIDE_EPS) - DVec3::splat(INSIDE_EPS);
+            let off = rot * DVec3::new(jitter[0], jitter[1], jitter[2]).normalize_or(DVec3::X);
+            proptest::prop_assert!(hull.holds(slab.point(past) + off * (1e-5 * slab.size())));
             let centre = slab.point(DVec3::splat(0.5));
             proptest::prop_assert!(!hull.holds(centre + rot * DVec3::new(5.0, 0.0, 0.0)));
         }

@@ -63,7 +63,12 @@
 //!    keeps every slab valid and every covered sample covered, so that slabs
 //!    hug flat faces although the shell stood ℓ above them; on a shell below
 //!    the margin it goes up to it on the same terms. A last
-//!    [`repair::make_valid`] on the measures' lattice ([`FINAL_CHECK`]³).
+//!    [`repair::make_valid`] on the measures' lattice ([`FINAL_CHECK`]³);
+//!    what it leaves inverted or overlapping, or has shrunk to no thickness
+//!    ([`repair::degenerate`]), is left out of the cage with a warning
+//!    ([`repair::remove_slabs`]; `--json`'s `removed_slabs`). No slab is
+//!    left out on the shared meshes at the defaults; the bunny at 10,000
+//!    slabs with `--relax-columns 20` loses four (max aspect 6.3e15 → 18.3).
 //!
 //! Which surface must be covered: what bounds the solid and faces air
 //! connected to the outside ([`index::exposed_samples`]). Sheets buried in
@@ -191,6 +196,9 @@ pub struct Cage {
     /// The automatic cage's shell level above the surface, meters (`None`
     /// for an artist's cage).
     pub shell_level: Option<f64>,
+    /// Slabs that the repair could not make valid (no thickness left, their
+    /// quads not facing their columns) and left out ([`repair::remove_slabs`]).
+    pub removed_slabs: u32,
 }
 
 impl Cage {
@@ -636,11 +644,12 @@ fn extrude(
         normals,
         repair_rounds: 0,
         shell_level: None,
+        removed_slabs: 0,
     };
     // Repair on a coarser lattice (fast), check raises and the final cage
     // on the lattice the measures use (FINAL_CHECK³).
     let n = options.check_resolution.max(2);
-    cage.repair_rounds = repair::make_valid(&mut cage, n, core, 20);
+    cage.repair_rounds = repair::make_valid(&mut cage, n, core, 20).0;
     let mut open: Vec<usize> = (0..samples.len()).collect();
     for _ in 0..COVERAGE_ROUNDS {
         let check = FINAL_CHECK.max(n);
@@ -652,7 +661,33 @@ fn extrude(
         let check = FINAL_CHECK.max(n);
         repair::tighten(&mut cage, samples, t.crossing, t.margin, t.raise, check);
     }
-    cage.repair_rounds += repair::make_valid(&mut cage, FINAL_CHECK.max(n), core, 0);
+    let (rounds, mut left) = repair::make_valid(&mut cage, FINAL_CHECK.max(n), core, 0);
+    cage.repair_rounds += rounds;
+    // What the repair left inverted, overlapping or shrunk to no thickness
+    // is taken out: it covers nothing, and a simulation cannot step on it.
+    let slabs = cage.slabs();
+    left.extend((0..slabs.len()).filter(|&s| repair::degenerate(&slabs[s])));
+    left.sort_unstable();
+    left.dedup();
+    if !left.is_empty() {
+        let at: Vec<String> = left
+            .iter()
+            .take(3)
+            .map(|&s| {
+                let q = cage.surface.quads[s].map(|v| cage.surface.positions[v as usize]);
+                let c = (q[0] + q[1] + q[2] + q[3]) / 4.0;
+                format!("({:.4}, {:.4}, {:.4})", c.x, c.y, c.z)
+            })
+            .collect();
+        tracing::warn!(
+            "{} slabs could not be made valid without shrinking them to no thickness \
+             and were left out of the cage, at {}{}",
+            left.len(),
+            at.join(", "),
+            if left.len() > 3 { ", ..." } else { "" }
+        );
+        repair::remove_slabs(&mut cage, &left);
+    }
     cage
 }
 
@@ -679,6 +714,34 @@ mod tests {
         assert_eq!(Length::Fraction(0.5).meters(4.0), 2.0);
         assert!(check_length("depth", Length::Meters(-1.0)).is_err());
         assert!(check_length("depth", Length::Fraction(f64::NAN)).is_err());
+    }
+
+    #[test]
+    fn an_artists_folded_quad_is_left_out() {
+        // A unit cube, and an artist's cage of its six faces with one
+        // folded into a bow tie: that slab is inverted at any extents.
+        let tris = nets::tests_support::box_tris(DVec3::ZERO, DVec3::ONE);
+        let positions: Vec<DVec3> = tris.iter().flatten().copied().collect();
+        let triangles = (0..tris.len() as u32).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
+        let mesh = Mesh::from_triangles(positions, triangles);
+        let corner = |i: u32| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64);
+        let faces = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        for flip in [false, true] {
+            let mut quads = faces.to_vec();
+            if flip {
+                quads[0] = [0, 2, 1, 3];
+            }
+            let cage = QuadMesh { positions: (0..8).map(corner).collect(), quads };
+            let cage = artist(&mesh, cage, &CageOptions::default()).unwrap();
+            let slabs = cage.slabs();
+            let want = if flip { 5 } else { 6 };
+            assert_eq!((slabs.len(), cage.removed_slabs), (want, 6 - want as u32));
+            assert_eq!(cage.surface.positions.len(), 8);
+            for s in &slabs {
+                assert!(repair::halves(s).0 > repair::MIN_SCALED_JACOBIAN);
+                assert!(!repair::degenerate(s));
+            }
+        }
     }
 
     #[test]

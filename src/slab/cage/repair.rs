@@ -6,7 +6,10 @@
 //! zero a slab tends to its surface quad, which is valid when the quad faces
 //! its columns, see [`super::shell::worst_corner`]); [`raise_for_coverage`]
 //! then raises extents towards uncovered samples and takes back every raise
-//! that would break validity.
+//! that would break validity. What it cannot repair (a quad that does not
+//! face its columns, or a slab shrunk to a sheet of no thickness, which the
+//! scaled Jacobian cannot see: [`degenerate`]) the cage builder takes out
+//! with [`remove_slabs`].
 
 use super::Cage;
 use crate::mesh::Bvh;
@@ -17,6 +20,22 @@ use rayon::prelude::*;
 
 /// Scaled Jacobian at or below which a slab counts as inverted.
 pub const MIN_SCALED_JACOBIAN: f64 = 0.02;
+
+/// Ratio of the longest to the shortest of the slab's axes at its centre
+/// (|∂x/∂u|, |∂x/∂v|, |∂x/∂w|) above which it counts as having no extent
+/// along one of them. The scaled Jacobian cannot see this (it is scale
+/// free): [`make_valid`] shrinks an overlapping slab's extents towards its
+/// surface quad, and one shrunk 0.7 a few dozen times is a sheet 1e-13 of
+/// its width thick, which passes every check but covers nothing and gives
+/// a simulation voxels of no volume. Cages on the shared meshes stay under
+/// 40 (about 15 at 300 slabs); the sheets seen came out near 1e15.
+pub const DEGENERATE_ASPECT: f64 = 1e6;
+
+/// Whether `slab` has (next to) no extent along one of its axes
+/// ([`DEGENERATE_ASPECT`]).
+pub fn degenerate(slab: &Slab) -> bool {
+    !(slab.aspect([1, 1, 1]) <= DEGENERATE_ASPECT)
+}
 
 /// Lattice coordinates of the check points: near the corners (1/64, the
 /// voxel centres of a 32³ grid) and through the middle.
@@ -58,8 +77,16 @@ fn offenders(slabs: &[Slab], n: u32, only: Option<&[bool]>) -> Vec<(bool, bool)>
 /// it meets the surface, so that shrinking keeps the surface covered; then
 /// they are 0 (the cage's surface quad, valid when it faces its columns);
 /// after `core_rounds` + 30 rounds offenders go to 1 % of that at once.
-/// Returns the rounds used.
-pub fn make_valid(cage: &mut Cage, n: u32, core: Option<&[(f64, f64)]>, core_rounds: u32) -> u32 {
+/// Returns the rounds used and the slabs still inverted or overlapping when
+/// it gave up (after `core_rounds` + 34 rounds; empty when it did not):
+/// their extents have decayed to about 1e-13 of what they were, slabs of no
+/// thickness whose quads do not face their columns.
+pub fn make_valid(
+    cage: &mut Cage,
+    n: u32,
+    core: Option<&[(f64, f64)]>,
+    core_rounds: u32,
+) -> (u32, Vec<usize>) {
     let nv = cage.surface.positions.len();
     let core_rounds = if core.is_some() { core_rounds } else { 0 };
     let mut rounds = 0;
@@ -71,13 +98,14 @@ pub fn make_valid(cage: &mut Cage, n: u32, core: Option<&[(f64, f64)]>, core_rou
         let slabs = cage.slabs();
         let bad = offenders(&slabs, n, changed.as_deref());
         if !bad.iter().any(|&(a, b)| a || b) {
-            return rounds;
+            return (rounds, Vec::new());
         }
         rounds += 1;
         if rounds > core_rounds + 34 {
             // Whatever is left cannot be shrunk away (its quad does not face
             // its columns); stop rather than loop.
-            return rounds;
+            let left = (0..bad.len()).filter(|&s| bad[s].0 || bad[s].1).collect();
+            return (rounds, left);
         }
         let keep = if rounds > core_rounds + 30 { 0.01 } else { 0.7 };
         let mut touch = vec![(false, false); nv];
@@ -108,6 +136,50 @@ pub fn make_valid(cage: &mut Cage, n: u32, core: Option<&[(f64, f64)]>, core_rou
             }
         }
     }
+}
+
+/// Takes the slabs `remove` (indices into the quads, ascending) out of the
+/// cage, and with them the vertices no other slab uses; the rest keep their
+/// order. For what [`make_valid`] could not repair: a slab of no thickness
+/// covers no surface, and a simulation cannot step on it.
+pub fn remove_slabs(cage: &mut Cage, remove: &[usize]) {
+    if remove.is_empty() {
+        return;
+    }
+    let mut gone = vec![false; cage.surface.quads.len()];
+    for &s in remove {
+        gone[s] = true;
+    }
+    let quads: Vec<[u32; 4]> = cage
+        .surface
+        .quads
+        .iter()
+        .zip(&gone)
+        .filter(|(_, &g)| !g)
+        .map(|(q, _)| *q)
+        .collect();
+    let mut used = vec![false; cage.surface.positions.len()];
+    for q in &quads {
+        for &v in q {
+            used[v as usize] = true;
+        }
+    }
+    let mut map = vec![u32::MAX; used.len()];
+    let mut next = 0u32;
+    for (v, &u) in used.iter().enumerate() {
+        if u {
+            map[v] = next;
+            next += 1;
+        }
+    }
+    let keep = |v: &usize| used[*v];
+    let positions = (0..used.len()).filter(keep).map(|v| cage.surface.positions[v]).collect();
+    cage.normals = (0..used.len()).filter(keep).map(|v| cage.normals[v]).collect();
+    cage.inner = (0..used.len()).filter(keep).map(|v| cage.inner[v]).collect();
+    cage.outer = (0..used.len()).filter(keep).map(|v| cage.outer[v]).collect();
+    cage.surface.quads = quads.iter().map(|q| q.map(|v| map[v as usize])).collect();
+    cage.surface.positions = positions;
+    cage.removed_slabs += remove.len() as u32;
 }
 
 /// A BVH over the cage's surface quads, two triangles each (triangle t is
@@ -355,6 +427,7 @@ mod tests {
             outer: vec![0.0; nv],
             repair_rounds: 0,
             shell_level: None,
+            removed_slabs: 0,
         }
     }
 
@@ -367,6 +440,51 @@ mod tests {
                 (p, 1.0 / 64.0)
             })
             .collect()
+    }
+
+    #[test]
+    fn a_slab_that_cannot_be_repaired_is_taken_out() {
+        // Four quads around the vertex 4; quad 0 (at vertex 0) winds against
+        // its columns, so it is inverted at any extents.
+        let mut cage = sheet(2, 0.0, 1.0, 0.2);
+        let q = cage.surface.quads[0];
+        cage.surface.quads[0] = [q[0], q[3], q[2], q[1]];
+        let before: Vec<[DVec3; 4]> = cage.surface.quads[1..]
+            .iter()
+            .map(|q| q.map(|v| cage.surface.positions[v as usize]))
+            .collect();
+        let (_, left) = make_valid(&mut cage, 4, None, 0);
+        assert_eq!(left, vec![0]);
+        remove_slabs(&mut cage, &left);
+        assert_eq!(cage.removed_slabs, 1);
+        assert_eq!(cage.surface.quads.len(), 3);
+        // Vertex 0 served quad 0 alone; the rest keep their points.
+        assert_eq!(cage.surface.positions.len(), 8);
+        assert_eq!(cage.inner.len(), 8);
+        let after: Vec<[DVec3; 4]> = cage
+            .surface
+            .quads
+            .iter()
+            .map(|q| q.map(|v| cage.surface.positions[v as usize]))
+            .collect();
+        assert_eq!(after, before);
+        let slabs = cage.slabs();
+        assert!(offenders(&slabs, 8, None).iter().all(|&(a, b)| !(a || b)));
+        // The slabs left still have thickness away from the centre.
+        assert!(slabs.iter().all(|s| halves(s).0 > MIN_SCALED_JACOBIAN));
+        assert!(cage.inner.iter().any(|&i| i > 0.1));
+    }
+
+    #[test]
+    fn a_slab_shrunk_to_no_thickness_is_degenerate() {
+        // The scaled Jacobian is blind to thickness; the aspect is not.
+        for (inner, want) in [(0.2, false), (1e-4, false), (1e-13, true), (0.0, true)] {
+            let slabs = sheet(1, 0.0, 1.0, inner).slabs();
+            assert_eq!(degenerate(&slabs[0]), want, "{inner}");
+            if inner > 0.0 {
+                assert!(halves(&slabs[0]).0 > 0.99, "{inner}");
+            }
+        }
     }
 
     #[test]

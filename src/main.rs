@@ -117,15 +117,14 @@ enum Command {
         /// report it.
         #[arg(long)]
         density: bool,
-        /// Relax the automatic cage's inner shell this many rounds (20 is
-        /// what was measured): columns bend apart where they converge. At
-        /// about 300 slabs this covers more of the surface on most meshes
-        /// (chess rook 0.965 -> 0.985, spot 0.985 -> 0.9994), at 10,000
-        /// slabs less, and there it can leave slabs of no thickness (check
-        /// min_jacobian > 0 in --json; see docs/benchmarks.md); 0, the
-        /// default, for none.
-        #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=1000))]
-        relax_columns: u32,
+        /// Relax the automatic cage's inner shell exactly this many rounds
+        /// (0: none): columns bend apart where they converge. Without it,
+        /// a cage of about 300 slabs is built both unrelaxed and with 20
+        /// rounds and keeps the one that covers more (--json reports the
+        /// rounds kept as relax_columns); a fine cage (10,000 slabs), where
+        /// relaxing covers less, is not relaxed (docs/benchmarks.md).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(0..=1000))]
+        relax_columns: Option<u32>,
         /// Print the measures as JSON.
         #[arg(long)]
         json: bool,

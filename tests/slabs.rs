@@ -35,31 +35,43 @@ fn matches_the_schema(dir: &std::path::Path, report: &serde_json::Value) {
 }
 
 /// Returns the measures and the directory holding the cage (`cage.usda`).
-fn cage_on(mesh: &str, coverage: f64) -> (serde_json::Value, tempfile::TempDir) {
-    cage_with(mesh, coverage, 0)
+/// `kept` is the relaxation the default cage must keep (0 or 20 rounds).
+fn cage_on(mesh: &str, coverage: f64, kept: u32) -> (serde_json::Value, tempfile::TempDir) {
+    let (m, dir) = cage_with(mesh, coverage, None);
+    assert_eq!(m["relax_columns"].as_u64(), Some(kept as u64));
+    (m, dir)
 }
 
-/// [`cage_on`] with the inner ends relaxed `relax` rounds
-/// (`--relax-columns`).
-fn cage_with(mesh: &str, coverage: f64, relax: u32) -> (serde_json::Value, tempfile::TempDir) {
+/// [`cage_on`] with the inner ends relaxed exactly `relax` rounds
+/// (`--relax-columns`), or as the default chooses (`None`).
+fn cage_with(
+    mesh: &str,
+    coverage: f64,
+    relax: Option<u32>,
+) -> (serde_json::Value, tempfile::TempDir) {
     let slabs = 300u32;
     let dir = tempfile::tempdir().unwrap();
     let usda = dir.path().join("cage.usda");
-    let rounds = relax.to_string();
-    let out = stoneweather(&[
+    let rounds = relax.map(|r| r.to_string());
+    let input = shared_mesh(mesh);
+    let mut args: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![
         &"slabs",
-        &shared_mesh(mesh),
+        &input,
         &"-o",
         &usda,
         &"--resolution",
         &"4",
-        &"--relax-columns",
-        &rounds,
         &"--json",
-    ]);
+    ];
+    if let Some(r) = &rounds {
+        args.extend([&"--relax-columns" as &dyn AsRef<std::ffi::OsStr>, r]);
+    }
+    let out = stoneweather(&args);
     let m = json(&out);
     eprintln!("{mesh}: {m}");
-    assert_eq!(m["relax_columns"].as_u64(), Some(relax as u64));
+    if let Some(r) = relax {
+        assert_eq!(m["relax_columns"].as_u64(), Some(r as u64));
+    }
     // At about 300 slabs the shell stands 0.75 cell above the surface,
     // which on every shared mesh is more than the margin: one shell.
     let level = m["shell_level"]
@@ -139,7 +151,7 @@ fn cage_with(mesh: &str, coverage: f64, relax: u32) -> (serde_json::Value, tempf
 fn cage_of_the_bunny_obj() {
     // The scan is open (holes in its base): its hollow is outside air, and
     // nothing is sealed.
-    let (m, dir) = cage_on("stanford-bunny.obj", 0.948);
+    let (m, dir) = cage_on("stanford-bunny.obj", 0.968, 20);
     assert_eq!(m["sealed_area"].as_f64(), Some(0.0));
     // The marked points, read back by usd-core, lie on the input mesh
     // (libigl's point-mesh distance) and stand for the uncovered area:
@@ -175,35 +187,43 @@ fn cage_of_the_bunny_obj() {
 }
 #[test]
 fn cage_of_the_bunny_glb() {
-    cage_on("stanford-bunny.glb", 0.946);
+    cage_on("stanford-bunny.glb", 0.968, 20);
 }
 #[test]
 fn cage_of_the_teapot() {
-    cage_on("teapot.obj", 0.97);
+    cage_on("teapot.obj", 0.975, 0);
 }
 #[test]
 fn cage_of_fandisk() {
-    cage_on("fandisk.obj", 0.986);
+    cage_on("fandisk.obj", 0.993, 20);
 }
 #[test]
 fn cage_of_spot() {
-    cage_on("spot.obj", 0.975);
+    cage_on("spot.obj", 0.998, 20);
 }
 #[test]
 fn cage_of_the_chess_rook() {
     // Five closed parts stacked, with flat voids between base, ring, body,
     // ring and top: a quarter of the area faces sealed air (measured 0.246).
-    let (m, _dir) = cage_on("chess-rook.usdc", 0.954);
+    let (m, _dir) = cage_on("chess-rook.usdc", 0.98, 20);
     let sealed = m["sealed_area"].as_f64().unwrap();
     assert!(sealed > 0.2, "sealed {sealed}");
 }
-/// Relaxing the inner ends (20 rounds) covers more of spot and the rook than
-/// the default cage does (measured 0.9853 and 0.9648 without; 0.99942 and
-/// 0.98499 with), with no slab inverted and none overlapping.
+/// `--relax-columns` is obeyed exactly: 0 gives the unrelaxed cage, which
+/// covers less of spot and the rook than the default (measured 0.9853 and
+/// 0.9648 unrelaxed; 0.99942 and 0.98499 relaxed, which the default keeps),
+/// and 20 gives the relaxed one, with no slab inverted and none overlapping.
 #[test]
-fn relaxed_columns_cover_more_of_spot_and_the_rook() {
-    cage_with("spot.obj", 0.998, 20);
-    cage_with("chess-rook.usdc", 0.98, 20);
+fn relax_columns_is_obeyed_and_the_default_keeps_the_better() {
+    for mesh in ["spot.obj", "chess-rook.usdc"] {
+        let (none, _d0) = cage_with(mesh, 0.96, Some(0));
+        let (auto, _d1) = cage_with(mesh, 0.98, None);
+        let (relaxed, _d2) = cage_with(mesh, 0.98, Some(20));
+        let cov = |m: &serde_json::Value| m["surface_coverage"].as_f64().unwrap();
+        assert!(cov(&none) < cov(&auto), "{mesh}: {} {}", cov(&none), cov(&auto));
+        assert_eq!(cov(&auto), cov(&relaxed), "{mesh}");
+        assert_eq!(auto["relax_columns"].as_u64(), Some(20));
+    }
 }
 /// A fine cage (10,000 slabs asked for) of the Stanford bunny, an open scan
 /// with holes, covers its whole surface to the 1e-4, with no slab
@@ -238,6 +258,8 @@ fn a_fine_cage_covers_all_of_the_bunny() {
     assert!(cov >= 1.0 - 1e-4, "coverage {cov}");
     assert!(m["min_jacobian"].as_f64().unwrap() > 0.0);
     assert_eq!(m["overlaps"].as_u64(), Some(0), "slabs overlap");
+    // A fine cage is not relaxed (relaxing loses at fine sizes).
+    assert_eq!(m["relax_columns"].as_u64(), Some(0));
     // No degenerate slab (the shell at the margin left one here with no
     // extent along one axis at its centre: aspect 1.2e15).
     assert!(
@@ -259,7 +281,7 @@ fn a_fine_cage_covers_all_of_the_bunny() {
 
 #[test]
 fn cage_of_the_usd_teapot() {
-    cage_on("utah-teapot.usda", 0.965);
+    cage_on("utah-teapot.usda", 0.977, 20);
 }
 
 #[test]
@@ -302,6 +324,7 @@ fn an_artist_cage_keeps_its_quads() {
     // The artist's quads are the cage's surface: no shell of ours.
     assert!(m["shell_level"].as_f64().is_some_and(|l| l > 0.0));
     assert!(a["shell_level"].is_null(), "{}", a["shell_level"]);
+    assert_eq!(a["relax_columns"].as_u64(), Some(0));
     let written = std::fs::read_to_string(&out).unwrap();
     assert_eq!(
         written.lines().filter(|l| l.starts_with("f ")).count() as u64,

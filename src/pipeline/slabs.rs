@@ -5,7 +5,7 @@
 use crate::io::cage::{read_quads, write_cage, CageWriteError, Marks, Part};
 use crate::io::{read_mesh, ReadError};
 use crate::mesh::UpAxis;
-use crate::slab::cage::{self, Cage, CageError, CageOptions, Length, QuadMesh, Target};
+use crate::slab::cage::{self, Cage, CageError, CageOptions, Length, QuadMesh, Relaxation, Target};
 use crate::slab::index::{self, SlabIndex};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -30,8 +30,9 @@ pub struct Job {
     /// Also fill every slab's grid with density from the signed distance.
     pub density: bool,
     /// Rounds of relaxation of the automatic cage's inner ends
-    /// ([`crate::slab::cage::inner`]; 0, the default, for none).
-    pub relax_columns: u32,
+    /// ([`crate::slab::cage::inner`]; 0 for none; `None`, the default, for
+    /// [`crate::slab::cage::Relaxation::Auto`]).
+    pub relax_columns: Option<u32>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -93,8 +94,9 @@ pub struct Summary {
     pub metrics: Metrics,
     pub resolution: [u32; 3],
     pub repair_rounds: u32,
-    /// Rounds of relaxation of the inner ends asked for (`--relax-columns`;
-    /// an artist's cage ignores it).
+    /// Rounds of relaxation of the inner ends in the cage kept (what
+    /// `--relax-columns` asked for, or what [`Relaxation::Auto`] chose; 0 for
+    /// an artist's cage, which ignores it).
     pub relax_columns: u32,
     /// Height of the automatic cage's shell above the surface, meters: the
     /// margin or 0.75 of a net cell, whichever is more, or, for a fine cage
@@ -245,7 +247,10 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         target: job.target,
         depth: job.depth,
         margin: job.margin,
-        inner_relaxation: job.relax_columns,
+        inner_relaxation: match job.relax_columns {
+            Some(r) => Relaxation::Rounds(r),
+            None => Relaxation::Auto,
+        },
         ..Default::default()
     };
     let cage = match &job.cage {
@@ -306,11 +311,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         metrics,
         resolution: res,
         repair_rounds: cage.repair_rounds,
-        relax_columns: if job.cage.is_some() {
-            0
-        } else {
-            job.relax_columns
-        },
+        relax_columns: cage.relax_columns,
         shell_level: cage.shell_level,
         removed_slabs: cage.removed_slabs,
         mean_density,

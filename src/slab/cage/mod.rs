@@ -37,11 +37,14 @@
 //!    (a hit that does not lead inside, by the winding number, means a hole:
 //!    t = ℓ), and it goes on by the depth d, limited by the local thickness
 //!    (the medial axis, marched by closest points, or 0.45 of the distance to
-//!    the next wall; `inner_limit`). On request
-//!    ([`CageOptions::inner_relaxation`], `slabs --relax-columns`) its inner
-//!    end is then relaxed along the level set it ends on ([`inner::relax`]),
-//!    and the column becomes the segment from the shell vertex to the
-//!    relaxed end: columns bend apart where they converge.
+//!    the next wall; `inner_limit`). Its inner end may then be relaxed
+//!    along the level set it ends on ([`inner::relax`]), and the column
+//!    becomes the segment from the shell vertex to the relaxed end: columns
+//!    bend apart where they converge. By default ([`Relaxation::Auto`]) a
+//!    cage on one shell (about 300 slabs) is built unrelaxed and relaxed
+//!    [`AUTO_RELAXATION`] rounds through steps 4 to 6, and the one that
+//!    covers more of the samples is kept; `slabs --relax-columns R` asks
+//!    for exactly R rounds.
 //! 4. Validity first ([`repair::make_valid`]): slabs inverted at a check
 //!    point (scaled Jacobian ≤ 0.02 on a lattice through the voxel centres
 //!    nearest the corners) or overlapping another have their extents moved
@@ -77,7 +80,11 @@
 //! reported apart (`buried_area`, `sealed_area`).
 //!
 //! What this does not reach: surface deeper under the shell than a valid
-//! single layer of slabs can reach at the requested slab size: the bunny's
+//! single layer of slabs can reach at the requested slab size (of the
+//! bunny's uncovered samples at 300 slabs unrelaxed, 84 % of the area lies
+//! under the inner shell, a median 0.7 % of the diagonal under it, and
+//! deepening the slab past 88 % of those would invert a neighbour: the
+//! straight columns converge in the valleys below the shell): the bunny's
 //! ears (thinner than a cell and close together, they share one fattened
 //! shell), the teapot's handle gap, deep valleys. Finer slabs reach most of
 //! that (the bunny at 10,000 slabs: 0.9995 covered), but not concave corners,
@@ -139,11 +146,30 @@ pub struct CageOptions {
     /// inversion is checked at the points of [`repair::halves`], and the
     /// finished cage on [`FINAL_CHECK`]³).
     pub check_resolution: u32,
-    /// Rounds of relaxation of the automatic cage's inner ends
-    /// ([`inner::relax`]; default 0, none: that module says why it is not
-    /// on by default).
-    pub inner_relaxation: u32,
+    /// Relaxation of the automatic cage's inner ends ([`inner::relax`];
+    /// default [`Relaxation::Auto`]).
+    pub inner_relaxation: Relaxation,
 }
+
+/// How the automatic cage's inner column ends are relaxed ([`inner::relax`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Relaxation {
+    /// Where there is one shell (about 300 slabs: 0.75 cell above the
+    /// margin), the cage is built without relaxation and with
+    /// [`AUTO_RELAXATION`] rounds, and the one that covers more of the
+    /// repair's samples is kept (a tie keeps the unrelaxed one). A fine
+    /// cage, built on two shells, is not relaxed: there relaxation loses.
+    Auto,
+    /// Exactly this many rounds on every shell (0: none).
+    Rounds(u32),
+}
+
+/// Rounds of relaxation [`Relaxation::Auto`] tries. Coverage at 300 slabs
+/// with 0 / 20 rounds (docs/benchmarks.md, sessions 9 and 11): bunny
+/// 0.95832 / 0.97211, teapot 0.97937 / 0.97444, fandisk 0.99641 / 0.99727,
+/// spot 0.98530 / 0.99942, chess rook 0.96475 / 0.98499, USD teapot
+/// 0.97462 / 0.98131; 20 gave the best mean and worst of 3 to 30 rounds.
+pub const AUTO_RELAXATION: u32 = 20;
 
 impl Default for CageOptions {
     fn default() -> Self {
@@ -152,7 +178,7 @@ impl Default for CageOptions {
             depth: Length::Fraction(0.03),
             margin: Length::Fraction(0.015),
             check_resolution: 6,
-            inner_relaxation: 0,
+            inner_relaxation: Relaxation::Auto,
         }
     }
 }
@@ -199,6 +225,9 @@ pub struct Cage {
     /// Slabs that the repair could not make valid (no thickness left, their
     /// quads not facing their columns) and left out ([`repair::remove_slabs`]).
     pub removed_slabs: u32,
+    /// Rounds of relaxation of the inner ends in the cage kept (0 for an
+    /// artist's cage).
+    pub relax_columns: u32,
 }
 
 impl Cage {
@@ -314,9 +343,15 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     let net = checked(net)?;
     let depth = options.depth.meters(diagonal);
     let samples = cover_samples(mesh, &bvh, diagonal);
+    let fine = LEVEL_PER_CELL * cell < margin;
+    let rounds: &[u32] = match options.inner_relaxation {
+        Relaxation::Rounds(r) => &[r],
+        Relaxation::Auto if fine => &[0],
+        Relaxation::Auto => &[0, AUTO_RELAXATION],
+    };
     let shell_of = |net: QuadMesh, level: f64| {
         from_net(
-            &bvh, &winding, net, level, margin, depth, diagonal, &samples, options,
+            &bvh, &winding, net, level, margin, depth, diagonal, &samples, options, rounds,
         )
     };
     let level = level_for(net_cell(&net));
@@ -325,7 +360,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     // built on a shell at LEVEL_PER_CELL cells, with the margin kept by
     // raising the outer ends, and the one that covers more is kept (ties
     // keep the first). See `LEVEL_PER_CELL` for why both.
-    if LEVEL_PER_CELL * cell < margin {
+    if fine {
         let covered = covered_area(&cage, &samples);
         let low = checked(net_at(cell, LEVEL_PER_CELL * cell)?)?;
         let level = LEVEL_PER_CELL * net_cell(&low);
@@ -342,7 +377,10 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
 }
 
 /// The cage on `net` with its shell at `level` above the surface (steps 2
-/// to 6 of the module's doc); `margin` is the outer margin asked for.
+/// to 6 of the module's doc); `margin` is the outer margin asked for. With
+/// more than one count of relaxation `rounds`, a cage is built for each
+/// and the one that covers the most of `samples` is kept (the first of
+/// equals).
 #[allow(clippy::too_many_arguments)]
 fn from_net(
     bvh: &Bvh,
@@ -354,6 +392,7 @@ fn from_net(
     diagonal: f64,
     samples: &[(DVec3, f64)],
     options: &CageOptions,
+    rounds: &[u32],
 ) -> Cage {
     let (net, holes) = shell::fill_quad_holes(shell::split_pinches(net));
     tracing::debug!("{holes} one-quad holes in the net filled");
@@ -363,42 +402,60 @@ fn from_net(
     tracing::debug!("{tangled} shell quads do not face their columns");
     let columns_along =
         |n: &[DVec3]| columns(bvh, winding, &outer_shell, n, level, depth, diagonal);
-    let cols = columns_along(&normals);
-    // On request, relax the columns' inner ends along their levels (bending
-    // the columns away from where they crowd), then find where the new
-    // columns meet the surface and how far they may reach.
-    let (normals, cols) = if options.inner_relaxation > 0 {
-        let (normals, relaxed) = inner::relax(
-            bvh,
-            winding,
-            &outer_shell,
-            &normals,
-            &cols.inner,
-            &cols.crossing,
-            options.inner_relaxation,
+    let first = columns_along(&normals);
+    let build = |r: u32| {
+        // Relax the columns' inner ends along their levels (bending the
+        // columns away from where they crowd), then find where the new
+        // columns meet the surface and how far they may reach.
+        let relaxed;
+        let (normals, cols) = if r > 0 {
+            let (n, ends) = inner::relax(
+                bvh,
+                winding,
+                &outer_shell,
+                &normals,
+                &first.inner,
+                &first.crossing,
+                r,
+            );
+            let mut cols = columns_along(&n);
+            cols.inner = ends;
+            relaxed = cols;
+            (n, &relaxed)
+        } else {
+            (normals.clone(), &first)
+        };
+        let outer = vec![0.0; cols.inner.len()];
+        let mut cage = extrude(
+            outer_shell.clone(),
+            normals,
+            (cols.inner.clone(), outer, cols.limits.clone()),
+            Some(&cols.core),
+            Some(Tighten {
+                crossing: &cols.crossing,
+                margin,
+                raise: level < margin,
+            }),
+            samples,
+            options,
         );
-        let mut cols = columns_along(&normals);
-        cols.inner = relaxed;
-        (normals, cols)
-    } else {
-        (normals, cols)
+        cage.shell_level = Some(level);
+        cage.relax_columns = r;
+        cage
     };
-    let outer = vec![0.0; cols.inner.len()];
-    let mut cage = extrude(
-        outer_shell,
-        normals,
-        (cols.inner, outer, cols.limits),
-        Some(&cols.core),
-        Some(Tighten {
-            crossing: &cols.crossing,
-            margin,
-            raise: level < margin,
-        }),
-        samples,
-        options,
-    );
-    cage.shell_level = Some(level);
-    cage
+    let mut best = build(rounds.first().copied().unwrap_or(0));
+    if rounds.len() > 1 {
+        let mut covered = covered_area(&best, samples);
+        for &r in &rounds[1..] {
+            let cage = build(r);
+            let c = covered_area(&cage, samples);
+            tracing::debug!("relaxation {r}: covers {c:.6} against {covered:.6}");
+            if c > covered {
+                (best, covered) = (cage, c);
+            }
+        }
+    }
+    best
 }
 
 /// The fraction of the samples' area that lies inside the cage's slabs
@@ -645,6 +702,7 @@ fn extrude(
         repair_rounds: 0,
         shell_level: None,
         removed_slabs: 0,
+        relax_columns: 0,
     };
     // Repair on a coarser lattice (fast), check raises and the final cage
     // on the lattice the measures use (FINAL_CHECK³).

@@ -428,6 +428,7 @@ mod tests {
             repair_rounds: 0,
             shell_level: None,
             removed_slabs: 0,
+            relax_columns: 0,
         }
     }
 

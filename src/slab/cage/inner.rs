@@ -37,7 +37,7 @@
 //! known yet.
 
 use super::nets::QuadMesh;
-use super::shell::{quad_normal, rings, snap};
+use super::shell::{quad_normals_around, rings, snap};
 use crate::mesh::{Bvh, WindingNumber};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -65,13 +65,7 @@ pub fn relax(
     let nv = shell.positions.len();
     let ring = rings(shell);
     let level: Vec<f64> = (0..nv).map(|v| -(inner[v] - crossing[v])).collect();
-    let mut faces: Vec<Vec<DVec3>> = vec![Vec::new(); nv];
-    for quad in &shell.quads {
-        let n = quad_normal(&quad.map(|i| shell.positions[i as usize])).normalize_or_zero();
-        for &i in quad {
-            faces[i as usize].push(n);
-        }
-    }
+    let faces = quad_normals_around(shell);
     let mut end: Vec<DVec3> = (0..nv)
         .map(|v| shell.positions[v] - normals[v] * inner[v])
         .collect();

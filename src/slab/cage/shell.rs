@@ -209,19 +209,24 @@ pub fn column_directions(
     n
 }
 
-/// Turns each direction towards the unit normals of its quads until it
-/// makes a cosine of at least `min_cos` with every one: a slab's Jacobian
-/// changes sign with the dot product of its column and its quad's normal.
-pub fn turn_towards_quads(q: &QuadMesh, normals: &mut [DVec3], min_cos: f64) {
+/// Per vertex, the unit normals of the quads around it (zero for a
+/// collapsed quad), in quad order.
+pub fn quad_normals_around(q: &QuadMesh) -> Vec<Vec<DVec3>> {
     let mut around: Vec<Vec<DVec3>> = vec![Vec::new(); q.positions.len()];
     for quad in &q.quads {
-        let p = quad.map(|i| q.positions[i as usize]);
-        let n = quad_normal(&p).normalize_or_zero();
+        let n = quad_normal(&quad.map(|i| q.positions[i as usize])).normalize_or_zero();
         for &i in quad {
             around[i as usize].push(n);
         }
     }
-    for (n, qs) in normals.iter_mut().zip(&around) {
+    around
+}
+
+/// Turns each direction towards the unit normals of its quads until it
+/// makes a cosine of at least `min_cos` with every one: a slab's Jacobian
+/// changes sign with the dot product of its column and its quad's normal.
+pub fn turn_towards_quads(q: &QuadMesh, normals: &mut [DVec3], min_cos: f64) {
+    for (n, qs) in normals.iter_mut().zip(&quad_normals_around(q)) {
         for _ in 0..16 {
             let Some(worst) = qs
                 .iter()

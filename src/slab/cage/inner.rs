@@ -101,6 +101,7 @@ pub fn relax(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::slab::cage::shell::quad_normal;
 
     /// Length along the ray p - n t at which it first reaches |x| = r.
     fn reach(p: DVec3, n: DVec3, r: f64) -> f64 {

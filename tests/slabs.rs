@@ -18,8 +18,9 @@ fn json(out: &std::process::Output) -> serde_json::Value {
 /// The automatic cage at the default slab count (300): no slab inverted at
 /// any voxel centre, no two slabs overlapping, and at least `coverage` of the
 /// surface that bounds the solid inside slabs. The issue asks for full
-/// coverage (to 1e-4); the floors are what the cage reaches now (measured
-/// at 300 slabs, less 0.01), so a regression fails. The surface to cover
+/// coverage (to 1e-4), which spot reaches; the other floors are what the
+/// cage reaches now (measured at 300 slabs, less 0.003 to 0.005), so a
+/// regression fails. The surface to cover
 /// is what bounds the solid and faces the outside air: sheets buried in the
 /// solid and walls of sealed pockets are left out (and reported).
 /// The report matches schemas/slabs.schema.json (Python jsonschema).
@@ -151,7 +152,7 @@ fn cage_with(
 fn cage_of_the_bunny_obj() {
     // The scan is open (holes in its base): its hollow is outside air, and
     // nothing is sealed.
-    let (m, dir) = cage_on("stanford-bunny.obj", 0.968, 20);
+    let (m, dir) = cage_on("stanford-bunny.obj", 0.968, 10);
     assert_eq!(m["sealed_area"].as_f64(), Some(0.0));
     // The marked points, read back by usd-core, lie on the input mesh
     // (libigl's point-mesh distance) and stand for the uncovered area:
@@ -187,7 +188,7 @@ fn cage_of_the_bunny_obj() {
 }
 #[test]
 fn cage_of_the_bunny_glb() {
-    cage_on("stanford-bunny.glb", 0.968, 20);
+    cage_on("stanford-bunny.glb", 0.968, 10);
 }
 #[test]
 fn cage_of_the_teapot() {
@@ -199,30 +200,33 @@ fn cage_of_fandisk() {
 }
 #[test]
 fn cage_of_spot() {
-    cage_on("spot.obj", 0.998, 20);
+    cage_on("spot.obj", 1.0 - 1e-4, 30);
 }
 #[test]
 fn cage_of_the_chess_rook() {
     // Five closed parts stacked, with flat voids between base, ring, body,
     // ring and top: a quarter of the area faces sealed air (measured 0.246).
-    let (m, _dir) = cage_on("chess-rook.usdc", 0.98, 20);
+    let (m, _dir) = cage_on("chess-rook.usdc", 0.985, 10);
     let sealed = m["sealed_area"].as_f64().unwrap();
     assert!(sealed > 0.2, "sealed {sealed}");
 }
 /// `--relax-columns` is obeyed exactly: 0 gives the unrelaxed cage, which
-/// covers less of spot and the rook than the default (measured 0.9853 and
-/// 0.9648 unrelaxed; 0.99942 and 0.98499 relaxed, which the default keeps),
-/// and 20 gives the relaxed one, with no slab inverted and none overlapping.
+/// covers less of spot and the rook than the default (measured 0.98530 and
+/// 0.96475 unrelaxed; the default keeps 30 rounds on spot, 1.00000, and 10
+/// on the rook, 0.98941), and the rounds the default kept give its cage
+/// byte for byte, with no slab inverted and none overlapping.
 #[test]
-fn relax_columns_is_obeyed_and_the_default_keeps_the_better() {
-    for mesh in ["spot.obj", "chess-rook.usdc"] {
+fn relax_columns_is_obeyed_and_the_default_keeps_the_best() {
+    for (mesh, kept) in [("spot.obj", 30), ("chess-rook.usdc", 10)] {
         let (none, _d0) = cage_with(mesh, 0.96, Some(0));
-        let (auto, _d1) = cage_with(mesh, 0.98, None);
-        let (relaxed, _d2) = cage_with(mesh, 0.98, Some(20));
+        let (auto, d1) = cage_with(mesh, 0.985, None);
+        let (same, d2) = cage_with(mesh, 0.985, Some(kept));
         let cov = |m: &serde_json::Value| m["surface_coverage"].as_f64().unwrap();
         assert!(cov(&none) < cov(&auto), "{mesh}: {} {}", cov(&none), cov(&auto));
-        assert_eq!(cov(&auto), cov(&relaxed), "{mesh}");
-        assert_eq!(auto["relax_columns"].as_u64(), Some(20));
+        assert_eq!(auto["relax_columns"].as_u64(), Some(kept as u64), "{mesh}");
+        assert_eq!(cov(&auto), cov(&same), "{mesh}");
+        let read = |d: &tempfile::TempDir| std::fs::read(d.path().join("cage.usda")).unwrap();
+        assert!(read(&d1) == read(&d2), "{mesh}: the cages differ");
     }
 }
 /// A fine cage (10,000 slabs asked for) of the Stanford bunny, an open scan
@@ -281,7 +285,7 @@ fn a_fine_cage_covers_all_of_the_bunny() {
 
 #[test]
 fn cage_of_the_usd_teapot() {
-    cage_on("utah-teapot.usda", 0.977, 20);
+    cage_on("utah-teapot.usda", 0.979, 15);
 }
 
 #[test]

@@ -23,8 +23,9 @@
 //! quads open, so fewer slabs are inverted and pulled up.
 //!
 //! Not applied everywhere, for what it does elsewhere: by default
-//! (`Relaxation::Auto`) a cage on one shell is built both without and with
-//! 20 rounds and keeps the better, and a fine cage is not relaxed. Measured (`stoneweather slabs M -o c.usda --resolution 4
+//! (`Relaxation::Auto`) a cage on one shell is built without and with 10,
+//! 15, 20 and 30 rounds and keeps the one that covers the most, and a fine
+//! cage is not relaxed. Measured (`stoneweather slabs M -o c.usda --resolution 4
 //! --relax-columns R --json`, docs/benchmarks.md, session 9), coverage at
 //! 300 slabs with R = 0 → R = 20: bunny 0.958 → 0.972, teapot 0.979 → 0.974, fandisk
 //! 0.996 → 0.997, spot 0.985 → 0.9994, chess rook 0.965 → 0.985, USD teapot

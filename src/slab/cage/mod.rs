@@ -41,10 +41,10 @@
 //!    along the level set it ends on ([`inner::relax`]), and the column
 //!    becomes the segment from the shell vertex to the relaxed end: columns
 //!    bend apart where they converge. By default ([`Relaxation::Auto`]) a
-//!    cage on one shell (about 300 slabs) is built unrelaxed and relaxed
-//!    [`AUTO_RELAXATION`] rounds through steps 4 to 6, and the one that
-//!    covers more of the samples is kept; `slabs --relax-columns R` asks
-//!    for exactly R rounds.
+//!    cage on one shell (about 300 slabs) is built through steps 4 to 6
+//!    unrelaxed and relaxed 10, 15, 20 and 30 rounds ([`AUTO_ROUNDS`]), and
+//!    the one that covers the most of the samples is kept; `slabs
+//!    --relax-columns R` asks for exactly R rounds.
 //! 4. Validity first ([`repair::make_valid`]): slabs inverted at a check
 //!    point (scaled Jacobian ≤ 0.02 on a lattice through the voxel centres
 //!    nearest the corners) or overlapping another have their extents moved
@@ -155,21 +155,25 @@ pub struct CageOptions {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Relaxation {
     /// Where there is one shell (about 300 slabs: 0.75 cell above the
-    /// margin), the cage is built without relaxation and with
-    /// [`AUTO_RELAXATION`] rounds, and the one that covers more of the
-    /// repair's samples is kept (a tie keeps the unrelaxed one). A fine
-    /// cage, built on two shells, is not relaxed: there relaxation loses.
+    /// margin), the cage is built with each count of [`AUTO_ROUNDS`] (0,
+    /// unrelaxed, first), and the one that covers the most of the repair's
+    /// samples is kept (a tie keeps the earlier). A fine cage, built on two
+    /// shells, is not relaxed: there relaxation loses.
     Auto,
     /// Exactly this many rounds on every shell (0: none).
     Rounds(u32),
 }
 
-/// Rounds of relaxation [`Relaxation::Auto`] tries. Coverage at 300 slabs
-/// with 0 / 20 rounds (docs/benchmarks.md, sessions 9 and 11): bunny
-/// 0.95832 / 0.97211, teapot 0.97937 / 0.97444, fandisk 0.99641 / 0.99727,
-/// spot 0.98530 / 0.99942, chess rook 0.96475 / 0.98499, USD teapot
-/// 0.97462 / 0.98131; 20 gave the best mean and worst of 3 to 30 rounds.
-pub const AUTO_RELAXATION: u32 = 20;
+/// Rounds of relaxation [`Relaxation::Auto`] tries, in this order (a tie
+/// keeps the earlier). Coverage at 300 slabs with 0 / 10 / 15 / 20 / 30
+/// rounds (docs/benchmarks.md, session 9): bunny 0.95832 / 0.97274 /
+/// 0.96296 / 0.97211 / 0.97125, teapot 0.97937 / 0.97674 / 0.97455 /
+/// 0.97444 / 0.97597, fandisk 0.99641 / 0.99619 / 0.99699 / 0.99727 /
+/// 0.98249, spot 0.98530 / 0.99595 / 0.99708 / 0.99942 / 1.00000, chess rook
+/// 0.96475 / 0.98941 / 0.98759 / 0.98499 / 0.98686, USD teapot 0.97462 /
+/// 0.96838 / 0.98310 / 0.98131 / 0.97855: each of them is best on some
+/// mesh, and no count is best on all.
+pub const AUTO_ROUNDS: [u32; 5] = [0, 10, 15, 20, 30];
 
 impl Default for CageOptions {
     fn default() -> Self {
@@ -347,7 +351,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     let rounds: &[u32] = match options.inner_relaxation {
         Relaxation::Rounds(r) => &[r],
         Relaxation::Auto if fine => &[0],
-        Relaxation::Auto => &[0, AUTO_RELAXATION],
+        Relaxation::Auto => &AUTO_ROUNDS,
     };
     let shell_of = |net: QuadMesh, level: f64| {
         from_net(

@@ -222,7 +222,12 @@ fn relax_columns_is_obeyed_and_the_default_keeps_the_best() {
         let (auto, d1) = cage_with(mesh, 0.985, None);
         let (same, d2) = cage_with(mesh, 0.985, Some(kept));
         let cov = |m: &serde_json::Value| m["surface_coverage"].as_f64().unwrap();
-        assert!(cov(&none) < cov(&auto), "{mesh}: {} {}", cov(&none), cov(&auto));
+        assert!(
+            cov(&none) < cov(&auto),
+            "{mesh}: {} {}",
+            cov(&none),
+            cov(&auto)
+        );
         assert_eq!(auto["relax_columns"].as_u64(), Some(kept as u64), "{mesh}");
         assert_eq!(cov(&auto), cov(&same), "{mesh}");
         let read = |d: &tempfile::TempDir| std::fs::read(d.path().join("cage.usda")).unwrap();

@@ -65,7 +65,9 @@ impl Hull {
             };
             [0, bit].map(|f| {
                 let x = |i: usize, j: usize| c[f | i * b1 | j * b2];
-                (x(1, 1) - x(0, 0)).cross(x(0, 1) - x(1, 0)).normalize_or_zero()
+                (x(1, 1) - x(0, 0))
+                    .cross(x(0, 1) - x(1, 0))
+                    .normalize_or_zero()
             })
         };
         let [u0, u1] = face(1);
@@ -491,7 +493,8 @@ mod tests {
         // Columns spread from the unit square at z = 0 to [-0.5, 1.5]² at
         // z = 1; beside the u = 0 face, at z = 0.1, the face is at x = -0.05.
         let inner = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
-        let outer = inner.map(|p| (p - DVec3::new(0.5, 0.5, 0.0)) * 2.0 + DVec3::new(0.5, 0.5, 1.0));
+        let outer =
+            inner.map(|p| (p - DVec3::new(0.5, 0.5, 0.0)) * 2.0 + DVec3::new(0.5, 0.5, 1.0));
         let slab = Slab::from_shells(inner, outer);
         let hull = Hull::new(&slab);
         let beside = DVec3::new(-0.4, 0.5, 0.1);

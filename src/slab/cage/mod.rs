@@ -784,16 +784,29 @@ mod tests {
         // folded into a bow tie: that slab is inverted at any extents.
         let tris = nets::tests_support::box_tris(DVec3::ZERO, DVec3::ONE);
         let positions: Vec<DVec3> = tris.iter().flatten().copied().collect();
-        let triangles = (0..tris.len() as u32).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
+        let triangles = (0..tris.len() as u32)
+            .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+            .collect();
         let mesh = Mesh::from_triangles(positions, triangles);
-        let corner = |i: u32| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64);
-        let faces = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let corner =
+            |i: u32| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64);
+        let faces = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
         for flip in [false, true] {
             let mut quads = faces.to_vec();
             if flip {
                 quads[0] = [0, 2, 1, 3];
             }
-            let cage = QuadMesh { positions: (0..8).map(corner).collect(), quads };
+            let cage = QuadMesh {
+                positions: (0..8).map(corner).collect(),
+                quads,
+            };
             let cage = artist(&mesh, cage, &CageOptions::default()).unwrap();
             let slabs = cage.slabs();
             let want = if flip { 5 } else { 6 };

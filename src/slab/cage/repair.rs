@@ -173,10 +173,22 @@ pub fn remove_slabs(cage: &mut Cage, remove: &[usize]) {
         }
     }
     let keep = |v: &usize| used[*v];
-    let positions = (0..used.len()).filter(keep).map(|v| cage.surface.positions[v]).collect();
-    cage.normals = (0..used.len()).filter(keep).map(|v| cage.normals[v]).collect();
-    cage.inner = (0..used.len()).filter(keep).map(|v| cage.inner[v]).collect();
-    cage.outer = (0..used.len()).filter(keep).map(|v| cage.outer[v]).collect();
+    let positions = (0..used.len())
+        .filter(keep)
+        .map(|v| cage.surface.positions[v])
+        .collect();
+    cage.normals = (0..used.len())
+        .filter(keep)
+        .map(|v| cage.normals[v])
+        .collect();
+    cage.inner = (0..used.len())
+        .filter(keep)
+        .map(|v| cage.inner[v])
+        .collect();
+    cage.outer = (0..used.len())
+        .filter(keep)
+        .map(|v| cage.outer[v])
+        .collect();
     cage.surface.quads = quads.iter().map(|q| q.map(|v| map[v as usize])).collect();
     cage.surface.positions = positions;
     cage.removed_slabs += remove.len() as u32;

@@ -172,25 +172,19 @@ pub fn remove_slabs(cage: &mut Cage, remove: &[usize]) {
             next += 1;
         }
     }
-    let keep = |v: &usize| used[*v];
-    let positions = (0..used.len())
-        .filter(keep)
-        .map(|v| cage.surface.positions[v])
-        .collect();
-    cage.normals = (0..used.len())
-        .filter(keep)
-        .map(|v| cage.normals[v])
-        .collect();
-    cage.inner = (0..used.len())
-        .filter(keep)
-        .map(|v| cage.inner[v])
-        .collect();
-    cage.outer = (0..used.len())
-        .filter(keep)
-        .map(|v| cage.outer[v])
-        .collect();
+    fn kept<T: Copy>(values: &[T], used: &[bool]) -> Vec<T> {
+        values
+            .iter()
+            .zip(used)
+            .filter(|(_, &u)| u)
+            .map(|(x, _)| *x)
+            .collect()
+    }
+    cage.surface.positions = kept(&cage.surface.positions, &used);
+    cage.normals = kept(&cage.normals, &used);
+    cage.inner = kept(&cage.inner, &used);
+    cage.outer = kept(&cage.outer, &used);
     cage.surface.quads = quads.iter().map(|q| q.map(|v| map[v as usize])).collect();
-    cage.surface.positions = positions;
     cage.removed_slabs += remove.len() as u32;
 }
 

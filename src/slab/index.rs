@@ -37,9 +37,10 @@ pub struct SlabIndex<'a> {
 /// small part of its axis-aligned box; the box in its frame is much
 /// tighter, and the faces' normals cut off what lies just beyond a curved
 /// or tapered slab's faces, such as a surface sample under its inner shell.
-/// The test is exact: every point [`SlabIndex::contains`] accepts lies
-/// within 1.3e-5 of the size outside the corners' hull (a residual of 1e-5
-/// and coordinates [`INSIDE_EPS`] past the faces), inside the padding.
+/// The faces' bounds change no answer: every point [`SlabIndex::contains`]
+/// accepts lies within 1.3e-5 of the size outside the corners' hull (a
+/// residual of 1e-5 and coordinates [`INSIDE_EPS`] past the faces), inside
+/// their padding (the box's padding is as it was before they were added).
 #[derive(Clone, Copy, Debug)]
 struct Hull {
     axes: [DVec3; 9],

@@ -264,16 +264,8 @@ mod tests {
                 DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64) + offset
             })
             .collect();
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
         let mut t = Vec::new();
-        for q in quads {
+        for q in crate::slab::cage::nets::tests_support::BOX_FACES.map(|f| f.map(|i| i as u32)) {
             t.push([q[0], q[1], q[2]]);
             t.push([q[0], q[2], q[3]]);
         }

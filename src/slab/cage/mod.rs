@@ -790,16 +790,11 @@ mod tests {
         let mesh = Mesh::from_triangles(positions, triangles);
         let corner =
             |i: u32| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64);
-        let faces = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
         for flip in [false, true] {
-            let mut quads = faces.to_vec();
+            let mut quads: Vec<[u32; 4]> = nets::tests_support::BOX_FACES
+                .iter()
+                .map(|f| f.map(|i| i as u32))
+                .collect();
             if flip {
                 quads[0] = [0, 2, 1, 3];
             }

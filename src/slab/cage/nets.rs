@@ -175,6 +175,17 @@ fn push_quad(quads: &mut Vec<[u32; 4]>, vertex_of: &[u32], c: [usize; 4], inside
 pub(crate) mod tests_support {
     use glam::DVec3;
 
+    /// The six faces of a box as quads of its corners (corner i has x at hi
+    /// when bit 0 is set, y with bit 1, z with bit 2), wound outwards.
+    pub const BOX_FACES: [[usize; 4]; 6] = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+
     /// An axis-aligned box as 12 outward triangles.
     pub fn box_tris(lo: DVec3, hi: DVec3) -> Vec<[DVec3; 3]> {
         let c = |i: usize| {
@@ -184,15 +195,7 @@ pub(crate) mod tests_support {
                 if i & 4 == 4 { hi.z } else { lo.z },
             )
         };
-        let faces = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        faces
+        BOX_FACES
             .iter()
             .flat_map(|f| [[c(f[0]), c(f[1]), c(f[2])], [c(f[0]), c(f[2]), c(f[3])]])
             .collect()

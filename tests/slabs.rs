@@ -346,6 +346,62 @@ fn an_artist_cage_keeps_its_quads() {
     );
 }
 
+/// An artist's cage with one quad folded into a bow tie, whose slab is
+/// inverted at any extents: that slab is left out, `--json` counts it, and
+/// the warning that says where comes once.
+#[test]
+fn a_folded_quad_of_an_artists_cage_is_left_out_with_one_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let corners = (0..8)
+        .map(|i| format!("v {} {} {}\n", i & 1, (i >> 1) & 1, (i >> 2) & 1))
+        .collect::<String>();
+    let faces = [
+        [1, 3, 4, 2],
+        [5, 6, 8, 7],
+        [1, 2, 6, 5],
+        [3, 7, 8, 4],
+        [1, 5, 7, 3],
+        [2, 4, 8, 6],
+    ];
+    let obj = |folded: bool| {
+        let mut t = corners.clone();
+        for (n, f) in faces.iter().enumerate() {
+            let f = if folded && n == 0 { [1, 3, 2, 4] } else { *f };
+            t += &format!("f {} {} {} {}\n", f[0], f[1], f[2], f[3]);
+        }
+        t
+    };
+    let mesh = dir.path().join("cube.obj");
+    let cage = dir.path().join("folded.obj");
+    std::fs::write(&mesh, obj(false)).unwrap();
+    std::fs::write(&cage, obj(true)).unwrap();
+    let usda = dir.path().join("c.usda");
+    let out = stoneweather(&[
+        &"slabs",
+        &mesh,
+        &"-o",
+        &usda,
+        &"--cage",
+        &cage,
+        &"--resolution",
+        &"4",
+        &"--json",
+    ]);
+    let m = json(&out);
+    assert_eq!(m["removed_slabs"].as_u64(), Some(1), "{m}");
+    assert_eq!(m["slab_count"].as_u64(), Some(5));
+    assert!(m["min_jacobian"].as_f64().unwrap() > 0.0);
+    assert_eq!(m["overlaps"].as_u64(), Some(0));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        err.matches("1 of the cage's slabs could not be made valid")
+            .count(),
+        1,
+        "{err}"
+    );
+    matches_the_schema(dir.path(), &m);
+}
+
 #[test]
 fn bad_input_fails_with_one_message_and_no_output() {
     let dir = tempfile::tempdir().unwrap();

@@ -313,7 +313,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         repair_rounds: cage.repair_rounds,
         relax_columns: cage.relax_columns,
         shell_level: cage.shell_level,
-        removed_slabs: cage.removed_slabs,
+        removed_slabs: cage.removed.len() as u32,
         mean_density,
         surface_voxels,
         seconds: start.elapsed().as_secs_f64(),

@@ -226,9 +226,10 @@ pub struct Cage {
     /// The automatic cage's shell level above the surface, meters (`None`
     /// for an artist's cage).
     pub shell_level: Option<f64>,
-    /// Slabs that the repair could not make valid (no thickness left, their
-    /// quads not facing their columns) and left out ([`repair::remove_slabs`]).
-    pub removed_slabs: u32,
+    /// Where the slabs are (their surface quads' centres) that the repair
+    /// could not make valid (no thickness left, their quads not facing
+    /// their columns) and left out ([`repair::remove_slabs`]).
+    pub removed: Vec<DVec3>,
     /// Rounds of relaxation of the inner ends in the cage kept (0 for an
     /// artist's cage).
     pub relax_columns: u32,
@@ -374,10 +375,10 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
             "shell at the margin covers {covered:.6}, at {level:.3e} m {low_covered:.6}"
         );
         if low_covered > covered {
-            return Ok(low_cage);
+            return Ok(warn_removed(low_cage));
         }
     }
-    Ok(cage)
+    Ok(warn_removed(cage))
 }
 
 /// The cage on `net` with its shell at `level` above the surface (steps 2
@@ -634,7 +635,7 @@ pub fn artist(mesh: &Mesh, quads: QuadMesh, options: &CageOptions) -> Result<Cag
     let inner = limits.iter().map(|l| l.0.min(depth)).collect();
     let outer = limits.iter().map(|l| l.1.min(margin)).collect();
     let samples = cover_samples(mesh, &bvh, diagonal);
-    Ok(extrude(
+    Ok(warn_removed(extrude(
         quads,
         normals,
         (inner, outer, limits),
@@ -642,7 +643,7 @@ pub fn artist(mesh: &Mesh, quads: QuadMesh, options: &CageOptions) -> Result<Cag
         None,
         &samples,
         options,
-    ))
+    )))
 }
 
 /// Area-weighted vertex normals of a quad mesh.
@@ -705,7 +706,7 @@ fn extrude(
         normals,
         repair_rounds: 0,
         shell_level: None,
-        removed_slabs: 0,
+        removed: Vec::new(),
         relax_columns: 0,
     };
     // Repair on a coarser lattice (fast), check raises and the final cage
@@ -731,24 +732,27 @@ fn extrude(
     left.extend((0..slabs.len()).filter(|&s| repair::degenerate(&slabs[s])));
     left.sort_unstable();
     left.dedup();
-    if !left.is_empty() {
-        let at: Vec<String> = left
+    repair::remove_slabs(&mut cage, &left);
+    cage
+}
+
+/// Warns of the slabs the kept cage left out, once (candidates that were
+/// not kept stay quiet).
+fn warn_removed(cage: Cage) -> Cage {
+    if !cage.removed.is_empty() {
+        let at: Vec<String> = cage
+            .removed
             .iter()
             .take(3)
-            .map(|&s| {
-                let q = cage.surface.quads[s].map(|v| cage.surface.positions[v as usize]);
-                let c = (q[0] + q[1] + q[2] + q[3]) / 4.0;
-                format!("({:.4}, {:.4}, {:.4})", c.x, c.y, c.z)
-            })
+            .map(|c| format!("({:.4}, {:.4}, {:.4})", c.x, c.y, c.z))
             .collect();
         tracing::warn!(
-            "{} slabs could not be made valid without shrinking them to no thickness \
-             and were left out of the cage, at {}{}",
-            left.len(),
+            "{} of the cage's slabs could not be made valid without shrinking them to \
+             no thickness, and are left out; at {}{}",
+            cage.removed.len(),
             at.join(", "),
-            if left.len() > 3 { ", ..." } else { "" }
+            if cage.removed.len() > 3 { ", ..." } else { "" }
         );
-        repair::remove_slabs(&mut cage, &left);
     }
     cage
 }
@@ -805,7 +809,7 @@ mod tests {
             let cage = artist(&mesh, cage, &CageOptions::default()).unwrap();
             let slabs = cage.slabs();
             let want = if flip { 5 } else { 6 };
-            assert_eq!((slabs.len(), cage.removed_slabs), (want, 6 - want as u32));
+            assert_eq!((slabs.len(), cage.removed.len()), (want, 6 - want));
             assert_eq!(cage.surface.positions.len(), 8);
             for s in &slabs {
                 assert!(repair::halves(s).0 > repair::MIN_SCALED_JACOBIAN);

@@ -140,7 +140,7 @@ pub fn make_valid(
 
 /// Takes the slabs `remove` (indices into the quads, ascending) out of the
 /// cage, and with them the vertices no other slab uses; the rest keep their
-/// order. For what [`make_valid`] could not repair: a slab of no thickness
+/// order. Their quads' centres are added to [`Cage::removed`]. For what [`make_valid`] could not repair: a slab of no thickness
 /// covers no surface, and a simulation cannot step on it.
 pub fn remove_slabs(cage: &mut Cage, remove: &[usize]) {
     if remove.is_empty() {
@@ -149,6 +149,8 @@ pub fn remove_slabs(cage: &mut Cage, remove: &[usize]) {
     let mut gone = vec![false; cage.surface.quads.len()];
     for &s in remove {
         gone[s] = true;
+        let q = cage.surface.quads[s].map(|v| cage.surface.positions[v as usize]);
+        cage.removed.push((q[0] + q[1] + q[2] + q[3]) / 4.0);
     }
     let quads: Vec<[u32; 4]> = cage
         .surface
@@ -185,7 +187,6 @@ pub fn remove_slabs(cage: &mut Cage, remove: &[usize]) {
     cage.inner = kept(&cage.inner, &used);
     cage.outer = kept(&cage.outer, &used);
     cage.surface.quads = quads.iter().map(|q| q.map(|v| map[v as usize])).collect();
-    cage.removed_slabs += remove.len() as u32;
 }
 
 /// A BVH over the cage's surface quads, two triangles each (triangle t is
@@ -433,7 +434,7 @@ mod tests {
             outer: vec![0.0; nv],
             repair_rounds: 0,
             shell_level: None,
-            removed_slabs: 0,
+            removed: Vec::new(),
             relax_columns: 0,
         }
     }
@@ -463,7 +464,7 @@ mod tests {
         let (_, left) = make_valid(&mut cage, 4, None, 0);
         assert_eq!(left, vec![0]);
         remove_slabs(&mut cage, &left);
-        assert_eq!(cage.removed_slabs, 1);
+        assert_eq!(cage.removed, vec![DVec3::new(0.25, 0.25, 0.0)]);
         assert_eq!(cage.surface.quads.len(), 3);
         // Vertex 0 served quad 0 alone; the rest keep their points.
         assert_eq!(cage.surface.positions.len(), 8);

@@ -119,11 +119,12 @@ enum Command {
         density: bool,
         /// Relax the automatic cage's inner shell exactly this many rounds
         /// (0: none): columns bend apart where they converge. Without it,
-        /// a cage of about 300 slabs is built unrelaxed and with 10, 15, 20
-        /// and 30 rounds and keeps the one that covers the most (--json
-        /// reports the rounds kept as relax_columns); a fine cage (10,000
-        /// slabs), where relaxing covers less, is not relaxed
-        /// (docs/benchmarks.md).
+        /// a cage of about 300 slabs is built unrelaxed and with 10 and 20
+        /// rounds, on shells 0.75, 0.6 and 0.5 of a cell above the surface,
+        /// and keeps the one that covers the most (--json reports the rounds
+        /// kept as relax_columns and the shell as shell_level); a fine cage
+        /// (10,000 slabs), where relaxing covers less, is not relaxed
+        /// (docs/benchmarks.md). With it, the three shells are still tried.
         #[arg(long, value_parser = clap::value_parser!(u32).range(0..=1000))]
         relax_columns: Option<u32>,
         /// Print the measures as JSON.

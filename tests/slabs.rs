@@ -36,7 +36,7 @@ fn matches_the_schema(dir: &std::path::Path, report: &serde_json::Value) {
 }
 
 /// Returns the measures and the directory holding the cage (`cage.usda`).
-/// `kept` is the relaxation the default cage must keep (0 or 20 rounds).
+/// `kept` is the relaxation the default cage must keep (0, 10 or 20 rounds).
 fn cage_on(mesh: &str, coverage: f64, kept: u32) -> (serde_json::Value, tempfile::TempDir) {
     let (m, dir) = cage_with(mesh, coverage, None);
     assert_eq!(m["relax_columns"].as_u64(), Some(kept as u64));
@@ -152,7 +152,7 @@ fn cage_with(
 fn cage_of_the_bunny_obj() {
     // The scan is open (holes in its base): its hollow is outside air, and
     // nothing is sealed.
-    let (m, dir) = cage_on("stanford-bunny.obj", 0.968, 10);
+    let (m, dir) = cage_on("stanford-bunny.obj", 0.982, 10);
     assert_eq!(m["sealed_area"].as_f64(), Some(0.0));
     // The marked points, read back by usd-core, lie on the input mesh
     // (libigl's point-mesh distance) and stand for the uncovered area:
@@ -188,36 +188,38 @@ fn cage_of_the_bunny_obj() {
 }
 #[test]
 fn cage_of_the_bunny_glb() {
-    cage_on("stanford-bunny.glb", 0.968, 10);
+    cage_on("stanford-bunny.glb", 0.982, 10);
 }
 #[test]
 fn cage_of_the_teapot() {
-    cage_on("teapot.obj", 0.975, 0);
+    cage_on("teapot.obj", 0.985, 0);
 }
 #[test]
 fn cage_of_fandisk() {
-    cage_on("fandisk.obj", 0.993, 20);
+    cage_on("fandisk.obj", 0.995, 20);
 }
 #[test]
 fn cage_of_spot() {
-    cage_on("spot.obj", 1.0 - 1e-4, 30);
+    cage_on("spot.obj", 1.0 - 1e-4, 20);
 }
 #[test]
 fn cage_of_the_chess_rook() {
     // Five closed parts stacked, with flat voids between base, ring, body,
     // ring and top: a quarter of the area faces sealed air (measured 0.246).
-    let (m, _dir) = cage_on("chess-rook.usdc", 0.985, 10);
+    // The rest is covered to the 1e-4 (measured 0.99997).
+    let (m, _dir) = cage_on("chess-rook.usdc", 1.0 - 1e-4, 10);
     let sealed = m["sealed_area"].as_f64().unwrap();
     assert!(sealed > 0.2, "sealed {sealed}");
 }
-/// `--relax-columns` is obeyed exactly: 0 gives the unrelaxed cage, which
-/// covers less of spot and the rook than the default (measured 0.98530 and
-/// 0.96475 unrelaxed; the default keeps 30 rounds on spot, 1.00000, and 10
-/// on the rook, 0.98941), and the rounds the default kept give its cage
-/// byte for byte, with no slab inverted and none overlapping.
+/// `--relax-columns` is obeyed exactly: 0 gives an unrelaxed cage, which
+/// covers less of spot and the rook than the default (measured 0.98429 and
+/// 0.98586 unrelaxed, on the shells they keep then; the default keeps 20
+/// rounds on spot, 1.00000, and 10 on the rook, 0.99997), and the rounds
+/// the default kept give its cage byte for byte (the same shell is then
+/// the best), with no slab inverted and none overlapping.
 #[test]
 fn relax_columns_is_obeyed_and_the_default_keeps_the_best() {
-    for (mesh, kept) in [("spot.obj", 30), ("chess-rook.usdc", 10)] {
+    for (mesh, kept) in [("spot.obj", 20), ("chess-rook.usdc", 10)] {
         let (none, _d0) = cage_with(mesh, 0.96, Some(0));
         let (auto, d1) = cage_with(mesh, 0.985, None);
         let (same, d2) = cage_with(mesh, 0.985, Some(kept));
@@ -290,7 +292,7 @@ fn a_fine_cage_covers_all_of_the_bunny() {
 
 #[test]
 fn cage_of_the_usd_teapot() {
-    cage_on("utah-teapot.usda", 0.979, 15);
+    cage_on("utah-teapot.usda", 0.979, 10);
 }
 
 #[test]

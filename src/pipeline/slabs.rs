@@ -98,10 +98,10 @@ pub struct Summary {
     /// `--relax-columns` asked for, or what [`Relaxation::Auto`] chose; 0 for
     /// an artist's cage, which ignores it).
     pub relax_columns: u32,
-    /// Height of the automatic cage's shell above the surface, meters: the
-    /// margin or 0.75 of a net cell, whichever is more, or, for a fine cage
-    /// that covered more on it, 0.75 cell under the margin. `null` for an
-    /// artist's cage.
+    /// Height of the automatic cage's shell above the surface, meters: for
+    /// a coarse cage 0.75, 0.6 or 0.5 of a net cell, whichever covered the
+    /// most; for a fine cage the margin, or 0.75 cell under it where that
+    /// covered more. `null` for an artist's cage.
     pub shell_level: Option<f64>,
     /// Slabs the repair could not make valid (no thickness left) and left
     /// out of the cage; 0 on every shared mesh at the default settings.

@@ -2,7 +2,7 @@
 //! along the level set it ends on.
 //!
 //! A column first runs straight down from its shell vertex o along the
-//! smoothed distance gradient n, through the surface at t and on by the
+//! smoothed shell normal n, through the surface at t and on by the
 //! inner depth (limited by the local thickness), so that it ends at
 //! q = o - n e on the level set φ = λ = -(e - t) of the signed distance.
 //! Under convex parts of the shell (the bunny's ears, the rook's rims)
@@ -23,9 +23,11 @@
 //! quads open, so fewer slabs are inverted and pulled up.
 //!
 //! Not applied everywhere, for what it does elsewhere: by default
-//! (`Relaxation::Auto`) a cage on one shell is built without and with 10,
-//! 15, 20 and 30 rounds and keeps the one that covers the most, and a fine
-//! cage is not relaxed. Measured (`stoneweather slabs M -o c.usda --resolution 4
+//! (`Relaxation::Auto`) a coarse cage is built without and with 10 and 20
+//! rounds on each of its three shells and keeps the one that covers the
+//! most (`super::AUTO_ROUNDS` has the figures), and a fine cage is not
+//! relaxed. Measured first with columns along the distance gradient
+//! (`stoneweather slabs M -o c.usda --resolution 4
 //! --relax-columns R --json`, docs/benchmarks.md, session 9), coverage at
 //! 300 slabs with R = 0 → R = 20: bunny 0.958 → 0.972, teapot 0.979 → 0.974, fandisk
 //! 0.996 → 0.997, spot 0.985 → 0.9994, chess rook 0.965 → 0.985, USD teapot

@@ -17,7 +17,13 @@
 //!    ℓ = 0.75 c (the same c, so a few % fewer quads: the lower offset has
 //!    less area), its outer ends then raised to the margin in step 6, and
 //!    the cage that covers more of the surface samples is kept (the first
-//!    on a tie; `--json` reports the level kept as `shell_level`). The
+//!    on a tie; `--json` reports the level kept as `shell_level`). A coarse
+//!    cage (one shell, about 300 slabs) is built on the levels
+//!    [`AUTO_LEVELS_PER_CELL`] (0.6 c and 0.5 c) as well, each net sized to
+//!    the target again, and the cage that covers the most is kept (0.75 c
+//!    on a tie): a lower shell follows notches, holes and the gaps between
+//!    close parts that a higher one bridges, but its net also enters gaps
+//!    it cannot line, and which wins depends on the mesh. The
 //!    offset surface is smoother than the mesh (convex creases become
 //!    cylinders, parts thinner than a cell fatten into the net instead
 //!    of falling between its nodes), so a net at slab size follows it. We
@@ -27,11 +33,19 @@
 //!    vertex its own vertex, and [`shell::fill_quad_holes`] closes the
 //!    one-quad holes that splitting can leave where two sheets touched;
 //!    [`shell::shell`] moves the vertices onto φ = ℓ and relaxes them along
-//!    it; columns run along the distance gradient
-//!    there (the direction to the closest point), averaged over the one-ring
+//!    it; columns start along the shell's own area-weighted vertex normals
+//!    (not the distance gradient, the direction to the closest point: under
+//!    a shell that bridges a valley or a hole that points at the valley's
+//!    lips, where the columns then converge), averaged over the one-ring
 //!    [`COLUMN_SMOOTHING`] times and turned to within 60° of every adjacent quad
 //!    ([`shell::column_directions`]); [`shell::untangle`] moves the vertices
-//!    of quads that still do not face their columns.
+//!    of quads that still do not face their columns. Coverage at 300
+//!    slabs, gradient → vertex normals (shell at 0.75 c, the best of 0,
+//!    10, 15, 20 and 30 rounds of relaxation; docs/benchmarks.md, session 12): bunny 0.97274 →
+//!    0.98184, teapot 0.97937 → 0.98264, fandisk 0.99727 → 0.99817, spot
+//!    1.00000 → 0.99999, chess rook 0.98941 → 0.99959, USD teapot 0.98310 →
+//!    0.98299; at 10,000 slabs the teapots gain 5e-4 and 3.5e-3 and the
+//!    others move by 5e-5 or less.
 //! 3. Columns: each runs from its shell vertex (the cage's surface point,
 //!    outer extent 0) down along -n; a ray finds where it meets the mesh at t
 //!    (a hit that does not lead inside, by the winding number, means a hole:
@@ -42,9 +56,10 @@
 //!    becomes the segment from the shell vertex to the relaxed end: columns
 //!    bend apart where they converge. By default ([`Relaxation::Auto`]) a
 //!    cage on one shell (about 300 slabs) is built through steps 4 to 6
-//!    unrelaxed and relaxed 10, 15, 20 and 30 rounds ([`AUTO_ROUNDS`]), and
-//!    the one that covers the most of the samples is kept; `slabs
-//!    --relax-columns R` asks for exactly R rounds.
+//!    unrelaxed and relaxed 10 and 20 rounds ([`AUTO_ROUNDS`]) on each of
+//!    its three shells (nine cages in all), and the one that covers the most
+//!    of the samples is kept; `slabs --relax-columns R` asks for exactly R
+//!    rounds (on each shell).
 //! 4. Validity first ([`repair::make_valid`]): slabs inverted at a check
 //!    point (scaled Jacobian ≤ 0.02 on a lattice through the voxel centres
 //!    nearest the corners) or overlapping another have their extents moved
@@ -80,16 +95,21 @@
 //! reported apart (`buried_area`, `sealed_area`).
 //!
 //! What this does not reach: surface deeper under the shell than a valid
-//! single layer of slabs can reach at the requested slab size (of the
-//! bunny's uncovered samples at 300 slabs unrelaxed, 84 % of the area lies
-//! under the inner shell, a median 0.7 % of the diagonal under it, and
-//! deepening the slab past 88 % of those would invert a neighbour: the
-//! straight columns converge in the valleys below the shell): the bunny's
-//! ears (thinner than a cell and close together, they share one fattened
-//! shell), the teapot's handle gap, deep valleys. Finer slabs reach most of
-//! that (the bunny at 10,000 slabs: 0.9995 covered), but not concave corners,
-//! where the columns under the shell converge before they reach the surface
-//! (fandisk: 0.997 from 5,000 slabs to 20,000; docs/benchmarks.md, session 8).
+//! single layer of slabs can reach at the requested slab size. At 300
+//! slabs every uncovered sample lies under the inner face of the slab
+//! nearest it (w < 0), most of them 0.3 % to 1 % of the diagonal under it,
+//! where the straight columns converge below a shell that bridges a feature
+//! smaller than a cell: the bunny's ears (thinner than a cell and close
+//! together, they share one fattened shell; the misses are on their cupped
+//! sides and where they meet the head), the Utah teapot's handle hole and
+//! the gap under its spout (slabs fill them from both sides and stop short
+//! of meeting), the USD teapot's lid ring. Finer slabs reach most of that
+//! (the bunny at 10,000 slabs: 0.99993 covered), but not the teapots' lid
+//! ring gaps and the curves where spout and handle run into the body (the
+//! body's sheet goes on inside them, and the thickness limits take it for
+//! a wall), nor fandisk's concave corners, where the columns under the
+//! shell converge before they reach the surface (fandisk: 0.997 from 5,000
+//! slabs to 20,000; docs/benchmarks.md, sessions 8 and 12).
 //! `stoneweather slabs --json` reports the covered fraction, and a .usda
 //! cage marks the uncovered samples (`/Cage/uncovered`).
 //!
@@ -154,26 +174,48 @@ pub struct CageOptions {
 /// How the automatic cage's inner column ends are relaxed ([`inner::relax`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Relaxation {
-    /// Where there is one shell (about 300 slabs: 0.75 cell above the
-    /// margin), the cage is built with each count of [`AUTO_ROUNDS`] (0,
-    /// unrelaxed, first), and the one that covers the most of the repair's
-    /// samples is kept (a tie keeps the earlier). A fine cage, built on two
-    /// shells, is not relaxed: there relaxation loses.
+    /// Where the shells stand above the margin (about 300 slabs: 0.75, 0.6
+    /// and 0.5 cell), the cage is built on each with each count of
+    /// [`AUTO_ROUNDS`] (0, unrelaxed, first), and the one that covers the
+    /// most of the repair's samples is kept (a tie keeps the earlier). A
+    /// fine cage, built on two shells, is not relaxed: there relaxation
+    /// loses.
     Auto,
     /// Exactly this many rounds on every shell (0: none).
     Rounds(u32),
 }
 
-/// Rounds of relaxation [`Relaxation::Auto`] tries, in this order (a tie
-/// keeps the earlier). Coverage at 300 slabs with 0 / 10 / 15 / 20 / 30
-/// rounds (docs/benchmarks.md, session 9): bunny 0.95832 / 0.97274 /
-/// 0.96296 / 0.97211 / 0.97125, teapot 0.97937 / 0.97674 / 0.97455 /
-/// 0.97444 / 0.97597, fandisk 0.99641 / 0.99619 / 0.99699 / 0.99727 /
-/// 0.98249, spot 0.98530 / 0.99595 / 0.99708 / 0.99942 / 1.00000, chess rook
-/// 0.96475 / 0.98941 / 0.98759 / 0.98499 / 0.98686, USD teapot 0.97462 /
-/// 0.96838 / 0.98310 / 0.98131 / 0.97855: each of them is best on some
-/// mesh, and no count is best on all.
-pub const AUTO_ROUNDS: [u32; 5] = [0, 10, 15, 20, 30];
+/// Rounds of relaxation [`Relaxation::Auto`] tries on each shell, in this
+/// order (a tie keeps the earlier). Coverage at 300 slabs (columns along the
+/// shell's vertex normals) with 0 / 10 / 15 / 20 / 30 rounds, on the shell at
+/// 0.75 / 0.6 / 0.5 cell (docs/benchmarks.md, session 12):
+///
+/// | mesh | 0.75 | 0.6 | 0.5 |
+/// |---|---|---|---|
+/// | bunny | .96713 / .98184 / .97952 / .98111 / .97896 | .97390 / .97745 / .97858 / .97966 / .97961 | .96892 / **.98625** / .98405 / .98535 / .98569 |
+/// | teapot | .98264 / .97799 / .97843 / .97779 / .97694 | **.98901** / .98547 / .98537 / .98576 / .98379 | .96151 / .96688 / .96677 / .96360 / .95943 |
+/// | fandisk | .99817 / .99702 / .99666 / .99659 / .99599 | .99780 / .99379 / .99569 / .99607 / .99502 | .99299 / .99758 / **.99902** / .99856 / .99857 |
+/// | spot | .97531 / .99892 / .99999 / **1.00000** / 1.00000 | .97181 / .99886 / .99961 / .99973 / 1.00000 | .98429 / .99940 / .99894 / .99891 / .99882 |
+/// | chess rook | .98586 / .99445 / .99943 / .99866 / .99959 | .97213 / .99956 / .99821 / .99568 / .99658 | .97691 / **.99997** / .99853 / .99338 / .98575 |
+/// | USD teapot | .98230 / **.98299** / .97938 / .97342 / .97108 | .98117 / .97645 / .97353 / .97066 / .96955 | .97769 / .96841 / .96852 / .96696 / .96652 |
+///
+/// The shell matters more than the rounds; 0, 10 and 20 rounds on the three
+/// shells (nine cages) reach the best of all fifteen on every mesh but
+/// fandisk (0.99856 against 0.99902).
+pub const AUTO_ROUNDS: [u32; 3] = [0, 10, 20];
+
+/// Lower shell levels, in net cells, on which [`automatic`] also builds a
+/// coarse cage (one whose level [`LEVEL_PER_CELL`] cells is above the
+/// margin), keeping the one that covers the most of the repair's samples
+/// (ties keep the earlier, so [`LEVEL_PER_CELL`] first). Coverage at 300
+/// slabs, the 0.75-cell shell alone → the best of the three (each with the
+/// rounds of [`AUTO_ROUNDS`]): bunny 0.98184 → 0.98625 (0.5), teapot 0.98264
+/// → 0.98901 (0.6), fandisk 0.99817 → 0.99856 (0.5), spot 1.00000 (0.75),
+/// chess rook 0.99959 → 0.99997 (0.5), USD teapot 0.98299 (0.75). The net is
+/// sized to the target on each shell, so the slab count changes a little
+/// (the bunny 313 → 329). A shell whose level would fall under the margin
+/// is skipped.
+pub const AUTO_LEVELS_PER_CELL: [f64; 2] = [0.6, 0.5];
 
 impl Default for CageOptions {
     fn default() -> Self {
@@ -287,52 +329,13 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     let margin = options.margin.meters(diagonal);
     let bvh = Bvh::new(mesh);
     let winding = WindingNumber::new(&bvh);
-    // The shell's level: the margin, but at least LEVEL_PER_CELL cells, so
-    // that parts thinner than a cell (the bunny's ears) fatten into the net
+    // The shell's level: the margin, but at least `per_cell` cells, so that
+    // parts thinner than a cell (the bunny's ears) fatten into the net
     // instead of falling between its grid nodes.
-    let level_for = |cell: f64| margin.max(LEVEL_PER_CELL * cell);
+    let level_for = |cell: f64, per_cell: f64| margin.max(per_cell * cell);
     let net_at = |cell: f64, level: f64| {
         nets::surface_net(&bvh, &winding, lo, hi, cell, level)
             .ok_or(CageError::TooFine { size: cell })
-    };
-    let (net, cell) = match options.target {
-        Target::Count(n) => {
-            if n == 0 || n > MAX_SLABS {
-                return Err(CageError::Count(n));
-            }
-            let mut cell = (area / n as f64).sqrt();
-            let mut best: Option<(QuadMesh, f64)> = None;
-            for _ in 0..6 {
-                let net = net_at(cell, level_for(cell))?;
-                let q = net.quads.len() as f64;
-                let err = |m: &QuadMesh| (m.quads.len() as f64 / n as f64).ln().abs();
-                let done = q > 0.0 && (q / n as f64 - 1.0).abs() <= 0.1;
-                if best.as_ref().is_none_or(|b| err(&net) < err(&b.0)) {
-                    best = Some((net, cell));
-                }
-                if done {
-                    break;
-                }
-                cell *= if q > 0.0 {
-                    (q / n as f64).sqrt().clamp(0.5, 2.0)
-                } else {
-                    0.5
-                };
-            }
-            best.ok_or(CageError::NoSurface)?
-        }
-        Target::Size(s) => {
-            if !(s.is_finite() && s > 0.0) {
-                return Err(CageError::Length {
-                    what: "slab size",
-                    value: s,
-                });
-            }
-            if area / (s * s) > 4.0 * MAX_SLABS as f64 {
-                return Err(CageError::TooFine { size: s });
-            }
-            (net_at(s, level_for(s))?, s)
-        }
     };
     let checked = |net: QuadMesh| {
         if net.quads.is_empty() {
@@ -345,7 +348,50 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
         }
         Ok(net)
     };
-    let net = checked(net)?;
+    // The net sized to the target, on the level `per_cell` cells up.
+    let fit = |per_cell: f64| -> Result<(QuadMesh, f64), CageError> {
+        let (net, cell) = match options.target {
+            Target::Count(n) => {
+                if n == 0 || n > MAX_SLABS {
+                    return Err(CageError::Count(n));
+                }
+                let mut cell = (area / n as f64).sqrt();
+                let mut best: Option<(QuadMesh, f64)> = None;
+                for _ in 0..6 {
+                    let net = net_at(cell, level_for(cell, per_cell))?;
+                    let q = net.quads.len() as f64;
+                    let err = |m: &QuadMesh| (m.quads.len() as f64 / n as f64).ln().abs();
+                    let done = q > 0.0 && (q / n as f64 - 1.0).abs() <= 0.1;
+                    if best.as_ref().is_none_or(|b| err(&net) < err(&b.0)) {
+                        best = Some((net, cell));
+                    }
+                    if done {
+                        break;
+                    }
+                    cell *= if q > 0.0 {
+                        (q / n as f64).sqrt().clamp(0.5, 2.0)
+                    } else {
+                        0.5
+                    };
+                }
+                best.ok_or(CageError::NoSurface)?
+            }
+            Target::Size(s) => {
+                if !(s.is_finite() && s > 0.0) {
+                    return Err(CageError::Length {
+                        what: "slab size",
+                        value: s,
+                    });
+                }
+                if area / (s * s) > 4.0 * MAX_SLABS as f64 {
+                    return Err(CageError::TooFine { size: s });
+                }
+                (net_at(s, level_for(s, per_cell))?, s)
+            }
+        };
+        Ok((checked(net)?, cell))
+    };
+    let (net, cell) = fit(LEVEL_PER_CELL)?;
     let depth = options.depth.meters(diagonal);
     let samples = cover_samples(mesh, &bvh, diagonal);
     let fine = LEVEL_PER_CELL * cell < margin;
@@ -359,13 +405,13 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
             &bvh, &winding, net, level, margin, depth, diagonal, &samples, options, rounds,
         )
     };
-    let level = level_for(net_cell(&net));
-    let cage = shell_of(net, level);
-    // A fine cage (cells so small that the margin sets the level) is also
-    // built on a shell at LEVEL_PER_CELL cells, with the margin kept by
-    // raising the outer ends, and the one that covers more is kept (ties
-    // keep the first). See `LEVEL_PER_CELL` for why both.
+    let level = level_for(net_cell(&net), LEVEL_PER_CELL);
+    let mut cage = shell_of(net, level);
     if fine {
+        // A fine cage (cells so small that the margin sets the level) is
+        // also built on a shell at LEVEL_PER_CELL cells, with the margin
+        // kept by raising the outer ends, and the one that covers more is
+        // kept (ties keep the first). See `LEVEL_PER_CELL` for why both.
         let covered = covered_area(&cage, &samples);
         let low = checked(net_at(cell, LEVEL_PER_CELL * cell)?)?;
         let level = LEVEL_PER_CELL * net_cell(&low);
@@ -375,7 +421,25 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
             "shell at the margin covers {covered:.6}, at {level:.3e} m {low_covered:.6}"
         );
         if low_covered > covered {
-            return Ok(warn_removed(low_cage));
+            cage = low_cage;
+        }
+    } else {
+        // A coarse cage is also built on the lower shells of
+        // AUTO_LEVELS_PER_CELL, each net sized to the target again, and the
+        // one that covers the most is kept (ties keep the earlier).
+        let mut covered = covered_area(&cage, &samples);
+        for &per_cell in &AUTO_LEVELS_PER_CELL {
+            let (net, cell) = fit(per_cell)?;
+            if per_cell * cell < margin {
+                continue;
+            }
+            let level = level_for(net_cell(&net), per_cell);
+            let other = shell_of(net, level);
+            let c = covered_area(&other, &samples);
+            tracing::debug!("shell at {per_cell} cells covers {c:.6} against {covered:.6}");
+            if c > covered {
+                (cage, covered) = (other, c);
+            }
         }
     }
     Ok(warn_removed(cage))
@@ -401,8 +465,13 @@ fn from_net(
 ) -> Cage {
     let (net, holes) = shell::fill_quad_holes(shell::split_pinches(net));
     tracing::debug!("{holes} one-quad holes in the net filled");
-    let (mut outer_shell, gradient) = shell::shell(bvh, winding, net, level, 3);
-    let mut normals = shell::column_directions(&outer_shell, &gradient, COLUMN_SMOOTHING, 0.5);
+    let (mut outer_shell, _gradient) = shell::shell(bvh, winding, net, level, 3);
+    let mut normals = shell::column_directions(
+        &outer_shell,
+        &vertex_normals(&outer_shell),
+        COLUMN_SMOOTHING,
+        0.5,
+    );
     let tangled = shell::untangle(bvh, winding, &mut outer_shell, &mut normals, level, 20);
     tracing::debug!("{tangled} shell quads do not face their columns");
     let columns_along =
@@ -560,13 +629,21 @@ pub const COVERAGE_ROUNDS: u32 = 24;
 /// spot 0.99922 / 0.99944, chess rook 0.99977 / 0.99977 (the margin's),
 /// USD teapot 0.98931 / 0.99061; at about twice the time
 /// (docs/benchmarks.md, session 10). At about 300 slabs 0.75 cell is above
-/// the margin on every shared mesh, so there is one shell and the cage is
-/// the same as before.
+/// the margin on every shared mesh, so there is one shell at that level,
+/// and the lower ones of [`AUTO_LEVELS_PER_CELL`] are tried as well.
 pub const LEVEL_PER_CELL: f64 = 0.75;
 
 /// Rounds of one-ring averaging of the automatic cage's column directions
-/// ([`shell::column_directions`]). Coverage at 300 slabs, after 0 / 1 / 2 /
-/// 3 / 4 / 6 rounds on the bunny: 0.825 / 0.922 / 0.954 / 0.958 / 0.961 /
+/// ([`shell::column_directions`]). Starting from the shell's vertex normals
+/// (session 12; shell at 0.75 cell, relaxation chosen), coverage at 300
+/// slabs after 0 / 1 / 2 / 3 / 5 rounds: bunny 0.96611 / 0.97877 / 0.97959 /
+/// 0.98184 / 0.98089, teapot 0.97980 / 0.98086 / 0.98047 / 0.98264 /
+/// 0.97872, fandisk 0.99716 / 0.99731 / 0.99748 / 0.99817 / 0.99821, spot
+/// 0.99797 / 0.99997 / 0.99818 / 0.99999 / 0.99999, chess rook 0.99380 /
+/// 0.99928 / 0.99936 / 0.99959 / 0.99875, USD teapot 0.97564 / 0.98205 /
+/// 0.98270 / 0.98299 / 0.97626: three is best or within 4e-5 of it on
+/// every mesh. Starting from the distance gradient (sessions 5 to 11),
+/// after 0 / 1 / 2 / 3 / 4 / 6 rounds on the bunny: 0.825 / 0.922 / 0.954 / 0.958 / 0.961 /
 /// 0.948. With 2 rounds against 3, the others are teapot 0.980 / 0.980,
 /// fandisk 0.980 / 0.996, spot 0.978 / 0.986, rook 0.967 / 0.965, USD teapot
 /// 0.974 / 0.975. Four rounds do better on the bunny, fandisk and spot, but

@@ -7,10 +7,13 @@
 //! smoother than the mesh (convex creases become cylinders of radius m, thin
 //! parts are fattened by 2m, gaps under 2m close), so a net at slab size
 //! follows it without folds, and every point of the mesh lies within m of it.
-//! The columns run along the distance gradient at the shell (smoothed over
-//! the one-ring), which is the direction to the closest point of the mesh:
-//! columns of neighbouring vertices neither cross outside the mesh nor miss
-//! it.
+//! [`shell`] also returns the distance gradient at each vertex (the
+//! direction to the closest point of the mesh). The cage's columns used to
+//! start from it; since session 12 they start from the shell's own vertex
+//! normals, smoothed over the one-ring ([`column_directions`]): under a
+//! shell that bridges a valley or a hole, the gradient points at the lips,
+//! where the columns converge, while the shell's normals point down into
+//! it (see the cage module's step 2 for the coverage this gained).
 
 use super::nets::QuadMesh;
 use crate::mesh::{Bvh, WindingNumber};

@@ -406,17 +406,15 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
         )
     };
     let level = level_for(net_cell(&net), LEVEL_PER_CELL);
-    let mut cage = shell_of(net, level);
+    let (mut cage, mut covered) = shell_of(net, level);
     if fine {
         // A fine cage (cells so small that the margin sets the level) is
         // also built on a shell at LEVEL_PER_CELL cells, with the margin
         // kept by raising the outer ends, and the one that covers more is
         // kept (ties keep the first). See `LEVEL_PER_CELL` for why both.
-        let covered = covered_area(&cage, &samples);
         let low = checked(net_at(cell, LEVEL_PER_CELL * cell)?)?;
         let level = LEVEL_PER_CELL * net_cell(&low);
-        let low_cage = shell_of(low, level);
-        let low_covered = covered_area(&low_cage, &samples);
+        let (low_cage, low_covered) = shell_of(low, level);
         tracing::debug!(
             "shell at the margin covers {covered:.6}, at {level:.3e} m {low_covered:.6}"
         );
@@ -426,16 +424,22 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     } else {
         // A coarse cage is also built on the lower shells of
         // AUTO_LEVELS_PER_CELL, each net sized to the target again, and the
-        // one that covers the most is kept (ties keep the earlier).
-        let mut covered = covered_area(&cage, &samples);
+        // one that covers the most is kept (ties keep the earlier). A
+        // lower shell whose net cannot be made (none, or too fine) or whose
+        // level would fall under the margin is skipped: the cage at
+        // LEVEL_PER_CELL stands.
         for &per_cell in &AUTO_LEVELS_PER_CELL {
-            let (net, cell) = fit(per_cell)?;
+            if covered >= 1.0 {
+                break;
+            }
+            let Ok((net, cell)) = fit(per_cell) else {
+                continue;
+            };
             if per_cell * cell < margin {
                 continue;
             }
             let level = level_for(net_cell(&net), per_cell);
-            let other = shell_of(net, level);
-            let c = covered_area(&other, &samples);
+            let (other, c) = shell_of(net, level);
             tracing::debug!("shell at {per_cell} cells covers {c:.6} against {covered:.6}");
             if c > covered {
                 (cage, covered) = (other, c);
@@ -449,7 +453,8 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
 /// to 6 of the module's doc); `margin` is the outer margin asked for. With
 /// more than one count of relaxation `rounds`, a cage is built for each
 /// and the one that covers the most of `samples` is kept (the first of
-/// equals).
+/// equals). Returns it with the share of `samples` it covers
+/// ([`covered_area`]).
 #[allow(clippy::too_many_arguments)]
 fn from_net(
     bvh: &Bvh,
@@ -462,7 +467,7 @@ fn from_net(
     samples: &[(DVec3, f64)],
     options: &CageOptions,
     rounds: &[u32],
-) -> Cage {
+) -> (Cage, f64) {
     let (net, holes) = shell::fill_quad_holes(shell::split_pinches(net));
     tracing::debug!("{holes} one-quad holes in the net filled");
     let (mut outer_shell, _gradient) = shell::shell(bvh, winding, net, level, 3);
@@ -518,18 +523,20 @@ fn from_net(
         cage
     };
     let mut best = build(rounds.first().copied().unwrap_or(0));
-    if rounds.len() > 1 {
-        let mut covered = covered_area(&best, samples);
-        for &r in &rounds[1..] {
-            let cage = build(r);
-            let c = covered_area(&cage, samples);
-            tracing::debug!("relaxation {r}: covers {c:.6} against {covered:.6}");
-            if c > covered {
-                (best, covered) = (cage, c);
-            }
+    let mut covered = covered_area(&best, samples);
+    for &r in rounds.iter().skip(1) {
+        if covered >= 1.0 {
+            // Every sample is covered: no later cage can cover more.
+            break;
+        }
+        let cage = build(r);
+        let c = covered_area(&cage, samples);
+        tracing::debug!("relaxation {r}: covers {c:.6} against {covered:.6}");
+        if c > covered {
+            (best, covered) = (cage, c);
         }
     }
-    best
+    (best, covered)
 }
 
 /// The fraction of the samples' area that lies inside the cage's slabs

@@ -65,7 +65,7 @@ impl Hull {
                 _ => (1, 2),
             };
             [0, bit].map(|f| {
-                let x = |i: usize, j: usize| c[f | i * b1 | j * b2];
+                let x = |i: usize, j: usize| c[f | (i * b1) | (j * b2)];
                 (x(1, 1) - x(0, 0))
                     .cross(x(0, 1) - x(1, 0))
                     .normalize_or_zero()

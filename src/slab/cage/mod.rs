@@ -34,9 +34,9 @@
 //!    one-quad holes that splitting can leave where two sheets touched;
 //!    [`shell::shell`] moves the vertices onto φ = ℓ and relaxes them along
 //!    it; columns start along the shell's own area-weighted vertex normals
-//!    (not the distance gradient, the direction to the closest point: under
-//!    a shell that bridges a valley or a hole that points at the valley's
-//!    lips, where the columns then converge), averaged over the one-ring
+//!    (not the distance gradient, the direction to the closest point, which
+//!    under a shell that bridges a valley or a hole points at its lips,
+//!    where the columns then converge), averaged over the one-ring
 //!    [`COLUMN_SMOOTHING`] times and turned to within 60° of every adjacent quad
 //!    ([`shell::column_directions`]); [`shell::untangle`] moves the vertices
 //!    of quads that still do not face their columns. Coverage at 300
@@ -55,9 +55,10 @@
 //!    along the level set it ends on ([`inner::relax`]), and the column
 //!    becomes the segment from the shell vertex to the relaxed end: columns
 //!    bend apart where they converge. By default ([`Relaxation::Auto`]) a
-//!    cage on one shell (about 300 slabs) is built through steps 4 to 6
+//!    coarse cage (about 300 slabs) is built through steps 4 to 6
 //!    unrelaxed and relaxed 10 and 20 rounds ([`AUTO_ROUNDS`]) on each of
-//!    its three shells (nine cages in all), and the one that covers the most
+//!    its three shells (nine cages in all; fewer once one covers every
+//!    sample, since no later one can cover more), and the one that covers the most
 //!    of the samples is kept; `slabs --relax-columns R` asks for exactly R
 //!    rounds (on each shell).
 //! 4. Validity first ([`repair::make_valid`]): slabs inverted at a check

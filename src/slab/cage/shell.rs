@@ -189,18 +189,19 @@ pub fn shell(
     )
 }
 
-/// Column directions: the gradient directions averaged over the one-ring
-/// (`rounds` times, the vertex's own weighted 2), then turned towards every
-/// adjacent quad of the shell until the cosine with each is at least
-/// `min_cos`.
+/// Column directions: the unit directions `start` (the automatic cage
+/// passes the shell's vertex normals, an artist's cage its quads') averaged
+/// over the one-ring (`rounds` times, the vertex's own weighted 2), then
+/// turned towards every adjacent quad of the shell until the cosine with
+/// each is at least `min_cos`.
 pub fn column_directions(
     shell: &QuadMesh,
-    gradient: &[DVec3],
+    start: &[DVec3],
     rounds: u32,
     min_cos: f64,
 ) -> Vec<DVec3> {
     let ring = rings(shell);
-    let mut n: Vec<DVec3> = gradient.to_vec();
+    let mut n: Vec<DVec3> = start.to_vec();
     for _ in 0..rounds {
         let old = n.clone();
         for (v, nv) in n.iter_mut().enumerate() {

@@ -18,9 +18,9 @@ fn json(out: &std::process::Output) -> serde_json::Value {
 /// The automatic cage at the default slab count (300): no slab inverted at
 /// any voxel centre, no two slabs overlapping, and at least `coverage` of the
 /// surface that bounds the solid inside slabs. The issue asks for full
-/// coverage (to 1e-4), which spot reaches; the other floors are what the
-/// cage reaches now (measured at 300 slabs, less 0.003 to 0.005), so a
-/// regression fails. The surface to cover
+/// coverage (to 1e-4), which spot and the chess rook reach; the other
+/// floors are what the cage reaches now (measured at 300 slabs, less 0.0036
+/// to 0.005), so a regression fails. The surface to cover
 /// is what bounds the solid and faces the outside air: sheets buried in the
 /// solid and walls of sealed pockets are left out (and reported).
 /// The report matches schemas/slabs.schema.json (Python jsonschema).

@@ -21,6 +21,17 @@ use glam::{DMat3, DVec3};
 /// Newton tolerance, as a fraction of [`Slab::size`].
 pub const INVERSE_TOLERANCE: f64 = 1e-6;
 
+/// Most halvings of a Newton step in [`Slab::inverse`] before the iteration
+/// gives up from that start (a step of 2⁻¹⁰ of Newton's that still does not
+/// lower the residual means the start is hopeless, and the fallback seeds
+/// take over). It was 30: on spot's default cage (1.2 million inversions,
+/// 4.8 Newton iterations each) that spent 36 million evaluations of the map,
+/// 27 million of them in the 1.8 million iterations whose full step failed,
+/// against 9.4 million with 10 (docs/benchmarks.md, session 13). The
+/// default cages of spot, the teapots, fandisk and the chess rook are
+/// byte-identical; the bunny's covers 0.98617 against 0.98625.
+pub const NEWTON_HALVINGS: u32 = 10;
+
 /// A trilinear volume by its eight corners (corner `c`: u = bit 0, v = bit 1,
 /// w = bit 2), positions in meters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -157,8 +168,8 @@ impl Slab {
     }
 
     /// Damped Newton iteration from `start`: the full step, halved until the
-    /// residual decreases (Gauss-Newton with a pseudo-inverse where J is
-    /// singular).
+    /// residual decreases, at most [`NEWTON_HALVINGS`] times (Gauss-Newton
+    /// with a pseudo-inverse where J is singular).
     fn newton(&self, p: DVec3, start: DVec3, tol: f64) -> Inverse {
         let mut uvw = start;
         let mut r = self.point(uvw) - p;
@@ -184,7 +195,7 @@ impl Slab {
             }
             let mut t = 1.0;
             let mut improved = false;
-            for _ in 0..30 {
+            for _ in 0..NEWTON_HALVINGS {
                 let cand = uvw - step * t;
                 let rc = self.point(cand) - p;
                 let rl = rc.length();

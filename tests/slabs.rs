@@ -19,7 +19,7 @@ fn json(out: &std::process::Output) -> serde_json::Value {
 /// any voxel centre, no two slabs overlapping, and at least `coverage` of the
 /// surface that bounds the solid inside slabs. The issue asks for full
 /// coverage (to 1e-4), which spot and the chess rook reach; the other
-/// floors are what the cage reaches now (measured at 300 slabs, less 0.0036
+/// floors are what the cage reaches now (measured at 300 slabs, less 0.004
 /// to 0.005), so a regression fails. The surface to cover
 /// is what bounds the solid and faces the outside air: sheets buried in the
 /// solid and walls of sealed pockets are left out (and reported).
@@ -152,7 +152,7 @@ fn cage_with(
 fn cage_of_the_bunny_obj() {
     // The scan is open (holes in its base): its hollow is outside air, and
     // nothing is sealed.
-    let (m, dir) = cage_on("stanford-bunny.obj", 0.982, 10);
+    let (m, dir) = cage_on("stanford-bunny.obj", 0.985, 20);
     assert_eq!(m["sealed_area"].as_f64(), Some(0.0));
     // The marked points, read back by usd-core, lie on the input mesh
     // (libigl's point-mesh distance) and stand for the uncovered area:
@@ -188,11 +188,11 @@ fn cage_of_the_bunny_obj() {
 }
 #[test]
 fn cage_of_the_bunny_glb() {
-    cage_on("stanford-bunny.glb", 0.982, 10);
+    cage_on("stanford-bunny.glb", 0.987, 20);
 }
 #[test]
 fn cage_of_the_teapot() {
-    cage_on("teapot.obj", 0.985, 0);
+    cage_on("teapot.obj", 0.986, 0);
 }
 #[test]
 fn cage_of_fandisk() {
@@ -206,15 +206,15 @@ fn cage_of_spot() {
 fn cage_of_the_chess_rook() {
     // Five closed parts stacked, with flat voids between base, ring, body,
     // ring and top: a quarter of the area faces sealed air (measured 0.246).
-    // The rest is covered to the issue's 1e-4 (measured 0.99997).
+    // The rest is covered to the issue's 1e-4 (measured 1.00000).
     let (m, _dir) = cage_on("chess-rook.usdc", 1.0 - 1e-4, 10);
     let sealed = m["sealed_area"].as_f64().unwrap();
     assert!(sealed > 0.2, "sealed {sealed}");
 }
 /// `--relax-columns` is obeyed exactly: 0 gives an unrelaxed cage, which
-/// covers less of spot and the rook than the default (measured 0.98429 and
-/// 0.98586 unrelaxed, on the shells they keep then; the default keeps 20
-/// rounds on spot, 1.00000, and 10 on the rook, 0.99997), and the rounds
+/// covers less of spot and the rook than the default (measured 0.98489 and
+/// 0.99174 unrelaxed, on the shells they keep then; the default keeps 20
+/// rounds on spot, 1.00000, and 10 on the rook, 1.00000), and the rounds
 /// the default kept give its cage byte for byte (the same shell is then
 /// the best), with no slab inverted and none overlapping.
 #[test]
@@ -292,7 +292,7 @@ fn a_fine_cage_covers_all_of_the_bunny() {
 
 #[test]
 fn cage_of_the_usd_teapot() {
-    cage_on("utah-teapot.usda", 0.979, 10);
+    cage_on("utah-teapot.usda", 0.981, 10);
 }
 
 #[test]

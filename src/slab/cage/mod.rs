@@ -72,7 +72,12 @@
 //!    rounds): surface samples outside every slab raise the extents of the
 //!    nearest quad's vertices past them, up to the column's reach (3 d or
 //!    15 % of the diagonal, whichever is more, either way); a raise that
-//!    would invert a slab or make two overlap is taken back. The thickness
+//!    would invert a slab or make two overlap is taken back. A sample that
+//!    lies within the extents of all four columns of the quad nearest it on
+//!    the cage's surface (beside its slab) raises instead the slab around
+//!    that quad's corners that holds it in (u, v) ([`repair::holding_quad`];
+//!    session 13: coverage at 300 slabs +3.3e-3 on the bunny, +2.4e-3 on the
+//!    USD teapot, +1.6e-3 on the Utah teapot). The thickness
 //!    limits bound only the initial depth: as bounds on the raises they
 //!    kept slabs out of surface they could cover validly (coverage at 300
 //!    slabs, 16 rounds: teapot 0.943 → 0.976, rook 0.936 → 0.963, bunny

@@ -209,6 +209,14 @@ pub fn surface_bvh(cage: &Cage) -> Bvh {
 /// of the column's length, up to the `limits` (inner, outer) per vertex),
 /// keeping only the raises that leave every slab valid. Whether anything changed.
 ///
+/// The nearest quad is the one whose slab holds the sample in (u, v)
+/// ([`holding_quad`]) where the sample lies beside the slab of the quad
+/// nearest it on the cage's surface: raising that one's extents would not
+/// reach it. Coverage at 300 slabs, the nearest quad on the surface alone →
+/// with the holding quad (session 13): bunny 0.98617 → 0.98947, teapot
+/// 0.98901 → 0.99065, fandisk 0.99856 → 0.99901, spot 1.00000, chess rook
+/// 0.99997 → 1.00000, USD teapot 0.98299 → 0.98536.
+///
 /// `open` holds the indices of the samples to test (all at first); it is
 /// left holding those still outside every slab, since raising extents does
 /// not uncover a sample that was covered.
@@ -238,13 +246,22 @@ pub fn raise_for_coverage(
     let shell = surface_bvh(cage);
     let old = (cage.inner.clone(), cage.outer.clone());
     let nv = cage.surface.positions.len();
+    let of_vertex = quads_of_vertices(cage);
     let mut raised = vec![false; nv];
-    for m in missed {
-        let x = samples[m].0;
-        let Some(hit) = shell.closest(x) else {
+    let targets: Vec<(usize, Option<usize>)> = missed
+        .par_iter()
+        .map(|&m| {
+            let x = samples[m].0;
+            let q = shell.closest(x).map(|h| h.triangle as usize / 2);
+            (m, q.map(|q| holding_quad(cage, &slabs, &of_vertex, q, x)))
+        })
+        .collect();
+    for (m, qi) in targets {
+        let Some(qi) = qi else {
             continue;
         };
-        let quad = cage.surface.quads[hit.triangle as usize / 2];
+        let x = samples[m].0;
+        let quad = cage.surface.quads[qi];
         for &v in &quad {
             let v = v as usize;
             // Offset along the column from the cage's surface point; the
@@ -309,6 +326,63 @@ pub fn raise_for_coverage(
         }
     }
     raised.contains(&true)
+}
+
+/// The quads around each vertex.
+fn quads_of_vertices(cage: &Cage) -> Vec<Vec<u32>> {
+    let mut of_vertex = vec![Vec::new(); cage.surface.positions.len()];
+    for (q, quad) in cage.surface.quads.iter().enumerate() {
+        for &v in quad {
+            of_vertex[v as usize].push(q as u32);
+        }
+    }
+    of_vertex
+}
+
+/// The quad whose slab's extents to raise for sample `x`, outside every
+/// slab, given the quad `nearest` it on the cage's surface: that one, unless
+/// `x` lies within the extents of all four of its columns (beside its slab,
+/// where raising them does not reach it); then, of the slabs around its
+/// corners, the one whose columns hold `x` (u, v within 1e-3 of the unit
+/// square) and that it lies the least far past in w.
+pub fn holding_quad(
+    cage: &Cage,
+    slabs: &[Slab],
+    of_vertex: &[Vec<u32>],
+    nearest: usize,
+    x: DVec3,
+) -> usize {
+    let quad = cage.surface.quads[nearest];
+    let beside = quad.iter().all(|&v| {
+        let v = v as usize;
+        let off = (x - cage.surface.positions[v]).dot(cage.normals[v]);
+        off <= cage.outer[v] && -off <= cage.inner[v]
+    });
+    if !beside {
+        return nearest;
+    }
+    let mut best = (f64::INFINITY, nearest);
+    for &v in &quad {
+        for &q in &of_vertex[v as usize] {
+            let slab = &slabs[q as usize];
+            let (lo, hi) = slab.bounds();
+            let pad = DVec3::splat(0.5 * slab.size());
+            if !(x.cmpge(lo - pad).all() && x.cmple(hi + pad).all()) {
+                continue;
+            }
+            let inv = slab.inverse(x);
+            if inv.residual > 1e-5 * slab.size() {
+                continue;
+            }
+            let c = inv.uvw;
+            let side = (-c.x).max(c.x - 1.0).max(-c.y).max(c.y - 1.0);
+            let past = (-c.z).max(c.z - 1.0);
+            if side <= 1e-3 && past < best.0 {
+                best = (past, q as usize);
+            }
+        }
+    }
+    best.1
 }
 
 /// Moves the outer end of every column to `margin` above where it meets the

@@ -246,7 +246,7 @@ pub fn raise_for_coverage(
     let shell = surface_bvh(cage);
     let old = (cage.inner.clone(), cage.outer.clone());
     let nv = cage.surface.positions.len();
-    let of_vertex = quads_of_vertices(cage);
+    let of_vertex = super::shell::quads_of_vertices(&cage.surface);
     let mut raised = vec![false; nv];
     let targets: Vec<(usize, Option<usize>)> = missed
         .par_iter()
@@ -326,17 +326,6 @@ pub fn raise_for_coverage(
         }
     }
     raised.contains(&true)
-}
-
-/// The quads around each vertex.
-fn quads_of_vertices(cage: &Cage) -> Vec<Vec<u32>> {
-    let mut of_vertex = vec![Vec::new(); cage.surface.positions.len()];
-    for (q, quad) in cage.surface.quads.iter().enumerate() {
-        for &v in quad {
-            of_vertex[v as usize].push(q as u32);
-        }
-    }
-    of_vertex
 }
 
 /// The quad whose slab's extents to raise for sample `x`, outside every
@@ -511,6 +500,48 @@ mod tests {
             removed: Vec::new(),
             relax_columns: 0,
         }
+    }
+
+    /// Two quads side by side in z = 0, A over x in [0, 1] and B over
+    /// [1, 2]; the shared columns (x = 1) lean under A. A point under A's
+    /// surface, within all four of A's extents but past its leaning side,
+    /// lies in B's columns under B's shallow inner face: the holding quad is
+    /// B. A point under A's inner face, in A's columns, keeps A.
+    #[test]
+    fn a_sample_beside_the_nearest_slab_raises_the_one_holding_it() {
+        let positions = vec![
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(2.0, 1.0, 0.0),
+        ];
+        let lean = DVec3::new(0.5, 0.0, 1.0).normalize();
+        let cage = Cage {
+            surface: QuadMesh {
+                positions,
+                quads: vec![[0, 1, 2, 3], [1, 4, 5, 2]],
+            },
+            normals: vec![DVec3::Z, lean, lean, DVec3::Z, DVec3::Z, DVec3::Z],
+            inner: vec![2.0, 2.0, 2.0, 2.0, 0.2, 0.2],
+            outer: vec![0.1; 6],
+            repair_rounds: 0,
+            shell_level: None,
+            removed: Vec::new(),
+            relax_columns: 0,
+        };
+        let slabs = cage.slabs();
+        let of_vertex = crate::slab::cage::shell::quads_of_vertices(&cage.surface);
+        let beside = DVec3::new(0.9, 0.5, -1.5);
+        // Outside both slabs: beside A, under B's inner face.
+        let a = slabs[0].inverse(beside).uvw;
+        let b = slabs[1].inverse(beside).uvw;
+        assert!(a.x > 1.0 && (0.0..=1.0).contains(&a.z), "{a:?}");
+        assert!((0.0..=1.0).contains(&b.x) && b.z < 0.0, "{b:?}");
+        assert_eq!(holding_quad(&cage, &slabs, &of_vertex, 0, beside), 1);
+        let under = DVec3::new(0.1, 0.5, -2.5);
+        assert_eq!(holding_quad(&cage, &slabs, &of_vertex, 0, under), 0);
     }
 
     /// Samples on the plane z = `z` inside the unit square, equal areas.

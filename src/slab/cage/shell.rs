@@ -80,6 +80,17 @@ pub fn rings(q: &QuadMesh) -> Vec<Vec<u32>> {
     r
 }
 
+/// The quads around each vertex of `q`, in quad order.
+pub fn quads_of_vertices(q: &QuadMesh) -> Vec<Vec<u32>> {
+    let mut of_vertex = vec![Vec::new(); q.positions.len()];
+    for (qi, quad) in q.quads.iter().enumerate() {
+        for &i in quad {
+            of_vertex[i as usize].push(qi as u32);
+        }
+    }
+    of_vertex
+}
+
 pub fn quad_normal(p: &[DVec3; 4]) -> DVec3 {
     0.5 * (p[2] - p[0]).cross(p[3] - p[1])
 }
@@ -143,12 +154,7 @@ pub fn shell(
         }
     }
     let ring = rings(&net);
-    let mut of_vertex: Vec<Vec<u32>> = vec![Vec::new(); pos.len()];
-    for (qi, q) in net.quads.iter().enumerate() {
-        for &i in q {
-            of_vertex[i as usize].push(qi as u32);
-        }
-    }
+    let of_vertex = quads_of_vertices(&net);
     for _ in 0..rounds {
         let moved: Vec<(DVec3, DVec3)> = (0..pos.len())
             .into_par_iter()
@@ -393,12 +399,7 @@ pub fn untangle(
     rounds: u32,
 ) -> usize {
     let ring = rings(shell);
-    let mut of_vertex: Vec<Vec<u32>> = vec![Vec::new(); shell.positions.len()];
-    for (qi, q) in shell.quads.iter().enumerate() {
-        for &i in q {
-            of_vertex[i as usize].push(qi as u32);
-        }
-    }
+    let of_vertex = quads_of_vertices(shell);
     let quality = |pos: &[DVec3], cols: &[DVec3], q: &[u32; 4]| {
         worst_corner(&q.map(|i| pos[i as usize]), &q.map(|i| cols[i as usize]))
     };

@@ -102,20 +102,24 @@
 //!
 //! What this does not reach: surface deeper under the shell than a valid
 //! single layer of slabs can reach at the requested slab size. At 300
-//! slabs every uncovered sample lies under the inner face of the slab
-//! nearest it (w < 0), most of them 0.3 % to 1 % of the diagonal under it,
+//! slabs most uncovered samples lie under the inner face of the slab
+//! nearest it (w < 0; the Utah teapot's kept cage also leaves a third of
+//! its misses above the outer face, at the spout's tip), most of them
+//! 0.3 % to 1 % of the diagonal under it,
 //! where the straight columns converge below a shell that bridges a feature
 //! smaller than a cell: the bunny's ears (thinner than a cell and close
 //! together, they share one fattened shell; the misses are on their cupped
 //! sides and where they meet the head), the Utah teapot's handle hole and
 //! the gap under its spout (slabs fill them from both sides and stop short
 //! of meeting), the USD teapot's lid ring. Finer slabs reach most of that
-//! (the bunny at 10,000 slabs: 0.99993 covered), but not the teapots' lid
+//! (the bunny at 10,000 slabs: 0.99995 covered), but not the teapots' lid
 //! ring gaps and the curves where spout and handle run into the body (the
 //! body's sheet goes on inside them, and the thickness limits take it for
-//! a wall), nor fandisk's concave corners, where the columns under the
-//! shell converge before they reach the surface (fandisk: 0.997 from 5,000
-//! slabs to 20,000; docs/benchmarks.md, sessions 8 and 12).
+//! a wall), nor fandisk's concave corners (0.99954 at 10,000), nor where
+//! spot's ears meet its head (the raises of the ear's slabs and the head's
+//! overlap in the same solid) and the chess rook's crenellations' inner
+//! corners: those two cover less at 10,000 slabs than at 300
+//! (docs/benchmarks.md, sessions 8, 12 and 14).
 //! `stoneweather slabs --json` reports the covered fraction, and a .usda
 //! cage marks the uncovered samples (`/Cage/uncovered`).
 //!

@@ -236,17 +236,17 @@ fn relax_columns_is_obeyed_and_the_default_keeps_the_best() {
         assert!(read(&d1) == read(&d2), "{mesh}: the cages differ");
     }
 }
-/// A fine cage (10,000 slabs asked for) of the Stanford bunny, an open scan
-/// with holes, covers its whole surface to the 1e-4, with no slab
-/// inverted and none overlapping. At that size the margin (1.5 % of the
-/// diagonal) is more than 0.75 of a net cell, so the cage is built on a
-/// shell at the margin and on one at 0.75 cell, and keeps the one that
-/// covers more: on the bunny the lower one (measured 0.99992 against
-/// 0.99952 on the margin's shell), which the report's `shell_level` must
-/// show.
-#[test]
-fn a_fine_cage_covers_all_of_the_bunny() {
-    let mesh = shared_mesh("stanford-bunny.obj");
+
+/// A fine cage (10,000 slabs asked for) of `mesh` covers at least
+/// `coverage` of its surface (the 1e-4 where it is reached), with
+/// no slab inverted, none overlapping and none
+/// degenerate, on a shell below the margin. At that size the margin (1.5 %
+/// of the diagonal) is more than 0.75 of a net cell, so the cage is built
+/// on a shell at the margin and on shells at 0.75, 0.6 and 0.5 cell, and
+/// keeps the one that covers the most; on the meshes below a lower one,
+/// which the report's `shell_level` must show. Returns the report.
+fn fine_cage_of(mesh: &str, coverage: f64) -> serde_json::Value {
+    let mesh = shared_mesh(mesh);
     let dir = tempfile::tempdir().unwrap();
     let usda = dir.path().join("cage.usda");
     let out = stoneweather(&[
@@ -261,17 +261,17 @@ fn a_fine_cage_covers_all_of_the_bunny() {
         &"--json",
     ]);
     let m = json(&out);
-    eprintln!("bunny, 10,000 slabs: {m}");
+    eprintln!("{}, 10,000 slabs: {m}", mesh.display());
     matches_the_schema(dir.path(), &m);
     let count = m["slab_count"].as_u64().unwrap();
     assert!((9_000..=11_000).contains(&count), "{count}");
     let cov = m["surface_coverage"].as_f64().unwrap();
-    assert!(cov >= 1.0 - 1e-4, "coverage {cov}");
+    assert!(cov >= coverage, "coverage {cov}, floor {coverage}");
     assert!(m["min_jacobian"].as_f64().unwrap() > 0.0);
     assert_eq!(m["overlaps"].as_u64(), Some(0), "slabs overlap");
     // A fine cage is not relaxed (relaxing loses at fine sizes).
     assert_eq!(m["relax_columns"].as_u64(), Some(0));
-    // No degenerate slab (the shell at the margin left one here with no
+    // No degenerate slab (the bunny's shell at the margin left one with no
     // extent along one axis at its centre: aspect 1.2e15).
     assert!(
         m["max_aspect"].as_f64().unwrap() < 100.0,
@@ -288,6 +288,34 @@ fn a_fine_cage_covers_all_of_the_bunny() {
         level > 0.0 && level < 0.9 * margin,
         "shell {level}, margin {margin}"
     );
+    m
+}
+
+/// The Stanford bunny, an open scan with holes: kept on the 0.75-cell
+/// shell (measured 0.99995, against 0.99968 on the margin's shell by the
+/// repair's samples).
+#[test]
+fn a_fine_cage_covers_all_of_the_bunny() {
+    fine_cage_of("stanford-bunny.obj", 1.0 - 1e-4);
+}
+
+/// Spot: where the ears meet the head the raises of the ear's slabs and the
+/// head's overlap under the margin's and the 0.75-cell shells (0.99952
+/// before the lower shells were tried, less than at 300 slabs); the
+/// 0.6-cell shell covers it all.
+#[test]
+fn a_fine_cage_covers_all_of_spot() {
+    let m = fine_cage_of("spot.obj", 1.0 - 1e-4);
+    assert_eq!(m["surface_coverage"].as_f64(), Some(1.0));
+}
+
+/// Fandisk, CAD with creases: the 0.5-cell shell reaches more of its
+/// concave corners (measured 0.99986, against 0.99954 on the 0.75-cell
+/// shell), still short of the 1e-4 (17 of the repair's samples
+/// uncovered); the floor is the 0.5-cell shell's, above the 0.75-cell's.
+#[test]
+fn a_fine_cage_of_fandisk_covers_more_on_a_lower_shell() {
+    fine_cage_of("fandisk.obj", 0.9998);
 }
 
 #[test]

@@ -13,11 +13,13 @@
 //!    count N the cell starts at √(A / N) (A the surface area) and is
 //!    corrected by √(quads / N) until the count is within 10 % (at most six
 //!    tries). A fine cage, whose cells are so small that the margin sets
-//!    the level (0.75 c < m), is built a second time on a net and shell at
-//!    ℓ = 0.75 c (the same c, so a few % fewer quads: the lower offset has
-//!    less area), its outer ends then raised to the margin in step 6, and
-//!    the cage that covers more of the surface samples is kept (the first
-//!    on a tie; `--json` reports the level kept as `shell_level`). A coarse
+//!    the level (0.75 c < m), is built again on nets and shells at
+//!    ℓ = 0.75 c and then at [`FINE_LEVELS_PER_CELL`] (0.6 c, 0.5 c; the
+//!    same c, so a few % fewer quads: a lower offset has less area), their
+//!    outer ends then raised to the margin in step 6, and the cage that
+//!    covers the most of the surface samples is kept (the earlier on a
+//!    tie; the tries stop once one covers them all; `--json` reports the
+//!    level kept as `shell_level`). A coarse
 //!    cage (one shell, about 300 slabs) is built on the levels
 //!    [`AUTO_LEVELS_PER_CELL`] (0.6 c and 0.5 c) as well, each net sized to
 //!    the target again, and the cage that covers the most is kept (0.75 c
@@ -112,14 +114,14 @@
 //! sides and where they meet the head), the Utah teapot's handle hole and
 //! the gap under its spout (slabs fill them from both sides and stop short
 //! of meeting), the USD teapot's lid ring. Finer slabs reach most of that
-//! (the bunny at 10,000 slabs: 0.99995 covered), but not the teapots' lid
+//! (at 10,000 slabs the bunny 0.99995 and spot 1.0 covered, spot only on
+//! the lower fine shells: on the 0.75-cell one the raises of its ears'
+//! slabs and its head's overlap where they meet), but not the teapots' lid
 //! ring gaps and the curves where spout and handle run into the body (the
 //! body's sheet goes on inside them, and the thickness limits take it for
-//! a wall), nor fandisk's concave corners (0.99954 at 10,000), nor where
-//! spot's ears meet its head (the raises of the ear's slabs and the head's
-//! overlap in the same solid) and the chess rook's crenellations' inner
-//! corners: those two cover less at 10,000 slabs than at 300
-//! (docs/benchmarks.md, sessions 8, 12 and 14).
+//! a wall), nor all of fandisk's concave corners (0.99986 at 10,000), nor
+//! the chess rook's crenellations' inner corners (0.99977 at 10,000, less
+//! than at 300) (docs/benchmarks.md, sessions 8, 12, 14 and 15).
 //! `stoneweather slabs --json` reports the covered fraction, and a .usda
 //! cage marks the uncovered samples (`/Cage/uncovered`).
 //!
@@ -188,8 +190,8 @@ pub enum Relaxation {
     /// and 0.5 cell), the cage is built on each with each count of
     /// [`AUTO_ROUNDS`] (0, unrelaxed, first), and the one that covers the
     /// most of the repair's samples is kept (a tie keeps the earlier). A
-    /// fine cage, built on two shells, is not relaxed: there relaxation
-    /// loses.
+    /// fine cage, built on up to four shells, is not relaxed: there
+    /// relaxation loses.
     Auto,
     /// Exactly this many rounds on every shell (0: none).
     Rounds(u32),
@@ -226,6 +228,23 @@ pub const AUTO_ROUNDS: [u32; 3] = [0, 10, 20];
 /// (the bunny 313 → 329). A shell whose level would fall under the margin
 /// is skipped.
 pub const AUTO_LEVELS_PER_CELL: [f64; 2] = [0.6, 0.5];
+
+/// Lower shell levels, in net cells, on which [`automatic`] also builds a
+/// fine cage (one whose margin is above [`LEVEL_PER_CELL`] cells), after
+/// the margin's shell and the one at [`LEVEL_PER_CELL`], on the same net
+/// cell (so a few % fewer quads on each: a lower offset has less area),
+/// keeping the one that covers the most of the repair's samples (ties keep
+/// the earlier) and stopping once one covers them all; a shell whose net
+/// cannot be built is skipped. At 10,000 slabs
+/// (`--resolution 2`, docs/benchmarks.md, session 15) the 0.75-cell shell
+/// and the margin's against 0.6 and 0.5 cell (each also against the
+/// margin's, as kept): bunny 0.99995 / 0.99986 / 0.99980, teapot 0.99860 /
+/// 0.99841 / 0.99710, fandisk 0.99954 / 0.99978 / 0.99986, spot 0.99952 /
+/// 1.00000 / 1.00000, chess rook and USD teapot the margin's shell at all
+/// three (0.99977, 0.99363). A lower shell follows the grooves and the
+/// junctions (spot's ears into its head, fandisk's concave corners) into
+/// which the columns of a higher one converge.
+pub const FINE_LEVELS_PER_CELL: [f64; 2] = [0.6, 0.5];
 
 impl Default for CageOptions {
     fn default() -> Self {
@@ -419,17 +438,24 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     let (mut cage, mut covered) = shell_of(net, level);
     if fine {
         // A fine cage (cells so small that the margin sets the level) is
-        // also built on a shell at LEVEL_PER_CELL cells, with the margin
-        // kept by raising the outer ends, and the one that covers more is
-        // kept (ties keep the first). See `LEVEL_PER_CELL` for why both.
-        let low = checked(net_at(cell, LEVEL_PER_CELL * cell)?)?;
-        let level = LEVEL_PER_CELL * net_cell(&low);
-        let (low_cage, low_covered) = shell_of(low, level);
-        tracing::debug!(
-            "shell at the margin covers {covered:.6}, at {level:.3e} m {low_covered:.6}"
-        );
-        if low_covered > covered {
-            cage = low_cage;
+        // also built on shells at LEVEL_PER_CELL and FINE_LEVELS_PER_CELL
+        // cells, on the same net cell, with the margin kept by raising the
+        // outer ends, and the one that covers the most is kept (ties keep
+        // the earlier, the margin's first). See `LEVEL_PER_CELL` and
+        // `FINE_LEVELS_PER_CELL` for why.
+        for &per_cell in std::iter::once(&LEVEL_PER_CELL).chain(&FINE_LEVELS_PER_CELL) {
+            if covered >= 1.0 {
+                break;
+            }
+            let Ok(low) = net_at(cell, per_cell * cell).and_then(checked) else {
+                continue;
+            };
+            let level = per_cell * net_cell(&low);
+            let (low_cage, low_covered) = shell_of(low, level);
+            tracing::debug!("shell at {level:.3e} m covers {low_covered:.6} against {covered:.6}");
+            if low_covered > covered {
+                (cage, covered) = (low_cage, low_covered);
+            }
         }
     } else {
         // A coarse cage is also built on the lower shells of
@@ -639,13 +665,15 @@ pub const COVERAGE_ROUNDS: u32 = 24;
 /// nothing (the bunny at 10,000 slabs had a slab of no extent along one
 /// axis at its centre: aspect 1.2e15). A shell at this many cells follows the notches, but its net
 /// also enters gaps it cannot line (the lid gaps of the teapots), so a
-/// fine cage is built on both and keeps the one that covers more. Coverage
+/// fine cage is built on both (and on the lower [`FINE_LEVELS_PER_CELL`])
+/// and keeps the one that covers the most. Coverage
 /// at 10,000 slabs asked for (`--resolution 2`), the margin's shell alone
 /// against the better of both: bunny 0.99951 / 0.99992 (9,440 slabs, the
 /// lower shell), teapot 0.99427 / 0.99695, fandisk 0.99534 / 0.99917,
 /// spot 0.99922 / 0.99944, chess rook 0.99977 / 0.99977 (the margin's),
 /// USD teapot 0.98931 / 0.99061; at about twice the time
-/// (docs/benchmarks.md, session 10). At about 300 slabs 0.75 cell is above
+/// (docs/benchmarks.md, session 10; figures of before the holding quad,
+/// for which see [`FINE_LEVELS_PER_CELL`]). At about 300 slabs 0.75 cell is above
 /// the margin on every shared mesh, so there is one shell at that level,
 /// and the lower ones of [`AUTO_LEVELS_PER_CELL`] are tried as well.
 pub const LEVEL_PER_CELL: f64 = 0.75;

@@ -409,12 +409,12 @@ impl<T: VoxelValue> Tree<T> {
                     if any == 0 {
                         continue;
                     }
-                    let xs = (0..8).filter(|&x| m[x] != 0);
+                    let mut xs = (0..8).filter(|&x| m[x] != 0);
                     let x0 = xs.clone().next().unwrap_or(0) as i32;
-                    let x1 = xs.last().unwrap_or(0) as i32;
-                    let ys = (0..8).filter(|&y| (any >> (8 * y)) & 0xff != 0);
-                    let y0 = ys.clone().next().unwrap_or(0) as i32;
-                    let y1 = ys.last().unwrap_or(0) as i32;
+                    let x1 = xs.next_back().unwrap_or(0) as i32;
+                    let mut ys = (0..8).filter(|&y| (any >> (8 * y)) & 0xff != 0);
+                    let y0 = ys.clone().next().unwrap_or(0);
+                    let y1 = ys.next_back().unwrap_or(0);
                     let zb = (0..8).fold(0u64, |a, y| a | ((any >> (8 * y)) & 0xff));
                     let z0 = zb.trailing_zeros() as i32;
                     let z1 = 63 - zb.leading_zeros() as i32;

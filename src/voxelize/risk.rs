@@ -13,6 +13,7 @@
 //!   may overlap, as the teapot's lid sits in its body).
 //! * a closed component is inside out (negative signed volume): the winding
 //!   number, not its normals, decides there.
+//!
 //! Risky leaves check the winding number at the deepest voxel of each sign in
 //! each of their 4³ octants; other leaves take the pseudo-normal sign as it is.
 

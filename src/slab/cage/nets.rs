@@ -118,38 +118,50 @@ pub fn surface_net(
             for k in 0..n[2] {
                 let here = inside(i, j, k);
                 // Edge along x: cells (i, j-1..j, k-1..k).
-                if i + 1 < n[0] && j >= 1 && k >= 1 && j < n[1] - 1 && k < n[2] - 1 {
-                    if here != inside(i + 1, j, k) {
-                        let c = [
-                            cell_id(i, j - 1, k - 1),
-                            cell_id(i, j, k - 1),
-                            cell_id(i, j, k),
-                            cell_id(i, j - 1, k),
-                        ];
-                        push_quad(&mut quads, &vertex_of, c, here);
-                    }
+                if i + 1 < n[0]
+                    && j >= 1
+                    && k >= 1
+                    && j < n[1] - 1
+                    && k < n[2] - 1
+                    && here != inside(i + 1, j, k)
+                {
+                    let c = [
+                        cell_id(i, j - 1, k - 1),
+                        cell_id(i, j, k - 1),
+                        cell_id(i, j, k),
+                        cell_id(i, j - 1, k),
+                    ];
+                    push_quad(&mut quads, &vertex_of, c, here);
                 }
-                if j + 1 < n[1] && i >= 1 && k >= 1 && i < n[0] - 1 && k < n[2] - 1 {
-                    if here != inside(i, j + 1, k) {
-                        let c = [
-                            cell_id(i - 1, j, k - 1),
-                            cell_id(i - 1, j, k),
-                            cell_id(i, j, k),
-                            cell_id(i, j, k - 1),
-                        ];
-                        push_quad(&mut quads, &vertex_of, c, here);
-                    }
+                if j + 1 < n[1]
+                    && i >= 1
+                    && k >= 1
+                    && i < n[0] - 1
+                    && k < n[2] - 1
+                    && here != inside(i, j + 1, k)
+                {
+                    let c = [
+                        cell_id(i - 1, j, k - 1),
+                        cell_id(i - 1, j, k),
+                        cell_id(i, j, k),
+                        cell_id(i, j, k - 1),
+                    ];
+                    push_quad(&mut quads, &vertex_of, c, here);
                 }
-                if k + 1 < n[2] && i >= 1 && j >= 1 && i < n[0] - 1 && j < n[1] - 1 {
-                    if here != inside(i, j, k + 1) {
-                        let c = [
-                            cell_id(i - 1, j - 1, k),
-                            cell_id(i, j - 1, k),
-                            cell_id(i, j, k),
-                            cell_id(i - 1, j, k),
-                        ];
-                        push_quad(&mut quads, &vertex_of, c, here);
-                    }
+                if k + 1 < n[2]
+                    && i >= 1
+                    && j >= 1
+                    && i < n[0] - 1
+                    && j < n[1] - 1
+                    && here != inside(i, j, k + 1)
+                {
+                    let c = [
+                        cell_id(i - 1, j - 1, k),
+                        cell_id(i, j - 1, k),
+                        cell_id(i, j, k),
+                        cell_id(i - 1, j, k),
+                    ];
+                    push_quad(&mut quads, &vertex_of, c, here);
                 }
             }
         }

@@ -239,12 +239,12 @@ fn relax_columns_is_obeyed_and_the_default_keeps_the_best() {
 
 /// A fine cage (10,000 slabs asked for) of `mesh` covers at least
 /// `coverage` of its surface (the 1e-4 where it is reached), with
-/// no slab inverted, none overlapping and none
-/// degenerate, on a shell below the margin. At that size the margin (1.5 %
-/// of the diagonal) is more than 0.75 of a net cell, so the cage is built
-/// on a shell at the margin and on shells at 0.75, 0.6 and 0.5 cell, and
-/// keeps the one that covers the most; on the meshes below a lower one,
-/// which the report's `shell_level` must show. Returns the report.
+/// no slab inverted, none overlapping and none degenerate, on a shell below
+/// the margin. At that size the margin (1.5 % of the diagonal) is more than
+/// 0.75 of a net cell, so the cage is built on a shell at the margin and on
+/// shells at 0.75, 0.6 and 0.5 cell, and keeps the one that covers the
+/// most; on the meshes below a lower one, which the report's `shell_level`
+/// must show. Returns the report.
 fn fine_cage_of(mesh: &str, coverage: f64) -> serde_json::Value {
     let mesh = shared_mesh(mesh);
     let dir = tempfile::tempdir().unwrap();

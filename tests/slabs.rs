@@ -35,6 +35,19 @@ fn matches_the_schema(dir: &std::path::Path, report: &serde_json::Value) {
     );
 }
 
+/// A cage short of the goal (coverage 1 - 1e-4) says so on stderr, once,
+/// naming the mesh and the percentage it leaves out; one that reaches it
+/// is quiet.
+fn warns_if_short(out: &std::process::Output, coverage: f64, mesh: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    let warned = err.matches("lies outside every slab").count();
+    assert_eq!(warned, usize::from(coverage < 1.0 - 1e-4), "{mesh}: {err}");
+    if warned == 1 {
+        let pct = format!("{:.3} %", 100.0 * (1.0 - coverage));
+        assert!(err.contains(&pct) && err.contains(mesh), "{pct}: {err}");
+    }
+}
+
 /// Returns the measures and the directory holding the cage (`cage.usda`).
 /// `kept` is the relaxation the default cage must keep (0, 10 or 20 rounds).
 fn cage_on(mesh: &str, coverage: f64, kept: u32) -> (serde_json::Value, tempfile::TempDir) {
@@ -96,6 +109,7 @@ fn cage_with(
     assert_eq!(m["voxels"].as_u64().unwrap(), count * 64);
     let cov = m["surface_coverage"].as_f64().unwrap();
     assert!(cov >= coverage && cov <= 1.0, "coverage {cov} < {coverage}");
+    warns_if_short(&out, cov, mesh);
     let jac = m["min_jacobian"].as_f64().unwrap();
     assert!(jac > 0.0, "a slab is inverted: min scaled Jacobian {jac}");
     assert_eq!(m["overlaps"].as_u64(), Some(0), "slabs overlap");
@@ -267,6 +281,7 @@ fn fine_cage_of(mesh: &str, coverage: f64) -> serde_json::Value {
     assert!((9_000..=11_000).contains(&count), "{count}");
     let cov = m["surface_coverage"].as_f64().unwrap();
     assert!(cov >= coverage, "coverage {cov}, floor {coverage}");
+    warns_if_short(&out, cov, &mesh.display().to_string());
     assert!(m["min_jacobian"].as_f64().unwrap() > 0.0);
     assert_eq!(m["overlaps"].as_u64(), Some(0), "slabs overlap");
     // A fine cage is not relaxed (relaxing loses at fine sizes).

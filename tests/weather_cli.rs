@@ -54,7 +54,11 @@ fn writes_the_report_and_the_grids_the_same_on_one_and_two_threads() {
     let dir = tempfile::tempdir().unwrap();
     let mesh = mesh_file(dir.path());
     let (a, b) = (dir.path().join("one"), dir.path().join("two"));
-    ok(&weather(&mesh, &a, "1", &["--years", "6", "--json"]));
+    let first = weather(&mesh, &a, "1", &["--years", "6", "--json"]);
+    ok(&first);
+    // A box is covered whole, so nothing warns of surface left unweathered.
+    let err = String::from_utf8_lossy(&first.stderr);
+    assert!(!err.contains("outside every slab"), "{err}");
     ok(&weather(&mesh, &b, "2", &["--years", "6"]));
     let va = std::fs::read(a.join("weathered.vdb")).unwrap();
     let vb = std::fs::read(b.join("weathered.vdb")).unwrap();
@@ -67,6 +71,7 @@ fn writes_the_report_and_the_grids_the_same_on_one_and_two_threads() {
         "years",
         "seed",
         "slabs",
+        "cage_coverage",
         "voxels",
         "stage_seconds",
         "mass_balance",
@@ -75,6 +80,8 @@ fn writes_the_report_and_the_grids_the_same_on_one_and_two_threads() {
         assert!(report.get(key).is_some(), "report.json lacks {key}");
     }
     assert!(report["eroded_volume"].as_f64().unwrap() > 0.0);
+    let covered = report["cage_coverage"].as_f64().unwrap();
+    assert!((1.0 - 1e-4..=1.0).contains(&covered), "{covered}");
     // Erosion on: solid + dissolved + crust + removed balances.
     for (name, err) in report["mass_balance"].as_object().unwrap() {
         assert!(err.as_f64().unwrap() < 1e-9, "{name}: {err}");

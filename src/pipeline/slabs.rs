@@ -157,6 +157,23 @@ pub fn parse_length(s: &str) -> Result<Length, String> {
     })
 }
 
+/// Warns, naming `input`, where a cage leaves more than
+/// [`cage::COVERAGE_GOAL`] of the surface facing air outside its slabs
+/// (`covered`, the fraction inside): nothing weathers there, and a batch
+/// run should say so rather than hand back a stone with unweathered
+/// patches in silence.
+pub fn warn_uncovered(input: &std::path::Path, covered: f64) {
+    if covered < 1.0 - cage::COVERAGE_GOAL {
+        tracing::warn!(
+            "{}: {:.3} % of the surface facing air lies outside every slab of the cage and \
+             will not weather; finer slabs (--slabs) cover more on most meshes, and a .usda \
+             cage from `stoneweather slabs` marks where (/Cage/uncovered)",
+            input.display(),
+            100.0 * (1.0 - covered)
+        );
+    }
+}
+
 /// Measures `cage` around `mesh` at grid resolution `res`; also returns the
 /// surface samples (point, area) that no slab covers.
 pub fn measure(
@@ -272,6 +289,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         return Err(SlabsJobError::Resolution(job.resolution));
     }
     let (metrics, uncovered) = measure(&cage, &mesh, res);
+    warn_uncovered(&job.input, metrics.surface_coverage);
     let (mut mean_density, mut surface_voxels) = (None, None);
     if job.density {
         use crate::slab::{density, grid::SlabGrids};

@@ -143,6 +143,9 @@ pub struct Report {
     pub steps: u64,
     pub seed: u64,
     pub slabs: usize,
+    /// The cage's [`cage::Cage::covered`]: the fraction of the surface
+    /// facing air inside the slabs, by the repair's samples.
+    pub cage_coverage: f64,
     pub voxels: u64,
     pub resolution: [u32; 3],
     pub stage_seconds: BTreeMap<&'static str, f64>,
@@ -223,6 +226,8 @@ pub struct Prepared {
     pub grids: SlabGrids,
     pub sim: Simulation,
     pub stone: String,
+    /// The cage's [`cage::Cage::covered`].
+    pub cage_coverage: f64,
     pub stages: BTreeMap<&'static str, f64>,
 }
 
@@ -256,6 +261,7 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         path: label.to_path_buf(),
         source,
     })?;
+    crate::pipeline::slabs::warn_uncovered(label, cage.covered);
     let [rt, rn] = job.resolution;
     let voxels = cage.surface.quads.len() as u64 * (rt as u64).pow(2) * rn as u64;
     if voxels > MAX_VOXELS {
@@ -304,6 +310,7 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         grids,
         sim,
         stone: stone.name.clone(),
+        cage_coverage: cage.covered,
         stages,
     })
 }
@@ -325,6 +332,7 @@ pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJ
         grids,
         mut sim,
         stone,
+        cage_coverage,
         mut stages,
     } = prepare(mesh, label, job)?;
     let mut clock = Instant::now();
@@ -380,6 +388,7 @@ pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJ
         steps: total,
         seed: job.seed,
         slabs: grids.slabs.len(),
+        cage_coverage,
         voxels: sim.lattice.len() as u64,
         resolution: [rt, rt, rn],
         stage_seconds: stages,

@@ -304,7 +304,17 @@ pub struct Cage {
     /// Rounds of relaxation of the inner ends in the cage kept (0 for an
     /// artist's cage).
     pub relax_columns: u32,
+    /// The fraction of the area of the repair's surface samples (four per
+    /// triangle of the surface facing air, [`cover_samples`]) that lies
+    /// inside the slabs: what the automatic cage is chosen by. `stoneweather
+    /// slabs` measures coverage on finer samples (`surface_coverage`).
+    pub covered: f64,
 }
+
+/// The fraction of the surface facing air a cage may leave outside its
+/// slabs before the pipelines warn (the slab issue's goal: coverage 1 to
+/// 1e-4).
+pub const COVERAGE_GOAL: f64 = 1e-4;
 
 impl Cage {
     pub fn inner_point(&self, v: usize) -> DVec3 {
@@ -435,7 +445,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
         )
     };
     let level = level_for(net_cell(&net), LEVEL_PER_CELL);
-    let (mut cage, mut covered) = shell_of(net, level);
+    let mut cage = shell_of(net, level);
     if fine {
         // A fine cage (cells so small that the margin sets the level) is
         // also built on shells at LEVEL_PER_CELL and FINE_LEVELS_PER_CELL
@@ -444,17 +454,21 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
         // the earlier, the margin's first). See `LEVEL_PER_CELL` and
         // `FINE_LEVELS_PER_CELL` for why.
         for &per_cell in std::iter::once(&LEVEL_PER_CELL).chain(&FINE_LEVELS_PER_CELL) {
-            if covered >= 1.0 {
+            if cage.covered >= 1.0 {
                 break;
             }
             let Ok(low) = net_at(cell, per_cell * cell).and_then(checked) else {
                 continue;
             };
             let level = per_cell * net_cell(&low);
-            let (low_cage, low_covered) = shell_of(low, level);
-            tracing::debug!("shell at {level:.3e} m covers {low_covered:.6} against {covered:.6}");
-            if low_covered > covered {
-                (cage, covered) = (low_cage, low_covered);
+            let low = shell_of(low, level);
+            tracing::debug!(
+                "shell at {level:.3e} m covers {:.6} against {:.6}",
+                low.covered,
+                cage.covered
+            );
+            if low.covered > cage.covered {
+                cage = low;
             }
         }
     } else {
@@ -465,7 +479,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
         // level would fall under the margin is skipped: the cage at
         // LEVEL_PER_CELL stands.
         for &per_cell in &AUTO_LEVELS_PER_CELL {
-            if covered >= 1.0 {
+            if cage.covered >= 1.0 {
                 break;
             }
             let Ok((net, cell)) = fit(per_cell) else {
@@ -475,10 +489,14 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
                 continue;
             }
             let level = level_for(net_cell(&net), per_cell);
-            let (other, c) = shell_of(net, level);
-            tracing::debug!("shell at {per_cell} cells covers {c:.6} against {covered:.6}");
-            if c > covered {
-                (cage, covered) = (other, c);
+            let other = shell_of(net, level);
+            tracing::debug!(
+                "shell at {per_cell} cells covers {:.6} against {:.6}",
+                other.covered,
+                cage.covered
+            );
+            if other.covered > cage.covered {
+                cage = other;
             }
         }
     }
@@ -503,7 +521,7 @@ fn from_net(
     samples: &[(DVec3, f64)],
     options: &CageOptions,
     rounds: &[u32],
-) -> (Cage, f64) {
+) -> Cage {
     let (net, holes) = shell::fill_quad_holes(shell::split_pinches(net));
     tracing::debug!("{holes} one-quad holes in the net filled");
     let (mut outer_shell, _gradient) = shell::shell(bvh, winding, net, level, 3);
@@ -559,20 +577,22 @@ fn from_net(
         cage
     };
     let mut best = build(rounds.first().copied().unwrap_or(0));
-    let mut covered = covered_area(&best, samples);
     for &r in rounds.iter().skip(1) {
-        if covered >= 1.0 {
+        if best.covered >= 1.0 {
             // Every sample is covered: no later cage can cover more.
             break;
         }
         let cage = build(r);
-        let c = covered_area(&cage, samples);
-        tracing::debug!("relaxation {r}: covers {c:.6} against {covered:.6}");
-        if c > covered {
-            (best, covered) = (cage, c);
+        tracing::debug!(
+            "relaxation {r}: covers {:.6} against {:.6}",
+            cage.covered,
+            best.covered
+        );
+        if cage.covered > best.covered {
+            best = cage;
         }
     }
-    (best, covered)
+    best
 }
 
 /// The fraction of the samples' area that lies inside the cage's slabs
@@ -830,6 +850,7 @@ fn extrude(
         shell_level: None,
         removed: Vec::new(),
         relax_columns: 0,
+        covered: 0.0,
     };
     // Repair on a coarser lattice (fast), check raises and the final cage
     // on the lattice the measures use (FINAL_CHECK³).
@@ -855,6 +876,7 @@ fn extrude(
     left.sort_unstable();
     left.dedup();
     repair::remove_slabs(&mut cage, &left);
+    cage.covered = covered_area(&cage, samples);
     cage
 }
 

@@ -499,6 +499,7 @@ mod tests {
             shell_level: None,
             removed: Vec::new(),
             relax_columns: 0,
+            covered: 0.0,
         }
     }
 
@@ -530,6 +531,7 @@ mod tests {
             shell_level: None,
             removed: Vec::new(),
             relax_columns: 0,
+            covered: 0.0,
         };
         let slabs = cage.slabs();
         let of_vertex = crate::slab::cage::shell::quads_of_vertices(&cage.surface);

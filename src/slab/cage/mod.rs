@@ -446,58 +446,48 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     };
     let level = level_for(net_cell(&net), LEVEL_PER_CELL);
     let mut cage = shell_of(net, level);
-    if fine {
-        // A fine cage (cells so small that the margin sets the level) is
-        // also built on shells at LEVEL_PER_CELL and FINE_LEVELS_PER_CELL
-        // cells, on the same net cell, with the margin kept by raising the
-        // outer ends, and the one that covers the most is kept (ties keep
-        // the earlier, the margin's first). See `LEVEL_PER_CELL` and
-        // `FINE_LEVELS_PER_CELL` for why.
-        for &per_cell in std::iter::once(&LEVEL_PER_CELL).chain(&FINE_LEVELS_PER_CELL) {
-            if cage.covered >= 1.0 {
-                break;
-            }
-            let Ok(low) = net_at(cell, per_cell * cell).and_then(checked) else {
-                continue;
-            };
-            let level = per_cell * net_cell(&low);
-            let low = shell_of(low, level);
-            tracing::debug!(
-                "shell at {level:.3e} m covers {:.6} against {:.6}",
-                low.covered,
-                cage.covered
-            );
-            if low.covered > cage.covered {
-                cage = low;
-            }
-        }
+    // A fine cage (cells so small that the margin sets the level) is also
+    // built on shells at LEVEL_PER_CELL and FINE_LEVELS_PER_CELL cells, on
+    // the same net cell, with the margin kept by raising the outer ends. A
+    // coarse cage is also built on the lower shells of AUTO_LEVELS_PER_CELL,
+    // each net sized to the target again. Either way the one that covers
+    // the most is kept (ties keep the earlier), and a shell whose net cannot
+    // be made (none, or too fine), or a coarse one whose level would fall
+    // under the margin, is skipped. See `LEVEL_PER_CELL`,
+    // `FINE_LEVELS_PER_CELL` and `AUTO_LEVELS_PER_CELL` for why.
+    let lower: Vec<f64> = if fine {
+        std::iter::once(LEVEL_PER_CELL)
+            .chain(FINE_LEVELS_PER_CELL)
+            .collect()
     } else {
-        // A coarse cage is also built on the lower shells of
-        // AUTO_LEVELS_PER_CELL, each net sized to the target again, and the
-        // one that covers the most is kept (ties keep the earlier). A
-        // lower shell whose net cannot be made (none, or too fine) or whose
-        // level would fall under the margin is skipped: the cage at
-        // LEVEL_PER_CELL stands.
-        for &per_cell in &AUTO_LEVELS_PER_CELL {
-            if cage.covered >= 1.0 {
-                break;
-            }
-            let Ok((net, cell)) = fit(per_cell) else {
-                continue;
-            };
-            if per_cell * cell < margin {
-                continue;
-            }
-            let level = level_for(net_cell(&net), per_cell);
-            let other = shell_of(net, level);
-            tracing::debug!(
-                "shell at {per_cell} cells covers {:.6} against {:.6}",
-                other.covered,
-                cage.covered
-            );
-            if other.covered > cage.covered {
-                cage = other;
-            }
+        AUTO_LEVELS_PER_CELL.to_vec()
+    };
+    for per_cell in lower {
+        if cage.covered >= 1.0 {
+            break;
+        }
+        let shell = if fine {
+            net_at(cell, per_cell * cell)
+                .and_then(checked)
+                .ok()
+                .map(|net| (per_cell * net_cell(&net), net))
+        } else {
+            fit(per_cell)
+                .ok()
+                .filter(|&(_, cell)| per_cell * cell >= margin)
+                .map(|(net, _)| (level_for(net_cell(&net), per_cell), net))
+        };
+        let Some((level, net)) = shell else {
+            continue;
+        };
+        let other = shell_of(net, level);
+        tracing::debug!(
+            "shell at {level:.3e} m covers {:.6} against {:.6}",
+            other.covered,
+            cage.covered
+        );
+        if other.covered > cage.covered {
+            cage = other;
         }
     }
     Ok(warn_removed(cage))

@@ -481,14 +481,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
             continue;
         };
         let other = shell_of(net, level);
-        tracing::debug!(
-            "shell at {level:.3e} m covers {:.6} against {:.6}",
-            other.covered,
-            cage.covered
-        );
-        if other.covered > cage.covered {
-            cage = other;
-        }
+        keep_better(&mut cage, other, format_args!("shell at {level:.3e} m"));
     }
     Ok(warn_removed(cage))
 }
@@ -572,17 +565,23 @@ fn from_net(
             // Every sample is covered: no later cage can cover more.
             break;
         }
-        let cage = build(r);
-        tracing::debug!(
-            "relaxation {r}: covers {:.6} against {:.6}",
-            cage.covered,
-            best.covered
-        );
-        if cage.covered > best.covered {
-            best = cage;
-        }
+        keep_better(&mut best, build(r), format_args!("relaxation {r}"));
     }
     best
+}
+
+/// Puts `other` in `best` if it covers more of the repair's samples
+/// ([`Cage::covered`]; a tie keeps `best`, the earlier). `what` names
+/// `other` in the debug log.
+fn keep_better(best: &mut Cage, other: Cage, what: std::fmt::Arguments) {
+    tracing::debug!(
+        "{what}: covers {:.6} against {:.6}",
+        other.covered,
+        best.covered
+    );
+    if other.covered > best.covered {
+        *best = other;
+    }
 }
 
 /// The fraction of the samples' area that lies inside the cage's slabs

@@ -305,7 +305,7 @@ pub struct Cage {
     /// artist's cage).
     pub relax_columns: u32,
     /// The fraction of the area of the repair's surface samples (four per
-    /// triangle of the surface facing air, [`cover_samples`]) that lies
+    /// triangle of the surface facing air, `cover_samples`) that lies
     /// inside the slabs: what the automatic cage is chosen by. `stoneweather
     /// slabs` measures coverage on finer samples (`surface_coverage`).
     pub covered: f64,

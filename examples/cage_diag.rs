@@ -97,7 +97,7 @@ fn main() -> anyhow::Result<()> {
                 println!("deepened {si}: slab {k} J {lo:.3}/{hi:.3}");
             }
             let didx = SlabIndex::new(&ds);
-            let pairs = index::overlapping_pairs_of(&ds, &didx, 8, Some(&touched));
+            let pairs = index::overlapping_pairs_around(&ds, &didx, 8, &touched);
             println!("deepened {si}: overlapping pairs {pairs:?}");
         }
         for (si, s) in slabs.iter().enumerate() {
@@ -262,7 +262,7 @@ fn main() -> anyhow::Result<()> {
             continue;
         }
         let didx = SlabIndex::new(&ds);
-        if !index::overlapping_pairs_of(&ds, &didx, 8, Some(&touched)).is_empty() {
+        if !index::overlapping_pairs_around(&ds, &didx, 8, &touched).is_empty() {
             why[1] += 1;
         } else {
             why[2] += 1;

@@ -18,7 +18,7 @@ fn json(out: &std::process::Output) -> serde_json::Value {
 /// The automatic cage at the default slab count (300): no slab inverted at
 /// any voxel centre, no two slabs overlapping, and at least `coverage` of the
 /// surface that bounds the solid inside slabs. The issue asks for full
-/// coverage (to 1e-4), which spot and the chess rook reach; the other
+/// coverage (to 1e-4), which spot, fandisk and the chess rook reach; the other
 /// floors are what the cage reaches now (measured at 300 slabs, less 0.004
 /// to 0.005), so a regression fails. The surface to cover
 /// is what bounds the solid and faces the outside air: sheets buried in the
@@ -202,15 +202,19 @@ fn cage_of_the_bunny_obj() {
 }
 #[test]
 fn cage_of_the_bunny_glb() {
-    cage_on("stanford-bunny.glb", 0.987, 20);
+    cage_on("stanford-bunny.glb", 0.988, 20);
 }
 #[test]
 fn cage_of_the_teapot() {
-    cage_on("teapot.obj", 0.986, 0);
+    cage_on("teapot.obj", 0.987, 0);
 }
 #[test]
 fn cage_of_fandisk() {
-    cage_on("fandisk.obj", 0.995, 20);
+    // 0.99999 since the repair checks the neighbours of a raised slab for
+    // overlaps too (0.99901 before: the final check found the overlaps the
+    // raises had made and shrank those slabs), 1.0 since it also raises
+    // towards the measure's finer samples (session 16).
+    cage_on("fandisk.obj", 1.0 - 1e-4, 20);
 }
 #[test]
 fn cage_of_spot() {
@@ -325,17 +329,17 @@ fn a_fine_cage_covers_all_of_spot() {
 }
 
 /// Fandisk, CAD with creases: the 0.5-cell shell reaches more of its
-/// concave corners (measured 0.99986, against 0.99954 on the 0.75-cell
-/// shell), still short of the issue's 1e-4 (17 of the repair's samples
-/// uncovered); the floor is the 0.5-cell shell's, above the 0.75-cell's.
+/// concave corners (0.99986, against 0.99954 on the 0.75-cell shell), and
+/// raising towards the measure's finer samples on its large triangles
+/// takes it to the issue's goal (0.99993, session 16; 0.99986 without).
 #[test]
 fn a_fine_cage_of_fandisk_covers_more_on_a_lower_shell() {
-    fine_cage_of("fandisk.obj", 0.9998);
+    fine_cage_of("fandisk.obj", 1.0 - 1e-4);
 }
 
 #[test]
 fn cage_of_the_usd_teapot() {
-    cage_on("utah-teapot.usda", 0.981, 10);
+    cage_on("utah-teapot.usda", 0.983, 0);
 }
 
 #[test]

@@ -144,7 +144,8 @@ pub struct Report {
     pub seed: u64,
     pub slabs: usize,
     /// The cage's [`cage::Cage::covered`]: the fraction of the surface
-    /// facing air inside the slabs, by the repair's samples.
+    /// facing air inside the slabs, on the samples `stoneweather slabs`
+    /// measures its `surface_coverage` on.
     pub cage_coverage: f64,
     pub voxels: u64,
     pub resolution: [u32; 3],

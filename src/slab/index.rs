@@ -156,6 +156,30 @@ impl<'a> SlabIndex<'a> {
         [0, 1, 2].map(|a| (r[a].max(0.0) as usize).min(self.dims[a].saturating_sub(1)))
     }
 
+    /// Slabs whose bounding boxes meet the box [lo, hi] (ascending, once
+    /// each).
+    pub fn meeting(&self, lo: DVec3, hi: DVec3) -> Vec<u32> {
+        if self.cells.is_empty() {
+            return Vec::new();
+        }
+        let (ca, cb) = (self.cell_of(lo), self.cell_of(hi));
+        let mut found = Vec::new();
+        for i in ca[0]..=cb[0] {
+            for j in ca[1]..=cb[1] {
+                for k in ca[2]..=cb[2] {
+                    let list = &self.cells[(i * self.dims[1] + j) * self.dims[2] + k];
+                    found.extend(list.iter().copied().filter(|&s| {
+                        let (a, b) = self.boxes[s as usize];
+                        a.cmple(hi).all() && b.cmpge(lo).all()
+                    }));
+                }
+            }
+        }
+        found.sort_unstable();
+        found.dedup();
+        found
+    }
+
     /// Slabs whose bounding box and [`Hull`] contain `p`.
     pub fn candidates(&self, p: DVec3) -> impl Iterator<Item = u32> + '_ {
         let list: &[u32] = if self.cells.is_empty() {
@@ -302,6 +326,36 @@ pub fn exposed_samples(
     eps: f64,
     share: f64,
 ) -> Exposed {
+    exposed_with(tris, bvh, winding, eps, share, &mut None)
+}
+
+/// [`exposed_samples`] at each of `shares`, with one flood fill of the
+/// outside air for all.
+pub fn exposed_samples_at(
+    tris: &[[DVec3; 3]],
+    bvh: &crate::mesh::Bvh,
+    winding: &crate::mesh::WindingNumber,
+    eps: f64,
+    shares: &[f64],
+) -> Vec<Exposed> {
+    let mut exterior = None;
+    shares
+        .iter()
+        .map(|&share| exposed_with(tris, bvh, winding, eps, share, &mut exterior))
+        .collect()
+}
+
+/// [`exposed_samples`], with the flood fill of the outside air made once
+/// into `exterior` (`None` until then; `Some(None)` where there is no air
+/// side to fill from).
+fn exposed_with(
+    tris: &[[DVec3; 3]],
+    bvh: &crate::mesh::Bvh,
+    winding: &crate::mesh::WindingNumber,
+    eps: f64,
+    share: f64,
+    exterior: &mut Option<Option<crate::mesh::exterior::Exterior>>,
+) -> Exposed {
     let (all, of) = samples_at(tris, share);
     let total: f64 = all.iter().map(|s| s.1).sum();
     let (lo, hi) = tris
@@ -326,12 +380,14 @@ pub fn exposed_samples(
             (a != b).then_some(if a { -nrm } else { nrm })
         })
         .collect();
-    let exterior = (diagonal > 0.0 && air.iter().any(Option::is_some))
-        .then(|| crate::mesh::exterior::Exterior::new(bvh, lo, hi, SEALED_SPACING * diagonal));
+    let exterior = exterior.get_or_insert_with(|| {
+        (diagonal > 0.0 && air.iter().any(Option::is_some))
+            .then(|| crate::mesh::exterior::Exterior::new(bvh, lo, hi, SEALED_SPACING * diagonal))
+    });
     let sealed: Vec<bool> = all
         .par_iter()
         .zip(&air)
-        .map(|((p, _), a)| match (a, &exterior) {
+        .map(|((p, _), a)| match (a, &*exterior) {
             (Some(n), Some(ext)) => ext.sealed(winding, *p + *n * (0.75 * ext.spacing())),
             _ => false,
         })
@@ -433,30 +489,59 @@ pub fn scaled_jacobian_halves(slab: &Slab, coords: &[f64]) -> (f64, f64) {
 /// Pairs (a, b), a < b, of slabs where a cell centre of an n³ lattice of one
 /// lies inside the other by more than [`OVERLAP_EPS`].
 pub fn overlapping_pairs(slabs: &[Slab], index: &SlabIndex, n: u32) -> Vec<(u32, u32)> {
-    overlapping_pairs_of(slabs, index, n, None)
+    lattice_overlaps(slabs, index, n, None, None)
 }
 
-/// As [`overlapping_pairs`], with the lattice points taken only from the
-/// slabs with `only[s]` when given.
-pub fn overlapping_pairs_of(
+/// The pairs of [`overlapping_pairs`] that hold a slab with `changed[s]`.
+/// The lattice points of the changed slabs are tested against every slab,
+/// and those of every other slab whose bounding box meets a changed one's
+/// against the changed slabs: a slab that grew can swallow a neighbour's
+/// lattice points while none of its own lies in that neighbour, so the
+/// changed slabs' lattices alone miss such overlaps.
+pub fn overlapping_pairs_around(
     slabs: &[Slab],
     index: &SlabIndex,
     n: u32,
-    only: Option<&[bool]>,
+    changed: &[bool],
+) -> Vec<(u32, u32)> {
+    let mut near = changed.to_vec();
+    for (s, _) in changed.iter().enumerate().filter(|&(_, &c)| c) {
+        let (lo, hi) = index.boxes[s];
+        for b in index.meeting(lo, hi) {
+            near[b as usize] = true;
+        }
+    }
+    lattice_overlaps(slabs, index, n, Some(&near), Some(changed))
+}
+
+/// Pairs (a, b), a < b, where a cell centre of the n³ lattice of a slab
+/// with `from[a]` lies deep inside another b; b is any slab, or when
+/// `from` marks a slab without `changed[a]`, only those with `changed[b]`.
+fn lattice_overlaps(
+    slabs: &[Slab],
+    index: &SlabIndex,
+    n: u32,
+    from: Option<&[bool]>,
+    changed: Option<&[bool]>,
 ) -> Vec<(u32, u32)> {
     let n = n.max(1);
     let mut pairs: Vec<(u32, u32)> = (0..slabs.len())
         .into_par_iter()
         .flat_map_iter(|a| {
             let mut found = Vec::new();
-            let rows = if only.is_some_and(|o| !o[a]) { 0 } else { n };
+            let rows = if from.is_some_and(|o| !o[a]) { 0 } else { n };
+            // A neighbour of the changed slabs is tested against them only.
+            let only_changed = changed.filter(|c| !c[a]);
             for i in 0..rows {
                 for j in 0..n {
                     for k in 0..n {
                         let c = (DVec3::new(i as f64, j as f64, k as f64) + 0.5) / n as f64;
                         let p = slabs[a].point(c);
                         for b in index.candidates(p) {
-                            if b as usize == a || found.contains(&b) {
+                            if b as usize == a
+                                || found.contains(&b)
+                                || only_changed.is_some_and(|c| !c[b as usize])
+                            {
                                 continue;
                             }
                             let sb = &slabs[b as usize];
@@ -577,6 +662,43 @@ mod tests {
             .map(|s| s.0)
             .collect();
         assert_eq!(got, want);
+    }
+
+    #[test]
+    fn a_grown_slab_that_swallows_a_neighbour_overlaps_it() {
+        // A slab grown to [0, 10]³ around a unit slab at its centre: its 2³
+        // lattice points (2.5 and 7.5 on each axis) all miss the small one,
+        // whose lattice points all lie inside it.
+        let big = {
+            let inner =
+                [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y].map(|p| p * 10.0);
+            Slab::from_shells(inner, inner.map(|p| p + DVec3::Z * 10.0))
+        };
+        let slabs = vec![unit(DVec3::splat(4.5)), big, unit(DVec3::splat(20.0))];
+        let index = SlabIndex::new(&slabs);
+        assert_eq!(overlapping_pairs(&slabs, &index, 2), vec![(0, 1)]);
+        // Only the big one changed: its own lattice misses the overlap, the
+        // neighbours' lattices find it; the far slab is not tested.
+        let changed = [false, true, false];
+        let own = lattice_overlaps(&slabs, &index, 2, Some(&changed), None);
+        assert!(own.is_empty(), "{own:?}");
+        assert_eq!(
+            overlapping_pairs_around(&slabs, &index, 2, &changed),
+            vec![(0, 1)]
+        );
+        // An overlap between two unchanged slabs is not reported.
+        let twins = vec![
+            unit(DVec3::ZERO),
+            unit(DVec3::new(0.5, 0.0, 0.0)),
+            unit(DVec3::X * 5.0),
+        ];
+        let index = SlabIndex::new(&twins);
+        assert_eq!(overlapping_pairs(&twins, &index, 4), vec![(0, 1)]);
+        assert!(overlapping_pairs_around(&twins, &index, 4, &[false, false, true]).is_empty());
+        assert_eq!(
+            overlapping_pairs_around(&twins, &index, 4, &[true, false, false]),
+            vec![(0, 1)]
+        );
     }
 
     #[test]

@@ -71,10 +71,18 @@
 //!    whenever it faces its columns. No slab is left inverted or
 //!    overlapping.
 //! 5. Coverage ([`repair::raise_for_coverage`], up to [`COVERAGE_ROUNDS`]
-//!    rounds): surface samples outside every slab raise the extents of the
+//!    rounds on four samples per triangle, then up to
+//!    [`FINER_COVERAGE_ROUNDS`] on the measure's finer samples of large
+//!    triangles, `cover_samples`): surface samples outside every slab raise the extents of the
 //!    nearest quad's vertices past them, up to the column's reach (3 d or
 //!    15 % of the diagonal, whichever is more, either way); a raise that
-//!    would invert a slab or make two overlap is taken back. A sample that
+//!    would invert a slab or make two overlap is taken back (overlaps are
+//!    looked for from the lattices of the raised slabs and of their
+//!    neighbours, [`index::overlapping_pairs_around`]: a grown slab can
+//!    swallow a neighbour's lattice points while none of its own lies in
+//!    that neighbour; looking from the raised slabs alone, fandisk's cage
+//!    at 300 slabs kept such overlaps until the final check shrank them
+//!    away, 0.99901 covered against 0.99999, session 16). A sample that
 //!    lies within the extents of all four columns of the quad nearest it on
 //!    the cage's surface (beside its slab) raises instead the slab around
 //!    that quad's corners that holds it in (u, v) ([`repair::holding_quad`];
@@ -189,7 +197,7 @@ pub enum Relaxation {
     /// Where the shells stand above the margin (about 300 slabs: 0.75, 0.6
     /// and 0.5 cell), the cage is built on each with each count of
     /// [`AUTO_ROUNDS`] (0, unrelaxed, first), and the one that covers the
-    /// most of the repair's samples is kept (a tie keeps the earlier). A
+    /// most of the measure's samples (`CoverSamples`) is kept (a tie keeps the earlier). A
     /// fine cage, built on up to four shells, is not relaxed: there
     /// relaxation loses.
     Auto,
@@ -218,7 +226,7 @@ pub const AUTO_ROUNDS: [u32; 3] = [0, 10, 20];
 
 /// Lower shell levels, in net cells, on which [`automatic`] also builds a
 /// coarse cage (one whose level [`LEVEL_PER_CELL`] cells is above the
-/// margin), keeping the one that covers the most of the repair's samples
+/// margin), keeping the one that covers the most of the measure's samples
 /// (ties keep the earlier, so [`LEVEL_PER_CELL`] first). Coverage at 300
 /// slabs, the 0.75-cell shell alone → the best of the three (each with the
 /// rounds of [`AUTO_ROUNDS`]): bunny 0.98184 → 0.98625 (0.5), teapot 0.98264
@@ -233,7 +241,7 @@ pub const AUTO_LEVELS_PER_CELL: [f64; 2] = [0.6, 0.5];
 /// fine cage (one whose margin is above [`LEVEL_PER_CELL`] cells), after
 /// the margin's shell and the one at [`LEVEL_PER_CELL`], on the same net
 /// cell (so a few % fewer quads on each: a lower offset has less area),
-/// keeping the one that covers the most of the repair's samples (ties keep
+/// keeping the one that covers the most of the measure's samples (ties keep
 /// the earlier) and stopping once one covers them all; a shell whose net
 /// cannot be built is skipped. At 10,000 slabs
 /// (`--resolution 2`, docs/benchmarks.md, session 15) the 0.75-cell shell
@@ -304,10 +312,10 @@ pub struct Cage {
     /// Rounds of relaxation of the inner ends in the cage kept (0 for an
     /// artist's cage).
     pub relax_columns: u32,
-    /// The fraction of the area of the repair's surface samples (four per
-    /// triangle of the surface facing air, `cover_samples`) that lies
-    /// inside the slabs: what the automatic cage is chosen by. `stoneweather
-    /// slabs` measures coverage on finer samples (`surface_coverage`).
+    /// The fraction of the area of the surface facing air that lies inside
+    /// the slabs, on the samples `stoneweather slabs` measures it on (its
+    /// `surface_coverage`: four per triangle, more on large ones;
+    /// `cover_samples`): what the automatic cage is chosen by.
     pub covered: f64,
 }
 
@@ -501,7 +509,7 @@ fn from_net(
     margin: f64,
     depth: f64,
     diagonal: f64,
-    samples: &[(DVec3, f64)],
+    samples: &CoverSamples,
     options: &CageOptions,
     rounds: &[u32],
 ) -> Cage {
@@ -570,7 +578,7 @@ fn from_net(
     best
 }
 
-/// Puts `other` in `best` if it covers more of the repair's samples
+/// Puts `other` in `best` if it covers more of the measure's samples
 /// ([`Cage::covered`]; a tie keeps `best`, the earlier). `what` names
 /// `other` in the debug log.
 fn keep_better(best: &mut Cage, other: Cage, what: std::fmt::Arguments) {
@@ -664,6 +672,15 @@ pub const FINAL_CHECK: u32 = 8;
 
 /// Most rounds of raising extents towards uncovered surface samples.
 pub const COVERAGE_ROUNDS: u32 = 24;
+
+/// Most rounds of raising extents towards the measure's samples that lie
+/// outside every slab, after the [`COVERAGE_ROUNDS`] driven by four samples
+/// per triangle, where large triangles are sampled finer (`CoverSamples`).
+/// At 300 slabs, 4 / 8 / 24 rounds (session 16): USD teapot 0.98642 /
+/// 0.98729 / 0.98872, Utah teapot 0.99102 / 0.99104 / 0.99107, fandisk and
+/// spot 1.0 at all three; each round costs about as much as one of
+/// [`COVERAGE_ROUNDS`].
+pub const FINER_COVERAGE_ROUNDS: u32 = 8;
 
 /// The shell's level is at least this many net cells above the surface.
 ///
@@ -827,7 +844,7 @@ fn extrude(
     (inner, outer, limits): (Vec<f64>, Vec<f64>, Vec<(f64, f64)>),
     core: Option<&[(f64, f64)]>,
     tighten: Option<Tighten>,
-    samples: &[(DVec3, f64)],
+    samples: &CoverSamples,
     options: &CageOptions,
 ) -> Cage {
     let mut cage = Cage {
@@ -845,15 +862,22 @@ fn extrude(
     // on the lattice the measures use (FINAL_CHECK³).
     let n = options.check_resolution.max(2);
     cage.repair_rounds = repair::make_valid(&mut cage, n, core, 20).0;
-    let mut open: Vec<usize> = (0..samples.len()).collect();
-    for _ in 0..COVERAGE_ROUNDS {
-        let check = FINAL_CHECK.max(n);
-        if !repair::raise_for_coverage(&mut cage, samples, &mut open, &limits, check) {
-            break;
+    // Raises driven by four samples per triangle, then (where large
+    // triangles are sampled finer) by the measure's samples.
+    let check = FINAL_CHECK.max(n);
+    let drivers = [(&samples.repair, COVERAGE_ROUNDS)]
+        .into_iter()
+        .chain(samples.finer.iter().map(|f| (f, FINER_COVERAGE_ROUNDS)));
+    for (driver, rounds) in drivers {
+        let mut open: Vec<usize> = (0..driver.len()).collect();
+        for _ in 0..rounds {
+            if !repair::raise_for_coverage(&mut cage, driver, &mut open, &limits, check) {
+                break;
+            }
         }
     }
+    let samples = samples.measure();
     if let Some(t) = tighten {
-        let check = FINAL_CHECK.max(n);
         repair::tighten(&mut cage, samples, t.crossing, t.margin, t.raise, check);
     }
     let (rounds, mut left) = repair::make_valid(&mut cage, FINAL_CHECK.max(n), core, 0);
@@ -890,18 +914,60 @@ fn warn_removed(cage: Cage) -> Cage {
     cage
 }
 
-/// The surface samples a cage must cover ([`index::exposed_samples`]), four
-/// per triangle. The measures sample large triangles finer
-/// ([`index::SAMPLE_AREA`]); the repair keeps four per triangle, since its
-/// greedy raises driven by the finer samples gave worse cages (fandisk at
-/// 300 slabs: 0.986 covered against 0.996, both by the finer measure) and
-/// cost more.
-fn cover_samples(mesh: &Mesh, bvh: &Bvh, diagonal: f64) -> Vec<(DVec3, f64)> {
+/// The surface samples a cage must cover ([`index::exposed_samples`]).
+struct CoverSamples {
+    /// Four per triangle: what the coverage raises are driven by first.
+    repair: Vec<(DVec3, f64)>,
+    /// As `stoneweather slabs` measures coverage ([`index::SAMPLE_AREA`]:
+    /// large triangles sampled finer, the same four on the others), where
+    /// that differs from `repair` (`None`: no triangle is that large).
+    finer: Option<Vec<(DVec3, f64)>>,
+}
+
+impl CoverSamples {
+    /// The samples the last raises, the tightening and the choice between
+    /// candidate cages go by: the measure's.
+    fn measure(&self) -> &[(DVec3, f64)] {
+        self.finer.as_deref().unwrap_or(&self.repair)
+    }
+}
+
+/// The samples of [`CoverSamples`]. Driving every raise by the finer
+/// samples gave worse cages (fandisk at 300 slabs, by the finer measure:
+/// 0.99985 against 0.99999 from four per triangle; session 5: 0.986
+/// against 0.996) and took about twice as long. Four per triangle first
+/// and then the finer ones ([`FINER_COVERAGE_ROUNDS`], session 16):
+/// fandisk 0.99999 → 1.0 at 300 slabs and 0.99986 → 0.99993 at 10,000,
+/// Utah teapot 0.99065 → 0.99104, USD teapot 0.98536 → 0.98729, GLB bunny
+/// 0.99154 → 0.99183 (at 300), for 1.2 to 1.6 times the time; the OBJ
+/// bunny, whose triangles are all small, has the same samples in both.
+fn cover_samples(mesh: &Mesh, bvh: &Bvh, diagonal: f64) -> CoverSamples {
     let tris: Vec<[DVec3; 3]> = (0..mesh.triangles.len())
         .map(|t| mesh.triangles[t].map(|i| mesh.positions[i as usize]))
         .collect();
     let winding = WindingNumber::new(bvh);
-    index::exposed_samples(&tris, bvh, &winding, 1e-4 * diagonal, f64::INFINITY).samples
+    let eps = 1e-4 * diagonal;
+    // No triangle is sampled finer: both are the same.
+    if index::samples_at(&tris, index::SAMPLE_AREA).0.len() == 4 * tris.len() {
+        return CoverSamples {
+            repair: index::exposed_samples(&tris, bvh, &winding, eps, f64::INFINITY).samples,
+            finer: None,
+        };
+    }
+    let mut sets = index::exposed_samples_at(
+        &tris,
+        bvh,
+        &winding,
+        eps,
+        &[f64::INFINITY, index::SAMPLE_AREA],
+    )
+    .into_iter()
+    .map(|e| e.samples);
+    let repair = sets.next().unwrap_or_default();
+    CoverSamples {
+        repair,
+        finer: sets.next(),
+    }
 }
 
 #[cfg(test)]

@@ -62,7 +62,11 @@ fn offenders(slabs: &[Slab], n: u32, only: Option<&[bool]>) -> Vec<(bool, bool)>
         })
         .collect();
     let idx = SlabIndex::new(slabs);
-    for (a, b) in index::overlapping_pairs_of(slabs, &idx, n, only) {
+    let pairs = match only {
+        Some(changed) => index::overlapping_pairs_around(slabs, &idx, n, changed),
+        None => index::overlapping_pairs(slabs, &idx, n),
+    };
+    for (a, b) in pairs {
         bad[a as usize] = (true, true);
         bad[b as usize] = (true, true);
     }
@@ -396,9 +400,11 @@ pub fn tighten(
     let nv = old.len();
     let slabs = cage.slabs();
     let idx = SlabIndex::new(&slabs);
-    let covered: Vec<usize> = (0..samples.len())
+    // Each covered sample with the slab it lies in: only a sample whose slab
+    // changed can be lost.
+    let covered: Vec<(usize, u32)> = (0..samples.len())
         .into_par_iter()
-        .filter(|&i| idx.locate(samples[i].0).is_some())
+        .filter_map(|i| idx.locate(samples[i].0).map(|(s, _)| (i, s)))
         .collect();
     let mut moved = vec![false; nv];
     for v in 0..nv {
@@ -424,8 +430,8 @@ pub fn tighten(
         let idx = SlabIndex::new(&slabs);
         let lost: Vec<usize> = covered
             .par_iter()
-            .copied()
-            .filter(|&i| idx.locate(samples[i].0).is_none())
+            .filter(|&&(i, s)| changed[s as usize] && idx.locate(samples[i].0).is_none())
+            .map(|&(i, _)| i)
             .collect();
         let mut back = vec![false; nv];
         for (q, &(lo, hi)) in cage.surface.quads.iter().zip(&bad) {

@@ -127,6 +127,17 @@ enum Command {
         /// (docs/benchmarks.md). With it, the three shells are still tried.
         #[arg(long, value_parser = clap::value_parser!(u32).range(0..=1000))]
         relax_columns: Option<u32>,
+        /// Build the automatic cage again with twice the slabs until at
+        /// least this fraction of the surface facing air lies in slabs
+        /// (0.9999 for the whole surface to 1e-4), keeping the first cage
+        /// that does, or the one that covers the most; --json lists every
+        /// try as coverage_tries.
+        #[arg(long, conflicts_with = "cage")]
+        coverage: Option<f64>,
+        /// With --coverage: no cage over this many slabs (nor over 500
+        /// million voxels at --resolution).
+        #[arg(long, default_value_t = 20_000, requires = "coverage")]
+        max_slabs: u32,
         /// Print the measures as JSON.
         #[arg(long)]
         json: bool,
@@ -348,6 +359,8 @@ fn run(command: Command) -> Result<()> {
             cage,
             density,
             relax_columns,
+            coverage,
+            max_slabs,
             json,
         } => {
             use stoneweather::pipeline::slabs::{run, Job};
@@ -366,6 +379,8 @@ fn run(command: Command) -> Result<()> {
                 cage,
                 density,
                 relax_columns,
+                coverage,
+                max_slabs,
             };
             let summary = run(&job)?;
             if json {

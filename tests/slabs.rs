@@ -510,6 +510,78 @@ fn bad_input_fails_with_one_message_and_no_output() {
     ]);
     assert_eq!(r.status.code(), Some(1));
     assert!(!out.exists());
+    // A coverage goal that is no fraction: refused before any cage is built.
+    let r = stoneweather(&[
+        &"slabs",
+        &shared_mesh("teapot.obj"),
+        &"-o",
+        &out,
+        &"--coverage",
+        &"1.5",
+    ]);
+    assert_eq!(r.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        e.contains("teapot.obj") && e.contains("coverage goal 1.5"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}
+
+/// `--coverage 0.9999` on the bunny: the cage of 300 slabs leaves its ears
+/// uncovered (0.98947), so the count grows until the whole surface facing
+/// air is covered to the 1e-4 (measured: 313, 1,252 and 4,540
+/// slabs, 0.99996 in 105 s);
+/// the cage written is the first try that reaches it, with no slab inverted
+/// or overlapping, and no warning.
+#[test]
+fn a_coverage_goal_grows_the_bunnys_cage_until_it_covers_everything() {
+    let mesh = shared_mesh("stanford-bunny.obj");
+    let dir = tempfile::tempdir().unwrap();
+    let usda = dir.path().join("cage.usda");
+    let out = stoneweather(&[
+        &"slabs",
+        &mesh,
+        &"-o",
+        &usda,
+        &"--coverage",
+        &"0.9999",
+        &"--resolution",
+        &"2",
+        &"--json",
+    ]);
+    let m = json(&out);
+    eprintln!("bunny, --coverage 0.9999: {m}");
+    matches_the_schema(dir.path(), &m);
+    let tries = m["coverage_tries"].as_array().expect("coverage_tries");
+    let at = |i: usize, k: &str| tries[i][k].as_f64().unwrap();
+    assert!(tries.len() >= 2, "{tries:?}");
+    assert!(at(0, "surface_coverage") < 0.9999, "{tries:?}");
+    for i in 1..tries.len() {
+        assert!(at(i, "slabs") > 1.5 * at(i - 1, "slabs"), "{tries:?}");
+        assert!(
+            at(i - 1, "surface_coverage") < 0.9999,
+            "went on past the goal: {tries:?}"
+        );
+    }
+    let last = tries.len() - 1;
+    let cov = m["surface_coverage"].as_f64().unwrap();
+    assert!(cov >= 0.9999, "{cov}");
+    assert_eq!(cov, at(last, "surface_coverage"));
+    assert_eq!(m["slab_count"].as_f64(), Some(at(last, "slabs")));
+    assert!(m["min_jacobian"].as_f64().unwrap() > 0.0);
+    assert_eq!(m["overlaps"].as_u64(), Some(0), "slabs overlap");
+    warns_if_short(&out, cov, &mesh.display().to_string());
+    // usd-core opens the cage written, the one of the last try.
+    let report = run_python(&tools_python(), &script("usd_cage_check.py"), &[&usda]);
+    let r: serde_json::Value = serde_json::from_str(&report).unwrap();
+    assert_eq!(
+        r["validation_errors"],
+        serde_json::json!([]),
+        "UsdValidation"
+    );
+    assert_eq!(r["meshes"][0]["path"], "/Cage/outer");
+    assert_eq!(r["meshes"][0]["faces"].as_f64(), Some(at(last, "slabs")));
 }
 
 #[test]

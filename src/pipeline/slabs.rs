@@ -5,6 +5,7 @@
 use crate::io::cage::{read_quads, write_cage, CageWriteError, Marks, Part};
 use crate::io::{read_mesh, ReadError};
 use crate::mesh::UpAxis;
+use crate::slab::cage::covering::{covering, Try};
 use crate::slab::cage::{self, Cage, CageError, CageOptions, Length, QuadMesh, Relaxation, Target};
 use crate::slab::index::{self, SlabIndex};
 use rayon::prelude::*;
@@ -33,6 +34,12 @@ pub struct Job {
     /// ([`crate::slab::cage::inner`]; 0 for none; `None`, the default, for
     /// [`crate::slab::cage::Relaxation::Auto`]).
     pub relax_columns: Option<u32>,
+    /// Build the automatic cage again with twice the slabs until it covers
+    /// at least this fraction of the surface facing air
+    /// ([`crate::slab::cage::covering`]), no cage over `max_slabs` (nor
+    /// over [`MAX_VOXELS`] voxels at `resolution`).
+    pub coverage: Option<f64>,
+    pub max_slabs: u32,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -106,6 +113,11 @@ pub struct Summary {
     /// Slabs the repair could not make valid (no thickness left) and left
     /// out of the cage; 0 on every shared mesh at the default settings.
     pub removed_slabs: u32,
+    /// With `--coverage`: every cage built on the way to the goal, in
+    /// order (slabs, surface_coverage); the cage written is the first that
+    /// reached it, or the one that covered the most.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub coverage_tries: Vec<Try>,
     /// With `--density`: mean voxel density and voxels the surface crosses.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_density: Option<f64>,
@@ -166,8 +178,9 @@ pub fn warn_uncovered(input: &std::path::Path, covered: f64) {
     if covered < 1.0 - cage::COVERAGE_GOAL {
         tracing::warn!(
             "{}: {:.3} % of the surface facing air lies outside every slab of the cage and \
-             will not weather; finer slabs (--slabs) cover more on most meshes, and a .usda \
-             cage from `stoneweather slabs` marks where (/Cage/uncovered)",
+             will not weather; finer slabs (--slabs) cover more on most meshes, `stoneweather \
+             slabs --coverage 0.9999` finds how many, and its .usda cage marks where \
+             (/Cage/uncovered)",
             input.display(),
             100.0 * (1.0 - covered)
         );
@@ -260,6 +273,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         return Err(SlabsJobError::Resolution(job.resolution));
     }
     let mesh = read_mesh(&job.input)?;
+    let mut tries = Vec::new();
     let options = CageOptions {
         target: job.target,
         depth: job.depth,
@@ -278,10 +292,22 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
                 source,
             })?
         }
-        None => cage::automatic(&mesh, &options).map_err(|source| SlabsJobError::Cage {
-            path: job.input.clone(),
-            source,
-        })?,
+        None => {
+            let cage_error = |source| SlabsJobError::Cage {
+                path: job.input.clone(),
+                source,
+            };
+            match job.coverage {
+                Some(goal) => {
+                    let per_slab = (rt as u64).pow(2) * rn as u64;
+                    let cap = (MAX_VOXELS / per_slab).min(job.max_slabs as u64) as u32;
+                    let (cage, t) = covering(&mesh, &options, goal, cap).map_err(cage_error)?;
+                    tries = t;
+                    cage
+                }
+                None => cage::automatic(&mesh, &options).map_err(cage_error)?,
+            }
+        }
     };
     let res = [rt, rt, rn];
     let voxels = cage.surface.quads.len() as u64 * (rt as u64).pow(2) * rn as u64;
@@ -289,7 +315,17 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         return Err(SlabsJobError::Resolution(job.resolution));
     }
     let (metrics, uncovered) = measure(&cage, &mesh, res);
-    warn_uncovered(&job.input, metrics.surface_coverage);
+    match job.coverage {
+        Some(goal) if metrics.surface_coverage < goal => tracing::warn!(
+            "{}: no cage of up to {} slabs covers {goal} of the surface; kept the one \
+             of {} slabs that covers {:.6}",
+            job.input.display(),
+            tries.last().map_or(0, |t: &Try| t.slabs),
+            metrics.slab_count,
+            metrics.surface_coverage
+        ),
+        _ => warn_uncovered(&job.input, metrics.surface_coverage),
+    }
     let (mut mean_density, mut surface_voxels) = (None, None);
     if job.density {
         use crate::slab::{density, grid::SlabGrids};
@@ -332,6 +368,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         relax_columns: cage.relax_columns,
         shell_level: cage.shell_level,
         removed_slabs: cage.removed.len() as u32,
+        coverage_tries: tries,
         mean_density,
         surface_voxels,
         seconds: start.elapsed().as_secs_f64(),

@@ -137,6 +137,7 @@
 //! put them, normals are the area-weighted quad normals smoothed twice, and
 //! the extents are the requested ones within the thickness limits.
 
+pub mod covering;
 pub mod inner;
 pub mod nets;
 pub mod repair;
@@ -281,6 +282,8 @@ pub enum CageError {
     Length { what: &'static str, value: f64 },
     #[error("slab size {size} m is too small for this mesh (over {MAX_SLABS} slabs)")]
     TooFine { size: f64 },
+    #[error("coverage goal {0} must be a fraction above 0 and at most 1")]
+    Goal(f64),
     #[error("the surface net found no surface (is the mesh smaller than one cell?)")]
     NoSurface,
     #[error("cage quad {quad} has vertex index {index} out of range ({vertices} vertices)")]

@@ -1,0 +1,220 @@
+//! A slab count chosen by coverage: the automatic cage built again with
+//! twice the slabs until it covers the asked-for fraction of the surface.
+//!
+//! Why: at a fixed count the automatic cage leaves parts finer than its
+//! slabs outside them (the bunny's ears at 300 slabs: 0.98947 covered;
+//! 1,200: 0.99469; 2,400: 0.99884; 5,000: 0.99999; docs/benchmarks.md,
+//! session 17), and which count covers a mesh cannot be told before its
+//! cage is built. A batch user who needs the whole surface to weather asks
+//! for the fraction instead (`stoneweather slabs --coverage 0.9999`).
+//!
+//! The tries: the requested target first, then each with twice the slabs
+//! ([`Target::Count`] doubled, [`Target::Size`] divided by √2), or four
+//! times while the shortfall is over ten times what the goal allows
+//! (`steps_towards`), while the next count stays within `max_slabs`. The first cage whose
+//! [`Cage::covered`] reaches the goal is kept; if none does, the one that
+//! covers the most (the earlier, fewer slabs, on a tie). Deterministic: each
+//! try is [`super::automatic`], itself deterministic.
+
+use super::{automatic, Cage, CageError, CageOptions, Target};
+use crate::mesh::Mesh;
+
+/// One cage built on the way to the goal.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Try {
+    /// Slabs in the cage built.
+    pub slabs: usize,
+    /// Its [`Cage::covered`].
+    pub surface_coverage: f64,
+}
+
+/// The automatic cage of `mesh` with the fewest doublings of the slab count
+/// (as [`steps_towards`] takes them) that cover at least `goal` of its surface facing air (0 < goal ≤ 1), no
+/// try over `max_slabs` slabs; with every try made, in order.
+pub fn covering(
+    mesh: &Mesh,
+    options: &CageOptions,
+    goal: f64,
+    max_slabs: u32,
+) -> Result<(Cage, Vec<Try>), CageError> {
+    if !(goal > 0.0 && goal <= 1.0) {
+        return Err(CageError::Goal(goal));
+    }
+    let mut opts = *options;
+    let mut best = automatic(mesh, &opts)?;
+    let mut tries = vec![Try {
+        slabs: best.surface.quads.len(),
+        surface_coverage: best.covered,
+    }];
+    loop {
+        if best.covered >= goal {
+            break;
+        }
+        let last = tries[tries.len() - 1].slabs as u64;
+        let steps = steps_towards(best.covered, goal);
+        if (last << steps) > max_slabs as u64 {
+            if steps == 1 || (last << 1) > max_slabs as u64 {
+                break;
+            }
+            opts.target = doubled(opts.target);
+        } else {
+            for _ in 0..steps {
+                opts.target = doubled(opts.target);
+            }
+        }
+        let cage = automatic(mesh, &opts)?;
+        tracing::info!(
+            "{} slabs cover {:.6} (goal {goal})",
+            cage.surface.quads.len(),
+            cage.covered
+        );
+        tries.push(Try {
+            slabs: cage.surface.quads.len(),
+            surface_coverage: cage.covered,
+        });
+        let reached = cage.covered >= goal;
+        if cage.covered > best.covered {
+            best = cage;
+        }
+        if reached {
+            break;
+        }
+    }
+    Ok((best, tries))
+}
+
+/// Doublings of the slab count for the next try: two (four times the slabs)
+/// while more than ten times the area the goal allows is uncovered, else
+/// one. Each try costs about the same whatever its count (the bunny: 45 s
+/// at 313 slabs, 39 s at 2,426; a coarse cage builds nine candidates), so
+/// fewer tries save more than a tight count: the bunny reaches 4,540 slabs
+/// (0.99996) in three tries (313 → 1,252 → 4,540, 105 s) instead of five
+/// doublings (279 s; docs/benchmarks.md, session 17).
+fn steps_towards(covered: f64, goal: f64) -> u32 {
+    if 1.0 - covered > 10.0 * (1.0 - goal) {
+        2
+    } else {
+        1
+    }
+}
+
+/// The target with about twice the slabs.
+fn doubled(target: Target) -> Target {
+    match target {
+        Target::Count(n) => Target::Count(n.saturating_mul(2)),
+        Target::Size(s) => Target::Size(s / std::f64::consts::SQRT_2),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Mesh;
+    use glam::DVec3;
+
+    /// A closed box, 1 × 1 × 0.1 m (a plate): 12 triangles.
+    fn plate() -> Mesh {
+        let (x, y, z) = (1.0, 1.0, 0.1);
+        let p: Vec<DVec3> = (0..8)
+            .map(|i| {
+                DVec3::new(
+                    if i & 1 == 1 { x } else { 0.0 },
+                    if i & 2 == 2 { y } else { 0.0 },
+                    if i & 4 == 4 { z } else { 0.0 },
+                )
+            })
+            .collect();
+        let t = [
+            [0, 2, 3],
+            [0, 3, 1],
+            [4, 5, 7],
+            [4, 7, 6],
+            [0, 1, 5],
+            [0, 5, 4],
+            [2, 6, 7],
+            [2, 7, 3],
+            [0, 4, 6],
+            [0, 6, 2],
+            [1, 3, 7],
+            [1, 7, 5],
+        ];
+        Mesh::from_triangles(p, t.to_vec())
+    }
+
+    #[test]
+    fn doubling_doubles_the_count_and_shrinks_the_size_by_root_two() {
+        assert_eq!(doubled(Target::Count(300)), Target::Count(600));
+        let Target::Size(s) = doubled(Target::Size(2.0)) else {
+            panic!("a size stays a size");
+        };
+        assert!((s * s - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn four_times_the_slabs_while_far_from_the_goal() {
+        assert_eq!(steps_towards(0.99, 0.9999), 2);
+        assert_eq!(steps_towards(0.9985, 0.9999), 2);
+        assert_eq!(steps_towards(0.9995, 0.9999), 1);
+        assert_eq!(steps_towards(0.5, 1.0), 2);
+    }
+
+    #[test]
+    fn a_goal_outside_zero_to_one_is_refused() {
+        let m = plate();
+        for goal in [0.0, -0.5, 1.5, f64::NAN] {
+            let r = covering(&m, &CageOptions::default(), goal, 1000);
+            assert!(matches!(r, Err(CageError::Goal(_))), "{goal}");
+        }
+    }
+
+    /// A goal the first cage cannot reach with a cap that allows no second
+    /// try: one try, and the cage is the first.
+    #[test]
+    fn the_cap_stops_the_tries() {
+        let m = plate();
+        let opts = CageOptions {
+            target: Target::Count(40),
+            ..Default::default()
+        };
+        let (cage, tries) = covering(&m, &opts, 1.0, 40).unwrap();
+        assert!(
+            tries[0].surface_coverage < 1.0,
+            "{tries:?}: the goal was reached"
+        );
+        assert_eq!(tries.len(), 1);
+        assert_eq!(tries[0].slabs, cage.surface.quads.len());
+        assert_eq!(tries[0].surface_coverage, cage.covered);
+    }
+
+    /// The kept cage is the first that reaches the goal, or the best try;
+    /// the counts grow try by try.
+    #[test]
+    fn tries_grow_and_the_kept_cage_is_the_first_to_reach_the_goal_or_the_best() {
+        let m = plate();
+        let opts = CageOptions {
+            target: Target::Count(20),
+            ..Default::default()
+        };
+        let (cage, tries) = covering(&m, &opts, 1.0, 400).unwrap();
+        // The plate's convex edges leave 2 % uncovered at 16 slabs: the
+        // loop is exercised (measured by doubling: 16, 46, 86, 154 slabs,
+        // 1.0 at 154).
+        assert!(tries.len() > 1, "{tries:?}");
+        for w in tries.windows(2) {
+            assert!(w[1].slabs > w[0].slabs, "{tries:?}");
+            assert!(
+                w[0].surface_coverage < 1.0,
+                "went on past the goal: {tries:?}"
+            );
+        }
+        let reached = tries.iter().find(|t| t.surface_coverage >= 1.0);
+        let want = match reached {
+            Some(t) => t.surface_coverage,
+            None => tries.iter().map(|t| t.surface_coverage).fold(0.0, f64::max),
+        };
+        assert_eq!(cage.covered, want);
+        if let Some(t) = reached {
+            assert_eq!(cage.surface.quads.len(), t.slabs);
+        }
+    }
+}

@@ -136,7 +136,7 @@ enum Command {
         coverage: Option<f64>,
         /// With --coverage: no cage over this many slabs (nor over 500
         /// million voxels at --resolution).
-        #[arg(long, default_value_t = 20_000, requires = "coverage")]
+        #[arg(long, default_value_t = stoneweather::slab::cage::covering::DEFAULT_MAX_SLABS, requires = "coverage")]
         max_slabs: u32,
         /// Print the measures as JSON.
         #[arg(long)]
@@ -214,6 +214,12 @@ enum Command {
         /// About this many slabs.
         #[arg(long, default_value_t = 300)]
         slabs: u32,
+        /// Build the cage again with twice the slabs (four times while far
+        /// off) until at least this fraction of the surface facing air lies
+        /// in slabs (0.9999: all of it to 1e-4), up to 20,000 slabs and 50
+        /// million voxels; the report lists every try as coverage_tries.
+        #[arg(long)]
+        coverage: Option<f64>,
         /// Voxels per slab along the surface (u and v).
         #[arg(long, default_value_t = 16)]
         resolution: u32,
@@ -438,6 +444,7 @@ fn run(command: Command) -> Result<()> {
             rain_dir,
             seed,
             slabs,
+            coverage,
             resolution,
             normal_resolution,
             intensity,
@@ -458,6 +465,7 @@ fn run(command: Command) -> Result<()> {
             job.rain_dir = rain_dir;
             job.seed = seed;
             job.slabs = slabs;
+            job.coverage = coverage;
             job.resolution = [resolution, normal_resolution.unwrap_or(resolution)];
             job.intensity = intensity;
             job.checkpoint = checkpoint;

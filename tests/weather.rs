@@ -288,3 +288,40 @@ fn weathers_every_shared_mesh() {
         assert!(out.join("weathered.vdb").exists() && out.join("report.json").exists());
     }
 }
+
+/// `coverage`: a tombstone's cage of a dozen slabs leaves its sharp edges
+/// outside the slabs; asked to cover all of it, the job builds finer cages
+/// until one does (or the best), and weathers on the one it kept.
+#[test]
+fn a_coverage_goal_grows_the_cage_the_job_weathers_on() {
+    let mut j = job("marble", Environment::Urban, 12, 3);
+    let p = prepared(&tombstone(), &j);
+    assert!(p.coverage_tries.is_empty(), "no goal, no tries");
+    let short = p.cage_coverage;
+    assert!(short < 1.0, "the coarse cage covers everything: {short}");
+    j.coverage = Some(1.0);
+    let p = prepared(&tombstone(), &j);
+    let tries = &p.coverage_tries;
+    eprintln!("tombstone tries: {tries:?}");
+    assert!(tries.len() >= 2, "{tries:?}");
+    assert_eq!(tries[0].surface_coverage, short, "the first try is the plain cage");
+    for w in tries.windows(2) {
+        assert!(w[1].slabs > w[0].slabs, "{tries:?}");
+    }
+    let best = tries.iter().map(|t| t.surface_coverage).fold(0.0, f64::max);
+    let kept = tries
+        .iter()
+        .find(|t| t.surface_coverage >= 1.0)
+        .or_else(|| tries.iter().find(|t| t.surface_coverage == best))
+        .unwrap();
+    assert_eq!(p.cage_coverage, kept.surface_coverage);
+    assert_eq!(p.grids.slabs.len(), kept.slabs);
+    assert!(p.cage_coverage > short);
+    // A goal that is no fraction is refused before anything is built.
+    j.coverage = Some(0.0);
+    let e = prepare(&tombstone(), Path::new("<test>"), &j)
+        .err()
+        .expect("a coverage of 0 is refused")
+        .to_string();
+    assert!(e.contains("--coverage 0"), "{e}");
+}

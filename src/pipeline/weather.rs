@@ -30,6 +30,7 @@ use crate::pipeline::exposure::{maps_for, ExposureJobError};
 use crate::pipeline::quarry::{load_stone, QuarryJobError};
 use crate::quarry::Stone;
 use crate::sim::{Environment, Inputs, Lattice, Params, SimError, Simulation};
+use crate::slab::cage::covering::{covering, Try, DEFAULT_MAX_SLABS};
 use crate::slab::cage::{self, CageError, CageOptions, Target};
 use crate::slab::{density, grid::SlabGrids, index::SlabIndex};
 use crate::volume::{Grid, GridClass, GridData, Transform};
@@ -56,6 +57,10 @@ pub struct Job {
     pub rain_dir: Option<DVec3>,
     pub seed: u64,
     pub slabs: u32,
+    /// Grow the cage from `slabs` until it covers at least this fraction of
+    /// the surface facing air ([`crate::slab::cage::covering`]; up to
+    /// [`DEFAULT_MAX_SLABS`] slabs and [`MAX_VOXELS`] voxels).
+    pub coverage: Option<f64>,
     /// Voxels per slab along u and v, and along w.
     pub resolution: [u32; 2],
     pub intensity: f64,
@@ -79,6 +84,7 @@ impl Job {
             rain_dir: None,
             seed: 1,
             slabs: 300,
+            coverage: None,
             resolution: [16, 16],
             intensity: 1.0,
             rays: 32,
@@ -147,6 +153,11 @@ pub struct Report {
     /// facing air inside the slabs, on the samples `stoneweather slabs`
     /// measures its `surface_coverage` on.
     pub cage_coverage: f64,
+    /// With `coverage`: every cage built on the way to the goal (slabs,
+    /// surface_coverage), the one kept the first that reached it or the one
+    /// that covered the most.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub coverage_tries: Vec<Try>,
     pub voxels: u64,
     pub resolution: [u32; 3],
     pub stage_seconds: BTreeMap<&'static str, f64>,
@@ -204,6 +215,13 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
             cage::MAX_SLABS
         ));
     }
+    if let Some(g) = job.coverage {
+        if !(g > 0.0 && g <= 1.0) {
+            return bad(format!(
+                "--coverage {g}: expected a fraction of the surface above 0, at most 1"
+            ));
+        }
+    }
     if !(1..=4096).contains(&job.rays) {
         return bad(format!("rays {}: expected 1 to 4096", job.rays));
     }
@@ -229,6 +247,8 @@ pub struct Prepared {
     pub stone: String,
     /// The cage's [`cage::Cage::covered`].
     pub cage_coverage: f64,
+    /// With `coverage`: the cages tried ([`crate::slab::cage::covering`]).
+    pub coverage_tries: Vec<Try>,
     pub stages: BTreeMap<&'static str, f64>,
 }
 
@@ -258,12 +278,23 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         target: Target::Count(job.slabs),
         ..Default::default()
     };
-    let cage = cage::automatic(mesh, &options).map_err(|source| WeatherJobError::Cage {
+    let cage_error = |source| WeatherJobError::Cage {
         path: label.to_path_buf(),
         source,
-    })?;
-    crate::pipeline::slabs::warn_uncovered(label, cage.covered);
+    };
     let [rt, rn] = job.resolution;
+    let (cage, coverage_tries) = match job.coverage {
+        Some(goal) => {
+            let per_slab = (rt as u64).pow(2) * rn as u64;
+            let cap = (MAX_VOXELS / per_slab).min(DEFAULT_MAX_SLABS as u64) as u32;
+            covering(mesh, &options, goal, cap).map_err(cage_error)?
+        }
+        None => (
+            cage::automatic(mesh, &options).map_err(cage_error)?,
+            Vec::new(),
+        ),
+    };
+    crate::pipeline::slabs::warn_uncovered(label, cage.covered);
     let voxels = cage.surface.quads.len() as u64 * (rt as u64).pow(2) * rn as u64;
     if voxels > MAX_VOXELS {
         return Err(WeatherJobError::Option(format!(
@@ -312,6 +343,7 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         sim,
         stone: stone.name.clone(),
         cage_coverage: cage.covered,
+        coverage_tries,
         stages,
     })
 }
@@ -334,6 +366,7 @@ pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJ
         mut sim,
         stone,
         cage_coverage,
+        coverage_tries,
         mut stages,
     } = prepare(mesh, label, job)?;
     let mut clock = Instant::now();
@@ -390,6 +423,7 @@ pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJ
         seed: job.seed,
         slabs: grids.slabs.len(),
         cage_coverage,
+        coverage_tries,
         voxels: sim.lattice.len() as u64,
         resolution: [rt, rt, rn],
         stage_seconds: stages,

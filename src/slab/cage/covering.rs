@@ -19,6 +19,11 @@
 use super::{automatic, Cage, CageError, CageOptions, Target};
 use crate::mesh::Mesh;
 
+/// The most slabs a try may have unless the caller says otherwise
+/// (`stoneweather slabs --max-slabs`; `weather --coverage` always): 20,000,
+/// twice the finest cage the tests build.
+pub const DEFAULT_MAX_SLABS: u32 = 20_000;
+
 /// One cage built on the way to the goal.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Try {

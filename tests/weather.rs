@@ -304,7 +304,10 @@ fn a_coverage_goal_grows_the_cage_the_job_weathers_on() {
     let tries = &p.coverage_tries;
     eprintln!("tombstone tries: {tries:?}");
     assert!(tries.len() >= 2, "{tries:?}");
-    assert_eq!(tries[0].surface_coverage, short, "the first try is the plain cage");
+    assert_eq!(
+        tries[0].surface_coverage, short,
+        "the first try is the plain cage"
+    );
     for w in tries.windows(2) {
         assert!(w[1].slabs > w[0].slabs, "{tries:?}");
     }

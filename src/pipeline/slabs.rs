@@ -187,6 +187,30 @@ pub fn warn_uncovered(input: &std::path::Path, covered: f64) {
     }
 }
 
+/// Warns as [`warn_uncovered`] does, or, where a coverage `goal` was asked
+/// for ([`crate::slab::cage::covering`], the cages in `tries`), only where
+/// the cage kept falls short of it, saying how far the tries went.
+pub fn warn_short(input: &std::path::Path, covered: f64, goal: Option<f64>, tries: &[Try]) {
+    match goal {
+        None => warn_uncovered(input, covered),
+        Some(goal) if covered < goal => tracing::warn!(
+            "{}: no cage of up to {} slabs covers {goal} of the surface facing air; kept \
+             the one that covers {covered:.6} ({:.3} % left outside its slabs, unweathered)",
+            input.display(),
+            tries.iter().map(|t| t.slabs).max().unwrap_or(0),
+            100.0 * (1.0 - covered)
+        ),
+        Some(_) => {}
+    }
+}
+
+/// The most slabs the tries towards a coverage goal may reach at `per_slab`
+/// voxels each: `max_slabs`, and 90 % of `max_voxels`' worth, since a net
+/// comes within 10 % of the count it is sized to.
+pub fn covering_cap(max_slabs: u32, max_voxels: u64, per_slab: u64) -> u32 {
+    (max_voxels / per_slab.max(1) * 9 / 10).min(max_slabs as u64) as u32
+}
+
 /// Measures `cage` around `mesh` at grid resolution `res`; also returns the
 /// surface samples (point, area) that no slab covers.
 pub fn measure(
@@ -300,7 +324,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
             match job.coverage {
                 Some(goal) => {
                     let per_slab = (rt as u64).pow(2) * rn as u64;
-                    let cap = (MAX_VOXELS / per_slab).min(job.max_slabs as u64) as u32;
+                    let cap = covering_cap(job.max_slabs, MAX_VOXELS, per_slab);
                     let (cage, t) = covering(&mesh, &options, goal, cap).map_err(cage_error)?;
                     tries = t;
                     cage
@@ -315,17 +339,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         return Err(SlabsJobError::Resolution(job.resolution));
     }
     let (metrics, uncovered) = measure(&cage, &mesh, res);
-    match job.coverage {
-        Some(goal) if metrics.surface_coverage < goal => tracing::warn!(
-            "{}: no cage of up to {} slabs covers {goal} of the surface; kept the one \
-             of {} slabs that covers {:.6}",
-            job.input.display(),
-            tries.last().map_or(0, |t: &Try| t.slabs),
-            metrics.slab_count,
-            metrics.surface_coverage
-        ),
-        _ => warn_uncovered(&job.input, metrics.surface_coverage),
-    }
+    warn_short(&job.input, metrics.surface_coverage, job.coverage, &tries);
     let (mut mean_density, mut surface_voxels) = (None, None);
     if job.density {
         use crate::slab::{density, grid::SlabGrids};
@@ -378,6 +392,15 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_tries_stop_short_of_the_voxel_limit() {
+        // 32³ voxels a slab: 500 million allow 15,258 slabs, 90 % of it 13,732.
+        assert_eq!(covering_cap(20_000, MAX_VOXELS, 32 * 32 * 32), 13_732);
+        // Small grids: the slab cap binds.
+        assert_eq!(covering_cap(20_000, MAX_VOXELS, 8), 20_000);
+        assert_eq!(covering_cap(20_000, MAX_VOXELS, 0), 20_000);
+    }
 
     #[test]
     fn lengths_parse_as_meters_or_percent() {

@@ -286,7 +286,7 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     let (cage, coverage_tries) = match job.coverage {
         Some(goal) => {
             let per_slab = (rt as u64).pow(2) * rn as u64;
-            let cap = (MAX_VOXELS / per_slab).min(DEFAULT_MAX_SLABS as u64) as u32;
+            let cap = crate::pipeline::slabs::covering_cap(DEFAULT_MAX_SLABS, MAX_VOXELS, per_slab);
             covering(mesh, &options, goal, cap).map_err(cage_error)?
         }
         None => (
@@ -294,7 +294,7 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
             Vec::new(),
         ),
     };
-    crate::pipeline::slabs::warn_uncovered(label, cage.covered);
+    crate::pipeline::slabs::warn_short(label, cage.covered, job.coverage, &coverage_tries);
     let voxels = cage.surface.quads.len() as u64 * (rt as u64).pow(2) * rn as u64;
     if voxels > MAX_VOXELS {
         return Err(WeatherJobError::Option(format!(

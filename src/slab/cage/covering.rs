@@ -202,8 +202,8 @@ mod tests {
         };
         let (cage, tries) = covering(&m, &opts, 1.0, 400).unwrap();
         // The plate's convex edges leave 2 % uncovered at 16 slabs: the
-        // loop is exercised (measured by doubling: 16, 46, 86, 154 slabs,
-        // 1.0 at 154).
+        // loop is exercised (measured: 16, 86, 330 slabs, 1.0 at 330; by
+        // doubling alone 16, 46, 86, 154).
         assert!(tries.len() > 1, "{tries:?}");
         for w in tries.windows(2) {
             assert!(w[1].slabs > w[0].slabs, "{tries:?}");

@@ -530,19 +530,35 @@ fn lattice_overlaps(
         .flat_map_iter(|a| {
             let mut found = Vec::new();
             let rows = if from.is_some_and(|o| !o[a]) { 0 } else { n };
-            // A neighbour of the changed slabs is tested against them only.
-            let only_changed = changed.filter(|c| !c[a]);
+            // A neighbour of the changed slabs is tested against them only:
+            // those whose bounding boxes meet its own, since its lattice
+            // lies in its box. The same slabs `candidates` would give, less
+            // the unchanged ones, without testing every slab of the cell.
+            let against: Option<Vec<u32>> = match changed.filter(|c| !c[a]) {
+                Some(c) if rows > 0 => {
+                    let (lo, hi) = index.boxes[a];
+                    Some(
+                        index
+                            .meeting(lo, hi)
+                            .into_iter()
+                            .filter(|&b| c[b as usize])
+                            .collect(),
+                    )
+                }
+                _ => None,
+            };
+            let holding = |b: u32, p: DVec3| {
+                let (lo, hi) = index.boxes[b as usize];
+                p.cmpge(lo).all() && p.cmple(hi).all() && index.hulls[b as usize].holds(p)
+            };
             for i in 0..rows {
                 for j in 0..n {
                     for k in 0..n {
                         let c = (DVec3::new(i as f64, j as f64, k as f64) + 0.5) / n as f64;
                         let p = slabs[a].point(c);
-                        for b in index.candidates(p) {
-                            if b as usize == a
-                                || found.contains(&b)
-                                || only_changed.is_some_and(|c| !c[b as usize])
-                            {
-                                continue;
+                        let mut test = |b: u32| {
+                            if b as usize == a || found.contains(&b) {
+                                return;
                             }
                             let sb = &slabs[b as usize];
                             let inv = sb.inverse(p);
@@ -551,6 +567,13 @@ fn lattice_overlaps(
                             if deep && inv.residual <= 1e-5 * sb.size() {
                                 found.push(b);
                             }
+                        };
+                        match &against {
+                            Some(list) => list
+                                .iter()
+                                .filter(|&&b| holding(b, p))
+                                .for_each(|&b| test(b)),
+                            None => index.candidates(p).for_each(test),
                         }
                     }
                 }
@@ -699,6 +722,25 @@ mod tests {
             overlapping_pairs_around(&twins, &index, 4, &[true, false, false]),
             vec![(0, 1)]
         );
+    }
+
+    proptest::proptest! {
+        /// Around the changed slabs, the overlaps are those of the whole
+        /// cage that hold a changed slab: none missed, none invented.
+        #[test]
+        fn the_overlaps_around_changed_slabs_are_the_whole_cages_that_hold_one(
+            at in proptest::collection::vec((0.0..3.0f64, 0.0..3.0f64, 0.0..1.5f64), 2..9),
+            mask in proptest::collection::vec(proptest::bool::ANY, 9),
+        ) {
+            let slabs: Vec<Slab> = at.iter().map(|&(x, y, z)| unit(DVec3::new(x, y, z))).collect();
+            let changed = &mask[..slabs.len()];
+            let index = SlabIndex::new(&slabs);
+            let want: Vec<(u32, u32)> = overlapping_pairs(&slabs, &index, 3)
+                .into_iter()
+                .filter(|&(a, b)| changed[a as usize] || changed[b as usize])
+                .collect();
+            proptest::prop_assert_eq!(overlapping_pairs_around(&slabs, &index, 3, changed), want);
+        }
     }
 
     #[test]

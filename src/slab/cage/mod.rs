@@ -131,7 +131,10 @@
 //! the chess rook's crenellations' inner corners (0.99977 at 10,000, less
 //! than at 300) (docs/benchmarks.md, sessions 8, 12, 14 and 15).
 //! `stoneweather slabs --json` reports the covered fraction, and a .usda
-//! cage marks the uncovered samples (`/Cage/uncovered`).
+//! cage marks the uncovered samples (`/Cage/uncovered`). Where the count
+//! matters less than the coverage, [`covering`] builds the cage again with
+//! more slabs until it covers a goal (`--coverage`; the bunny reaches
+//! 0.99996 at 4,540 slabs).
 //!
 //! An artist's cage skips steps 1 to 3: its vertices stay where the artist
 //! put them, normals are the area-weighted quad normals smoothed twice, and

@@ -34,8 +34,9 @@ pub struct Try {
 }
 
 /// The automatic cage of `mesh` with the fewest doublings of the slab count
-/// (as `steps_towards` takes them) that cover at least `goal` of its surface facing air (0 < goal ≤ 1), no
-/// try over `max_slabs` slabs; with every try made, in order.
+/// (as `steps_towards` takes them) that cover at least `goal` of its
+/// surface facing air (0 < goal ≤ 1), no try over `max_slabs` slabs; with
+/// every try made, in order.
 pub fn covering(
     mesh: &Mesh,
     options: &CageOptions,

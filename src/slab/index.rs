@@ -188,10 +188,14 @@ impl<'a> SlabIndex<'a> {
             let c = self.cell_of(p);
             &self.cells[(c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]]
         };
-        list.iter().copied().filter(move |&s| {
-            let (a, b) = self.boxes[s as usize];
-            p.cmpge(a).all() && p.cmple(b).all() && self.hulls[s as usize].holds(p)
-        })
+        list.iter().copied().filter(move |&s| self.may_hold(s, p))
+    }
+
+    /// Whether slab `s`'s bounding box and [`Hull`] contain `p` (the cheap
+    /// tests before the inverse map).
+    fn may_hold(&self, s: u32, p: DVec3) -> bool {
+        let (a, b) = self.boxes[s as usize];
+        p.cmpge(a).all() && p.cmple(b).all() && self.hulls[s as usize].holds(p)
     }
 
     /// The first slab (lowest index) containing `p`, with its local coordinates.
@@ -547,10 +551,6 @@ fn lattice_overlaps(
                 }
                 _ => None,
             };
-            let holding = |b: u32, p: DVec3| {
-                let (lo, hi) = index.boxes[b as usize];
-                p.cmpge(lo).all() && p.cmple(hi).all() && index.hulls[b as usize].holds(p)
-            };
             for i in 0..rows {
                 for j in 0..n {
                     for k in 0..n {
@@ -571,7 +571,7 @@ fn lattice_overlaps(
                         match &against {
                             Some(list) => list
                                 .iter()
-                                .filter(|&&b| holding(b, p))
+                                .filter(|&&b| index.may_hold(b, p))
                                 .for_each(|&b| test(b)),
                             None => index.candidates(p).for_each(test),
                         }

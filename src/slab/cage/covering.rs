@@ -2,8 +2,8 @@
 //! twice the slabs until it covers the asked-for fraction of the surface.
 //!
 //! Why: at a fixed count the automatic cage leaves parts finer than its
-//! slabs outside them (the bunny's ears at 300 slabs: 0.98947 covered;
-//! 1,200: 0.99469; 2,400: 0.99884; 5,000: 0.99999; docs/benchmarks.md,
+//! slabs outside them (the bunny's ears at 313 slabs: 0.98947 covered;
+//! 1,252: 0.99469; 2,426: 0.99884; 4,540: 0.99996; docs/benchmarks.md,
 //! session 17), and which count covers a mesh cannot be told before its
 //! cage is built. A batch user who needs the whole surface to weather asks
 //! for the fraction instead (`stoneweather slabs --coverage 0.9999`).
@@ -11,7 +11,8 @@
 //! The tries: the requested target first, then each with twice the slabs
 //! ([`Target::Count`] doubled, [`Target::Size`] divided by √2), or four
 //! times while the shortfall is over ten times what the goal allows
-//! (`steps_towards`), while the next count stays within `max_slabs`. The first cage whose
+//! (`steps_towards`; twice where four times would pass `max_slabs`), while
+//! the next count stays within `max_slabs`. The first cage whose
 //! [`Cage::covered`] reaches the goal is kept; if none does, the one that
 //! covers the most (the earlier, fewer slabs, on a tie). Deterministic: each
 //! try is [`super::automatic`], itself deterministic.
@@ -46,27 +47,29 @@ pub fn covering(
     if !(goal > 0.0 && goal <= 1.0) {
         return Err(CageError::Goal(goal));
     }
+    let tried = |c: &Cage| Try {
+        slabs: c.surface.quads.len(),
+        surface_coverage: c.covered,
+    };
     let mut opts = *options;
     let mut best = automatic(mesh, &opts)?;
-    let mut tries = vec![Try {
-        slabs: best.surface.quads.len(),
-        surface_coverage: best.covered,
-    }];
-    loop {
-        if best.covered >= goal {
-            break;
-        }
+    let mut tries = vec![tried(&best)];
+    while best.covered < goal {
+        // The next count, from the slabs built and the slabs asked for
+        // (a net comes within 10 % of its target, so either may be higher).
         let last = tries[tries.len() - 1].slabs as u64;
-        let steps = steps_towards(best.covered, goal);
-        if (last << steps) > max_slabs as u64 {
-            if steps == 1 || (last << 1) > max_slabs as u64 {
-                break;
-            }
+        let asked = match opts.target {
+            Target::Count(n) => n as u64,
+            Target::Size(_) => 0,
+        };
+        let Some(steps) = (1..=steps_towards(best.covered, goal))
+            .rev()
+            .find(|&k| (last.max(asked) << k) <= max_slabs as u64)
+        else {
+            break;
+        };
+        for _ in 0..steps {
             opts.target = doubled(opts.target);
-        } else {
-            for _ in 0..steps {
-                opts.target = doubled(opts.target);
-            }
         }
         let cage = automatic(mesh, &opts)?;
         tracing::info!(
@@ -74,10 +77,7 @@ pub fn covering(
             cage.surface.quads.len(),
             cage.covered
         );
-        tries.push(Try {
-            slabs: cage.surface.quads.len(),
-            surface_coverage: cage.covered,
-        });
+        tries.push(tried(&cage));
         let reached = cage.covered >= goal;
         if cage.covered > best.covered {
             best = cage;

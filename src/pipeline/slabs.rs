@@ -5,8 +5,10 @@
 use crate::io::cage::{read_quads, write_cage, CageWriteError, Marks, Part};
 use crate::io::{read_mesh, ReadError};
 use crate::mesh::UpAxis;
-use crate::slab::cage::covering::{covering, Try};
-use crate::slab::cage::{self, Cage, CageError, CageOptions, Length, QuadMesh, Relaxation, Target};
+use crate::slab::cage::covering::{covering_with, Try};
+use crate::slab::cage::{
+    self, Cage, CageError, CageOptions, CoverSamples, Length, QuadMesh, Relaxation, Target,
+};
 use crate::slab::index::{self, SlabIndex};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -215,23 +217,13 @@ pub fn covering_cap(max_slabs: u32, max_voxels: u64, per_slab: u64) -> u32 {
 /// surface samples (point, area) that no slab covers.
 pub fn measure(
     cage: &Cage,
-    mesh: &crate::mesh::Mesh,
+    cover: &CoverSamples,
     res: [u32; 3],
 ) -> (Metrics, Vec<(glam::DVec3, f64)>) {
-    let tris: Vec<[glam::DVec3; 3]> = mesh
-        .triangles
-        .iter()
-        .map(|t| t.map(|i| mesh.positions[i as usize]))
-        .collect();
-    let bvh = crate::mesh::Bvh::new(mesh);
-    let winding = crate::mesh::WindingNumber::new(&bvh);
-    let diagonal = mesh.bounds().map_or(0.0, |(lo, hi)| (hi - lo).length());
-    let exposed =
-        index::exposed_samples(&tris, &bvh, &winding, 1e-4 * diagonal, index::SAMPLE_AREA);
-    let samples = exposed.samples;
     let slabs = cage.slabs();
     let idx = SlabIndex::new(&slabs);
-    let (coverage, missed) = index::coverage(&idx, &samples);
+    let samples = cover.measure();
+    let (coverage, missed) = index::coverage(&idx, samples);
     let uncovered: Vec<(glam::DVec3, f64)> = missed.iter().map(|&i| samples[i]).collect();
     let min_jacobian = slabs
         .par_iter()
@@ -246,8 +238,8 @@ pub fn measure(
         min_jacobian,
         max_aspect,
         surface_coverage: coverage,
-        buried_area: exposed.buried,
-        sealed_area: exposed.sealed,
+        buried_area: cover.buried(),
+        sealed_area: cover.sealed(),
         overlaps,
         uncovered_points: uncovered.len(),
     };
@@ -297,6 +289,9 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         return Err(SlabsJobError::Resolution(job.resolution));
     }
     let mesh = read_mesh(&job.input)?;
+    // What the cage must cover, made once for the cage (every try of a
+    // coverage goal) and its measure.
+    let cover = CoverSamples::new(&mesh);
     let mut tries = Vec::new();
     let options = CageOptions {
         target: job.target,
@@ -311,9 +306,11 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
     let cage = match &job.cage {
         Some(path) => {
             let quads = read_quads(path)?;
-            cage::artist(&mesh, quads, &options).map_err(|source| SlabsJobError::Cage {
-                path: path.clone(),
-                source,
+            cage::artist_with(&mesh, quads, &options, &cover).map_err(|source| {
+                SlabsJobError::Cage {
+                    path: path.clone(),
+                    source,
+                }
             })?
         }
         None => {
@@ -325,11 +322,12 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
                 Some(goal) => {
                     let per_slab = (rt as u64).pow(2) * rn as u64;
                     let cap = covering_cap(job.max_slabs, MAX_VOXELS, per_slab);
-                    let (cage, t) = covering(&mesh, &options, goal, cap).map_err(cage_error)?;
+                    let (cage, t) =
+                        covering_with(&mesh, &options, goal, cap, &cover).map_err(cage_error)?;
                     tries = t;
                     cage
                 }
-                None => cage::automatic(&mesh, &options).map_err(cage_error)?,
+                None => cage::automatic_with(&mesh, &options, &cover).map_err(cage_error)?,
             }
         }
     };
@@ -338,7 +336,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
     if voxels > MAX_VOXELS {
         return Err(SlabsJobError::Resolution(job.resolution));
     }
-    let (metrics, uncovered) = measure(&cage, &mesh, res);
+    let (metrics, uncovered) = measure(&cage, &cover, res);
     warn_short(&job.input, metrics.surface_coverage, job.coverage, &tries);
     let (mut mean_density, mut surface_voxels) = (None, None);
     if job.density {

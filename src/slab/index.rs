@@ -350,15 +350,16 @@ pub fn exposed_samples_at(
 }
 
 /// [`exposed_samples`], with the flood fill of the outside air made once
-/// into `exterior` (`None` until then; `Some(None)` where there is no air
-/// side to fill from).
+/// into `exterior` (`None` until a set of samples with an air side needs
+/// it; it depends on the mesh alone, so every set gets what a fill of its
+/// own would give).
 fn exposed_with(
     tris: &[[DVec3; 3]],
     bvh: &crate::mesh::Bvh,
     winding: &crate::mesh::WindingNumber,
     eps: f64,
     share: f64,
-    exterior: &mut Option<Option<crate::mesh::exterior::Exterior>>,
+    exterior: &mut Option<crate::mesh::exterior::Exterior>,
 ) -> Exposed {
     let (all, of) = samples_at(tris, share);
     let total: f64 = all.iter().map(|s| s.1).sum();
@@ -384,10 +385,14 @@ fn exposed_with(
             (a != b).then_some(if a { -nrm } else { nrm })
         })
         .collect();
-    let exterior = exterior.get_or_insert_with(|| {
-        (diagonal > 0.0 && air.iter().any(Option::is_some))
-            .then(|| crate::mesh::exterior::Exterior::new(bvh, lo, hi, SEALED_SPACING * diagonal))
-    });
+    if exterior.is_none() && diagonal > 0.0 && air.iter().any(Option::is_some) {
+        *exterior = Some(crate::mesh::exterior::Exterior::new(
+            bvh,
+            lo,
+            hi,
+            SEALED_SPACING * diagonal,
+        ));
+    }
     let sealed: Vec<bool> = all
         .par_iter()
         .zip(&air)
@@ -591,6 +596,32 @@ fn lattice_overlaps(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sets_of_samples_made_together_are_the_sets_made_apart() {
+        // A unit box with a cavity (an inward box of side 0.4): the cavity's
+        // walls bound the solid but face sealed air, 0.96 of 6.96 of the
+        // area. The sets at two shares, made with one flood fill, are what
+        // each gives alone.
+        use crate::slab::cage::nets::tests_support::box_tris;
+        let mut tris = box_tris(DVec3::ZERO, DVec3::ONE);
+        tris.extend(
+            box_tris(DVec3::splat(0.3), DVec3::splat(0.7))
+                .into_iter()
+                .map(|t| [t[0], t[2], t[1]]),
+        );
+        let bvh = crate::mesh::Bvh::new(&tris[..]);
+        let winding = crate::mesh::WindingNumber::new(&bvh);
+        let shares = [f64::INFINITY, 1e-3];
+        let together = exposed_samples_at(&tris, &bvh, &winding, 1e-5, &shares);
+        for (set, &share) in together.iter().zip(&shares) {
+            assert_eq!(*set, exposed_samples(&tris, &bvh, &winding, 1e-5, share));
+            assert!((set.sealed - 0.96 / 6.96).abs() < 1e-12, "{}", set.sealed);
+            assert_eq!(set.buried, 0.0);
+        }
+        assert_eq!(together[0].samples.len(), 4 * 12);
+        assert!(together[1].samples.len() > 10 * together[0].samples.len());
+    }
 
     fn unit(at: DVec3) -> Slab {
         let inner = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y].map(|p| p + at);

@@ -17,7 +17,7 @@
 //! covers the most (the earlier, fewer slabs, on a tie). Deterministic: each
 //! try is [`super::automatic`], itself deterministic.
 
-use super::{automatic, Cage, CageError, CageOptions, Target};
+use super::{automatic_with, Cage, CageError, CageOptions, CoverSamples, Target};
 use crate::mesh::Mesh;
 
 /// The most slabs a try may have unless the caller says otherwise
@@ -47,12 +47,28 @@ pub fn covering(
     if !(goal > 0.0 && goal <= 1.0) {
         return Err(CageError::Goal(goal));
     }
+    covering_with(mesh, options, goal, max_slabs, &CoverSamples::new(mesh))
+}
+
+/// [`covering`] on the `samples` of `mesh` made already
+/// ([`CoverSamples::new`]): every try is measured on them, since they
+/// depend on the mesh alone.
+pub fn covering_with(
+    mesh: &Mesh,
+    options: &CageOptions,
+    goal: f64,
+    max_slabs: u32,
+    samples: &CoverSamples,
+) -> Result<(Cage, Vec<Try>), CageError> {
+    if !(goal > 0.0 && goal <= 1.0) {
+        return Err(CageError::Goal(goal));
+    }
     let tried = |c: &Cage| Try {
         slabs: c.surface.quads.len(),
         surface_coverage: c.covered,
     };
     let mut opts = *options;
-    let mut best = automatic(mesh, &opts)?;
+    let mut best = automatic_with(mesh, &opts, samples)?;
     let mut tries = vec![tried(&best)];
     while best.covered < goal {
         // The next count, from the slabs built and the slabs asked for
@@ -71,7 +87,7 @@ pub fn covering(
         for _ in 0..steps {
             opts.target = doubled(opts.target);
         }
-        let cage = automatic(mesh, &opts)?;
+        let cage = automatic_with(mesh, &opts, samples)?;
         tracing::info!(
             "{} slabs cover {:.6} (goal {goal})",
             cage.surface.quads.len(),

@@ -73,7 +73,7 @@
 //! 5. Coverage ([`repair::raise_for_coverage`], up to [`COVERAGE_ROUNDS`]
 //!    rounds on four samples per triangle, then up to
 //!    [`FINER_COVERAGE_ROUNDS`] on the measure's finer samples of large
-//!    triangles, `cover_samples`): surface samples outside every slab raise the extents of the
+//!    triangles, [`CoverSamples`]): surface samples outside every slab raise the extents of the
 //!    nearest quad's vertices past them, up to the column's reach (3 d or
 //!    15 % of the diagonal, whichever is more, either way); a raise that
 //!    would invert a slab or make two overlap is taken back (overlaps are
@@ -201,7 +201,7 @@ pub enum Relaxation {
     /// Where the shells stand above the margin (about 300 slabs: 0.75, 0.6
     /// and 0.5 cell), the cage is built on each with each count of
     /// [`AUTO_ROUNDS`] (0, unrelaxed, first), and the one that covers the
-    /// most of the measure's samples (`CoverSamples`) is kept (a tie keeps the earlier). A
+    /// most of the measure's samples ([`CoverSamples`]) is kept (a tie keeps the earlier). A
     /// fine cage, built on up to four shells, is not relaxed: there
     /// relaxation loses.
     Auto,
@@ -321,7 +321,7 @@ pub struct Cage {
     /// The fraction of the area of the surface facing air that lies inside
     /// the slabs, on the samples `stoneweather slabs` measures it on (its
     /// `surface_coverage`: four per triangle, more on large ones;
-    /// `cover_samples`): what the automatic cage is chosen by.
+    /// [`CoverSamples`]): what the automatic cage is chosen by.
     pub covered: f64,
 }
 
@@ -375,6 +375,24 @@ fn measure(mesh: &Mesh) -> Result<(f64, DVec3, DVec3), CageError> {
 
 /// The automatic cage of `mesh`.
 pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> {
+    automatic_from(mesh, options, None)
+}
+
+/// [`automatic`], choosing between candidates by the `samples` of `mesh`
+/// made already ([`CoverSamples::new`]).
+pub fn automatic_with(
+    mesh: &Mesh,
+    options: &CageOptions,
+    samples: &CoverSamples,
+) -> Result<Cage, CageError> {
+    automatic_from(mesh, options, Some(samples))
+}
+
+fn automatic_from(
+    mesh: &Mesh,
+    options: &CageOptions,
+    given: Option<&CoverSamples>,
+) -> Result<Cage, CageError> {
     check_length("depth", options.depth)?;
     check_length("margin", options.margin)?;
     let (area, lo, hi) = measure(mesh)?;
@@ -446,7 +464,14 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
     };
     let (net, cell) = fit(LEVEL_PER_CELL)?;
     let depth = options.depth.meters(diagonal);
-    let samples = cover_samples(mesh, &bvh, diagonal);
+    let made;
+    let samples = match given {
+        Some(s) => s,
+        None => {
+            made = CoverSamples::with(mesh, &bvh, diagonal);
+            &made
+        }
+    };
     let fine = LEVEL_PER_CELL * cell < margin;
     let rounds: &[u32] = match options.inner_relaxation {
         Relaxation::Rounds(r) => &[r],
@@ -681,7 +706,7 @@ pub const COVERAGE_ROUNDS: u32 = 24;
 
 /// Most rounds of raising extents towards the measure's samples that lie
 /// outside every slab, after the [`COVERAGE_ROUNDS`] driven by four samples
-/// per triangle, where large triangles are sampled finer (`CoverSamples`).
+/// per triangle, where large triangles are sampled finer ([`CoverSamples`]).
 /// At 300 slabs, 4 / 8 / 24 rounds (session 16): USD teapot 0.98642 /
 /// 0.98729 / 0.98872, Utah teapot 0.99102 / 0.99104 / 0.99107, fandisk and
 /// spot 1.0 at all three; each round costs about as much as one of
@@ -748,6 +773,26 @@ fn net_cell(net: &QuadMesh) -> f64 {
 /// The artist's cage `quads` extruded around `mesh` (vertices stay where the
 /// artist put them).
 pub fn artist(mesh: &Mesh, quads: QuadMesh, options: &CageOptions) -> Result<Cage, CageError> {
+    artist_from(mesh, quads, options, None)
+}
+
+/// [`artist`], repairing by the `samples` of `mesh` made already
+/// ([`CoverSamples::new`]).
+pub fn artist_with(
+    mesh: &Mesh,
+    quads: QuadMesh,
+    options: &CageOptions,
+    samples: &CoverSamples,
+) -> Result<Cage, CageError> {
+    artist_from(mesh, quads, options, Some(samples))
+}
+
+fn artist_from(
+    mesh: &Mesh,
+    quads: QuadMesh,
+    options: &CageOptions,
+    given: Option<&CoverSamples>,
+) -> Result<Cage, CageError> {
     check_length("depth", options.depth)?;
     check_length("margin", options.margin)?;
     let (_, lo, hi) = measure(mesh)?;
@@ -788,7 +833,14 @@ pub fn artist(mesh: &Mesh, quads: QuadMesh, options: &CageOptions) -> Result<Cag
         .collect();
     let inner = limits.iter().map(|l| l.0.min(depth)).collect();
     let outer = limits.iter().map(|l| l.1.min(margin)).collect();
-    let samples = cover_samples(mesh, &bvh, diagonal);
+    let made;
+    let samples = match given {
+        Some(s) => s,
+        None => {
+            made = CoverSamples::with(mesh, &bvh, diagonal);
+            &made
+        }
+    };
     Ok(warn_removed(extrude(
         quads,
         normals,
@@ -920,59 +972,97 @@ fn warn_removed(cage: Cage) -> Cage {
     cage
 }
 
-/// The surface samples a cage must cover ([`index::exposed_samples`]).
-struct CoverSamples {
+/// The surface samples a cage must cover ([`index::exposed_samples`]),
+/// made once per mesh: the automatic cage's tries ([`covering`]) and the
+/// pipeline's measure of the cage kept share them (the winding numbers
+/// behind them were a tenth of the bunny's `stoneweather slabs`, computed
+/// twice).
+#[derive(Clone, Debug)]
+pub struct CoverSamples {
     /// Four per triangle: what the coverage raises are driven by first.
     repair: Vec<(DVec3, f64)>,
     /// As `stoneweather slabs` measures coverage ([`index::SAMPLE_AREA`]:
     /// large triangles sampled finer, the same four on the others), where
     /// that differs from `repair` (`None`: no triangle is that large).
     finer: Option<Vec<(DVec3, f64)>>,
+    /// The measure's shares of the whole area buried in the solid and
+    /// facing sealed pockets ([`index::Exposed`]).
+    buried: f64,
+    sealed: f64,
 }
 
 impl CoverSamples {
+    /// The samples of `mesh` (its exposed samples at four per triangle and
+    /// at [`index::SAMPLE_AREA`], the winding numbers a distance of 1e-4
+    /// of the bounding-box diagonal off each side).
+    pub fn new(mesh: &Mesh) -> CoverSamples {
+        let diagonal = mesh.bounds().map_or(0.0, |(lo, hi)| (hi - lo).length());
+        Self::with(mesh, &Bvh::new(mesh), diagonal)
+    }
+
+    /// [`CoverSamples::new`] on the mesh's `bvh`. Driving every raise by
+    /// the finer samples gave worse cages (fandisk at 300 slabs, by the
+    /// finer measure: 0.99985 against 0.99999 from four per triangle;
+    /// session 5: 0.986 against 0.996) and took about twice as long. Four
+    /// per triangle first and then the finer ones ([`FINER_COVERAGE_ROUNDS`],
+    /// session 16): fandisk 0.99999 → 1.0 at 300 slabs and 0.99986 →
+    /// 0.99993 at 10,000, Utah teapot 0.99065 → 0.99104, USD teapot 0.98536
+    /// → 0.98729, GLB bunny 0.99154 → 0.99183 (at 300), for 1.2 to 1.6
+    /// times the time; the OBJ bunny, whose triangles are all small, has
+    /// the same samples in both.
+    fn with(mesh: &Mesh, bvh: &Bvh, diagonal: f64) -> CoverSamples {
+        let tris: Vec<[DVec3; 3]> = (0..mesh.triangles.len())
+            .map(|t| mesh.triangles[t].map(|i| mesh.positions[i as usize]))
+            .collect();
+        let winding = WindingNumber::new(bvh);
+        let eps = 1e-4 * diagonal;
+        // No triangle is sampled finer: both are the same.
+        if index::samples_at(&tris, index::SAMPLE_AREA).0.len() == 4 * tris.len() {
+            let e = index::exposed_samples(&tris, bvh, &winding, eps, f64::INFINITY);
+            return CoverSamples {
+                repair: e.samples,
+                finer: None,
+                buried: e.buried,
+                sealed: e.sealed,
+            };
+        }
+        let mut sets = index::exposed_samples_at(
+            &tris,
+            bvh,
+            &winding,
+            eps,
+            &[f64::INFINITY, index::SAMPLE_AREA],
+        )
+        .into_iter();
+        let repair = sets.next().map(|e| e.samples).unwrap_or_default();
+        let finer = sets.next().unwrap_or(index::Exposed {
+            samples: Vec::new(),
+            buried: 0.0,
+            sealed: 0.0,
+        });
+        CoverSamples {
+            repair,
+            finer: Some(finer.samples),
+            buried: finer.buried,
+            sealed: finer.sealed,
+        }
+    }
+
     /// The samples the last raises, the tightening and the choice between
-    /// candidate cages go by: the measure's.
-    fn measure(&self) -> &[(DVec3, f64)] {
+    /// candidate cages go by, and `stoneweather slabs` measures coverage
+    /// on: the finer ones.
+    pub fn measure(&self) -> &[(DVec3, f64)] {
         self.finer.as_deref().unwrap_or(&self.repair)
     }
-}
 
-/// The samples of [`CoverSamples`]. Driving every raise by the finer
-/// samples gave worse cages (fandisk at 300 slabs, by the finer measure:
-/// 0.99985 against 0.99999 from four per triangle; session 5: 0.986
-/// against 0.996) and took about twice as long. Four per triangle first
-/// and then the finer ones ([`FINER_COVERAGE_ROUNDS`], session 16):
-/// fandisk 0.99999 → 1.0 at 300 slabs and 0.99986 → 0.99993 at 10,000,
-/// Utah teapot 0.99065 → 0.99104, USD teapot 0.98536 → 0.98729, GLB bunny
-/// 0.99154 → 0.99183 (at 300), for 1.2 to 1.6 times the time; the OBJ
-/// bunny, whose triangles are all small, has the same samples in both.
-fn cover_samples(mesh: &Mesh, bvh: &Bvh, diagonal: f64) -> CoverSamples {
-    let tris: Vec<[DVec3; 3]> = (0..mesh.triangles.len())
-        .map(|t| mesh.triangles[t].map(|i| mesh.positions[i as usize]))
-        .collect();
-    let winding = WindingNumber::new(bvh);
-    let eps = 1e-4 * diagonal;
-    // No triangle is sampled finer: both are the same.
-    if index::samples_at(&tris, index::SAMPLE_AREA).0.len() == 4 * tris.len() {
-        return CoverSamples {
-            repair: index::exposed_samples(&tris, bvh, &winding, eps, f64::INFINITY).samples,
-            finer: None,
-        };
+    /// The share of the whole area buried in the solid (not to be covered).
+    pub fn buried(&self) -> f64 {
+        self.buried
     }
-    let mut sets = index::exposed_samples_at(
-        &tris,
-        bvh,
-        &winding,
-        eps,
-        &[f64::INFINITY, index::SAMPLE_AREA],
-    )
-    .into_iter()
-    .map(|e| e.samples);
-    let repair = sets.next().unwrap_or_default();
-    CoverSamples {
-        repair,
-        finer: sets.next(),
+
+    /// The share of the whole area facing sealed pockets of air.
+    pub fn sealed(&self) -> f64 {
+        self.sealed
     }
 }
 

@@ -7,6 +7,11 @@
 //! Only [`io`] and [`pipeline`] touch files; every other module is pure and
 //! deterministic.
 
+// `!(x > 0.0)` is how lengths, counts and goals from input are checked: it
+// rejects NaN along with the values out of range, which `x <= 0.0` would let
+// through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod alloc;
 pub mod exposure;
 pub mod io;

@@ -210,10 +210,10 @@ fn diffusion_into_a_half_space_follows_erfc() {
     // Uniform porosity so the analytic diffusivity is κφ.
     sim.medium.porosity.iter_mut().for_each(|p| *p = 0.01);
     let lat = &sim.lattice;
-    let n = 40;
+    let n: i32 = 40;
     let zones: Vec<Zone> = (0..lat.len())
         .map(|a| {
-            if grids.ijk(a % lat.per_slab)[2] == n as i32 - 1 {
+            if grids.ijk(a % lat.per_slab)[2] == n - 1 {
                 Zone::Surface
             } else {
                 Zone::Moist
@@ -237,11 +237,11 @@ fn diffusion_into_a_half_space_follows_erfc() {
     for k in 0..n - 1 {
         let x = (n - 1 - k) as f64 * h;
         let exact = erfc(x / (2.0 * (d * t).sqrt()));
-        worst = worst.max((p[grids.linear([1, 1, k as i32])] - exact).abs());
+        worst = worst.max((p[grids.linear([1, 1, k])] - exact).abs());
     }
     eprintln!("erfc: max |p - erfc| = {worst:.2e}");
     // The profile reaches well into the column and follows erfc closely.
-    let deep = grids.linear([1, 1, n as i32 - 10]);
+    let deep = grids.linear([1, 1, n - 10]);
     assert!(p[deep] > 0.2, "{}", p[deep]);
     assert!(worst < 0.01, "max |p - erfc| = {worst}");
 }

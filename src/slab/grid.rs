@@ -108,7 +108,7 @@ impl SlabGrids {
         }
     }
 
-    fn from_side(&self, s: u8, ad: [i32; 2]) -> [i32; 2] {
+    fn onto_side(&self, s: u8, ad: [i32; 2]) -> [i32; 2] {
         let n = self.tangential as i32;
         match s {
             0 => [ad[0], ad[1]],
@@ -124,7 +124,7 @@ impl SlabGrids {
         let [along, depth] = self.to_side(s, ij);
         let n = self.tangential as i32;
         let mapped = [n - 1 - along, -1 - depth];
-        Some((b, self.from_side(sb, mapped)))
+        Some((b, self.onto_side(sb, mapped)))
     }
 
     /// The voxel that the (possibly out-of-range) index `ijk` of `slab` names:

@@ -116,7 +116,7 @@ mod tests {
             (1.0f32 + 3.0 * 2f32.powi(-11)).to_half_precision(),
             1.0 + 2f32.powi(-9)
         );
-        assert_eq!(0.3f32.to_half_precision(), 0.300048828125);
+        assert_eq!(0.3f32.to_half_precision(), 0.300_048_83);
         assert_eq!(70000.0f32.to_half_precision(), f32::INFINITY);
         let mut b = Vec::new();
         0.5f32.put_half(&mut b);

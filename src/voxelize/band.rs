@@ -308,6 +308,8 @@ fn leaf_band(key: IVec3, list: &[u32], ctx: &Ctx) -> (Option<Leaf>, SignStats) {
 /// from the nearest such plane (in x). Inactive voxels are at least a
 /// half-width from the surface, so no surface lies between them and the
 /// voxel they copy; OpenVDB's `signedFloodFill` gives the same result.
+// The loops index `sign` and the leaf's voxels by the same (x, y, z).
+#[allow(clippy::needless_range_loop)]
 pub fn flood_fill_signs(leaf: &mut Leaf, background: f32) {
     let idx = |x: usize, y: usize, z: usize| (x << 6) | (y << 3) | z;
     // sign[x][y][z]: Some(negative) once known.

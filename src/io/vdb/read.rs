@@ -442,8 +442,8 @@ fn read_internal<C: Node<T>, T: VoxelValue, const L: u32>(
     let mut node = Internal::<C, T, L>::filled(origin, ctx.background, false);
     node.value_mask = value_mask;
     node.tiles = tiles;
-    for w in 0..words {
-        let mut word = child_mask[w];
+    for (w, &mask) in child_mask.iter().enumerate().take(words) {
+        let mut word = mask;
         while word != 0 {
             let n = w * 64 + word.trailing_zeros() as usize;
             word &= word - 1;

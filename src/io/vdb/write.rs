@@ -401,11 +401,10 @@ fn write_values<T: VoxelValue>(
     if ctx.flags & COMPRESS_ACTIVE_MASK != 0 {
         let bg = ctx.background;
         let mut unique = 0;
-        for i in 0..n {
+        for (i, &v) in values.iter().enumerate() {
             if bit(value_mask, i) || child_mask.is_some_and(|c| bit(c, i)) {
                 continue;
             }
-            let v = values[i];
             let seen = (unique > 0 && v == inactive[0]) || (unique > 1 && v == inactive[1]);
             if !seen {
                 if unique < 2 {

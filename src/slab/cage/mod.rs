@@ -480,7 +480,7 @@ fn automatic_from(
     };
     let shell_of = |net: QuadMesh, level: f64| {
         from_net(
-            &bvh, &winding, net, level, margin, depth, diagonal, &samples, options, rounds,
+            &bvh, &winding, net, level, margin, depth, diagonal, samples, options, rounds,
         )
     };
     let level = level_for(net_cell(&net), LEVEL_PER_CELL);
@@ -847,7 +847,7 @@ fn artist_from(
         (inner, outer, limits),
         None,
         None,
-        &samples,
+        samples,
         options,
     )))
 }

@@ -22,8 +22,11 @@ fn curved(h: f64) -> impl Fn([i32; 3]) -> Option<DVec3> {
     }
 }
 
+/// A test function: its name, f, and its Laplacian at x0.
+type TestFunction = (&'static str, fn(DVec3) -> f64, f64);
+
 /// The paper's fourteen test functions about x0, with their Laplacian at x0.
-fn fourteen() -> Vec<(&'static str, fn(DVec3) -> f64, f64)> {
+fn fourteen() -> Vec<TestFunction> {
     vec![
         ("1", |_| 1.0, 0.0),
         ("x", |d| d.x, 0.0),

@@ -1,5 +1,5 @@
 //! Everything that reads or writes files. Core modules never touch the file
-//! system; they get a [`Mesh`](crate::mesh::Mesh) or a grid from here.
+//! system; they get a [`Mesh`] or a grid from here.
 //!
 //! Each format has its own module. Readers return [`ReadError`], whose message
 //! always names the file, the place in it (line, byte offset, accessor, prim

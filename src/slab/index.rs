@@ -180,7 +180,7 @@ impl<'a> SlabIndex<'a> {
         found
     }
 
-    /// Slabs whose bounding box and [`Hull`] contain `p`.
+    /// Slabs whose bounding box and hull (`Hull`) contain `p`.
     pub fn candidates(&self, p: DVec3) -> impl Iterator<Item = u32> + '_ {
         let list: &[u32] = if self.cells.is_empty() {
             &[]

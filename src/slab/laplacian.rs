@@ -134,7 +134,7 @@ pub fn stencil_at(position: impl Fn([i32; 3]) -> Option<DVec3>, at: [i32; 3]) ->
     })
 }
 
-/// Weights for the offsets `d` (d[0] = 0, the centre; `None` = no point).
+/// Weights for the offsets `d` (`d[0]` = 0, the centre; `None` = no point).
 ///
 /// Works in arrays on the stack (it runs once per voxel: 9.5 million times
 /// on a sphinx-sized lattice), with the same arithmetic, in the same order,

@@ -1,7 +1,7 @@
 //! glTF 2.0 reader (`.gltf` with external or base64 buffers, and `.glb`).
 //!
 //! The JSON and the GLB container are parsed and validated by the `gltf`
-//! crate; buffers and accessors are read by [`data`], with every byte range
+//! crate; buffers and accessors are read by `data`, with every byte range
 //! checked. What is read (section numbers from the glTF 2.0 specification):
 //!
 //! - the scene: the default scene, else scene 0, else every root node (a

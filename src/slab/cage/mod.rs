@@ -210,22 +210,25 @@ pub enum Relaxation {
 }
 
 /// Rounds of relaxation [`Relaxation::Auto`] tries on each shell, in this
-/// order (a tie keeps the earlier). Coverage at 300 slabs (columns along the
-/// shell's vertex normals) with 0 / 10 / 15 / 20 / 30 rounds, on the shell at
-/// 0.75 / 0.6 / 0.5 cell (docs/benchmarks.md, session 12):
+/// order (a tie keeps the earlier). Coverage at the default 300 slabs with 0
+/// / 10 / 20 rounds on the shell at 0.75 / 0.6 / 0.5 cell, the kept cage in
+/// bold, — where a cage that covers every sample ended the tries (from the
+/// debug log of `stoneweather slabs MESH -o c.usda --json`,
+/// `RUST_LOG=stoneweather::slab::cage=debug`; docs/benchmarks.md, session 18):
 ///
 /// | mesh | 0.75 | 0.6 | 0.5 |
 /// |---|---|---|---|
-/// | bunny | .96713 / .98184 / .97952 / .98111 / .97896 | .97390 / .97745 / .97858 / .97966 / .97961 | .96892 / **.98625** / .98405 / .98535 / .98569 |
-/// | teapot | .98264 / .97799 / .97843 / .97779 / .97694 | **.98901** / .98547 / .98537 / .98576 / .98379 | .96151 / .96688 / .96677 / .96360 / .95943 |
-/// | fandisk | .99817 / .99702 / .99666 / .99659 / .99599 | .99780 / .99379 / .99569 / .99607 / .99502 | .99299 / .99758 / **.99902** / .99856 / .99857 |
-/// | spot | .97531 / .99892 / .99999 / **1.00000** / 1.00000 | .97181 / .99886 / .99961 / .99973 / 1.00000 | .98429 / .99940 / .99894 / .99891 / .99882 |
-/// | chess rook | .98586 / .99445 / .99943 / .99866 / .99959 | .97213 / .99956 / .99821 / .99568 / .99658 | .97691 / **.99997** / .99853 / .99338 / .98575 |
-/// | USD teapot | .98230 / **.98299** / .97938 / .97342 / .97108 | .98117 / .97645 / .97353 / .97066 / .96955 | .97769 / .96841 / .96852 / .96696 / .96652 |
+/// | bunny | .96794 / .98245 / **.98947** | .97502 / .97808 / .98103 | .96892 / .98360 / .98577 |
+/// | teapot | .98546 / .97960 / .98035 | **.99104** / .98636 / .98612 | .96375 / .96854 / .96587 |
+/// | fandisk | .99806 / .99846 / **1.00000** | — | — |
+/// | spot | .97797 / .99896 / **1.00000** | — | — |
+/// | chess rook | .99184 / .99663 / .99945 | .97377 / **1.00000** / — | — |
+/// | USD teapot | .98678 / .98632 / .97786 | **.98729** / .97941 / .97423 | .98057 / .96997 / .96760 |
 ///
-/// The shell matters more than the rounds; 0, 10 and 20 rounds on the three
-/// shells (nine cages) reach the best of all fifteen on every mesh but
-/// fandisk (0.99856 against 0.99902).
+/// Every count is kept on some mesh (0 on the teapots, 10 on the chess rook,
+/// 20 on the bunny, fandisk and spot), and so is every shell but the lowest.
+/// Session 12 also tried 15 and 30 rounds; the nine cages reached the best of
+/// those fifteen on every mesh but fandisk, which now reaches 1.0 with 20.
 pub const AUTO_ROUNDS: [u32; 3] = [0, 10, 20];
 
 /// Lower shell levels, in net cells, on which [`automatic`] also builds a

@@ -7,7 +7,10 @@
 //! about 60 slabs (`column-cage.usda`), and compute its rain wetness,
 //! deposit and salt maps (`maps.ply`), and weather it for ten years of
 //! city air in marble (`weathered.vdb`, `report.json`, see
-//! [`crate::pipeline::weather`]). Each later stage appends itself here, so
+//! [`crate::pipeline::weather`]). The cage written is the one the weather
+//! job prepared and runs on, built once ([`crate::pipeline::weather::prepare`],
+//! then [`crate::pipeline::weather::run_prepared`]; building it twice took
+//! 2.7 of the demo's 7.2 s). Each later stage appends itself here, so
 //! `stoneweather demo` always runs the full pipeline.
 
 use crate::io::{self, ReadError};
@@ -44,12 +47,6 @@ pub enum DemoError {
     Read(#[from] ReadError),
     #[error(transparent)]
     Voxelize(#[from] crate::pipeline::voxelize::VoxelizeJobError),
-    #[error("{}: {source}", path.display())]
-    Cage {
-        path: PathBuf,
-        #[source]
-        source: crate::slab::cage::CageError,
-    },
     #[error(transparent)]
     CageWrite(#[from] crate::io::cage::CageWriteError),
     #[error(transparent)]
@@ -86,17 +83,15 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
         fill_interior: false,
     };
     crate::pipeline::voxelize::write_level_set(&mesh, &options, &vdb_path)?;
+    // Ten years of city weather on marble, at a coarse 6³ per slab, on a
+    // cage of about 60 slabs: built once, written out, and weathered on.
+    let mut job = crate::pipeline::weather::Job::new(label.to_path_buf(), out.to_path_buf());
+    job.slabs = 60;
+    job.resolution = [6, 6];
+    job.years = 10.0;
+    let prepared = crate::pipeline::weather::prepare(&mesh, label, &job)?;
     let cage_path = out.join("column-cage.usda");
-    let cage_options = crate::slab::cage::CageOptions {
-        target: crate::slab::cage::Target::Count(60),
-        ..Default::default()
-    };
-    let cage =
-        crate::slab::cage::automatic(&mesh, &cage_options).map_err(|source| DemoError::Cage {
-            path: label.to_path_buf(),
-            source,
-        })?;
-    let parts = crate::pipeline::slabs::cage_parts(&cage);
+    let parts = crate::pipeline::slabs::cage_parts(&prepared.cage);
     let refs: Vec<crate::io::cage::Part> = parts
         .iter()
         .map(|(name, mesh)| crate::io::cage::Part { name, mesh })
@@ -110,12 +105,7 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
         &maps_path,
         crate::pipeline::exposure::OutputFormat::Ply,
     )?;
-    // Ten years of city weather on marble, at a coarse 6³ per slab.
-    let mut job = crate::pipeline::weather::Job::new(label.to_path_buf(), out.to_path_buf());
-    job.slabs = 60;
-    job.resolution = [6, 6];
-    job.years = 10.0;
-    let weather = crate::pipeline::weather::run_mesh(&mesh, label, &job)?;
+    let weather = crate::pipeline::weather::run_prepared(&mesh, label, &job, prepared, None)?;
     let mut files = vec![inspect_path, vdb_path, cage_path, maps_path];
     files.extend(weather.outputs);
     Ok(DemoSummary {

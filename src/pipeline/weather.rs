@@ -249,6 +249,8 @@ pub struct Prepared {
     pub cage_coverage: f64,
     /// With `coverage`: the cages tried ([`crate::slab::cage::covering`]).
     pub coverage_tries: Vec<Try>,
+    /// The cage the grids were made from (the demo writes it out).
+    pub cage: cage::Cage,
     pub stages: BTreeMap<&'static str, f64>,
 }
 
@@ -344,6 +346,7 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         stone: stone.name.clone(),
         cage_coverage: cage.covered,
         coverage_tries,
+        cage,
         stages,
     })
 }
@@ -352,6 +355,7 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
 /// report).
 pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJobError> {
     check(job)?;
+    // The checkpoint is read first: a missing one fails before the setup.
     let resume = match &job.resume {
         Some(path) => Some(
             std::fs::read(path).map_err(|source| WeatherJobError::ReadFile {
@@ -361,21 +365,36 @@ pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJ
         ),
         None => None,
     };
+    let prepared = prepare(mesh, label, job)?;
+    run_prepared(mesh, label, job, prepared, resume.as_deref())
+}
+
+/// Runs `job` on `mesh` from what [`prepare`] made of them (the demo writes
+/// the cage out first), going on from `resume`, the bytes of `job.resume`'s
+/// checkpoint where it has one.
+pub fn run_prepared(
+    mesh: &Mesh,
+    label: &Path,
+    job: &Job,
+    prepared: Prepared,
+    resume: Option<&[u8]>,
+) -> Result<Report, WeatherJobError> {
     let Prepared {
         grids,
         mut sim,
         stone,
         cage_coverage,
         coverage_tries,
+        cage: _,
         mut stages,
-    } = prepare(mesh, label, job)?;
+    } = prepared;
     let mut clock = Instant::now();
     let mut lap = |name: &'static str, stages: &mut BTreeMap<&'static str, f64>| {
         stages.insert(name, clock.elapsed().as_secs_f64());
         clock = Instant::now();
     };
     let total = sim.steps_for(job.years);
-    if let (Some(bytes), Some(path)) = (&resume, &job.resume) {
+    if let (Some(bytes), Some(path)) = (resume, &job.resume) {
         sim.resume(bytes).map_err(|source| WeatherJobError::Sim {
             path: path.clone(),
             source,

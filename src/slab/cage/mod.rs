@@ -467,14 +467,7 @@ fn automatic_from(
     };
     let (net, cell) = fit(LEVEL_PER_CELL)?;
     let depth = options.depth.meters(diagonal);
-    let made;
-    let samples = match given {
-        Some(s) => s,
-        None => {
-            made = CoverSamples::with(mesh, &bvh, diagonal);
-            &made
-        }
-    };
+    let samples = CoverSamples::given_or_made(given, mesh, &bvh, diagonal);
     let fine = LEVEL_PER_CELL * cell < margin;
     let rounds: &[u32] = match options.inner_relaxation {
         Relaxation::Rounds(r) => &[r],
@@ -483,7 +476,7 @@ fn automatic_from(
     };
     let shell_of = |net: QuadMesh, level: f64| {
         from_net(
-            &bvh, &winding, net, level, margin, depth, diagonal, samples, options, rounds,
+            &bvh, &winding, net, level, margin, depth, diagonal, &samples, options, rounds,
         )
     };
     let level = level_for(net_cell(&net), LEVEL_PER_CELL);
@@ -836,21 +829,14 @@ fn artist_from(
         .collect();
     let inner = limits.iter().map(|l| l.0.min(depth)).collect();
     let outer = limits.iter().map(|l| l.1.min(margin)).collect();
-    let made;
-    let samples = match given {
-        Some(s) => s,
-        None => {
-            made = CoverSamples::with(mesh, &bvh, diagonal);
-            &made
-        }
-    };
+    let samples = CoverSamples::given_or_made(given, mesh, &bvh, diagonal);
     Ok(warn_removed(extrude(
         quads,
         normals,
         (inner, outer, limits),
         None,
         None,
-        samples,
+        &samples,
         options,
     )))
 }
@@ -1001,6 +987,19 @@ impl CoverSamples {
     pub fn new(mesh: &Mesh) -> CoverSamples {
         let diagonal = mesh.bounds().map_or(0.0, |(lo, hi)| (hi - lo).length());
         Self::with(mesh, &Bvh::new(mesh), diagonal)
+    }
+
+    /// `given`, or, where none were, the samples of `mesh` made on its `bvh`.
+    fn given_or_made<'a>(
+        given: Option<&'a CoverSamples>,
+        mesh: &Mesh,
+        bvh: &Bvh,
+        diagonal: f64,
+    ) -> std::borrow::Cow<'a, CoverSamples> {
+        match given {
+            Some(s) => std::borrow::Cow::Borrowed(s),
+            None => std::borrow::Cow::Owned(Self::with(mesh, bvh, diagonal)),
+        }
     }
 
     /// [`CoverSamples::new`] on the mesh's `bvh`. Driving every raise by

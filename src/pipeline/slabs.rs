@@ -5,7 +5,7 @@
 use crate::io::cage::{read_quads, write_cage, CageWriteError, Marks, Part};
 use crate::io::{read_mesh, ReadError};
 use crate::mesh::UpAxis;
-use crate::slab::cage::covering::{covering_with, Try};
+use crate::slab::cage::covering::{check_goal, covering_with, Try};
 use crate::slab::cage::{
     self, Cage, CageError, CageOptions, CoverSamples, Length, QuadMesh, Relaxation, Target,
 };
@@ -289,6 +289,13 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         return Err(SlabsJobError::Resolution(job.resolution));
     }
     let mesh = read_mesh(&job.input)?;
+    // A bad goal fails before the samples are made (seconds on the bunny).
+    if let Some(goal) = job.coverage {
+        check_goal(goal).map_err(|source| SlabsJobError::Cage {
+            path: job.input.clone(),
+            source,
+        })?;
+    }
     // What the cage must cover, made once for the cage (every try of a
     // coverage goal) and its measure.
     let cover = CoverSamples::new(&mesh);

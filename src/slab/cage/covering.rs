@@ -44,10 +44,17 @@ pub fn covering(
     goal: f64,
     max_slabs: u32,
 ) -> Result<(Cage, Vec<Try>), CageError> {
-    if !(goal > 0.0 && goal <= 1.0) {
-        return Err(CageError::Goal(goal));
-    }
+    check_goal(goal)?;
     covering_with(mesh, options, goal, max_slabs, &CoverSamples::new(mesh))
+}
+
+/// A coverage goal is a fraction of the surface: 0 < goal ≤ 1 (NaN fails).
+pub fn check_goal(goal: f64) -> Result<(), CageError> {
+    if goal > 0.0 && goal <= 1.0 {
+        Ok(())
+    } else {
+        Err(CageError::Goal(goal))
+    }
 }
 
 /// [`covering`] on the `samples` of `mesh` made already
@@ -60,9 +67,7 @@ pub fn covering_with(
     max_slabs: u32,
     samples: &CoverSamples,
 ) -> Result<(Cage, Vec<Try>), CageError> {
-    if !(goal > 0.0 && goal <= 1.0) {
-        return Err(CageError::Goal(goal));
-    }
+    check_goal(goal)?;
     let tried = |c: &Cage| Try {
         slabs: c.surface.quads.len(),
         surface_coverage: c.covered,

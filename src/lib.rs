@@ -20,5 +20,6 @@ pub mod pipeline;
 pub mod quarry;
 pub mod sim;
 pub mod slab;
+pub mod surface;
 pub mod volume;
 pub mod voxelize;

@@ -235,6 +235,16 @@ enum Command {
         /// Continue from a checkpoint of the same mesh and options to --years in all.
         #[arg(long)]
         resume: Option<PathBuf>,
+        /// Voxel edge of the world grids and the surface, metres (default:
+        /// the median slab voxel).
+        #[arg(long)]
+        voxel_size: Option<f64>,
+        /// Store the world grids as 16-bit halves.
+        #[arg(long)]
+        half: bool,
+        /// The files to write beside report.json, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "vdb,usd,glb,obj,ply", value_parser = parse_output)]
+        outputs: Vec<stoneweather::pipeline::outputs::Output>,
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
@@ -450,6 +460,9 @@ fn run(command: Command) -> Result<()> {
             intensity,
             checkpoint,
             resume,
+            voxel_size,
+            half,
+            outputs,
             json,
         } => {
             use stoneweather::sim::Environment;
@@ -470,6 +483,9 @@ fn run(command: Command) -> Result<()> {
             job.intensity = intensity;
             job.checkpoint = checkpoint;
             job.resume = resume;
+            job.voxel_size = voxel_size;
+            job.half = half;
+            job.outputs = outputs;
             let report = stoneweather::pipeline::weather::run(&job)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);
@@ -486,6 +502,11 @@ fn run(command: Command) -> Result<()> {
 }
 
 /// Parses `X,Y,Z`.
+fn parse_output(s: &str) -> Result<stoneweather::pipeline::outputs::Output, String> {
+    stoneweather::pipeline::outputs::Output::parse(s)
+        .ok_or_else(|| format!("{s:?}: expected vdb, usd, glb, obj or ply"))
+}
+
 fn parse_vec3(s: &str) -> Result<glam::DVec3> {
     let v: Vec<f64> = s
         .split(',')

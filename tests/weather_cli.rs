@@ -177,7 +177,7 @@ fn bad_input_gets_one_clear_message() {
     let out = dir.path().join("out");
     let cases: [(&[&str], &str); 5] = [
         (&["--years=-1", "--resolution", "4"], "--years"),
-        (&["--intensity", "0", "--resolution", "4"], "--intensity"),
+        (&["--intensity=-1", "--resolution", "4"], "--intensity"),
         (
             &["--stone", "no-such-stone.toml", "--resolution", "4"],
             "no-such-stone.toml",

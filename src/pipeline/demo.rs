@@ -107,7 +107,8 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
     )?;
     let weather = crate::pipeline::weather::run_prepared(&mesh, label, &job, prepared, None)?;
     let mut files = vec![inspect_path, vdb_path, cage_path, maps_path];
-    files.extend(weather.outputs);
+    files.extend(weather.outputs.into_iter().map(|w| w.path));
+    files.push(out.join("report.json"));
     Ok(DemoSummary {
         out: out.to_path_buf(),
         report,

@@ -24,6 +24,7 @@
 //!   `resume` continues from such a file to the total of `years`.
 
 use crate::io::vdb::{write_vdb, VdbError, WriteOptions};
+use crate::pipeline::outputs::{weathered, Output, OutputError, Weathered, Written};
 use crate::io::{read_mesh, ReadError};
 use crate::mesh::{Bvh, Mesh};
 use crate::pipeline::exposure::{maps_for, ExposureJobError};
@@ -70,6 +71,12 @@ pub struct Job {
     pub checkpoint: bool,
     /// Resume from this checkpoint.
     pub resume: Option<PathBuf>,
+    /// Edge of the world grids' voxels, m (`None`: the median slab voxel).
+    pub voxel_size: Option<f64>,
+    /// Store the world grids as 16-bit halves.
+    pub half: bool,
+    /// The files to write beside `report.json`.
+    pub outputs: Vec<Output>,
 }
 
 impl Job {
@@ -90,6 +97,9 @@ impl Job {
             rays: 32,
             checkpoint: false,
             resume: None,
+            voxel_size: None,
+            half: false,
+            outputs: Output::ALL.to_vec(),
         }
     }
 }
@@ -136,6 +146,12 @@ pub enum WeatherJobError {
     },
     #[error(transparent)]
     Vdb(#[from] VdbError),
+    #[error("{}: {source}", path.display())]
+    Outputs {
+        path: PathBuf,
+        #[source]
+        source: OutputError,
+    },
 }
 
 /// `report.json`.
@@ -165,7 +181,7 @@ pub struct Report {
     pub eroded_volume: f64,
     pub surface_area: f64,
     pub mean_recession_mm: f64,
-    pub outputs: Vec<PathBuf>,
+    pub outputs: Vec<Written>,
 }
 
 impl std::fmt::Display for Report {
@@ -196,9 +212,9 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
             job.years
         ));
     }
-    if !(job.intensity.is_finite() && job.intensity > 0.0 && job.intensity <= 1e6) {
+    if !(job.intensity.is_finite() && job.intensity >= 0.0 && job.intensity <= 1e6) {
         return bad(format!(
-            "--intensity {}: expected a positive number up to 1e6 (1 is calibrated)",
+            "--intensity {}: expected a number from 0 to 1e6 (1 is calibrated, 0 weathers nothing)",
             job.intensity
         ));
     }
@@ -220,6 +236,11 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
             return bad(format!(
                 "--coverage {g}: expected a fraction of the surface above 0, at most 1"
             ));
+        }
+    }
+    if let Some(h) = job.voxel_size {
+        if !(h.is_finite() && h > 0.0) {
+            return bad(format!("--voxel-size {h}: expected a positive number of metres"));
         }
     }
     if !(1..=4096).contains(&job.rays) {
@@ -414,9 +435,16 @@ pub fn run_prepared(
         path: job.output.clone(),
         source,
     })?;
-    let vdb = job.output.join("weathered.vdb");
-    write_vdb(&vdb, &world_grids(&grids, &sim), &WriteOptions::default())?;
-    let mut outputs = vec![vdb];
+    let spec = load_stone(&job.stone)?;
+    let stone_model = Stone::new(&spec, job.seed);
+    let assets = weathered(mesh, &grids, &sim, &stone_model, job.voxel_size).map_err(|source| {
+        WeatherJobError::Outputs {
+            path: label.to_path_buf(),
+            source,
+        }
+    })?;
+    lap("resample", &mut stages);
+    let mut outputs = write_assets(&job.output, &job.outputs, job.half, &assets)?;
     if job.checkpoint {
         let path = job.output.join("checkpoint.swck");
         crate::io::write_atomic(&path, &sim.checkpoint()).map_err(|source| {
@@ -429,7 +457,6 @@ pub fn run_prepared(
     }
     let area = mesh.surface_area();
     let report_path = job.output.join("report.json");
-    outputs.push(report_path.clone());
     lap("write", &mut stages);
     let [rt, rn] = job.resolution;
     let report = Report {
@@ -450,7 +477,13 @@ pub fn run_prepared(
         eroded_volume: sim.state.eroded_volume,
         surface_area: area,
         mean_recession_mm: 1e3 * sim.state.eroded_volume / area.max(f64::MIN_POSITIVE),
-        outputs,
+        outputs: outputs
+            .into_iter()
+            .map(|path| Written {
+                bytes: std::fs::metadata(&path).map_or(0, |m| m.len()),
+                path,
+            })
+            .collect(),
     };
     let json = serde_json::to_vec_pretty(&report).map_err(|e| WeatherJobError::Write {
         path: report_path.clone(),
@@ -595,4 +628,54 @@ pub fn world_grids(grids: &SlabGrids, sim: &Simulation) -> Vec<Grid> {
             grid
         })
         .collect()
+}
+
+/// Writes the `outputs` of `assets` into `dir`, each atomically; returns
+/// their paths.
+pub fn write_assets(
+    dir: &Path,
+    outputs: &[Output],
+    half: bool,
+    assets: &Weathered,
+) -> Result<Vec<PathBuf>, WeatherJobError> {
+    let mut written = Vec::new();
+    let mut list = outputs.to_vec();
+    list.sort();
+    list.dedup();
+    for o in list {
+        let path = dir.join(o.file_name());
+        match o {
+            Output::Vdb => {
+                let grids: Vec<Grid> = assets.world.grids().into_iter().cloned().collect();
+                let options = WriteOptions {
+                    half,
+                    ..WriteOptions::default()
+                };
+                write_vdb(&path, &grids, &options)?;
+            }
+            Output::Ply => {
+                let mesh = &assets.surface;
+                let props: Vec<(&str, &[f32])> = mesh
+                    .attributes
+                    .iter()
+                    .map(|(k, v)| (k.as_str(), v.as_slice()))
+                    .collect();
+                let colors: Vec<[u8; 3]> = mesh
+                    .colors
+                    .iter()
+                    .flatten()
+                    .map(|c| c.to_array().map(|x| crate::quarry::optics::linear_to_srgb8(x as f64)))
+                    .collect();
+                crate::io::ply_write::write(&path, mesh, &props, Some(&colors)).map_err(
+                    |source| WeatherJobError::Write {
+                        path: path.clone(),
+                        source,
+                    },
+                )?;
+            }
+            Output::Usd | Output::Glb | Output::Obj => continue,
+        }
+        written.push(path);
+    }
+    Ok(written)
 }

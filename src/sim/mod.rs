@@ -35,6 +35,7 @@ pub mod checkpoint;
 pub mod crust;
 pub mod dissolution;
 pub mod environment;
+pub mod fields;
 pub mod erosion;
 pub mod front;
 pub mod iron;

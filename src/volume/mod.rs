@@ -18,6 +18,7 @@ pub mod stats;
 pub mod transform;
 pub mod tree;
 pub mod value;
+pub mod world;
 
 pub use grid::{Grid, GridClass, GridData};
 pub use stats::Stats;

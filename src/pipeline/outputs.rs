@@ -8,7 +8,7 @@ use crate::quarry::Stone;
 use crate::sim::fields::SimFields;
 use crate::sim::Simulation;
 use crate::slab::grid::SlabGrids;
-use crate::surface::{attach_fields, surface_of, SurfaceError};
+use crate::surface::{attach_fields, snap_unweathered, surface_of, SurfaceError};
 use crate::volume::world::{build, WorldGrids};
 use crate::voxelize::{level_set, Options, VoxelizeError};
 use glam::DVec3;
@@ -140,6 +140,8 @@ pub fn weathered(
     let world = build(&level, &fields);
     drop(level);
     let mut surface = surface_of(&world.surface, 0.0, true, &mesh.provenance)?;
+    let bvh = crate::mesh::Bvh::new(mesh);
+    snap_unweathered(&mut surface, &bvh, &fields, h);
     attach_fields(&mut surface, &fields);
     Ok(Weathered { world, surface })
 }

@@ -181,6 +181,11 @@ pub struct Report {
     pub eroded_volume: f64,
     pub surface_area: f64,
     pub mean_recession_mm: f64,
+    /// Voxel edge of the world grids and the surface, m.
+    pub voxel_size: f64,
+    /// Vertices and triangles of the weathered surface.
+    pub surface_vertices: usize,
+    pub surface_triangles: usize,
     pub outputs: Vec<Written>,
 }
 
@@ -477,6 +482,9 @@ pub fn run_prepared(
         eroded_volume: sim.state.eroded_volume,
         surface_area: area,
         mean_recession_mm: 1e3 * sim.state.eroded_volume / area.max(f64::MIN_POSITIVE),
+        voxel_size: assets.world.voxel_size,
+        surface_vertices: assets.surface.positions.len(),
+        surface_triangles: assets.surface.triangles.len(),
         outputs: outputs
             .into_iter()
             .map(|path| Written {

@@ -95,6 +95,47 @@ fn negate(tree: &mut crate::volume::Tree<f32>) {
     }
 }
 
+/// Moves every vertex where nothing eroded (no cut in `fields`) onto the
+/// closest point of the input surface (`input`, the BVH of the input mesh),
+/// when that lies within `reach` (m). The tetrahedral cut puts vertices on
+/// the linear interpolant of the signed distance, which cuts corners across
+/// sharp edges; on the input itself the unweathered surface keeps the
+/// input's detail at any voxel size. Topology is unchanged, so the mesh
+/// stays closed and manifold. Returns the number of vertices moved.
+pub fn snap_unweathered<F: StoneFields>(
+    mesh: &mut Mesh,
+    input: &crate::mesh::Bvh,
+    fields: &F,
+    reach: f64,
+) -> usize {
+    let n = fields.fields().len();
+    let moved: Vec<Option<DVec3>> = mesh
+        .positions
+        .par_iter()
+        .map(|&p| {
+            let mut s = FieldSample {
+                cut: None,
+                values: vec![0.0; n],
+                albedo: [0.0; 3],
+            };
+            fields.sample(p, &mut s);
+            if s.cut.is_some() {
+                return None;
+            }
+            input.closest_within(p, reach).map(|hit| hit.point)
+        })
+        .collect();
+    let mut count = 0;
+    for (p, m) in mesh.positions.iter_mut().zip(moved) {
+        if let Some(q) = m {
+            *p = q;
+            count += 1;
+        }
+    }
+    mesh.normals = Some(vertex_normals(&mesh.positions, &mesh.triangles));
+    count
+}
+
 /// Samples `fields` at every vertex of `mesh`: the albedo becomes its
 /// colours, each field an attribute of the same name.
 pub fn attach_fields<F: StoneFields>(mesh: &mut Mesh, fields: &F) {

@@ -478,3 +478,65 @@ pub fn fill_interior(leaves: &mut Vec<Leaf>, interior: &[[i32; 3]], bvh: &Bvh, v
     leaves.extend(filled);
     leaves.sort_unstable_by_key(|l| l.origin);
 }
+
+/// Repairs signs that contradict the distance field: a signed distance is
+/// 1-Lipschitz, so two axis neighbours (one voxel apart) can differ by at
+/// most one voxel. Where the pseudo-normal gave a voxel the wrong side (two
+/// parts whose faces coincide, such as a capital resting on a shaft: the
+/// nearest face may be either part's, facing either way), its value and its
+/// neighbour's differ by nearly twice their distance. Every voxel of such a
+/// pair is signed again by the winding number at its centre (`winding` over
+/// index-space triangles). Returns the number of voxels signed again.
+pub fn repair_signs(leaves: &mut [Leaf], winding: &WindingNumber, voxel_size: f64) -> u64 {
+    use std::collections::HashMap;
+    let at: HashMap<[i32; 3], usize> = leaves
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.origin, i))
+        .collect();
+    let limit = (1.0 + 1e-3) * voxel_size;
+    let value = |ijk: [i32; 3]| -> Option<f32> {
+        let o = ijk.map(|c| c.div_euclid(LEAF_DIM) * LEAF_DIM);
+        let leaf = &leaves[*at.get(&o)?];
+        let d = [0, 1, 2].map(|a| (ijk[a] - o[a]) as usize);
+        let n = (d[0] << 6) | (d[1] << 3) | d[2];
+        leaf.is_active(n).then(|| leaf.values[n])
+    };
+    let marked: Vec<Vec<usize>> = leaves
+        .par_iter()
+        .map(|leaf| {
+            let mut out = Vec::new();
+            for n in 0..LEAF_VOXELS {
+                if !leaf.is_active(n) {
+                    continue;
+                }
+                let c = leaf.coord(n);
+                let v = leaf.values[n];
+                let bad = (0..3).any(|a| {
+                    [-1, 1].iter().any(|&s| {
+                        let mut q = c;
+                        q[a] += s;
+                        value(q).is_some_and(|u| ((u - v).abs() as f64) > limit)
+                    })
+                });
+                if bad {
+                    out.push(n);
+                }
+            }
+            out
+        })
+        .collect();
+    let count = marked.iter().map(|m| m.len() as u64).sum();
+    leaves
+        .par_iter_mut()
+        .zip(marked.par_iter())
+        .for_each(|(leaf, list)| {
+            for &n in list {
+                let c = leaf.coord(n);
+                let p = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
+                let d = leaf.values[n].abs();
+                leaf.values[n] = if winding.at(p) > 0.5 { -d } else { d };
+            }
+        });
+    count
+}

@@ -234,6 +234,7 @@ pub fn level_set(mesh: &Mesh, options: &Options) -> Result<LevelSet, VoxelizeErr
         &winding,
         &risk,
     );
+    let repaired = band::repair_signs(&mut leaves, &winding, vs);
     let mut interior_tiles = band::interior_blocks(&leaves, &bvh, &winding, w);
     if options.fill_interior {
         band::fill_interior(&mut leaves, &interior_tiles, &bvh, vs);
@@ -245,7 +246,11 @@ pub fn level_set(mesh: &Mesh, options: &Options) -> Result<LevelSet, VoxelizeErr
         background: (w * vs) as f32,
         leaves,
         interior_tiles,
-        sign,
+        sign: SignStats {
+            by_winding_number: sign.by_winding_number + repaired,
+            by_pseudo_normal: sign.by_pseudo_normal.saturating_sub(repaired),
+            ..sign
+        },
     })
 }
 

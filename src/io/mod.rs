@@ -3,11 +3,16 @@
 //!
 //! Each format has its own module. Readers return [`ReadError`], whose message
 //! always names the file, the place in it (line, byte offset, accessor, prim
-//! path) and what is wrong.
+//! path) and what is wrong. The surface mesh writers ([`gltf_write`],
+//! [`obj_write`], [`ply_write`]) encode in memory, refusing data they cannot
+//! write faithfully with a [`MeshDataError`], and write the file with
+//! [`write_atomic`]; their file-level error is [`MeshWriteError`].
 
 pub mod cage;
 pub mod gltf;
+pub mod gltf_write;
 pub mod obj;
+pub mod obj_write;
 pub mod ply;
 pub mod ply_write;
 pub mod png;
@@ -99,6 +104,62 @@ impl ReadError {
             source,
         }
     }
+}
+
+/// Why a mesh cannot be encoded by a writer. Encoders work in memory, so these
+/// name the offending array and element but not a file; [`MeshWriteError`]
+/// adds the path.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshDataError {
+    /// The mesh breaks an invariant of [`Mesh::validate`] (no triangles, an
+    /// index out of range, a per-vertex array of the wrong length, ...).
+    #[error("invalid mesh: {0}")]
+    Invalid(String),
+    /// A value that the format cannot hold or that readers reject.
+    #[error("{what} {index} is not finite")]
+    NonFinite { what: String, index: usize },
+    /// An attribute name the format cannot carry (empty, or a clash with a
+    /// reserved name or with another attribute after sanitizing).
+    #[error("attribute name {name:?}: {message}")]
+    AttributeName { name: String, message: String },
+    /// The mesh is larger than the format allows.
+    #[error("too large: {0}")]
+    TooLarge(String),
+}
+
+/// The error of every mesh writer: the file and what went wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshWriteError {
+    /// The mesh could not be encoded; nothing was written.
+    #[error("{}: cannot write: {source}", path.display())]
+    Data {
+        path: PathBuf,
+        #[source]
+        source: MeshDataError,
+    },
+    /// The file could not be written (the previous file, if any, is intact).
+    #[error("{}: cannot write: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Encodes with `encode` and writes the bytes to `path` atomically, naming
+/// `path` in either error.
+pub(crate) fn encode_and_write(
+    path: &Path,
+    encode: impl FnOnce() -> Result<Vec<u8>, MeshDataError>,
+) -> Result<(), MeshWriteError> {
+    let bytes = encode().map_err(|source| MeshWriteError::Data {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    write_atomic(path, &bytes).map_err(|source| MeshWriteError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Picks the reader from the file extension (case-insensitive).

@@ -151,6 +151,30 @@ impl Mesh {
         Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
     }
 
+    /// Area-weighted vertex normals: each vertex gets the sum of the
+    /// (unnormalized, so area-weighted) cross products of the triangles that
+    /// use it, normalized. With counter-clockwise triangles they point
+    /// outward. A vertex no triangle uses, or whose triangles are all
+    /// degenerate, gets a zero vector, so callers can tell it apart; indices out
+    /// of range are skipped (see [`Mesh::validate`]).
+    pub fn area_weighted_normals(&self) -> Vec<glam::Vec3> {
+        let n = self.positions.len();
+        let mut sum = vec![DVec3::ZERO; n];
+        for t in &self.triangles {
+            if t.iter().any(|&i| i as usize >= n) {
+                continue;
+            }
+            let p = t.map(|i| self.positions[i as usize]);
+            let c = (p[1] - p[0]).cross(p[2] - p[0]);
+            for &i in t {
+                sum[i as usize] += c;
+            }
+        }
+        sum.into_iter()
+            .map(|s| s.normalize_or_zero().as_vec3())
+            .collect()
+    }
+
     /// Total area of the triangles, square meters.
     pub fn surface_area(&self) -> f64 {
         self.triangles

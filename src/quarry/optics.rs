@@ -35,13 +35,18 @@ pub fn diffuse_reflectance(sigma_s: f64, sigma_a: f64, eta: f64) -> f64 {
 
 /// Linear RGB in [0, 1] to 8-bit sRGB (IEC 61966-2-1 transfer function).
 pub fn linear_to_srgb8(c: f64) -> u8 {
+    (linear_to_srgb(c) * 255.0 + 0.5).floor().clamp(0.0, 255.0) as u8
+}
+
+/// Linear RGB to sRGB-encoded in [0, 1] (IEC 61966-2-1 transfer function),
+/// without quantizing. The input is clamped to [0, 1].
+pub fn linear_to_srgb(c: f64) -> f64 {
     let c = c.clamp(0.0, 1.0);
-    let v = if c <= 0.003_130_8 {
+    if c <= 0.003_130_8 {
         12.92 * c
     } else {
         1.055 * c.powf(1.0 / 2.4) - 0.055
-    };
-    (v * 255.0 + 0.5).floor().clamp(0.0, 255.0) as u8
+    }
 }
 
 #[cfg(test)]

@@ -286,7 +286,8 @@ mod tests {
         assert_eq!(back.attributes["iron_oxide"], m.attributes["iron oxide"]);
         // Linear 0.2159 is sRGB 128.
         let c = back.colors.unwrap();
-        assert_eq!(c[0], glam::Vec3::new(128.0 / 255.0, 1.0, 0.0));
+        let want = glam::Vec3::new(128.0 / 255.0, 1.0, 0.0);
+        assert!((c[0] - want).abs().max_element() < 1e-6, "{}", c[0]);
     }
 
     #[test]

@@ -1,8 +1,10 @@
 //! Quad meshes in and out: an artist's cage read from any mesh file, and the
-//! extruded cage written as OBJ groups or a text USD stage (one `Mesh` prim
-//! per part, readable by usd-core).
+//! extruded cage written as OBJ groups or a text USD stage through
+//! [`super::usda`] (one `Mesh` prim per part).
 
+use super::usda::{Attribute, Prim, Stage, UsdWriteError, Value};
 use super::{read_mesh, write_atomic, Location, ReadError};
+use crate::mesh::UpAxis;
 use crate::slab::cage::QuadMesh;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -84,58 +86,65 @@ pub fn obj_text(parts: &[Part]) -> String {
 }
 
 /// The parts as a text USD layer: `/Cage` (an Xform, the default prim) with
-/// one `Mesh` per part and one `Points` per set of marks, in meters, Y up
-/// unless `z_up`.
-pub fn usda_text(parts: &[Part], marks: &[Marks], z_up: bool) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "#usda 1.0\n(\n    defaultPrim = \"Cage\"\n    metersPerUnit = 1\n    upAxis = \"{}\"\n)\n\ndef Xform \"Cage\"\n{{",
-        if z_up { "Z" } else { "Y" }
-    );
+/// one `Mesh` per part (quads, double-sided, no subdivision) and one
+/// `Points` per set of marks (vertex `widths`, constant red
+/// `displayColor`), in meters, Y up unless `z_up`. Part and mark names must
+/// be USD identifiers.
+pub fn usda_text(parts: &[Part], marks: &[Marks], z_up: bool) -> Result<String, UsdWriteError> {
+    let f32s = |p: &glam::DVec3| p.as_vec3().to_array();
+    let mut cage = Prim::def("Xform", "Cage");
     for part in parts {
-        let counts = vec!["4"; part.mesh.quads.len()].join(", ");
-        let indices = part
-            .mesh
-            .quads
-            .iter()
-            .flat_map(|q| q.iter().map(|i| i.to_string()))
-            .collect::<Vec<_>>()
-            .join(", ");
-        let points = part
-            .mesh
-            .positions
-            .iter()
-            .map(|p| format!("({:.9}, {:.9}, {:.9})", p.x, p.y, p.z))
-            .collect::<Vec<_>>()
-            .join(", ");
-        let _ = writeln!(
-            s,
-            "    def Mesh \"{}\"\n    {{\n        int[] faceVertexCounts = [{counts}]\n        int[] faceVertexIndices = [{indices}]\n        point3f[] points = [{points}]\n        uniform token subdivisionScheme = \"none\"\n        uniform bool doubleSided = 1\n    }}",
-            part.name
+        let m = part.mesh;
+        cage = cage.child(
+            Prim::def("Mesh", part.name)
+                .attr(Attribute::new(
+                    "faceVertexCounts",
+                    Value::IntArray(vec![4; m.quads.len()]),
+                ))
+                .attr(Attribute::new(
+                    "faceVertexIndices",
+                    Value::IntArray(m.quads.iter().flatten().map(|&i| i as i32).collect()),
+                ))
+                .attr(Attribute::new(
+                    "points",
+                    Value::Point3fArray(m.positions.iter().map(f32s).collect()),
+                ))
+                .attr(Attribute::new("subdivisionScheme", Value::Token("none".into())).uniform())
+                .attr(Attribute::new("doubleSided", Value::Bool(true)).uniform()),
         );
     }
-    for m in marks {
-        let points = m
-            .points
-            .iter()
-            .map(|(p, _)| format!("({:.9}, {:.9}, {:.9})", p.x, p.y, p.z))
-            .collect::<Vec<_>>()
-            .join(", ");
-        let widths = m
-            .points
-            .iter()
-            .map(|(_, a)| format!("{:.6e}", a.max(0.0).sqrt()))
-            .collect::<Vec<_>>()
-            .join(", ");
-        let _ = writeln!(
-            s,
-            "    def Points \"{}\"\n    {{\n        point3f[] points = [{points}]\n        float[] widths = [{widths}] (\n            interpolation = \"vertex\"\n        )\n        color3f[] primvars:displayColor = [(1, 0, 0)] (\n            interpolation = \"constant\"\n        )\n    }}",
-            m.name
+    for mark in marks {
+        cage = cage.child(
+            Prim::def("Points", mark.name)
+                .attr(Attribute::new(
+                    "points",
+                    Value::Point3fArray(mark.points.iter().map(|(p, _)| f32s(p)).collect()),
+                ))
+                .attr(
+                    Attribute::new(
+                        "widths",
+                        Value::FloatArray(
+                            mark.points
+                                .iter()
+                                .map(|(_, a)| a.max(0.0).sqrt() as f32)
+                                .collect(),
+                        ),
+                    )
+                    .interpolation("vertex"),
+                )
+                .attr(
+                    Attribute::new(
+                        "primvars:displayColor",
+                        Value::Color3fArray(vec![[1.0, 0.0, 0.0]]),
+                    )
+                    .interpolation("constant"),
+                ),
         );
     }
-    s.push_str("}\n");
-    s
+    let mut stage = Stage::new(if z_up { UpAxis::Z } else { UpAxis::Y }, 1.0);
+    stage.default_prim = Some("Cage".into());
+    stage.root_prims.push(cage);
+    stage.to_usda()
 }
 
 /// Writes the parts to `path` (.obj or .usda by extension), atomically. The
@@ -154,7 +163,10 @@ pub fn write_cage(
         .unwrap_or_default();
     let text = match ext.as_str() {
         "obj" => obj_text(parts),
-        "usda" => usda_text(parts, marks, z_up),
+        "usda" => usda_text(parts, marks, z_up).map_err(|source| CageWriteError::Usd {
+            path: path.to_path_buf(),
+            source,
+        })?,
         _ => {
             return Err(CageWriteError::Extension {
                 path: path.to_path_buf(),
@@ -174,6 +186,12 @@ pub enum CageWriteError {
     Extension {
         path: std::path::PathBuf,
         ext: String,
+    },
+    #[error("{}: {source}", path.display())]
+    Usd {
+        path: std::path::PathBuf,
+        #[source]
+        source: UsdWriteError,
     },
     #[error("{}: cannot write: {source}", path.display())]
     Io {
@@ -227,6 +245,37 @@ mod tests {
         }
         assert!(write_cage(&dir.path().join("q.stl"), &[], &[], false).is_err());
         assert!(!dir.path().join("q.stl").exists());
+    }
+
+    #[test]
+    fn usda_has_a_mesh_per_part_and_refuses_bad_names() {
+        let sq = square();
+        let marks = [(DVec3::new(0.5, 0.5, 0.0), 0.04)];
+        let text = usda_text(
+            &[Part {
+                name: "outer",
+                mesh: &sq,
+            }],
+            &[Marks {
+                name: "uncovered",
+                points: &marks,
+            }],
+            true,
+        )
+        .unwrap();
+        assert!(text.contains("def Mesh \"outer\""), "{text}");
+        assert!(text.contains("int[] faceVertexCounts = [4]"), "{text}");
+        assert!(text.contains("float[] widths = [0.2]"), "{text}");
+        assert!(text.contains("upAxis = \"Z\""), "{text}");
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("bad.usda");
+        let bad = [Part {
+            name: "not valid",
+            mesh: &sq,
+        }];
+        let e = write_cage(&p, &bad, &[], false).unwrap_err().to_string();
+        assert!(e.contains("bad.usda") && e.contains("not valid"), "{e}");
+        assert!(!p.exists());
     }
 
     #[test]

@@ -12,7 +12,7 @@ pub mod ply;
 pub mod ply_write;
 pub mod png;
 pub mod usd;
-pub mod usd_write;
+pub mod usda;
 pub mod vdb;
 
 use crate::mesh::{Mesh, MeshFormat};

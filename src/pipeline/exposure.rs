@@ -182,7 +182,8 @@ pub fn write_maps(
             crate::io::ply_write::write(output, mesh, &props, Some(&bytes))
                 .map_err(|e| e.to_string())
         }
-        OutputFormat::Usda => crate::io::usd_write::write_mesh(output, mesh, &props, &colors),
+        OutputFormat::Usda => crate::io::usda::mesh::write_mesh(output, mesh, &props, &colors)
+            .map_err(|e| e.to_string()),
     };
     result.map_err(|error| ExposureJobError::Write {
         path: output.to_path_buf(),

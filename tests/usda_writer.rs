@@ -197,6 +197,9 @@ fn type_key(v: &Value) -> String {
 fn usd_core_reads_back_every_value_exactly() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("all.usda");
+    // The asset the stage names exists, so the validators can resolve it.
+    std::fs::create_dir(dir.path().join("textures")).unwrap();
+    std::fs::write(dir.path().join("textures/a@b.png"), b"").unwrap();
     let stage = stage();
     stage.write(&path).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();

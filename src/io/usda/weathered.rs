@@ -325,6 +325,7 @@ fn volume(w: &WeatheredStage) -> Result<Prim, UsdWriteError> {
     let mut vol = Prim::def("Volume", "Volume");
     let mut assets = Vec::new();
     for f in &w.fields {
+        super::text::check_prim_name(&f.name)?;
         if !FIELD_DATA_TYPES.contains(&f.data_type.as_str()) {
             return Err(invalid(format!(
                 "field {}: fieldDataType {:?} is not one of {FIELD_DATA_TYPES:?}",
@@ -374,4 +375,82 @@ fn volume(w: &WeatheredStage) -> Result<Prim, UsdWriteError> {
         vol = vol.child(a);
     }
     Ok(vol)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tri() -> Mesh {
+        let mut m = Mesh::from_triangles(
+            vec![glam::DVec3::ZERO, glam::DVec3::X, glam::DVec3::Y],
+            vec![[0, 1, 2]],
+        );
+        m.attributes.insert("wetness".into(), vec![0.0, 0.5, 1.0]);
+        m
+    }
+
+    fn field(name: &str, grid: &str, ty: &str) -> VolumeField {
+        VolumeField {
+            name: name.into(),
+            grid: grid.into(),
+            data_type: ty.into(),
+            class: None,
+        }
+    }
+
+    fn desc<'a>(m: &'a Mesh, fields: Vec<VolumeField>) -> WeatheredStage<'a> {
+        WeatheredStage {
+            epochs: vec![SurfaceEpoch { time: 0.0, mesh: m }],
+            vdb_files: vec![(0.0, "weathered.vdb".into())],
+            fields,
+            up_axis: UpAxis::Y,
+            meters_per_unit: 1.0,
+        }
+    }
+
+    #[test]
+    fn the_cd_field_is_also_bound_as_color() {
+        let m = tri();
+        let d = desc(
+            &m,
+            vec![field("density", "density", "float"), field("Cd", "Cd", "float3")],
+        );
+        let text = build_stage(&d).unwrap().to_usda().unwrap();
+        assert!(text.contains("rel field:Cd = </Weathered/Volume/Cd>"), "{text}");
+        assert!(text.contains("rel field:color = </Weathered/Volume/Cd>"), "{text}");
+        assert!(text.contains("asset filePath = @./weathered.vdb@"), "{text}");
+        assert!(text.contains("float[] primvars:wetness = [0.0, 0.5, 1.0]"), "{text}");
+        assert!(text.contains("normal3f[] normals = [(0.0, 0.0, 1.0)"), "{text}");
+        // Deterministic.
+        assert_eq!(text, build_stage(&d).unwrap().to_usda().unwrap());
+    }
+
+    #[test]
+    fn bad_descriptions_are_refused() {
+        let m = tri();
+        let no_density = desc(&m, vec![field("Cd", "Cd", "float3")]);
+        assert!(build_stage(&no_density).is_err());
+        let bad_type = desc(&m, vec![field("density", "density", "vector3f")]);
+        let e = build_stage(&bad_type).unwrap_err().to_string();
+        assert!(e.contains("vector3f") && e.contains("float3"), "{e}");
+        let bad_name = desc(&m, vec![field("density", "density", "float"), field("a b", "x", "float")]);
+        assert!(build_stage(&bad_name).is_err());
+        let mut no_file = desc(&m, vec![field("density", "density", "float")]);
+        no_file.vdb_files.clear();
+        assert!(build_stage(&no_file).is_err());
+        let mut backwards = desc(&m, vec![]);
+        backwards.epochs.push(SurfaceEpoch { time: -1.0, mesh: &m });
+        assert!(build_stage(&backwards).is_err());
+        let mut nan = tri();
+        nan.attributes.insert("bad".into(), vec![0.0, f32::NAN, 0.0]);
+        let e = build_stage(&desc(&nan, vec![])).unwrap()
+            .to_usda()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("/Weathered/Stone.primvars:bad"), "{e}");
+        let mut none = desc(&m, vec![]);
+        none.epochs.clear();
+        assert!(build_stage(&none).is_err());
+    }
 }

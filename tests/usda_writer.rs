@@ -8,9 +8,7 @@ mod common;
 
 use common::{run_python, script, tools_python};
 use serde_json::{json, Value as Json};
-use stoneweather::io::usda::{
-    Attribute, Prim, Relationship, Specifier, Stage, Value, ValueType,
-};
+use stoneweather::io::usda::{Attribute, Prim, Relationship, Specifier, Stage, Value, ValueType};
 use stoneweather::mesh::UpAxis;
 
 /// `value` encoded as `usda_dump.py` encodes what usd-core read.
@@ -130,7 +128,10 @@ fn stage() -> Stage {
         .rel(Relationship {
             name: "several".into(),
             custom: true,
-            targets: vec!["/Root/Looks".into(), "/Root/Looks/M/S.outputs:surface".into()],
+            targets: vec![
+                "/Root/Looks".into(),
+                "/Root/Looks/M/S.outputs:surface".into(),
+            ],
         });
     let mesh = Prim::def("Mesh", "Tri")
         .api("MaterialBindingAPI")
@@ -206,13 +207,21 @@ fn usd_core_reads_back_every_value_exactly() {
     assert_eq!(text, stage.to_usda().unwrap(), "the file is the text");
     let out = run_python(&tools_python(), &script("usda_dump.py"), &[&path]);
     let got: Json = serde_json::from_str(&out).unwrap();
-    assert_eq!(got["validation_errors"], json!([]), "{}", got["validation_errors"]);
+    assert_eq!(
+        got["validation_errors"],
+        json!([]),
+        "{}",
+        got["validation_errors"]
+    );
     let layer = &got["layer"];
     assert_eq!(layer["defaultPrim"], "Root");
     assert_eq!(layer["upAxis"], "Z");
     assert_eq!(layer["metersPerUnit"], json!(0.01f64.to_bits().to_string()));
     assert_eq!(layer["endTimeCode"], json!(10f64.to_bits().to_string()));
-    assert_eq!(layer["timeCodesPerSecond"], json!(24f64.to_bits().to_string()));
+    assert_eq!(
+        layer["timeCodesPerSecond"],
+        json!(24f64.to_bits().to_string())
+    );
     assert_eq!(layer["documentation"], "every value type, \"quoted\"");
 
     let values = &got["prims"]["/Root/Values"]["attributes"];
@@ -220,7 +229,11 @@ fn usd_core_reads_back_every_value_exactly() {
         let name = format!("v{i}:{}", type_key(v));
         let a = &values[&name];
         assert_eq!(a["type"], v.value_type().as_str(), "{name}");
-        assert!(a["default"] == encode(v), "{name}: usd-core read {}", a["default"]);
+        assert!(
+            a["default"] == encode(v),
+            "{name}: usd-core read {}",
+            a["default"]
+        );
     }
     assert_eq!(values["uniformToken"]["uniform"], true);
     assert_eq!(values["v0:bool"]["uniform"], false);
@@ -249,7 +262,10 @@ fn usd_core_reads_back_every_value_exactly() {
         mesh["relationships"]["material:binding"],
         json!(["/Root/Looks/M"])
     );
-    assert_eq!(mesh["attributes"]["primvars:pair"]["interpolation"], "vertex");
+    assert_eq!(
+        mesh["attributes"]["primvars:pair"]["interpolation"],
+        "vertex"
+    );
     assert_eq!(mesh["attributes"]["primvars:pair"]["elementSize"], 2);
     assert_eq!(got["prims"]["/Root"]["kind"], "component");
     assert_eq!(

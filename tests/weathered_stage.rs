@@ -20,7 +20,11 @@ use stoneweather::volume::{Grid, GridClass, GridData, Transform};
 
 /// A 0.2 m box with colours and a `wetness` attribute, grown by `grow`.
 fn stone(grow: f64) -> Mesh {
-    let mut m = box_mesh(DVec3::splat(-0.1 - grow), DVec3::splat(0.1 + grow), [2, 2, 2]);
+    let mut m = box_mesh(
+        DVec3::splat(-0.1 - grow),
+        DVec3::splat(0.1 + grow),
+        [2, 2, 2],
+    );
     let n = m.positions.len();
     m.colors = Some(
         (0..n)
@@ -29,7 +33,9 @@ fn stone(grow: f64) -> Mesh {
     );
     m.attributes.insert(
         "wetness".into(),
-        (0..n).map(|i| (i as f32 / n as f32) * (1.0 - grow as f32)).collect(),
+        (0..n)
+            .map(|i| (i as f32 / n as f32) * (1.0 - grow as f32))
+            .collect(),
     );
     m
 }
@@ -73,7 +79,11 @@ fn fields() -> Vec<VolumeField> {
 }
 
 fn check(stage: &Path) -> Json {
-    let out = run_python(&tools_python(), &script("weathered_stage_check.py"), &[&stage]);
+    let out = run_python(
+        &tools_python(),
+        &script("weathered_stage_check.py"),
+        &[&stage],
+    );
     serde_json::from_str(&out).unwrap()
 }
 
@@ -140,7 +150,10 @@ fn one_epoch_stage_passes_usd_validation_and_its_fields_resolve() {
     let p0 = m["first_point"]["default"].as_array().unwrap();
     for d in 0..3 {
         let want = (mesh.positions[0][d] / 0.01) as f32;
-        assert!((p0[d].as_f64().unwrap() as f32 - want).abs() < 1e-5, "{p0:?}");
+        assert!(
+            (p0[d].as_f64().unwrap() as f32 - want).abs() < 1e-5,
+            "{p0:?}"
+        );
     }
     let mat = &v["materials"]["/Weathered/Looks/Stone"];
     assert_eq!(mat["surface_id"], "UsdPreviewSurface");
@@ -155,9 +168,10 @@ fn one_epoch_stage_passes_usd_validation_and_its_fields_resolve() {
     let v = check(&usda);
     let errors = v["validation_errors"].as_array().unwrap();
     assert!(
-        errors
-            .iter()
-            .any(|e| e["name"].as_str().unwrap().contains("UnresolvableDependency")),
+        errors.iter().any(|e| e["name"]
+            .as_str()
+            .unwrap()
+            .contains("UnresolvableDependency")),
         "{errors:?}"
     );
     assert_eq!(
@@ -239,7 +253,10 @@ fn epochs_of_different_topology_take_turns_being_visible() {
     let b = box_mesh(DVec3::splat(-0.1), DVec3::splat(0.1), [3, 3, 3]);
     let desc = WeatheredStage {
         epochs: vec![
-            SurfaceEpoch { time: 0.0, mesh: &a },
+            SurfaceEpoch {
+                time: 0.0,
+                mesh: &a,
+            },
             SurfaceEpoch {
                 time: 10.0,
                 mesh: &b,

@@ -40,11 +40,7 @@ pub fn extent(points: &[[f32; 3]]) -> Vec<[f32; 3]> {
 pub fn topology(mesh: &Mesh) -> (Vec<i32>, Vec<i32>) {
     (
         vec![3; mesh.triangles.len()],
-        mesh.triangles
-            .iter()
-            .flatten()
-            .map(|&i| i as i32)
-            .collect(),
+        mesh.triangles.iter().flatten().map(|&i| i as i32).collect(),
     )
 }
 
@@ -59,7 +55,10 @@ pub fn stage(
     let mut prim = Prim::def("Mesh", "Mesh")
         .attr(Attribute::new("points", Value::Point3fArray(points(mesh))))
         .attr(Attribute::new("faceVertexCounts", Value::IntArray(counts)))
-        .attr(Attribute::new("faceVertexIndices", Value::IntArray(indices)))
+        .attr(Attribute::new(
+            "faceVertexIndices",
+            Value::IntArray(indices),
+        ))
         .attr(Attribute::new("subdivisionScheme", Value::Token("none".into())).uniform());
     for (name, values) in primvars {
         prim = prim.attr(
@@ -71,12 +70,17 @@ pub fn stage(
         );
     }
     prim = prim.attr(
-        Attribute::new("primvars:displayColor", Value::Color3fArray(colors.to_vec()))
-            .interpolation("vertex"),
+        Attribute::new(
+            "primvars:displayColor",
+            Value::Color3fArray(colors.to_vec()),
+        )
+        .interpolation("vertex"),
     );
     let mut stage = Stage::new(mesh.provenance.up_axis, mesh.provenance.meters_per_unit);
     stage.default_prim = Some("Stone".into());
-    stage.root_prims.push(Prim::def("Xform", "Stone").child(prim));
+    stage
+        .root_prims
+        .push(Prim::def("Xform", "Stone").child(prim));
     Ok(stage)
 }
 
@@ -116,7 +120,9 @@ mod tests {
         assert!(text.contains("defaultPrim = \"Stone\""), "{text}");
         assert!(text.contains("metersPerUnit = 0.01"), "{text}");
         assert!(
-            text.contains("point3f[] points = [(0.0, 0.0, 0.0), (100.0, 0.0, 0.0), (0.0, 100.0, 0.0)]"),
+            text.contains(
+                "point3f[] points = [(0.0, 0.0, 0.0), (100.0, 0.0, 0.0), (0.0, 100.0, 0.0)]"
+            ),
             "{text}"
         );
         assert!(

@@ -32,7 +32,9 @@ pub enum UsdWriteError {
     #[error("{path:?} is not a valid USD path")]
     InvalidPath { path: String },
     /// An asset path the format cannot carry.
-    #[error("{what}: asset path {path:?} cannot be written (it holds \"@@@\" or a control character)")]
+    #[error(
+        "{what}: asset path {path:?} cannot be written (it holds \"@@@\" or a control character)"
+    )]
     InvalidAssetPath { what: String, path: String },
     /// A NaN or infinite number.
     #[error("{what}: {value} is not a finite number")]

@@ -126,14 +126,18 @@ fn bad_names_are_refused() {
         assert!(bad_attr(name).is_err(), "{name}");
     }
     let mut s = Stage::new(UpAxis::Y, 1.0);
-    s.root_prims.push(Prim::def("Xform", "A").rel(Relationship::new("r", "/A/b c")));
+    s.root_prims
+        .push(Prim::def("Xform", "A").rel(Relationship::new("r", "/A/b c")));
     assert!(matches!(
         s.to_usda().unwrap_err(),
         UsdWriteError::InvalidPath { .. }
     ));
     let mut s = Stage::new(UpAxis::Y, 1.0);
-    s.root_prims
-        .push(Prim::def("Xform", "A").child(Prim::def("", "B")).child(Prim::def("", "B")));
+    s.root_prims.push(
+        Prim::def("Xform", "A")
+            .child(Prim::def("", "B"))
+            .child(Prim::def("", "B")),
+    );
     assert!(matches!(
         s.to_usda().unwrap_err(),
         UsdWriteError::Duplicate { .. }
@@ -141,15 +145,21 @@ fn bad_names_are_refused() {
     let mut s = Stage::new(UpAxis::Y, 1.0);
     s.default_prim = Some("Nope".into());
     s.root_prims.push(Prim::def("Xform", "A"));
-    assert!(matches!(s.to_usda().unwrap_err(), UsdWriteError::Invalid(_)));
+    assert!(matches!(
+        s.to_usda().unwrap_err(),
+        UsdWriteError::Invalid(_)
+    ));
 }
 
 #[test]
 fn nan_is_refused_naming_the_attribute() {
     let mut s = Stage::new(UpAxis::Y, 1.0);
-    s.root_prims.push(Prim::def("Xform", "A").child(Prim::def("Mesh", "M").attr(
-        Attribute::new("points", Value::Point3fArray(vec![[0.0, f32::NAN, 0.0]])),
-    )));
+    s.root_prims.push(
+        Prim::def("Xform", "A").child(Prim::def("Mesh", "M").attr(Attribute::new(
+            "points",
+            Value::Point3fArray(vec![[0.0, f32::NAN, 0.0]]),
+        ))),
+    );
     let e = s.to_usda().unwrap_err();
     assert!(matches!(e, UsdWriteError::NonFinite { .. }));
     assert!(e.to_string().contains("/A/M.points"), "{e}");
@@ -169,12 +179,20 @@ fn nan_is_refused_naming_the_attribute() {
 #[test]
 fn a_value_of_another_type_is_refused() {
     let mut s = Stage::new(UpAxis::Y, 1.0);
-    s.root_prims.push(Prim::def("Xform", "A").attr(
-        Attribute::declared("x", ValueType::Float).sample(0.0, Value::Double(1.0)),
-    ));
+    s.root_prims.push(
+        Prim::def("Xform", "A")
+            .attr(Attribute::declared("x", ValueType::Float).sample(0.0, Value::Double(1.0))),
+    );
     let e = s.to_usda().unwrap_err();
     assert!(
-        matches!(e, UsdWriteError::TypeMismatch { expected: "float", found: "double", .. }),
+        matches!(
+            e,
+            UsdWriteError::TypeMismatch {
+                expected: "float",
+                found: "double",
+                ..
+            }
+        ),
         "{e}"
     );
 }
@@ -199,5 +217,8 @@ fn connections_and_several_targets() {
         text.contains("    token outputs:surface.connect = </M/S.outputs:surface>\n"),
         "{text}"
     );
-    assert!(text.contains("    custom rel r = [</M/S>, </M>]\n"), "{text}");
+    assert!(
+        text.contains("    custom rel r = [</M/S>, </M>]\n"),
+        "{text}"
+    );
 }

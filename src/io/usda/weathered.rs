@@ -118,7 +118,9 @@ fn check_times(times: impl Iterator<Item = f64>, what: &str) -> Result<(), UsdWr
 /// The stage for `w`.
 pub fn build_stage(w: &WeatheredStage) -> Result<Stage, UsdWriteError> {
     if w.epochs.is_empty() {
-        return Err(invalid("a weathered stage needs at least one surface epoch"));
+        return Err(invalid(
+            "a weathered stage needs at least one surface epoch",
+        ));
     }
     if !(w.meters_per_unit.is_finite() && w.meters_per_unit > 0.0) {
         return Err(invalid(format!(
@@ -166,9 +168,8 @@ pub fn build_stage(w: &WeatheredStage) -> Result<Stage, UsdWriteError> {
         root = root.child(volume(w)?);
     }
     let mut stage = Stage::new(w.up_axis, w.meters_per_unit);
-    stage.doc = Some(
-        "Weathered stone written by stoneweather. Time codes are years of weathering.".into(),
-    );
+    stage.doc =
+        Some("Weathered stone written by stoneweather. Time codes are years of weathering.".into());
     stage.default_prim = Some(ROOT.into());
     let times: Vec<f64> = w
         .epochs
@@ -201,7 +202,12 @@ fn vertex_normals(mesh: &Mesh) -> Vec<[f32; 3]> {
         }
     }
     n.iter()
-        .map(|v| v.try_normalize().unwrap_or(glam::DVec3::Y).as_vec3().to_array())
+        .map(|v| {
+            v.try_normalize()
+                .unwrap_or(glam::DVec3::Y)
+                .as_vec3()
+                .to_array()
+        })
         .collect()
 }
 
@@ -247,8 +253,13 @@ fn surface(
             .interpolation("vertex"),
         )
         .attr(Attribute::new("faceVertexCounts", Value::IntArray(counts)))
-        .attr(Attribute::new("faceVertexIndices", Value::IntArray(indices)))
-        .attr(varying("extent", &|m| Value::Float3Array(extent(&points(m)))))
+        .attr(Attribute::new(
+            "faceVertexIndices",
+            Value::IntArray(indices),
+        ))
+        .attr(varying("extent", &|m| {
+            Value::Float3Array(extent(&points(m)))
+        }))
         .attr(Attribute::new("subdivisionScheme", Value::Token("none".into())).uniform())
         .attr(Attribute::new("doubleSided", Value::Bool(false)).uniform())
         .attr(
@@ -289,7 +300,10 @@ fn looks() -> Prim {
             "inputs:varname",
             Value::String("displayColor".into()),
         ))
-        .attr(Attribute::new("inputs:fallback", Value::Float3(DEFAULT_COLOR)))
+        .attr(Attribute::new(
+            "inputs:fallback",
+            Value::Float3(DEFAULT_COLOR),
+        ))
         .attr(Attribute::declared("outputs:result", ValueType::Float3));
     let material = Prim::def("Material", "Stone")
         .attr(
@@ -414,14 +428,32 @@ mod tests {
         let m = tri();
         let d = desc(
             &m,
-            vec![field("density", "density", "float"), field("Cd", "Cd", "float3")],
+            vec![
+                field("density", "density", "float"),
+                field("Cd", "Cd", "float3"),
+            ],
         );
         let text = build_stage(&d).unwrap().to_usda().unwrap();
-        assert!(text.contains("rel field:Cd = </Weathered/Volume/Cd>"), "{text}");
-        assert!(text.contains("rel field:color = </Weathered/Volume/Cd>"), "{text}");
-        assert!(text.contains("asset filePath = @./weathered.vdb@"), "{text}");
-        assert!(text.contains("float[] primvars:wetness = [0.0, 0.5, 1.0]"), "{text}");
-        assert!(text.contains("normal3f[] normals = [(0.0, 0.0, 1.0)"), "{text}");
+        assert!(
+            text.contains("rel field:Cd = </Weathered/Volume/Cd>"),
+            "{text}"
+        );
+        assert!(
+            text.contains("rel field:color = </Weathered/Volume/Cd>"),
+            "{text}"
+        );
+        assert!(
+            text.contains("asset filePath = @./weathered.vdb@"),
+            "{text}"
+        );
+        assert!(
+            text.contains("float[] primvars:wetness = [0.0, 0.5, 1.0]"),
+            "{text}"
+        );
+        assert!(
+            text.contains("normal3f[] normals = [(0.0, 0.0, 1.0)"),
+            "{text}"
+        );
         // Deterministic.
         assert_eq!(text, build_stage(&d).unwrap().to_usda().unwrap());
     }
@@ -434,17 +466,28 @@ mod tests {
         let bad_type = desc(&m, vec![field("density", "density", "vector3f")]);
         let e = build_stage(&bad_type).unwrap_err().to_string();
         assert!(e.contains("vector3f") && e.contains("float3"), "{e}");
-        let bad_name = desc(&m, vec![field("density", "density", "float"), field("a b", "x", "float")]);
+        let bad_name = desc(
+            &m,
+            vec![
+                field("density", "density", "float"),
+                field("a b", "x", "float"),
+            ],
+        );
         assert!(build_stage(&bad_name).is_err());
         let mut no_file = desc(&m, vec![field("density", "density", "float")]);
         no_file.vdb_files.clear();
         assert!(build_stage(&no_file).is_err());
         let mut backwards = desc(&m, vec![]);
-        backwards.epochs.push(SurfaceEpoch { time: -1.0, mesh: &m });
+        backwards.epochs.push(SurfaceEpoch {
+            time: -1.0,
+            mesh: &m,
+        });
         assert!(build_stage(&backwards).is_err());
         let mut nan = tri();
-        nan.attributes.insert("bad".into(), vec![0.0, f32::NAN, 0.0]);
-        let e = build_stage(&desc(&nan, vec![])).unwrap()
+        nan.attributes
+            .insert("bad".into(), vec![0.0, f32::NAN, 0.0]);
+        let e = build_stage(&desc(&nan, vec![]))
+            .unwrap()
             .to_usda()
             .unwrap_err()
             .to_string();

@@ -3,8 +3,8 @@
 //! file Pixar's parser rejects.
 
 use super::text::{
-    asset, check_path, check_prim_name, check_property_name, f32_text, f64_text,
-    is_identifier, is_namespaced_identifier, quote, tuple_f32,
+    asset, check_path, check_prim_name, check_property_name, f32_text, f64_text, is_identifier,
+    is_namespaced_identifier, quote, tuple_f32,
 };
 use super::{Attribute, Prim, Property, Relationship, Specifier, Stage, UsdWriteError, Value};
 use std::collections::BTreeSet;
@@ -48,7 +48,10 @@ pub fn stage(stage: &Stage) -> Result<String, UsdWriteError> {
     }
     let _ = writeln!(out, "{INDENT}upAxis = {}", quote(stage.up_axis.as_str()));
     out.push_str(")\n");
-    check_unique(stage.root_prims.iter().map(|p| p.name.as_str()), "the stage")?;
+    check_unique(
+        stage.root_prims.iter().map(|p| p.name.as_str()),
+        "the stage",
+    )?;
     for p in &stage.root_prims {
         out.push('\n');
         prim(p, "", 0, &mut out)?;
@@ -56,10 +59,7 @@ pub fn stage(stage: &Stage) -> Result<String, UsdWriteError> {
     Ok(out)
 }
 
-fn check_unique<'a>(
-    names: impl Iterator<Item = &'a str>,
-    what: &str,
-) -> Result<(), UsdWriteError> {
+fn check_unique<'a>(names: impl Iterator<Item = &'a str>, what: &str) -> Result<(), UsdWriteError> {
     let mut seen = BTreeSet::new();
     for n in names {
         if !seen.insert(n) {
@@ -202,7 +202,12 @@ fn relationship(r: &Relationship, depth: usize, out: &mut String) -> Result<(), 
     if r.targets.is_empty() {
         let _ = writeln!(out, "{ind}{custom}rel {}", r.name);
     } else {
-        let _ = writeln!(out, "{ind}{custom}rel {} = {}", r.name, targets(&r.targets)?);
+        let _ = writeln!(
+            out,
+            "{ind}{custom}rel {} = {}",
+            r.name,
+            targets(&r.targets)?
+        );
     }
     Ok(())
 }

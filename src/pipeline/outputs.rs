@@ -10,7 +10,7 @@ use crate::sim::Simulation;
 use crate::slab::grid::SlabGrids;
 use crate::surface::{attach_fields, snap_unweathered, surface_of, SurfaceError};
 use crate::volume::world::{build, WorldGrids};
-use crate::voxelize::{level_set, Options, VoxelizeError};
+use crate::voxelize::{deepen, level_set, Options, VoxelizeError};
 use glam::DVec3;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -127,20 +127,20 @@ pub fn weathered(
         return Err(OutputError::VoxelSize(h));
     }
     let depth = slab_depth(grids);
-    let half_width = ((depth / h).ceil() + 2.0).max(3.0);
-    let level = level_set(
+    let mut level = level_set(
         mesh,
         &Options {
             voxel_size: h,
-            half_width,
+            half_width: 3.0,
             fill_interior: false,
         },
     )?;
+    let bvh = crate::mesh::Bvh::new(mesh);
+    deepen(&mut level, &bvh, depth + h);
     let fields = SimFields::new(grids, sim, stone, slab_h);
     let world = build(&level, &fields);
     drop(level);
     let mut surface = surface_of(&world.surface, 0.0, true, &mesh.provenance)?;
-    let bvh = crate::mesh::Bvh::new(mesh);
     snap_unweathered(&mut surface, &bvh, &fields, h);
     attach_fields(&mut surface, &fields);
     Ok(Weathered { world, surface })

@@ -35,6 +35,7 @@ pub use band::{Leaf, LEAF_DIM, LEAF_VOXELS};
 use crate::mesh::{Bvh, Mesh, WindingNumber};
 use crate::volume::{Grid, GridClass, GridData, Transform};
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Most voxels (summed over triangle bounds) a call may touch: about 16 GB of
 /// work, far beyond what a useful voxel size asks.
@@ -252,6 +253,69 @@ pub fn level_set(mesh: &Mesh, options: &Options) -> Result<LevelSet, VoxelizeErr
             ..sign
         },
     })
+}
+
+/// Extends the band of `level` inward to `depth` (m): every voxel inside the
+/// mesh within `depth` of its surface becomes active with its exact distance
+/// (the BVH's closest point, `bvh` over the mesh in world coordinates).
+///
+/// The voxelizer's cost grows with the band's width times the triangles each
+/// voxel may be near; a wide band (the world grids reach as deep as the
+/// slabs, tens of voxels) would cost more than the rest of a job. Here the
+/// sign is already known (band leaves carry it beyond the band, interior
+/// blocks are inside), so each deeper voxel needs one closest-point query.
+/// Interior blocks that gain active voxels become leaves. Leaves stay sorted
+/// by origin; the result does not depend on the thread count.
+pub fn deepen(level: &mut LevelSet, bvh: &Bvh, depth: f64) {
+    use std::collections::BTreeSet;
+    let h = level.voxel_size;
+    if !(depth > 0.0) || depth <= level.half_width * h {
+        return;
+    }
+    let steps = (depth / h / LEAF_DIM as f64).ceil() as i32;
+    let interior: BTreeSet<[i32; 3]> = level.interior_tiles.iter().copied().collect();
+    let mut touched = BTreeSet::new();
+    for leaf in &level.leaves {
+        let o = leaf.origin;
+        for dx in -steps..=steps {
+            for dy in -steps..=steps {
+                for dz in -steps..=steps {
+                    let q = [o[0] + 8 * dx, o[1] + 8 * dy, o[2] + 8 * dz];
+                    if interior.contains(&q) {
+                        touched.insert(q);
+                    }
+                }
+            }
+        }
+    }
+    let deep = |leaf: &mut Leaf| {
+        for n in 0..LEAF_VOXELS {
+            if leaf.is_active(n) || leaf.values[n] >= 0.0 {
+                continue;
+            }
+            let c = leaf.coord(n);
+            let p = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * h;
+            if let Some(hit) = bvh.closest_within(p, depth) {
+                leaf.set(n, -(hit.distance as f32));
+            }
+        }
+    };
+    level.leaves.par_iter_mut().for_each(deep);
+    let bg = level.background;
+    let grown: Vec<Leaf> = touched
+        .iter()
+        .collect::<Vec<_>>()
+        .par_iter()
+        .filter_map(|&&o| {
+            let mut leaf = Leaf::new(o, -bg);
+            deep(&mut leaf);
+            (leaf.active_count() > 0).then_some(leaf)
+        })
+        .collect();
+    let gone: BTreeSet<[i32; 3]> = grown.iter().map(|l| l.origin).collect();
+    level.interior_tiles.retain(|o| !gone.contains(o));
+    level.leaves.extend(grown);
+    level.leaves.sort_by_key(|l| l.origin);
 }
 
 #[cfg(test)]

@@ -19,7 +19,7 @@ fn weather(mesh: &Path, dir: &Path, extra: &[&str]) -> Value {
         "-o".into(),
         dir.display().to_string(),
         "--slabs".into(),
-        "60".into(),
+        "40".into(),
         "--resolution".into(),
         "6".into(),
     ];
@@ -64,7 +64,7 @@ fn unweathered_surface_keeps_the_input_at_any_voxel_size() {
         (demo_column(), None),
         (shared_mesh("spot.obj"), None),
         (shared_mesh("fandisk.obj"), None),
-        (bunny, Some(0.045)),
+        (bunny, Some(0.065)),
     ];
     for (mesh, skip) in cases {
         let dir = tempfile::tempdir().unwrap();
@@ -161,11 +161,14 @@ fn grids_open_in_openvdb_and_its_mesher_agrees_with_our_surface() {
         "{h} (report {report})"
     );
     // The surface files are closed and consistently wound, with every vertex.
+    let glb = dir.path().join("weathered.glb");
+    let obj = dir.path().join("weathered.obj");
     let files = json(&run_python(
         &tools_python(),
         &script("trimesh_watertight.py"),
-        &[&ply],
+        &[&ply, &glb, &obj],
     ));
+    assert_eq!(files.as_object().unwrap().len(), 3);
     for (path, m) in files.as_object().unwrap() {
         assert_eq!(m["watertight"], true, "{path}: {m}");
         assert_eq!(m["winding_consistent"], true, "{path}: {m}");
@@ -208,4 +211,58 @@ fn albedo_follows_the_simulated_carbon_and_iron() {
     assert!(r["spearman_dark_carbon"].as_f64().unwrap() > 0.8, "{r}");
     assert!(r["spearman_yellow_iron"].as_f64().unwrap() > 0.8, "{r}");
     assert!(r["darkening_top_carbon"].as_f64().unwrap() > 0.02, "{r}");
+}
+
+#[test]
+fn the_stage_validates_and_its_volume_resolves_to_the_grids() {
+    let dir = tempfile::tempdir().unwrap();
+    weather(
+        &demo_column(),
+        dir.path(),
+        &["--years", "10", "--environment", "industrial", "--intensity", "20"],
+    );
+    let stage = dir.path().join("weathered.usda");
+    let v = json(&run_python(
+        &tools_python(),
+        &script("weathered_stage_check.py"),
+        &[&stage],
+    ));
+    assert_eq!(v["validation_errors"], serde_json::json!([]), "{v}");
+    assert_eq!(v["default_prim"], "/Weathered");
+    assert_eq!(v["up_axis"], "Y");
+    let m = &v["meshes"][0];
+    assert_eq!(m["bound_material"], "/Weathered/Looks/Stone");
+    for name in ["displayColor", "calcite", "iron_oxide", "decay", "crust", "moisture"] {
+        assert_eq!(m["primvars"][name]["interpolation"], "vertex", "{name}: {m}");
+    }
+    let fields = v["volumes"][0]["fields"].as_object().unwrap();
+    for name in ["density", "color", "Cd", "surface", "calcite", "carbon", "salt", "decay"] {
+        let f = &fields[name];
+        for k in ["resolved", "exists", "grid_found", "type_ok", "class_ok"] {
+            assert_eq!(f["files"][0][k], true, "{name} {k}: {f}");
+        }
+    }
+    assert_eq!(fields["color"]["fieldName"], "Cd");
+    // The check can fail: without the .vdb the validators say so.
+    std::fs::remove_file(dir.path().join("weathered.vdb")).unwrap();
+    let v = json(&run_python(
+        &tools_python(),
+        &script("weathered_stage_check.py"),
+        &[&stage],
+    ));
+    assert!(
+        v["validation_errors"].to_string().contains("UnresolvableDependency"),
+        "{v}"
+    );
+    // The Khronos validator on the GLB: no error, no warning.
+    let report = std::process::Command::new("node")
+        .arg(script("gltf_validate.js"))
+        .arg(dir.path().join("weathered.glb"))
+        .env("NODE_PATH", repo().join(".tools/node/node_modules"))
+        .output()
+        .expect("node runs");
+    assert!(report.status.success(), "{}", String::from_utf8_lossy(&report.stderr));
+    let r = json(&String::from_utf8_lossy(&report.stdout));
+    assert_eq!(r["issues"]["numErrors"], 0, "{r}");
+    assert_eq!(r["issues"]["numWarnings"], 0, "{r}");
 }

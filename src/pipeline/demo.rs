@@ -5,12 +5,12 @@
 //! (`inspect.json`), and voxelize it into an OpenVDB level set
 //! (`column.vdb`, grid `surface`, 5 mm voxels), wrap it in a cage of
 //! about 60 slabs (`column-cage.usda`), and compute its rain wetness,
-//! deposit and salt maps (`maps.ply`), and weather it for ten years of
-//! city air in marble (`weathered.vdb`, `report.json`, see
-//! [`crate::pipeline::weather`]). The cage written is the one the weather
+//! deposit and salt maps (`maps.ply`), and weather it for twenty years of
+//! industrial air in marble at fifty times the calibrated rates
+//! (`report.json` and the weathered asset: `weathered.vdb`, `.usda`,
+//! `.glb`, `.obj`, `.ply`, see [`crate::pipeline::weather`]). The cage written is the one the weather
 //! job prepared and runs on, built once ([`crate::pipeline::weather::prepare`],
-//! then [`crate::pipeline::weather::run_prepared`]; building it twice took
-//! 2.7 of the demo's 7.2 s). Each later stage appends itself here, so
+//! then [`crate::pipeline::weather::run_prepared`]). Each later stage appends itself here, so
 //! `stoneweather demo` always runs the full pipeline.
 
 use crate::io::{self, ReadError};
@@ -20,6 +20,10 @@ use std::path::{Path, PathBuf};
 
 /// The embedded default mesh, as OBJ text.
 pub const DEMO_OBJ: &[u8] = include_bytes!("../../fixtures/demo/column.obj");
+
+/// The demo's rate scale: fifty times the calibrated rates, so that twenty
+/// years show on the column (the demo says so when it runs).
+pub const DEMO_INTENSITY: f64 = 50.0;
 
 /// What the demo did, for the person who ran it.
 #[derive(Debug)]
@@ -33,6 +37,10 @@ impl fmt::Display for DemoSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "stoneweather demo: fluted column on a plinth (embedded)")?;
         writeln!(f, "{}", self.report)?;
+        writeln!(
+            f,
+            "weathered 20 years of industrial air at --intensity {DEMO_INTENSITY} (50x the calibrated rates, to show in seconds)"
+        )?;
         write!(f, "wrote:")?;
         for file in &self.files {
             write!(f, "\n  {}", file.display())?;
@@ -83,12 +91,16 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
         fill_interior: false,
     };
     crate::pipeline::voxelize::write_level_set(&mesh, &options, &vdb_path)?;
-    // Ten years of city weather on marble, at a coarse 6³ per slab, on a
-    // cage of about 60 slabs: built once, written out, and weathered on.
+    // Twenty years of industrial air on marble at 50 times the calibrated
+    // rates (DEMO_INTENSITY: visible weathering in seconds), at a coarse 6³
+    // per slab, on a cage of about 60 slabs: built once, written out, and
+    // weathered on; every asset output is written.
     let mut job = crate::pipeline::weather::Job::new(label.to_path_buf(), out.to_path_buf());
     job.slabs = 60;
     job.resolution = [6, 6];
-    job.years = 10.0;
+    job.years = 20.0;
+    job.environment = crate::sim::Environment::Industrial;
+    job.intensity = DEMO_INTENSITY;
     let prepared = crate::pipeline::weather::prepare(&mesh, label, &job)?;
     let cage_path = out.join("column-cage.usda");
     let parts = crate::pipeline::slabs::cage_parts(&prepared.cage);
@@ -138,7 +150,10 @@ mod tests {
         let report: serde_json::Value =
             serde_json::from_slice(&std::fs::read(dir.path().join("report.json")).unwrap())
                 .unwrap();
-        assert_eq!(report["years"], 10.0);
+        assert_eq!(report["years"], 20.0);
+        for name in ["weathered.usda", "weathered.glb", "weathered.obj", "weathered.ply"] {
+            assert!(dir.path().join(name).exists(), "{name}");
+        }
         assert!(report["eroded_volume"].as_f64().unwrap() > 0.0);
         let grids = crate::io::vdb::read_vdb(&dir.path().join("weathered.vdb")).unwrap();
         assert!(grids.iter().any(|g| g.grid.name == "density") && grids.len() >= 5);

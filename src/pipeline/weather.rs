@@ -146,6 +146,14 @@ pub enum WeatherJobError {
     },
     #[error(transparent)]
     Vdb(#[from] VdbError),
+    #[error(transparent)]
+    MeshWrite(#[from] crate::io::MeshWriteError),
+    #[error("{}: {source}", path.display())]
+    Usd {
+        path: PathBuf,
+        #[source]
+        source: crate::io::usda::UsdWriteError,
+    },
     #[error("{}: {source}", path.display())]
     Outputs {
         path: PathBuf,
@@ -661,29 +669,70 @@ pub fn write_assets(
                 };
                 write_vdb(&path, &grids, &options)?;
             }
-            Output::Ply => {
-                let mesh = &assets.surface;
-                let props: Vec<(&str, &[f32])> = mesh
-                    .attributes
-                    .iter()
-                    .map(|(k, v)| (k.as_str(), v.as_slice()))
-                    .collect();
-                let colors: Vec<[u8; 3]> = mesh
-                    .colors
-                    .iter()
-                    .flatten()
-                    .map(|c| c.to_array().map(|x| crate::quarry::optics::linear_to_srgb8(x as f64)))
-                    .collect();
-                crate::io::ply_write::write(&path, mesh, &props, Some(&colors)).map_err(
-                    |source| WeatherJobError::Write {
+            Output::Ply => crate::io::ply_write::write_surface(&path, &assets.surface)?,
+            Output::Glb => crate::io::gltf_write::write(&path, &assets.surface)?,
+            Output::Obj => crate::io::obj_write::write(&path, &assets.surface)?,
+            Output::Usd => {
+                let stage = weathered_stage(assets, outputs.contains(&Output::Vdb));
+                crate::io::usda::weathered::write_stage(&path, &stage).map_err(|source| {
+                    WeatherJobError::Usd {
                         path: path.clone(),
                         source,
-                    },
-                )?;
+                    }
+                })?;
             }
-            Output::Usd | Output::Glb | Output::Obj => continue,
         }
         written.push(path);
     }
     Ok(written)
+}
+
+/// The USD stage of `assets`: the surface, and with `with_volume` a Volume
+/// whose fields are every grid of `weathered.vdb` (`density` and `Cd` also
+/// as `field:color`, the name Cycles' Hydra delegate binds).
+pub fn weathered_stage(assets: &Weathered, with_volume: bool) -> crate::io::usda::weathered::WeatheredStage<'_> {
+    use crate::io::usda::weathered::{SurfaceEpoch, VolumeField, WeatheredStage};
+    use crate::volume::{GridClass, GridData};
+    let mut fields = Vec::new();
+    if with_volume {
+        for g in assets.world.grids() {
+            let data_type = match g.data {
+                GridData::Float(_) => "float",
+                GridData::Vec3(_) => "float3",
+            };
+            let class = match g.class {
+                GridClass::LevelSet => Some("levelSet".to_string()),
+                GridClass::FogVolume => Some("fogVolume".to_string()),
+                _ => None,
+            };
+            fields.push(VolumeField {
+                name: g.name.clone(),
+                grid: g.name.clone(),
+                data_type: data_type.into(),
+                class: class.clone(),
+            });
+            if g.name == "Cd" {
+                fields.push(VolumeField {
+                    name: "color".into(),
+                    grid: g.name.clone(),
+                    data_type: data_type.into(),
+                    class,
+                });
+            }
+        }
+    }
+    WeatheredStage {
+        epochs: vec![SurfaceEpoch {
+            time: 0.0,
+            mesh: &assets.surface,
+        }],
+        vdb_files: if with_volume {
+            vec![(0.0, Output::Vdb.file_name().to_string())]
+        } else {
+            Vec::new()
+        },
+        fields,
+        up_axis: assets.surface.provenance.up_axis,
+        meters_per_unit: assets.surface.provenance.meters_per_unit,
+    }
 }

@@ -212,26 +212,30 @@ fn check_files(mesh: &Mesh, files: &[PathBuf; 3], dir: &Path, closed: bool) {
             );
         }
 
-        // Colors as trimesh holds them: RGBA bytes.
-        let rgba = t.array("colors");
-        let rgb: Vec<f64> = rgba.chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect();
-        let expected_rgb: Vec<f64> = if path == glb {
-            // glTF COLOR_0 is linear; trimesh scales it to bytes unchanged.
-            colors
-                .iter()
-                .flat_map(|c| c.to_array().map(|x| f64::from(x) * 255.0))
-                .collect()
+        if path == glb {
+            // glTF COLOR_0 is linear float RGB; trimesh keeps it as stored.
+            let expect: Vec<f32> = colors.iter().flat_map(|c| c.to_array()).collect();
+            assert_eq!(
+                worst_values(&expect, &t.array("material_colors")),
+                0.0,
+                "{name}: COLOR_0"
+            );
         } else {
-            // OBJ and PLY hold sRGB-encoded colors.
-            srgb8.clone()
-        };
-        let worst = rgb
-            .iter()
-            .zip(&expected_rgb)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        eprintln!("{name}: trimesh colors differ by at most {worst} (of 255)");
-        assert!(worst <= 1.0, "{name}: colors differ by {worst} of 255");
+            // OBJ and PLY hold sRGB-encoded colors; trimesh gives RGBA bytes.
+            let rgba = t.array("colors");
+            let rgb: Vec<f64> = rgba
+                .chunks_exact(4)
+                .flat_map(|c| [c[0], c[1], c[2]])
+                .collect();
+            assert_eq!(rgb.len(), srgb8.len());
+            let worst = rgb
+                .iter()
+                .zip(&srgb8)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            eprintln!("{name}: trimesh sRGB colors differ by at most {worst} (of 255)");
+            assert!(worst <= 1.0, "{name}: colors differ by {worst} of 255");
+        }
 
         // The attributes, where the format carries them.
         for a in ATTRS {

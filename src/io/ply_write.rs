@@ -258,7 +258,7 @@ mod tests {
         for (props, colors) in [
             (vec![], None),
             (vec![("wetness", &w[..])], Some(&c[..])),
-            (vec![("a", &w[..]), ("b", &w[..])], None),
+            (vec![("p", &w[..]), ("q", &w[..])], None),
         ] {
             let expect = reference_encode(&m, &props, colors);
             assert_eq!(encode(&m, &props, colors), expect);

@@ -166,7 +166,9 @@ fn check_files(mesh: &Mesh, files: &[PathBuf; 3], dir: &Path, closed: bool) {
     let up = mesh.provenance.up_axis;
     let extent = {
         let (lo, hi) = mesh.bounds().unwrap();
-        (hi - lo).max_element().max(lo.abs().max(hi.abs()).max_element())
+        (hi - lo)
+            .max_element()
+            .max(lo.abs().max(hi.abs()).max_element())
     };
     // f32 storage: half an ulp of the largest coordinate, with margin.
     let f32_tol = extent * 1e-6;
@@ -184,7 +186,10 @@ fn check_files(mesh: &Mesh, files: &[PathBuf; 3], dir: &Path, closed: bool) {
     let colors = mesh.colors.as_ref().unwrap();
     let srgb8: Vec<f64> = colors
         .iter()
-        .flat_map(|c| c.to_array().map(|x| f64::from(linear_to_srgb8(f64::from(x)))))
+        .flat_map(|c| {
+            c.to_array()
+                .map(|x| f64::from(linear_to_srgb8(f64::from(x))))
+        })
         .collect();
 
     for (path, expected, tol) in [
@@ -205,7 +210,10 @@ fn check_files(mesh: &Mesh, files: &[PathBuf; 3], dir: &Path, closed: bool) {
         assert!(worst <= tol, "{name}: positions differ by {worst}");
         assert_eq!(t.array("faces"), faces, "{name}: faces differ");
         if closed {
-            assert!(t.flag("is_watertight"), "{name}: trimesh says not watertight");
+            assert!(
+                t.flag("is_watertight"),
+                "{name}: trimesh says not watertight"
+            );
             assert!(
                 t.flag("is_winding_consistent"),
                 "{name}: trimesh says the winding is inconsistent"
@@ -303,7 +311,11 @@ fn check_files(mesh: &Mesh, files: &[PathBuf; 3], dir: &Path, closed: bool) {
             .filter(|(a, _)| a.is_finite())
             .map(|(a, b)| (*a - *b).length())
             .fold(0.0f32, f32::max);
-        assert!(worst_n < 1e-5, "{}: normals differ by {worst_n}", path.display());
+        assert!(
+            worst_n < 1e-5,
+            "{}: normals differ by {worst_n}",
+            path.display()
+        );
         if path != obj {
             for a in ATTRS {
                 let key = if path == glb {

@@ -251,7 +251,8 @@ pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
     };
     let mut bin = Bin {
         data: Vec::with_capacity(
-            n * (12 + 12 * usize::from(mesh.normals.is_some())
+            n * (12
+                + 12 * usize::from(mesh.normals.is_some())
                 + 12 * usize::from(mesh.colors.is_some())
                 + 4 * attrs.len())
                 + 12 * mesh.triangles.len()
@@ -447,7 +448,8 @@ mod tests {
         );
         m.normals = Some(m.area_weighted_normals());
         m.colors = Some(vec![Vec3::new(0.5, 0.25, 0.125); 4]);
-        m.attributes.insert("decay".into(), vec![0.0, 0.25, 0.5, 1.0]);
+        m.attributes
+            .insert("decay".into(), vec![0.0, 0.25, 0.5, 1.0]);
         m.attributes
             .insert("iron-oxide".into(), vec![1.0, 2.0, 3.0, 4.0]);
         m

@@ -103,7 +103,11 @@ pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
 
     // Generous per-line estimates so that the buffer rarely grows.
     let per_vertex = 3 * 25 + if mesh.colors.is_some() { 3 * 14 } else { 0 } + 6;
-    let per_normal = if mesh.normals.is_some() { 3 * 16 + 6 } else { 0 };
+    let per_normal = if mesh.normals.is_some() {
+        3 * 16 + 6
+    } else {
+        0
+    };
     let per_face = 3 * 2 * 11 + 6;
     let mut out = String::with_capacity(
         header.len() + n * (per_vertex + per_normal) + mesh.triangles.len() * per_face,
@@ -192,7 +196,10 @@ mod tests {
         let text = std::str::from_utf8(&bytes).unwrap();
         assert!(text.starts_with("# written by stoneweather\n"));
         assert!(text.contains("# not stored (OBJ has no vertex scalars): decay\n"));
-        assert!(text.contains("\nv 0.5 0.0 0.0 1.0 1.0 1.0\n") || text.contains("\nv 0.5 0 0 1 1 1\n"), "{text}");
+        assert!(
+            text.contains("\nv 0.5 0.0 0.0 1.0 1.0 1.0\n") || text.contains("\nv 0.5 0 0 1 1 1\n"),
+            "{text}"
+        );
         assert!(text.contains("\nf 1//1 3//3 4//4\n"), "{text}");
         assert_eq!(text.lines().filter(|l| l.starts_with("vn ")).count(), 4);
         let back = crate::io::obj::parse(&bytes, Path::new("t.obj")).unwrap();

@@ -66,7 +66,9 @@ pub fn encode_with(
             return Err(bad("a PLY property name is printable ASCII without spaces"));
         }
         if RESERVED.contains(name) {
-            return Err(bad("PLY readers take this name for a position, normal or color"));
+            return Err(bad(
+                "PLY readers take this name for a position, normal or color",
+            ));
         }
         if properties[..k].iter().any(|(other, _)| other == name) {
             return Err(bad("the name is given twice"));
@@ -210,7 +212,8 @@ mod tests {
         let n = mesh.positions.len();
         let mut head =
             String::from("ply\nformat binary_little_endian 1.0\ncomment written by stoneweather\n");
-        head += &format!("element vertex {n}\nproperty float x\nproperty float y\nproperty float z\n");
+        head +=
+            &format!("element vertex {n}\nproperty float x\nproperty float y\nproperty float z\n");
         for (name, _) in properties {
             head += &format!("property float {name}\n");
         }
@@ -271,8 +274,10 @@ mod tests {
         let mut m = tetra();
         m.normals = Some(m.area_weighted_normals());
         m.colors = Some(vec![glam::Vec3::new(0.2159, 1.0, 0.0); 4]);
-        m.attributes.insert("decay".into(), vec![0.0, 0.25, 0.5, 1.0]);
-        m.attributes.insert("iron oxide".into(), vec![4.0, 3.0, 2.0, 1.0]);
+        m.attributes
+            .insert("decay".into(), vec![0.0, 0.25, 0.5, 1.0]);
+        m.attributes
+            .insert("iron oxide".into(), vec![4.0, 3.0, 2.0, 1.0]);
         let bytes = encode_surface(&m).unwrap();
         assert_eq!(bytes, encode_surface(&m).unwrap());
         let text = String::from_utf8_lossy(&bytes);
@@ -296,7 +301,11 @@ mod tests {
         let short = [0.0f32; 3];
         let ok = [0.0f32; 4];
         let err = encode_with(&m, None, &[("wet", &short)], None).unwrap_err();
-        assert!(err.to_string().contains("property wet has 3 values for 4 vertices"), "{err}");
+        assert!(
+            err.to_string()
+                .contains("property wet has 3 values for 4 vertices"),
+            "{err}"
+        );
         assert!(encode_with(&m, Some(&[glam::Vec3::Z; 2]), &[], None).is_err());
         assert!(encode_with(&m, None, &[], Some(&[[0u8; 3]; 5])).is_err());
         for name in ["", "a b", "nx", "red"] {
@@ -311,7 +320,10 @@ mod tests {
         assert!(encode_with(&m, None, &[("w", &ok), ("w", &ok)], None).is_err());
         let mut m2 = tetra();
         m2.attributes.insert("decay".into(), vec![0.0; 2]);
-        assert!(matches!(encode_surface(&m2), Err(MeshDataError::Invalid(_))));
+        assert!(matches!(
+            encode_surface(&m2),
+            Err(MeshDataError::Invalid(_))
+        ));
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.ply");
         let err = write(&path, &m, &[("wet", &short)], None).unwrap_err();

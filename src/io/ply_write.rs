@@ -7,7 +7,8 @@
 //!
 //! The vertex record is `x y z [nx ny nz] [properties...] [red green blue]`.
 //! [`encode`] and [`write`] take colors already as bytes and write no normals;
-//! [`encode_surface`] writes everything a weathered surface mesh holds.
+//! [`encode_surface`] writes everything a weathered surface mesh holds, its
+//! linear colors converted to 8-bit sRGB, the encoding PLY viewers assume.
 
 use crate::io::{encode_and_write, MeshDataError, MeshWriteError};
 use crate::mesh::Mesh;

@@ -166,7 +166,9 @@ fn check_files(mesh: &Mesh, files: &[PathBuf; 3], dir: &Path, closed: bool) {
     let up = mesh.provenance.up_axis;
     let extent = {
         let (lo, hi) = mesh.bounds().unwrap();
-        (hi - lo).max_element().max(lo.abs().max(hi.abs()).max_element())
+        (hi - lo)
+            .max_element()
+            .max(lo.abs().max(hi.abs()).max_element())
     };
     // f32 storage: half an ulp of the largest coordinate, with margin.
     let f32_tol = extent * 1e-6;
@@ -184,7 +186,10 @@ fn check_files(mesh: &Mesh, files: &[PathBuf; 3], dir: &Path, closed: bool) {
     let colors = mesh.colors.as_ref().unwrap();
     let srgb8: Vec<f64> = colors
         .iter()
-        .flat_map(|c| c.to_array().map(|x| f64::from(linear_to_srgb8(f64::from(x)))))
+        .flat_map(|c| {
+            c.to_array()
+                .map(|x| f64::from(linear_to_srgb8(f64::from(x))))
+        })
         .collect();
 
     for (path, expected, tol) in [
@@ -205,33 +210,40 @@ fn check_files(mesh: &Mesh, files: &[PathBuf; 3], dir: &Path, closed: bool) {
         assert!(worst <= tol, "{name}: positions differ by {worst}");
         assert_eq!(t.array("faces"), faces, "{name}: faces differ");
         if closed {
-            assert!(t.flag("is_watertight"), "{name}: trimesh says not watertight");
+            assert!(
+                t.flag("is_watertight"),
+                "{name}: trimesh says not watertight"
+            );
             assert!(
                 t.flag("is_winding_consistent"),
                 "{name}: trimesh says the winding is inconsistent"
             );
         }
 
-        // Colors as trimesh holds them: RGBA bytes.
-        let rgba = t.array("colors");
-        let rgb: Vec<f64> = rgba.chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect();
-        let expected_rgb: Vec<f64> = if path == glb {
-            // glTF COLOR_0 is linear; trimesh scales it to bytes unchanged.
-            colors
-                .iter()
-                .flat_map(|c| c.to_array().map(|x| f64::from(x) * 255.0))
-                .collect()
+        if path == glb {
+            // glTF COLOR_0 is linear float RGB; trimesh keeps it as stored.
+            let expect: Vec<f32> = colors.iter().flat_map(|c| c.to_array()).collect();
+            assert_eq!(
+                worst_values(&expect, &t.array("material_colors")),
+                0.0,
+                "{name}: COLOR_0"
+            );
         } else {
-            // OBJ and PLY hold sRGB-encoded colors.
-            srgb8.clone()
-        };
-        let worst = rgb
-            .iter()
-            .zip(&expected_rgb)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        eprintln!("{name}: trimesh colors differ by at most {worst} (of 255)");
-        assert!(worst <= 1.0, "{name}: colors differ by {worst} of 255");
+            // OBJ and PLY hold sRGB-encoded colors; trimesh gives RGBA bytes.
+            let rgba = t.array("colors");
+            let rgb: Vec<f64> = rgba
+                .chunks_exact(4)
+                .flat_map(|c| [c[0], c[1], c[2]])
+                .collect();
+            assert_eq!(rgb.len(), srgb8.len());
+            let worst = rgb
+                .iter()
+                .zip(&srgb8)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            eprintln!("{name}: trimesh sRGB colors differ by at most {worst} (of 255)");
+            assert!(worst <= 1.0, "{name}: colors differ by {worst} of 255");
+        }
 
         // The attributes, where the format carries them.
         for a in ATTRS {
@@ -299,7 +311,11 @@ fn check_files(mesh: &Mesh, files: &[PathBuf; 3], dir: &Path, closed: bool) {
             .filter(|(a, _)| a.is_finite())
             .map(|(a, b)| (*a - *b).length())
             .fold(0.0f32, f32::max);
-        assert!(worst_n < 1e-5, "{}: normals differ by {worst_n}", path.display());
+        assert!(
+            worst_n < 1e-5,
+            "{}: normals differ by {worst_n}",
+            path.display()
+        );
         if path != obj {
             for a in ATTRS {
                 let key = if path == glb {

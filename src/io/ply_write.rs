@@ -7,7 +7,8 @@
 //!
 //! The vertex record is `x y z [nx ny nz] [properties...] [red green blue]`.
 //! [`encode`] and [`write`] take colors already as bytes and write no normals;
-//! [`encode_surface`] writes everything a weathered surface mesh holds.
+//! [`encode_surface`] writes everything a weathered surface mesh holds, its
+//! linear colors converted to 8-bit sRGB, the encoding PLY viewers assume.
 
 use crate::io::{encode_and_write, MeshDataError, MeshWriteError};
 use crate::mesh::Mesh;
@@ -66,7 +67,9 @@ pub fn encode_with(
             return Err(bad("a PLY property name is printable ASCII without spaces"));
         }
         if RESERVED.contains(name) {
-            return Err(bad("PLY readers take this name for a position, normal or color"));
+            return Err(bad(
+                "PLY readers take this name for a position, normal or color",
+            ));
         }
         if properties[..k].iter().any(|(other, _)| other == name) {
             return Err(bad("the name is given twice"));
@@ -210,7 +213,8 @@ mod tests {
         let n = mesh.positions.len();
         let mut head =
             String::from("ply\nformat binary_little_endian 1.0\ncomment written by stoneweather\n");
-        head += &format!("element vertex {n}\nproperty float x\nproperty float y\nproperty float z\n");
+        head +=
+            &format!("element vertex {n}\nproperty float x\nproperty float y\nproperty float z\n");
         for (name, _) in properties {
             head += &format!("property float {name}\n");
         }
@@ -258,7 +262,7 @@ mod tests {
         for (props, colors) in [
             (vec![], None),
             (vec![("wetness", &w[..])], Some(&c[..])),
-            (vec![("a", &w[..]), ("b", &w[..])], None),
+            (vec![("p", &w[..]), ("q", &w[..])], None),
         ] {
             let expect = reference_encode(&m, &props, colors);
             assert_eq!(encode(&m, &props, colors), expect);
@@ -271,8 +275,10 @@ mod tests {
         let mut m = tetra();
         m.normals = Some(m.area_weighted_normals());
         m.colors = Some(vec![glam::Vec3::new(0.2159, 1.0, 0.0); 4]);
-        m.attributes.insert("decay".into(), vec![0.0, 0.25, 0.5, 1.0]);
-        m.attributes.insert("iron oxide".into(), vec![4.0, 3.0, 2.0, 1.0]);
+        m.attributes
+            .insert("decay".into(), vec![0.0, 0.25, 0.5, 1.0]);
+        m.attributes
+            .insert("iron oxide".into(), vec![4.0, 3.0, 2.0, 1.0]);
         let bytes = encode_surface(&m).unwrap();
         assert_eq!(bytes, encode_surface(&m).unwrap());
         let text = String::from_utf8_lossy(&bytes);
@@ -296,7 +302,11 @@ mod tests {
         let short = [0.0f32; 3];
         let ok = [0.0f32; 4];
         let err = encode_with(&m, None, &[("wet", &short)], None).unwrap_err();
-        assert!(err.to_string().contains("property wet has 3 values for 4 vertices"), "{err}");
+        assert!(
+            err.to_string()
+                .contains("property wet has 3 values for 4 vertices"),
+            "{err}"
+        );
         assert!(encode_with(&m, Some(&[glam::Vec3::Z; 2]), &[], None).is_err());
         assert!(encode_with(&m, None, &[], Some(&[[0u8; 3]; 5])).is_err());
         for name in ["", "a b", "nx", "red"] {
@@ -311,7 +321,10 @@ mod tests {
         assert!(encode_with(&m, None, &[("w", &ok), ("w", &ok)], None).is_err());
         let mut m2 = tetra();
         m2.attributes.insert("decay".into(), vec![0.0; 2]);
-        assert!(matches!(encode_surface(&m2), Err(MeshDataError::Invalid(_))));
+        assert!(matches!(
+            encode_surface(&m2),
+            Err(MeshDataError::Invalid(_))
+        ));
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.ply");
         let err = write(&path, &m, &[("wet", &short)], None).unwrap_err();

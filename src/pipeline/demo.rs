@@ -151,7 +151,12 @@ mod tests {
             serde_json::from_slice(&std::fs::read(dir.path().join("report.json")).unwrap())
                 .unwrap();
         assert_eq!(report["years"], 20.0);
-        for name in ["weathered.usda", "weathered.glb", "weathered.obj", "weathered.ply"] {
+        for name in [
+            "weathered.usda",
+            "weathered.glb",
+            "weathered.obj",
+            "weathered.ply",
+        ] {
             assert!(dir.path().join(name).exists(), "{name}");
         }
         assert!(report["eroded_volume"].as_f64().unwrap() > 0.0);

@@ -32,7 +32,13 @@ pub enum Output {
 }
 
 impl Output {
-    pub const ALL: [Output; 5] = [Output::Vdb, Output::Usd, Output::Glb, Output::Obj, Output::Ply];
+    pub const ALL: [Output; 5] = [
+        Output::Vdb,
+        Output::Usd,
+        Output::Glb,
+        Output::Obj,
+        Output::Ply,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {

@@ -24,10 +24,10 @@
 //!   `resume` continues from such a file to the total of `years`.
 
 use crate::io::vdb::{write_vdb, VdbError, WriteOptions};
-use crate::pipeline::outputs::{weathered, Output, OutputError, Weathered, Written};
 use crate::io::{read_mesh, ReadError};
 use crate::mesh::{Bvh, Mesh};
 use crate::pipeline::exposure::{maps_for, ExposureJobError};
+use crate::pipeline::outputs::{weathered, Output, OutputError, Weathered, Written};
 use crate::pipeline::quarry::{load_stone, QuarryJobError};
 use crate::quarry::Stone;
 use crate::sim::{Environment, Inputs, Lattice, Params, SimError, Simulation};
@@ -225,9 +225,9 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
             job.years
         ));
     }
-    if !(job.intensity.is_finite() && job.intensity >= 0.0 && job.intensity <= 1e6) {
+    if !(job.intensity.is_finite() && job.intensity > 0.0 && job.intensity <= 1e6) {
         return bad(format!(
-            "--intensity {}: expected a number from 0 to 1e6 (1 is calibrated, 0 weathers nothing)",
+            "--intensity {}: expected a positive number up to 1e6 (1 is calibrated)",
             job.intensity
         ));
     }
@@ -253,7 +253,9 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
     }
     if let Some(h) = job.voxel_size {
         if !(h.is_finite() && h > 0.0) {
-            return bad(format!("--voxel-size {h}: expected a positive number of metres"));
+            return bad(format!(
+                "--voxel-size {h}: expected a positive number of metres"
+            ));
         }
     }
     if !(1..=4096).contains(&job.rays) {
@@ -690,7 +692,10 @@ pub fn write_assets(
 /// The USD stage of `assets`: the surface, and with `with_volume` a Volume
 /// whose fields are every grid of `weathered.vdb` (`density` and `Cd` also
 /// as `field:color`, the name Cycles' Hydra delegate binds).
-pub fn weathered_stage(assets: &Weathered, with_volume: bool) -> crate::io::usda::weathered::WeatheredStage<'_> {
+pub fn weathered_stage(
+    assets: &Weathered,
+    with_volume: bool,
+) -> crate::io::usda::weathered::WeatheredStage<'_> {
     use crate::io::usda::weathered::{SurfaceEpoch, VolumeField, WeatheredStage};
     use crate::volume::{GridClass, GridData};
     let mut fields = Vec::new();

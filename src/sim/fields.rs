@@ -61,7 +61,12 @@ pub struct SimFields<'a> {
 impl<'a> SimFields<'a> {
     /// The fields of `sim`, run on `grids` with `stone`; `slab_voxel` is the
     /// slab voxel size the cut is scaled by (m).
-    pub fn new(grids: &'a SlabGrids, sim: &'a Simulation, stone: &'a Stone, slab_voxel: f64) -> Self {
+    pub fn new(
+        grids: &'a SlabGrids,
+        sim: &'a Simulation,
+        stone: &'a Stone,
+        slab_voxel: f64,
+    ) -> Self {
         let med = &sim.medium;
         let nm = med.minerals();
         let optics = med
@@ -195,7 +200,13 @@ impl StoneFields for SimFields<'_> {
             name: name.to_string(),
             class: GridClass::FogVolume,
         };
-        let mut out: Vec<FieldInfo> = self.sim.medium.species.iter().map(|s| fog(&s.name)).collect();
+        let mut out: Vec<FieldInfo> = self
+            .sim
+            .medium
+            .species
+            .iter()
+            .map(|s| fog(&s.name))
+            .collect();
         out.push(fog("moisture"));
         out.push(FieldInfo {
             name: "decay".into(),

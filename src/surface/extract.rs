@@ -46,7 +46,14 @@ pub struct Extracted {
 /// The six Kuhn tetrahedra of a unit cell, as corner numbers (bit 0 x, bit 1
 /// y, bit 2 z), each positively oriented.
 fn tetrahedra() -> [[u8; 4]; 6] {
-    let orders = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+    let orders = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
     orders.map(|[a, b, _]| {
         let v1 = 1u8 << a;
         let v2 = v1 | (1u8 << b);
@@ -161,8 +168,7 @@ fn blocks(tree: &Tree<f32>, iso: f32) -> Vec<[i32; 3]> {
             for x in -1..n {
                 for y in -1..n {
                     for z in -1..n {
-                        let on_shell =
-                            [x, y, z].iter().any(|&c| c == -1 || c == 0 || c == n - 1);
+                        let on_shell = [x, y, z].iter().any(|&c| c == -1 || c == 0 || c == n - 1);
                         if on_shell {
                             out.push([o[0] + 8 * x, o[1] + 8 * y, o[2] + 8 * z]);
                         }
@@ -191,7 +197,11 @@ fn block_triangles(
     for x in 0..9 {
         for y in 0..9 {
             for z in 0..9 {
-                let v = tree.get([origin[0] + x as i32, origin[1] + y as i32, origin[2] + z as i32]);
+                let v = tree.get([
+                    origin[0] + x as i32,
+                    origin[1] + y as i32,
+                    origin[2] + z as i32,
+                ]);
                 let v = if v.is_nan() { iso } else { v };
                 values[at(x, y, z)] = v;
                 if v < iso {
@@ -218,10 +228,17 @@ fn block_triangles(
                 if ins == 0 || ins == 8 {
                     continue;
                 }
-                let cell = [origin[0] + x as i32, origin[1] + y as i32, origin[2] + z as i32];
+                let cell = [
+                    origin[0] + x as i32,
+                    origin[1] + y as i32,
+                    origin[2] + z as i32,
+                ];
                 let mut vertex = |a: u8, b: u8| -> EdgeKey {
                     let key = edge_key(cell, a, b);
-                    let (va, vb) = (cv[a as usize] as f64 - iso as f64, cv[b as usize] as f64 - iso as f64);
+                    let (va, vb) = (
+                        cv[a as usize] as f64 - iso as f64,
+                        cv[b as usize] as f64 - iso as f64,
+                    );
                     let t = (va / (va - vb)).clamp(0.0, 1.0);
                     let pa = corner(a);
                     let pb = corner(b);
@@ -242,7 +259,11 @@ fn block_triangles(
                         1 | 3 => {
                             // The lone vertex and the other three, as an even
                             // permutation of the tetrahedron.
-                            let lone = if inside.len() == 1 { inside[0] } else { outside[0] };
+                            let lone = if inside.len() == 1 {
+                                inside[0]
+                            } else {
+                                outside[0]
+                            };
                             let rest: Vec<usize> = (0..4).filter(|&i| i != lone).collect();
                             let mut p = [lone, rest[0], rest[1], rest[2]];
                             if !even(p) {
@@ -251,7 +272,8 @@ fn block_triangles(
                             let v = tet.map(|c| c);
                             let e = |i: usize| (v[p[0]], v[p[i]]);
                             let (a, b, c) = (e(1), e(2), e(3));
-                            let (ka, kb, kc) = (vertex(a.0, a.1), vertex(b.0, b.1), vertex(c.0, c.1));
+                            let (ka, kb, kc) =
+                                (vertex(a.0, a.1), vertex(b.0, b.1), vertex(c.0, c.1));
                             // Seen from outside: away from a lone inside
                             // vertex, toward a lone outside one.
                             if inside.len() == 1 {

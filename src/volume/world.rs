@@ -304,7 +304,7 @@ mod tests {
             let GridData::Float(x) = &w.fields[0].data else {
                 panic!()
             };
-            assert!((x.get([-4, 0, 0]) + 0.2).abs() < 1e-6);
+            assert!((x.get([-8, 0, 0]) + 0.4).abs() < 1e-6);
             assert_eq!(x.probe([8, 0, 0]).1, !erode);
         }
     }

@@ -27,12 +27,15 @@ V = np.asarray(src.vertices, dtype=np.float64)
 F = np.asarray(src.faces, dtype=np.int64)
 P = np.asarray(out.vertices, dtype=np.float64)
 C = P[np.asarray(out.faces)].mean(axis=1)
-pts = np.vstack([P, C])
 if skip is not None:
-    pts = pts[pts[:, 1] >= skip]
+    P = P[P[:, 1] >= skip]
+    C = C[C[:, 1] >= skip]
+pts = np.vstack([P, C])
 d2, _, _ = igl.point_mesh_squared_distance(pts, V, F)
 d = np.sqrt(d2)
 print(json.dumps({
+    "max_vertices": float(d[:len(P)].max()),
+    "max_centroids": float(d[len(P):].max()),
     "vertices": int(len(P)),
     "faces": int(len(out.faces)),
     "points": int(len(pts)),

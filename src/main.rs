@@ -188,8 +188,8 @@ enum Command {
     },
     /// Weather a mesh (Dorsey et al. 1999, section 4.3): exposure maps, cage of
     /// slabs, procedural stone, then moisture, dissolution, transport, crusts,
-    /// iron and erosion over calibrated years. Writes DIR/report.json and
-    /// DIR/weathered.vdb (grids density, one per mineral, moisture, decay).
+    /// iron and erosion over calibrated years. Writes DIR/report.json and the
+    /// weathered asset: weathered.vdb, .usda, .glb, .obj and .ply (--outputs).
     Weather {
         /// The mesh to weather.
         mesh: PathBuf,

@@ -14,12 +14,10 @@
 //!   and washed off), `eroded_volume` (m³), `surface_area` (m², the area of
 //!   the mesh), `mean_recession_mm` (eroded volume over that area) and the
 //!   `outputs` (schema: `schemas/weather-report.schema.json`);
-//! * `DIR/weathered.vdb`: world-space float grids, voxel size the cube root
-//!   of the median slab voxel volume: `density` (fog volume, stone density
-//!   in [0, 1]), one grid per mineral (and `salt`, `carbon`) named after it
-//!   with its volume fraction in solid and crust, `moisture` (the time
-//!   average of the water pressure, in units of p_ref) and `decay` (the
-//!   decay index);
+//! * the weathered asset ([`crate::pipeline::outputs`], chosen by `outputs`):
+//!   `DIR/weathered.vdb` (the world grids of [`crate::volume::world`]),
+//!   `weathered.usda` (mesh, material and volume), `weathered.glb`, `.obj`
+//!   and `.ply` (the weathered surface with its attributes);
 //! * with `checkpoint`, `DIR/checkpoint.swck` ([`crate::sim::checkpoint`]);
 //!   `resume` continues from such a file to the total of `years`.
 
@@ -33,10 +31,9 @@ use crate::quarry::Stone;
 use crate::sim::{Environment, Inputs, Lattice, Params, SimError, Simulation};
 use crate::slab::cage::covering::{covering, Try, DEFAULT_MAX_SLABS};
 use crate::slab::cage::{self, CageError, CageOptions, Target};
-use crate::slab::{density, grid::SlabGrids, index::SlabIndex};
-use crate::volume::{Grid, GridClass, GridData, Transform};
+use crate::slab::{density, grid::SlabGrids};
+use crate::volume::Grid;
 use glam::DVec3;
-use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -512,140 +509,6 @@ pub fn run_prepared(
         source,
     })?;
     Ok(report)
-}
-
-/// The fields resampled to world space: each world voxel centre inside a
-/// slab takes the value of the slab voxel it falls in (the first slab in
-/// order where slabs overlap); only voxels with stone are written.
-pub fn world_grids(grids: &SlabGrids, sim: &Simulation) -> Vec<Grid> {
-    let lat = &sim.lattice;
-    let med = &sim.medium;
-    let st = &sim.state;
-    let ns = med.species_count();
-    let mut vols: Vec<f64> = lat.volume.clone();
-    vols.sort_by(f64::total_cmp);
-    let vs = vols
-        .get(vols.len() / 2)
-        .copied()
-        .unwrap_or(1e-3)
-        .cbrt()
-        .max(1e-6);
-    let transform = Transform::new(vs, [0.0; 3]);
-    let index = SlabIndex::new(&grids.slabs);
-    let (t, n) = (grids.tangential as f64, grids.normal as f64);
-    // Per slab: the world voxels whose centre it holds, with their voxel.
-    // A trilinear voxel lies in the box of its 8 corners, so only world
-    // voxels in one of those boxes (grown by the tolerance of the inside
-    // test) are looked up; the first slab in order that holds a centre gets
-    // it, as `SlabIndex::locate` says.
-    let (tu, nu) = (grids.tangential as usize, grids.normal as usize);
-    let hits: Vec<Vec<([i32; 3], usize)>> = (0..grids.slabs.len())
-        .into_par_iter()
-        .map(|s| {
-            let slab = &grids.slabs[s];
-            let (lo, hi) = slab.bounds();
-            let a = (lo / vs).floor();
-            let b = (hi / vs).ceil();
-            let base = [a.x as i32, a.y as i32, a.z as i32];
-            let dims = [0, 1, 2].map(|d| (b[d] - a[d]) as usize + 1);
-            let mut marked = vec![false; dims[0] * dims[1] * dims[2]];
-            let grow = 1e-4 * slab.size();
-            let cid = |i: usize, j: usize, k: usize| (i * (tu + 1) + j) * (nu + 1) + k;
-            let mut corner = vec![DVec3::ZERO; (tu + 1) * (tu + 1) * (nu + 1)];
-            for i in 0..=tu {
-                for j in 0..=tu {
-                    for k in 0..=nu {
-                        corner[cid(i, j, k)] =
-                            slab.point(DVec3::new(i as f64 / t, j as f64 / t, k as f64 / n));
-                    }
-                }
-            }
-            for i in 0..tu {
-                for j in 0..tu {
-                    for k in 0..nu {
-                        let (mut cl, mut ch) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
-                        for m in 0..8 {
-                            let c = corner[cid(i + (m & 1), j + ((m >> 1) & 1), k + (m >> 2))];
-                            cl = cl.min(c);
-                            ch = ch.max(c);
-                        }
-                        let from = ((cl - grow) / vs).ceil();
-                        let to = ((ch + grow) / vs).floor();
-                        let r = |d: usize| {
-                            let f = (from[d] as i64 - base[d] as i64).max(0);
-                            let t = (to[d] as i64 - base[d] as i64).min(dims[d] as i64 - 1);
-                            f as usize..(t + 1).max(f) as usize
-                        };
-                        for x in r(0) {
-                            for y in r(1) {
-                                for z in r(2) {
-                                    marked[(x * dims[1] + y) * dims[2] + z] = true;
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-            let mut out = Vec::new();
-            for x in 0..dims[0] {
-                for y in 0..dims[1] {
-                    for z in 0..dims[2] {
-                        if !marked[(x * dims[1] + y) * dims[2] + z] {
-                            continue;
-                        }
-                        let [i, j, k] =
-                            [base[0] + x as i32, base[1] + y as i32, base[2] + z as i32];
-                        let p = DVec3::new(i as f64, j as f64, k as f64) * vs;
-                        let Some(uvw) = index.locate_as(s as u32, p) else {
-                            continue;
-                        };
-                        let c = |x: f64, m: f64| ((x * m).floor() as i32).clamp(0, m as i32 - 1);
-                        let ijk = [c(uvw.x, t), c(uvw.y, t), c(uvw.z, n)];
-                        let a = lat.index(s, grids.linear(ijk));
-                        if st.density[a] > 0.0 {
-                            out.push(([i, j, k], a));
-                        }
-                    }
-                }
-            }
-            out
-        })
-        .collect();
-    let mut names: Vec<(String, GridClass)> = vec![("density".into(), GridClass::FogVolume)];
-    for s in &med.species {
-        names.push((s.name.clone(), GridClass::FogVolume));
-    }
-    names.push(("moisture".into(), GridClass::FogVolume));
-    names.push(("decay".into(), GridClass::Unknown));
-    let value = |g: usize, a: usize| -> f32 {
-        let v = if g == 0 {
-            st.density[a]
-        } else if g <= ns {
-            let i = g - 1;
-            let m = st.solid[a * ns + i] + st.crust[a * ns + i];
-            m / (med.species[i].density * lat.volume[a]).max(f64::MIN_POSITIVE)
-        } else if g == ns + 1 {
-            st.mean_water[a]
-        } else {
-            st.decay[a]
-        };
-        v as f32
-    };
-    names
-        .iter()
-        .enumerate()
-        .map(|(g, (name, class))| {
-            let mut grid = Grid::new_float(name, *class, transform, 0.0);
-            if let GridData::Float(tree) = &mut grid.data {
-                for list in &hits {
-                    for &(ijk, a) in list {
-                        tree.set_value(ijk, value(g, a), true);
-                    }
-                }
-            }
-            grid
-        })
-        .collect()
 }
 
 /// Writes the `outputs` of `assets` into `dir`, each atomically; returns

@@ -178,7 +178,7 @@ impl<'a> SimFields<'a> {
             return false;
         }
         let r = w_now / w_init;
-        out.cut = (r < 1.0 - 1e-9).then(|| (0.5 - r) * self.slab_voxel);
+        out.cut = (r < 1.0 - 1e-9).then_some((0.5 - r) * self.slab_voxel);
         if w_now <= 1e-12 {
             // All the stone around is gone: the point is outside the
             // weathered surface; the fresh composition stands in.

@@ -36,6 +36,9 @@ use rayon::prelude::*;
 /// A lattice edge: its lower end and its direction (bits x = 1, y = 2, z = 4).
 type EdgeKey = ([i32; 3], u8);
 
+/// One block's triangles (as edge keys) and its crossed edges' positions.
+type BlockMesh = (Vec<[EdgeKey; 3]>, Vec<(EdgeKey, DVec3)>);
+
 /// The triangle mesh of a level set's zero set, in world coordinates.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Extracted {
@@ -184,12 +187,7 @@ fn blocks(tree: &Tree<f32>, iso: f32) -> Vec<[i32; 3]> {
 
 /// The triangles of one block of cells, as edge keys, with each crossed
 /// edge's position (index space).
-fn block_triangles(
-    tree: &Tree<f32>,
-    iso: f32,
-    origin: [i32; 3],
-    tets: &[[u8; 4]; 6],
-) -> (Vec<[EdgeKey; 3]>, Vec<(EdgeKey, DVec3)>) {
+fn block_triangles(tree: &Tree<f32>, iso: f32, origin: [i32; 3], tets: &[[u8; 4]; 6]) -> BlockMesh {
     let mut values = [0f32; 729];
     let at = |x: usize, y: usize, z: usize| (x * 9 + y) * 9 + z;
     let mut any_in = false;
@@ -269,7 +267,7 @@ fn block_triangles(
                             if !even(p) {
                                 p.swap(2, 3);
                             }
-                            let v = tet.map(|c| c);
+                            let v = *tet;
                             let e = |i: usize| (v[p[0]], v[p[i]]);
                             let (a, b, c) = (e(1), e(2), e(3));
                             let (ka, kb, kc) =
@@ -287,7 +285,7 @@ fn block_triangles(
                             if !even(p) {
                                 p.swap(2, 3);
                             }
-                            let v = tet.map(|c| c);
+                            let v = *tet;
                             let (i, j, k, l) = (v[p[0]], v[p[1]], v[p[2]], v[p[3]]);
                             let a = vertex(i, k);
                             let b = vertex(i, l);
@@ -310,7 +308,7 @@ fn block_triangles(
 pub fn extract(tree: &Tree<f32>, transform: &Transform, iso: f32) -> Extracted {
     let tets = tetrahedra();
     let list = blocks(tree, iso);
-    let parts: Vec<(Vec<[EdgeKey; 3]>, Vec<(EdgeKey, DVec3)>)> = list
+    let parts: Vec<BlockMesh> = list
         .par_iter()
         .map(|&o| block_triangles(tree, iso, o, &tets))
         .collect();

@@ -2,7 +2,8 @@
 # Installs the independent tools the test suite checks our outputs with.
 # Idempotent: re-running skips what is already present.
 #   - Debian: OpenVDB 10 (vdb_print, vdb_tool, pyopenvdb for /usr/bin/python3),
-#     OpenImageIO tools, python3-venv.
+#     OpenImageIO tools, python3-venv, Blender 3.4 (headless glTF + .vdb import
+#     and Cycles render, tests/scripts/blender_check.py).
 #   - PyPI, in .tools/venv: trimesh, usd-core, libigl, pymeshlab (MeshLab's own
 #     readers), numpy (kept apart from
 #     Debian's numpy 1.24 that pyopenvdb needs; see ../shared/reference/validators.md).
@@ -17,6 +18,7 @@ command -v vdb_print >/dev/null 2>&1 || need_apt=1
 /usr/bin/python3 -c 'import pyopenvdb' >/dev/null 2>&1 || need_apt=1
 /usr/bin/python3 -c 'import venv, ensurepip' >/dev/null 2>&1 || need_apt=1
 command -v oiiotool >/dev/null 2>&1 || need_apt=1
+command -v blender >/dev/null 2>&1 || need_apt=1
 # pymeshlab's wheel links libGL, libOpenGL, fontconfig and X11 client libraries.
 for lib in libGL.so.1 libOpenGL.so.0 libfontconfig.so.1 libX11.so.6; do
   ldconfig -p 2>/dev/null | grep -q "$lib" || need_apt=1
@@ -24,7 +26,7 @@ done
 if [ "$need_apt" = 1 ]; then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
-  apt-get install -y -qq libopenvdb-tools python3-openvdb python3-venv python3-numpy openimageio-tools \
+  apt-get install -y -qq libopenvdb-tools python3-openvdb python3-venv python3-numpy openimageio-tools blender \
     libgl1 libopengl0 libglx0 libfontconfig1 libx11-6 >/dev/null
 fi
 

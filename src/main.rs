@@ -245,7 +245,44 @@ enum Command {
         /// The files to write beside report.json, comma separated.
         #[arg(long, value_delimiter = ',', default_value = "vdb,usd,glb,obj,ply", value_parser = parse_output)]
         outputs: Vec<stoneweather::pipeline::outputs::Output>,
+        /// Decimate the weathered surface to at most this many triangles
+        /// (meshoptimizer's quadric collapse, weighing colour and minerals),
+        /// keeping each vertex's attributes.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        target_triangles: Option<u64>,
+        /// Also write the states after each of N equal spans of --years:
+        /// DIR/weathered.NNNN.vdb (0000 the fresh stone) and, in
+        /// weathered.usda, time samples in years that play the weathering.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=stoneweather::pipeline::weather::MAX_EPOCHS as i64))]
+        epochs: Option<u32>,
+        /// Also pack DIR/weathered.usdz: the stage and its .vdb files,
+        /// uncompressed and 64-byte aligned as USDZ requires.
+        #[arg(long)]
+        usdz: bool,
         /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Mesh a level set or fog grid of an OpenVDB file (ours, or one edited
+    /// in Houdini): the grid `surface`, else the first level set, else
+    /// `density` or the first fog volume; every other float grid becomes a
+    /// per-vertex attribute and `Cd` the colours.
+    Surface {
+        /// The .vdb to read.
+        vdb: PathBuf,
+        /// The mesh to write (atomically): .usda, .glb, .obj or .ply.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// The grid to mesh.
+        #[arg(long)]
+        grid: Option<String>,
+        /// The value to cut at (default 0 for a level set, 0.5 for a fog volume).
+        #[arg(long, allow_hyphen_values = true)]
+        iso: Option<f64>,
+        /// Decimate to at most this many triangles.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        target_triangles: Option<u64>,
+        /// Print the summary as JSON.
         #[arg(long)]
         json: bool,
     },
@@ -463,6 +500,9 @@ fn run(command: Command) -> Result<()> {
             voxel_size,
             half,
             outputs,
+            target_triangles,
+            epochs,
+            usdz,
             json,
         } => {
             use stoneweather::sim::Environment;
@@ -486,11 +526,36 @@ fn run(command: Command) -> Result<()> {
             job.voxel_size = voxel_size;
             job.half = half;
             job.outputs = outputs;
+            job.target_triangles = target_triangles.map(|n| n as usize);
+            job.epochs = epochs.unwrap_or(0);
+            job.usdz = usdz;
             let report = stoneweather::pipeline::weather::run(&job)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);
             } else {
                 println!("{report}");
+            }
+        }
+        Command::Surface {
+            vdb,
+            output,
+            grid,
+            iso,
+            target_triangles,
+            json,
+        } => {
+            let job = stoneweather::pipeline::surface::Job {
+                input: vdb,
+                output,
+                grid,
+                iso,
+                target_triangles: target_triangles.map(|n| n as usize),
+            };
+            let summary = stoneweather::pipeline::surface::run(&job)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&summary)?);
+            } else {
+                println!("{summary}");
             }
         }
         Command::Demo { out } => {

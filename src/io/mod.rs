@@ -18,6 +18,7 @@ pub mod ply_write;
 pub mod png;
 pub mod usd;
 pub mod usda;
+pub mod usdz;
 pub mod vdb;
 
 use crate::mesh::{Mesh, MeshFormat};
@@ -200,6 +201,13 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, ReadError> {
         MeshFormat::Ply => ply::parse(&read_bytes(path)?, path)?,
         MeshFormat::Gltf | MeshFormat::Glb => gltf::read(path)?,
         MeshFormat::Usda | MeshFormat::Usdc | MeshFormat::Usdz => usd::read(path)?,
+        MeshFormat::Vdb => {
+            return Err(ReadError::unsupported(
+                path,
+                Location::File,
+                "a .vdb holds volumes, not a mesh (`stoneweather surface` meshes one)",
+            ))
+        }
     };
     check(mesh, path)
 }

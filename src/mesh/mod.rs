@@ -63,6 +63,8 @@ pub enum MeshFormat {
     Usda,
     Usdc,
     Usdz,
+    /// A mesh extracted from an OpenVDB level set or fog volume.
+    Vdb,
 }
 
 impl MeshFormat {
@@ -75,6 +77,7 @@ impl MeshFormat {
             MeshFormat::Usda => "usda",
             MeshFormat::Usdc => "usdc",
             MeshFormat::Usdz => "usdz",
+            MeshFormat::Vdb => "vdb",
         }
     }
 }

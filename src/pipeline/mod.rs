@@ -9,5 +9,6 @@ pub mod inspect_vdb;
 pub mod outputs;
 pub mod quarry;
 pub mod slabs;
+pub mod surface;
 pub mod voxelize;
 pub mod weather;

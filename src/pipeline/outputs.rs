@@ -8,9 +8,10 @@ use crate::quarry::Stone;
 use crate::sim::fields::SimFields;
 use crate::sim::Simulation;
 use crate::slab::grid::SlabGrids;
-use crate::surface::{attach_fields, snap_unweathered, surface_of, SurfaceError};
+use crate::mesh::Bvh;
+use crate::surface::{attach_fields, decimate, snap_unweathered, surface_of, Decimation, SurfaceError};
 use crate::volume::world::{build, WorldGrids};
-use crate::voxelize::{deepen, level_set, Options, VoxelizeError};
+use crate::voxelize::{deepen, level_set, LevelSet, Options, VoxelizeError};
 use glam::DVec3;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -115,11 +116,88 @@ pub fn slab_depth(grids: &SlabGrids) -> f64 {
 pub struct Weathered {
     pub world: WorldGrids,
     pub surface: Mesh,
+    /// What `target_triangles` did to the surface.
+    pub decimation: Option<Decimation>,
+}
+
+/// What resampling needs of the input, made once per job: the input's
+/// narrow-band signed distance at the output voxel size, deepened to the
+/// slabs' depth, and its BVH.
+pub struct Resampler<'a> {
+    mesh: &'a Mesh,
+    level: LevelSet,
+    bvh: Bvh,
+    /// Output voxel edge and median slab voxel edge, m.
+    h: f64,
+    slab_h: f64,
+}
+
+impl<'a> Resampler<'a> {
+    /// For world grids of voxel size `voxel_size` (the median slab voxel
+    /// where `None`) around `mesh`.
+    pub fn new(
+        mesh: &'a Mesh,
+        grids: &SlabGrids,
+        sim: &Simulation,
+        voxel_size: Option<f64>,
+    ) -> Result<Self, OutputError> {
+        let slab_h = slab_voxel_size(sim);
+        let h = voxel_size.unwrap_or(slab_h);
+        if !(h.is_finite() && h > 0.0) {
+            return Err(OutputError::VoxelSize(h));
+        }
+        let depth = slab_depth(grids);
+        let mut level = level_set(
+            mesh,
+            &Options {
+                voxel_size: h,
+                half_width: 3.0,
+                fill_interior: false,
+            },
+        )?;
+        let bvh = Bvh::new(mesh);
+        deepen(&mut level, &bvh, depth + h);
+        Ok(Resampler {
+            mesh,
+            level,
+            bvh,
+            h,
+            slab_h,
+        })
+    }
+
+    /// The world grids of the simulation's present state and the weathered
+    /// surface with its attributes, decimated to `target_triangles`.
+    pub fn weathered(
+        &self,
+        grids: &SlabGrids,
+        sim: &Simulation,
+        stone: &Stone,
+        target_triangles: Option<usize>,
+    ) -> Result<Weathered, OutputError> {
+        let fields = SimFields::new(grids, sim, stone, self.slab_h);
+        let world = build(&self.level, &fields);
+        let mut surface = surface_of(&world.surface, 0.0, true, &self.mesh.provenance)?;
+        snap_unweathered(&mut surface, &self.bvh, &fields, self.h);
+        attach_fields(&mut surface, &fields);
+        let mut decimation = None;
+        if let Some(n) = target_triangles {
+            let (m, d) = decimate(&surface, n);
+            surface = m;
+            decimation = Some(d);
+        }
+        Ok(Weathered {
+            world,
+            surface,
+            decimation,
+        })
+    }
 }
 
 /// Resamples the simulation to world grids of voxel size `voxel_size` (the
 /// median slab voxel where `None`) and extracts the weathered surface of
-/// `mesh` with its attributes.
+/// `mesh` with its attributes (one state; a job of several epochs keeps a
+/// [`Resampler`]).
 pub fn weathered(
     mesh: &Mesh,
     grids: &SlabGrids,
@@ -127,27 +205,5 @@ pub fn weathered(
     stone: &Stone,
     voxel_size: Option<f64>,
 ) -> Result<Weathered, OutputError> {
-    let slab_h = slab_voxel_size(sim);
-    let h = voxel_size.unwrap_or(slab_h);
-    if !(h.is_finite() && h > 0.0) {
-        return Err(OutputError::VoxelSize(h));
-    }
-    let depth = slab_depth(grids);
-    let mut level = level_set(
-        mesh,
-        &Options {
-            voxel_size: h,
-            half_width: 3.0,
-            fill_interior: false,
-        },
-    )?;
-    let bvh = crate::mesh::Bvh::new(mesh);
-    deepen(&mut level, &bvh, depth + h);
-    let fields = SimFields::new(grids, sim, stone, slab_h);
-    let world = build(&level, &fields);
-    drop(level);
-    let mut surface = surface_of(&world.surface, 0.0, true, &mesh.provenance)?;
-    snap_unweathered(&mut surface, &bvh, &fields, h);
-    attach_fields(&mut surface, &fields);
-    Ok(Weathered { world, surface })
+    Resampler::new(mesh, grids, sim, voxel_size)?.weathered(grids, sim, stone, None)
 }

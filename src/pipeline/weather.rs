@@ -25,7 +25,7 @@ use crate::io::vdb::{write_vdb, VdbError, WriteOptions};
 use crate::io::{read_mesh, ReadError};
 use crate::mesh::{Bvh, Mesh};
 use crate::pipeline::exposure::{maps_for, ExposureJobError};
-use crate::pipeline::outputs::{weathered, Output, OutputError, Weathered, Written};
+use crate::pipeline::outputs::{Output, OutputError, Resampler, Weathered, Written};
 use crate::pipeline::quarry::{load_stone, QuarryJobError};
 use crate::quarry::Stone;
 use crate::sim::{Environment, Inputs, Lattice, Params, SimError, Simulation};
@@ -43,6 +43,8 @@ use std::time::Instant;
 pub const MAX_VOXELS: u64 = 50_000_000;
 /// Most years a run may simulate.
 pub const MAX_YEARS: f64 = 100_000.0;
+/// Most epochs a run may write (each is a full set of world grids).
+pub const MAX_EPOCHS: u32 = 1000;
 
 #[derive(Clone, Debug)]
 pub struct Job {
@@ -74,6 +76,13 @@ pub struct Job {
     pub half: bool,
     /// The files to write beside `report.json`.
     pub outputs: Vec<Output>,
+    /// Decimate the weathered surface to at most this many triangles.
+    pub target_triangles: Option<usize>,
+    /// With N > 0, also the states after each of N equal spans of `years`:
+    /// `weathered.NNNN.vdb` and time samples in `weathered.usda`.
+    pub epochs: u32,
+    /// Also pack `weathered.usdz` (the stage and its .vdb files).
+    pub usdz: bool,
 }
 
 impl Job {
@@ -97,6 +106,9 @@ impl Job {
             voxel_size: None,
             half: false,
             outputs: Output::ALL.to_vec(),
+            target_triangles: None,
+            epochs: 0,
+            usdz: false,
         }
     }
 }
@@ -145,6 +157,8 @@ pub enum WeatherJobError {
     Vdb(#[from] VdbError),
     #[error(transparent)]
     MeshWrite(#[from] crate::io::MeshWriteError),
+    #[error(transparent)]
+    Usdz(#[from] crate::io::usdz::UsdzError),
     #[error("{}: {source}", path.display())]
     Usd {
         path: PathBuf,
@@ -191,6 +205,15 @@ pub struct Report {
     /// Vertices and triangles of the weathered surface.
     pub surface_vertices: usize,
     pub surface_triangles: usize,
+    /// With `target_triangles`: the triangles before, and the decimation's
+    /// geometric error (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decimated_from: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decimation_error: Option<f64>,
+    /// With `epochs`: the years of each state written.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub epoch_years: Vec<f64>,
     pub outputs: Vec<Written>,
 }
 
@@ -254,6 +277,24 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
                 "--voxel-size {h}: expected a positive number of metres"
             ));
         }
+    }
+    if job.epochs > MAX_EPOCHS {
+        return bad(format!(
+            "--epochs {}: expected 1 to {MAX_EPOCHS}",
+            job.epochs
+        ));
+    }
+    if job.epochs > 0 && job.resume.is_some() {
+        return bad(
+            "--epochs with --resume: the states before the checkpoint are gone; run the epochs from 0 years"
+                .to_string(),
+        );
+    }
+    if job.target_triangles == Some(0) {
+        return bad("--target-triangles 0: expected at least 1 triangle".to_string());
+    }
+    if job.usdz && !job.outputs.contains(&Output::Usd) {
+        return bad("--usdz packs weathered.usda: add usd to --outputs".to_string());
     }
     if !(1..=4096).contains(&job.rays) {
         return bad(format!("rays {}: expected 1 to 4096", job.rays));
@@ -421,11 +462,6 @@ pub fn run_prepared(
         cage: _,
         mut stages,
     } = prepared;
-    let mut clock = Instant::now();
-    let mut lap = |name: &'static str, stages: &mut BTreeMap<&'static str, f64>| {
-        stages.insert(name, clock.elapsed().as_secs_f64());
-        clock = Instant::now();
-    };
     let total = sim.steps_for(job.years);
     if let (Some(bytes), Some(path)) = (resume, &job.resume) {
         sim.resume(bytes).map_err(|source| WeatherJobError::Sim {
@@ -441,22 +477,91 @@ pub fn run_prepared(
             )));
         }
     }
-    sim.run(total - sim.state.step);
-    lap("simulate", &mut stages);
     std::fs::create_dir_all(&job.output).map_err(|source| WeatherJobError::Write {
         path: job.output.clone(),
         source,
     })?;
     let spec = load_stone(&job.stone)?;
     let stone_model = Stone::new(&spec, job.seed);
-    let assets = weathered(mesh, &grids, &sim, &stone_model, job.voxel_size).map_err(|source| {
-        WeatherJobError::Outputs {
-            path: label.to_path_buf(),
-            source,
+    let out_error = |source| WeatherJobError::Outputs {
+        path: label.to_path_buf(),
+        source,
+    };
+    let mut seconds = [0.0f64; 3]; // simulate, resample, write
+    let mut timed = |k: usize, t: Instant| seconds[k] += t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let resampler = Resampler::new(mesh, &grids, &sim, job.voxel_size).map_err(out_error)?;
+    timed(1, t);
+    let with_vdb = job.outputs.contains(&Output::Vdb);
+    let mut outputs = Vec::new();
+    let mut history: Vec<Epoch> = Vec::new();
+    for k in 0..job.epochs {
+        let t = Instant::now();
+        let step = total * k as u64 / job.epochs as u64;
+        sim.run(step.saturating_sub(sim.state.step));
+        timed(0, t);
+        let t = Instant::now();
+        let state = resampler
+            .weathered(&grids, &sim, &stone_model, job.target_triangles)
+            .map_err(out_error)?;
+        timed(1, t);
+        let t = Instant::now();
+        let vdb = with_vdb.then(|| epoch_vdb(k));
+        if let Some(name) = &vdb {
+            outputs.push(write_world(&job.output.join(name), job.half, &state)?);
         }
-    })?;
-    lap("resample", &mut stages);
-    let mut outputs = write_assets(&job.output, &job.outputs, job.half, &assets)?;
+        timed(2, t);
+        history.push(Epoch {
+            years: job.years * k as f64 / job.epochs as f64,
+            surface: state.surface,
+            vdb,
+        });
+    }
+    let t = Instant::now();
+    sim.run(total - sim.state.step);
+    timed(0, t);
+    let t = Instant::now();
+    let assets = resampler
+        .weathered(&grids, &sim, &stone_model, job.target_triangles)
+        .map_err(out_error)?;
+    drop(resampler);
+    timed(1, t);
+    let t = Instant::now();
+    if job.epochs > 0 && with_vdb {
+        outputs.push(write_world(
+            &job.output.join(epoch_vdb(job.epochs)),
+            job.half,
+            &assets,
+        )?);
+    }
+    let last_vdb = if job.epochs > 0 {
+        epoch_vdb(job.epochs)
+    } else {
+        Output::Vdb.file_name().to_string()
+    };
+    outputs.extend(write_assets(
+        &job.output,
+        &job.outputs,
+        job.half,
+        &assets,
+        &history,
+        (job.years, &last_vdb),
+    )?);
+    if job.usdz {
+        let package = job.output.join("weathered.usdz");
+        let mut files = vec![job.output.join(Output::Usd.file_name())];
+        if with_vdb {
+            files.extend(
+                history
+                    .iter()
+                    .filter_map(|e| e.vdb.as_ref())
+                    .chain(std::iter::once(&last_vdb))
+                    .map(|n| job.output.join(n)),
+            );
+        }
+        crate::io::usdz::pack(&package, &job.output, &files)?;
+        outputs.push(package);
+    }
     if job.checkpoint {
         let path = job.output.join("checkpoint.swck");
         crate::io::write_atomic(&path, &sim.checkpoint()).map_err(|source| {
@@ -467,9 +572,12 @@ pub fn run_prepared(
         })?;
         outputs.push(path);
     }
+    timed(2, t);
+    for (name, v) in ["simulate", "resample", "write"].into_iter().zip(seconds) {
+        stages.insert(name, v);
+    }
     let area = mesh.surface_area();
     let report_path = job.output.join("report.json");
-    lap("write", &mut stages);
     let [rt, rn] = job.resolution;
     let report = Report {
         input: label.to_path_buf(),
@@ -492,6 +600,23 @@ pub fn run_prepared(
         voxel_size: assets.world.voxel_size,
         surface_vertices: assets.surface.positions.len(),
         surface_triangles: assets.surface.triangles.len(),
+        decimated_from: assets
+            .decimation
+            .filter(|d| d.after < d.before)
+            .map(|d| d.before),
+        decimation_error: assets
+            .decimation
+            .filter(|d| d.after < d.before)
+            .map(|d| d.error),
+        epoch_years: if job.epochs > 0 {
+            history
+                .iter()
+                .map(|e| e.years)
+                .chain(std::iter::once(job.years))
+                .collect()
+        } else {
+            Vec::new()
+        },
         outputs: outputs
             .into_iter()
             .map(|path| Written {
@@ -511,13 +636,40 @@ pub fn run_prepared(
     Ok(report)
 }
 
+/// An earlier state of a job with epochs: its time, surface and `.vdb`.
+pub struct Epoch {
+    pub years: f64,
+    pub surface: Mesh,
+    /// The file name of its grids beside the stage, where written.
+    pub vdb: Option<String>,
+}
+
+/// `weathered.NNNN.vdb`, the grids of epoch `k`.
+pub fn epoch_vdb(k: u32) -> String {
+    format!("weathered.{k:04}.vdb")
+}
+
+/// Writes the world grids of `assets` to `path` atomically.
+fn write_world(path: &Path, half: bool, assets: &Weathered) -> Result<PathBuf, WeatherJobError> {
+    let grids: Vec<Grid> = assets.world.grids().into_iter().cloned().collect();
+    let options = WriteOptions {
+        half,
+        ..WriteOptions::default()
+    };
+    write_vdb(path, &grids, &options)?;
+    Ok(path.to_path_buf())
+}
+
 /// Writes the `outputs` of `assets` into `dir`, each atomically; returns
-/// their paths.
+/// their paths. `history` are the earlier states of a job with epochs, and
+/// `last` the time of `assets` and the `.vdb` the stage names for it.
 pub fn write_assets(
     dir: &Path,
     outputs: &[Output],
     half: bool,
     assets: &Weathered,
+    history: &[Epoch],
+    last: (f64, &str),
 ) -> Result<Vec<PathBuf>, WeatherJobError> {
     let mut written = Vec::new();
     let mut list = outputs.to_vec();
@@ -527,18 +679,14 @@ pub fn write_assets(
         let path = dir.join(o.file_name());
         match o {
             Output::Vdb => {
-                let grids: Vec<Grid> = assets.world.grids().into_iter().cloned().collect();
-                let options = WriteOptions {
-                    half,
-                    ..WriteOptions::default()
-                };
-                write_vdb(&path, &grids, &options)?;
+                write_world(&path, half, assets)?;
             }
             Output::Ply => crate::io::ply_write::write_surface(&path, &assets.surface)?,
             Output::Glb => crate::io::gltf_write::write(&path, &assets.surface)?,
             Output::Obj => crate::io::obj_write::write(&path, &assets.surface)?,
             Output::Usd => {
-                let stage = weathered_stage(assets, outputs.contains(&Output::Vdb));
+                let stage =
+                    weathered_stage(assets, outputs.contains(&Output::Vdb), history, last);
                 crate::io::usda::weathered::write_stage(&path, &stage).map_err(|source| {
                     WeatherJobError::Usd {
                         path: path.clone(),
@@ -554,11 +702,15 @@ pub fn write_assets(
 
 /// The USD stage of `assets`: the surface, and with `with_volume` a Volume
 /// whose fields are every grid of `weathered.vdb` (`density` and `Cd` also
-/// as `field:color`, the name Cycles' Hydra delegate binds).
-pub fn weathered_stage(
-    assets: &Weathered,
+/// as `field:color`, the name Cycles' Hydra delegate binds). With a
+/// `history` of earlier epochs, the surfaces and `.vdb` paths are time
+/// samples in years, `last` giving the time and `.vdb` of `assets`.
+pub fn weathered_stage<'a>(
+    assets: &'a Weathered,
     with_volume: bool,
-) -> crate::io::usda::weathered::WeatheredStage<'_> {
+    history: &'a [Epoch],
+    last: (f64, &str),
+) -> crate::io::usda::weathered::WeatheredStage<'a> {
     use crate::io::usda::weathered::{SurfaceEpoch, VolumeField, WeatheredStage};
     use crate::volume::{GridClass, GridData};
     let mut fields = Vec::new();
@@ -589,16 +741,31 @@ pub fn weathered_stage(
             }
         }
     }
+    let mut epochs: Vec<SurfaceEpoch> = history
+        .iter()
+        .map(|e| SurfaceEpoch {
+            time: e.years,
+            mesh: &e.surface,
+        })
+        .collect();
+    epochs.push(SurfaceEpoch {
+        time: if history.is_empty() { 0.0 } else { last.0 },
+        mesh: &assets.surface,
+    });
+    let vdb_files = if !with_volume {
+        Vec::new()
+    } else if history.is_empty() {
+        vec![(0.0, last.1.to_string())]
+    } else {
+        history
+            .iter()
+            .filter_map(|e| e.vdb.clone().map(|v| (e.years, v)))
+            .chain(std::iter::once((last.0, last.1.to_string())))
+            .collect()
+    };
     WeatheredStage {
-        epochs: vec![SurfaceEpoch {
-            time: 0.0,
-            mesh: &assets.surface,
-        }],
-        vdb_files: if with_volume {
-            vec![(0.0, Output::Vdb.file_name().to_string())]
-        } else {
-            Vec::new()
-        },
+        epochs,
+        vdb_files,
         fields,
         up_axis: assets.surface.provenance.up_axis,
         meters_per_unit: assets.surface.provenance.meters_per_unit,

@@ -33,6 +33,14 @@ use crate::volume::Transform;
 use glam::DVec3;
 use rayon::prelude::*;
 
+/// Least distance of a vertex from either end of its lattice edge, in
+/// voxels. A lattice value of exactly zero (a voxel centre on a plane of the
+/// input, such as a flat base) would put the vertex of every edge that ends
+/// there on one point: distinct edges get distinct points, so no triangle
+/// collapses and no two vertices coincide (which decimation takes for an
+/// attribute seam).
+pub const T_MIN: f64 = 1e-3;
+
 /// A lattice edge: its lower end and its direction (bits x = 1, y = 2, z = 4).
 type EdgeKey = ([i32; 3], u8);
 
@@ -237,7 +245,7 @@ fn block_triangles(tree: &Tree<f32>, iso: f32, origin: [i32; 3], tets: &[[u8; 4]
                         cv[a as usize] as f64 - iso as f64,
                         cv[b as usize] as f64 - iso as f64,
                     );
-                    let t = (va / (va - vb)).clamp(0.0, 1.0);
+                    let t = (va / (va - vb)).clamp(T_MIN, 1.0 - T_MIN);
                     let pa = corner(a);
                     let pb = corner(b);
                     let p = DVec3::new(

@@ -5,8 +5,10 @@
 //! the mesh colour, and one attribute per field (each mineral, salt, carbon,
 //! moisture, decay, crust).
 
+pub mod decimate;
 pub mod extract;
 
+pub use decimate::{decimate, Decimation};
 pub use extract::{extract, Extracted};
 
 use crate::mesh::{Mesh, Provenance};
@@ -101,7 +103,8 @@ fn negate(tree: &mut crate::volume::Tree<f32>) {
 /// the linear interpolant of the signed distance, which cuts corners across
 /// sharp edges; on the input itself the unweathered surface keeps the
 /// input's detail at any voxel size. Topology is unchanged, so the mesh
-/// stays closed and manifold. Returns the number of vertices moved.
+/// stays closed and manifold; no two vertices end on one point. Returns the
+/// number of vertices moved.
 pub fn snap_unweathered<F: StoneFields>(
     mesh: &mut Mesh,
     input: &crate::mesh::Bvh,
@@ -125,11 +128,17 @@ pub fn snap_unweathered<F: StoneFields>(
             input.closest_within(p, reach).map(|hit| hit.point)
         })
         .collect();
+    // Two vertices whose closest points coincide (near a corner of the
+    // input) would make a triangle of no area: the first keeps its snap,
+    // the others stay where the extraction put them.
+    let mut taken = std::collections::HashSet::new();
     let mut count = 0;
     for (p, m) in mesh.positions.iter_mut().zip(moved) {
         if let Some(q) = m {
-            *p = q;
-            count += 1;
+            if taken.insert(q.as_vec3().to_array().map(f32::to_bits)) {
+                *p = q;
+                count += 1;
+            }
         }
     }
     mesh.normals = Some(vertex_normals(&mesh.positions, &mesh.triangles));

@@ -20,13 +20,21 @@ value). The grids of each .vdb are listed by tests/scripts/vdb_report.py run
 with /usr/bin/python3 (the only interpreter that imports pyopenvdb), so the
 two interpreters stay apart and talk through JSON.
 
-Usage: weathered_stage_check.py STAGE.usda"""
+A .usdz stage also gets "package": [{name, stored, offset, aligned}] for
+each file of the zip (stored: no compression; aligned: its data starts at a
+multiple of 64 bytes), and a field whose file lies inside the package is
+read through USD's asset resolver (Ar) and checked from a copy.
+
+Usage: weathered_stage_check.py STAGE.usda|STAGE.usdz"""
 import json
 import os
+import struct
 import subprocess
 import sys
+import tempfile
+import zipfile
 
-from pxr import Usd, UsdGeom, UsdShade, UsdValidation, UsdVol
+from pxr import Ar, Usd, UsdGeom, UsdShade, UsdValidation, UsdVol
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 # fieldDataType -> OpenVDB value type name; fieldClass -> OpenVDB class.
@@ -39,10 +47,34 @@ VDB_CLASS = {"levelSet": "level set", "fogVolume": "fog volume",
 _vdb_cache = {}
 
 
-def vdb_grids(path):
+_scratch = tempfile.mkdtemp()
+
+
+def asset_exists(resolved):
+    """Whether the resolved path names a file, on disk or inside a package."""
+    if "[" in resolved:
+        return Ar.GetResolver().OpenAsset(Ar.ResolvedPath(resolved)) is not None
+    return os.path.exists(resolved)
+
+
+def local_copy(resolved):
+    """A path on disk holding the asset's bytes (a copy for a packaged one)."""
+    if "[" not in resolved:
+        return resolved
+    asset = Ar.GetResolver().OpenAsset(Ar.ResolvedPath(resolved))
+    if asset is None:
+        return resolved
+    copy = os.path.join(_scratch, "%d.vdb" % len(os.listdir(_scratch)))
+    with open(copy, "wb") as f:
+        f.write(bytes(asset.GetBuffer()))
+    return copy
+
+
+def vdb_grids(resolved):
     """{grid name: {type, class}} of a .vdb, or None when it cannot be read."""
-    if path not in _vdb_cache:
+    if resolved not in _vdb_cache:
         grids = None
+        path = local_copy(resolved)
         if os.path.exists(path):
             r = subprocess.run(["/usr/bin/python3", os.path.join(HERE, "vdb_report.py"), path],
                                capture_output=True, text=True)
@@ -50,8 +82,8 @@ def vdb_grids(path):
                 grids = {g["name"]: g for g in json.loads(r.stdout)["grids"]}
             else:
                 sys.stderr.write(r.stderr)
-        _vdb_cache[path] = grids
-    return _vdb_cache[path]
+        _vdb_cache[resolved] = grids
+    return _vdb_cache[resolved]
 
 
 def key(t):
@@ -155,7 +187,7 @@ for prim in stage.Traverse():
                     "time": key(t),
                     "path": ap.path if ap else None,
                     "resolved": bool(resolved),
-                    "exists": bool(resolved) and os.path.exists(resolved),
+                    "exists": bool(resolved) and asset_exists(resolved),
                     "grid_found": g is not None,
                     "grid_type": g["type"] if g else None,
                     "grid_class": g["class"] if g else None,
@@ -175,4 +207,15 @@ ctx = UsdValidation.ValidationContext(
 out["validation_errors"] = [
     {"name": str(e.GetName()), "type": str(e.GetType()).split(".")[-1], "message": e.GetMessage()}
     for e in ctx.Validate(stage)]
+if sys.argv[1].endswith(".usdz"):
+    package = []
+    with open(sys.argv[1], "rb") as f:
+        raw = f.read()
+    for info in zipfile.ZipFile(sys.argv[1]).infolist():
+        h = info.header_offset
+        name_len, extra_len = struct.unpack("<HH", raw[h + 26:h + 30])
+        offset = h + 30 + name_len + extra_len
+        package.append({"name": info.filename, "stored": info.compress_type == zipfile.ZIP_STORED,
+                        "offset": offset, "aligned": offset % 64 == 0})
+    out["package"] = package
 print(json.dumps(out))

@@ -343,6 +343,7 @@ fn world_grids_have_no_seams_across_slab_boundaries() {
             }
         }
         crossings = n_across;
+        eprintln!("{name}: {n_across} steps across slab boundaries, largest change {across}; inside a slab {within}");
         assert!(
             across <= within,
             "{name}: a step across a slab boundary changes by {across}, inside a slab by at most {within}"

@@ -24,6 +24,8 @@ pub const DEMO_OBJ: &[u8] = include_bytes!("../../fixtures/demo/column.obj");
 /// The demo's rate scale: fifty times the calibrated rates, so that twenty
 /// years show on the column (the demo says so when it runs).
 pub const DEMO_INTENSITY: f64 = 50.0;
+/// Equal spans of the demo's years written as epochs (0, 5, 10, 15, 20).
+pub const DEMO_EPOCHS: u32 = 4;
 
 /// What the demo did, for the person who ran it.
 #[derive(Debug)]
@@ -94,13 +96,15 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
     // Twenty years of industrial air on marble at 50 times the calibrated
     // rates (DEMO_INTENSITY: visible weathering in seconds), at a coarse 6³
     // per slab, on a cage of about 60 slabs: built once, written out, and
-    // weathered on; every asset output is written.
+    // weathered on; every asset output is written, with the states after
+    // 5, 10 and 15 years as epochs, so the stage plays the weathering.
     let mut job = crate::pipeline::weather::Job::new(label.to_path_buf(), out.to_path_buf());
     job.slabs = 60;
     job.resolution = [6, 6];
     job.years = 20.0;
     job.environment = crate::sim::Environment::Industrial;
     job.intensity = DEMO_INTENSITY;
+    job.epochs = DEMO_EPOCHS;
     let prepared = crate::pipeline::weather::prepare(&mesh, label, &job)?;
     let cage_path = out.join("column-cage.usda");
     let parts = crate::pipeline::slabs::cage_parts(&prepared.cage);

@@ -44,8 +44,6 @@ pub const T_MIN: f64 = 1e-3;
 /// A lattice edge: its lower end and its direction (bits x = 1, y = 2, z = 4).
 type EdgeKey = ([i32; 3], u8);
 
-/// One block's triangles (as edge keys) and its crossed edges' positions.
-type BlockMesh = (Vec<[EdgeKey; 3]>, Vec<(EdgeKey, DVec3)>);
 
 /// The triangle mesh of a level set's zero set, in world coordinates.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -101,13 +99,6 @@ fn even(p: [usize; 4]) -> bool {
         }
     }
     inv % 2 == 0
-}
-
-/// The key of the edge between corners `a` and `b` of the cell at `cell`.
-fn edge_key(cell: [i32; 3], a: u8, b: u8) -> EdgeKey {
-    let (lo, hi) = if a & b == a { (a, b) } else { (b, a) };
-    let l = corner(lo);
-    ([cell[0] + l[0], cell[1] + l[1], cell[2] + l[2]], lo ^ hi)
 }
 
 /// The regions of a tree that hold values: leaves (size 8) and tiles (8 at
@@ -193,149 +184,326 @@ fn blocks(tree: &Tree<f32>, iso: f32) -> Vec<[i32; 3]> {
     out
 }
 
-/// The triangles of one block of cells, as edge keys, with each crossed
-/// edge's position (index space).
-fn block_triangles(tree: &Tree<f32>, iso: f32, origin: [i32; 3], tets: &[[u8; 4]; 6]) -> BlockMesh {
-    let mut values = [0f32; 729];
-    let at = |x: usize, y: usize, z: usize| (x * 9 + y) * 9 + z;
-    let mut any_in = false;
-    let mut any_out = false;
-    for x in 0..9 {
-        for y in 0..9 {
-            for z in 0..9 {
-                let v = tree.get([
-                    origin[0] + x as i32,
-                    origin[1] + y as i32,
-                    origin[2] + z as i32,
-                ]);
-                let v = if v.is_nan() { iso } else { v };
-                values[at(x, y, z)] = v;
-                if v < iso {
-                    any_in = true;
-                } else {
-                    any_out = true;
+/// A triangle corner within a block's work: the block that owns its edge,
+/// as the offset bits (x 1, y 2, z 4) from the block doing the work, and,
+/// for the block itself (0), the edge's rank among the edges it owns, else
+/// the edge's code in the owner ([`edge_code`]).
+type Corner = (u8, u16);
+
+/// One block's triangles, and the codes of the crossed edges it owns with
+/// their world positions, in increasing code.
+struct BlockMesh {
+    triangles: Vec<[Corner; 3]>,
+    codes: Vec<u16>,
+    positions: Vec<DVec3>,
+}
+
+/// The code of the lattice edge from local point `l` (each in 0..8) in
+/// direction `dir` (1..8): unique within the block that owns the edge, the
+/// one holding its lower end, and increasing in (l, dir).
+fn edge_code(l: [i32; 3], dir: u8) -> u16 {
+    ((((l[0] * 8 + l[1]) * 8 + l[2]) * 8) as u16) | dir as u16
+}
+
+/// The triangles of each Kuhn tetrahedron for each inside mask of its four
+/// vertices (bit i: vertex i of the tetrahedron is inside), as corner pairs
+/// of the cell, oriented counter-clockwise seen from outside.
+type CaseTable = [[([[u8; 2]; 3], [[u8; 2]; 3], u8); 16]; 6];
+
+fn case_table(tets: &[[u8; 4]; 6]) -> CaseTable {
+    let mut table = [[([[0u8; 2]; 3], [[0u8; 2]; 3], 0u8); 16]; 6];
+    for (t, tet) in tets.iter().enumerate() {
+        for mask in 0..16usize {
+            let is_in = |i: usize| mask & (1 << i) != 0;
+            let inside: Vec<usize> = (0..4).filter(|&i| is_in(i)).collect();
+            let outside: Vec<usize> = (0..4).filter(|&i| !is_in(i)).collect();
+            let v = *tet;
+            table[t][mask] = match inside.len() {
+                1 | 3 => {
+                    // The lone vertex and the other three, as an even
+                    // permutation of the tetrahedron.
+                    let lone = if inside.len() == 1 { inside[0] } else { outside[0] };
+                    let rest: Vec<usize> = (0..4).filter(|&i| i != lone).collect();
+                    let mut p = [lone, rest[0], rest[1], rest[2]];
+                    if !even(p) {
+                        p.swap(2, 3);
+                    }
+                    let e = |i: usize| [v[p[0]], v[p[i]]];
+                    // Seen from outside: away from a lone inside vertex,
+                    // toward a lone outside one.
+                    let tri = if inside.len() == 1 {
+                        [e(1), e(2), e(3)]
+                    } else {
+                        [e(1), e(3), e(2)]
+                    };
+                    (tri, [[0; 2]; 3], 1)
                 }
-            }
+                2 => {
+                    let mut p = [inside[0], inside[1], outside[0], outside[1]];
+                    if !even(p) {
+                        p.swap(2, 3);
+                    }
+                    let (i, j, k, l) = (v[p[0]], v[p[1]], v[p[2]], v[p[3]]);
+                    let (a, b, c, d) = ([i, k], [i, l], [j, l], [j, k]);
+                    ([a, b, c], [a, c, d], 2)
+                }
+                _ => ([[0; 2]; 3], [[0; 2]; 3], 0),
+            };
         }
     }
-    let mut tris = Vec::new();
-    let mut verts = Vec::new();
-    if !(any_in && any_out) {
-        return (tris, verts);
-    }
-    for x in 0..8 {
-        for y in 0..8 {
-            for z in 0..8 {
-                let cv: [f32; 8] = std::array::from_fn(|c| {
-                    let d = corner(c as u8);
-                    values[at(x + d[0] as usize, y + d[1] as usize, z + d[2] as usize)]
-                });
-                let ins = cv.iter().filter(|&&v| v < iso).count();
-                if ins == 0 || ins == 8 {
-                    continue;
+    table
+}
+
+/// The triangles of one block of cells and the crossed edges it owns (those
+/// whose lower end lies in its 8³ points).
+fn block_triangles(
+    tree: &Tree<f32>,
+    transform: &Transform,
+    iso: f32,
+    origin: [i32; 3],
+    table: &CaseTable,
+) -> BlockMesh {
+    let mut values = [0f32; 729];
+    let at = |x: usize, y: usize, z: usize| (x * 9 + y) * 9 + z;
+    // The block's own 8³ points and the first layer of its seven upper
+    // neighbours, one tree descent per 8³ region.
+    for r in 0..8u8 {
+        let d = corner(r).map(|c| c as usize);
+        let span = |k: usize| if d[k] == 0 { 0..8 } else { 8..9 };
+        let region = [0, 1, 2].map(|k| origin[k] + 8 * d[k] as i32);
+        match tree.leaf_or_value(region) {
+            Ok(leaf) => {
+                for x in span(0) {
+                    for y in span(1) {
+                        for z in span(2) {
+                            let n = ((x & 7) << 6) | ((y & 7) << 3) | (z & 7);
+                            values[at(x, y, z)] = leaf.values[n];
+                        }
+                    }
                 }
-                let cell = [
-                    origin[0] + x as i32,
-                    origin[1] + y as i32,
-                    origin[2] + z as i32,
-                ];
-                let mut vertex = |a: u8, b: u8| -> EdgeKey {
-                    let key = edge_key(cell, a, b);
-                    let (va, vb) = (
-                        cv[a as usize] as f64 - iso as f64,
-                        cv[b as usize] as f64 - iso as f64,
-                    );
-                    let t = (va / (va - vb)).clamp(T_MIN, 1.0 - T_MIN);
-                    let pa = corner(a);
-                    let pb = corner(b);
-                    let p = DVec3::new(
-                        cell[0] as f64 + pa[0] as f64 + t * (pb[0] - pa[0]) as f64,
-                        cell[1] as f64 + pa[1] as f64 + t * (pb[1] - pa[1]) as f64,
-                        cell[2] as f64 + pa[2] as f64 + t * (pb[2] - pa[2]) as f64,
-                    );
-                    verts.push((key, p));
-                    key
-                };
-                for tet in tets {
-                    let inside: Vec<usize> =
-                        (0..4).filter(|&i| cv[tet[i] as usize] < iso).collect();
-                    let outside: Vec<usize> =
-                        (0..4).filter(|&i| cv[tet[i] as usize] >= iso).collect();
-                    match inside.len() {
-                        1 | 3 => {
-                            // The lone vertex and the other three, as an even
-                            // permutation of the tetrahedron.
-                            let lone = if inside.len() == 1 {
-                                inside[0]
-                            } else {
-                                outside[0]
-                            };
-                            let rest: Vec<usize> = (0..4).filter(|&i| i != lone).collect();
-                            let mut p = [lone, rest[0], rest[1], rest[2]];
-                            if !even(p) {
-                                p.swap(2, 3);
-                            }
-                            let v = *tet;
-                            let e = |i: usize| (v[p[0]], v[p[i]]);
-                            let (a, b, c) = (e(1), e(2), e(3));
-                            let (ka, kb, kc) =
-                                (vertex(a.0, a.1), vertex(b.0, b.1), vertex(c.0, c.1));
-                            // Seen from outside: away from a lone inside
-                            // vertex, toward a lone outside one.
-                            if inside.len() == 1 {
-                                tris.push([ka, kb, kc]);
-                            } else {
-                                tris.push([ka, kc, kb]);
-                            }
+            }
+            Err(v) => {
+                for x in span(0) {
+                    for y in span(1) {
+                        for z in span(2) {
+                            values[at(x, y, z)] = v;
                         }
-                        2 => {
-                            let mut p = [inside[0], inside[1], outside[0], outside[1]];
-                            if !even(p) {
-                                p.swap(2, 3);
-                            }
-                            let v = *tet;
-                            let (i, j, k, l) = (v[p[0]], v[p[1]], v[p[2]], v[p[3]]);
-                            let a = vertex(i, k);
-                            let b = vertex(i, l);
-                            let c = vertex(j, l);
-                            let d = vertex(j, k);
-                            tris.push([a, b, c]);
-                            tris.push([a, c, d]);
-                        }
-                        _ => {}
                     }
                 }
             }
         }
     }
-    (tris, verts)
+    let mut any_in = false;
+    let mut any_out = false;
+    for v in values.iter_mut() {
+        if v.is_nan() {
+            *v = iso;
+        }
+        if *v < iso {
+            any_in = true;
+        } else {
+            any_out = true;
+        }
+    }
+    let mut out = BlockMesh {
+        triangles: Vec::new(),
+        codes: Vec::new(),
+        positions: Vec::new(),
+    };
+    if !(any_in && any_out) {
+        return out;
+    }
+    // The owned crossed edges, in code order; `rank` of each by code.
+    let mut rank = [u16::MAX; 4096];
+    for x in 0..8 {
+        for y in 0..8 {
+            for z in 0..8 {
+                let va = values[at(x, y, z)];
+                for dir in 1..8u8 {
+                    let d = corner(dir);
+                    let (bx, by, bz) = (x + d[0] as usize, y + d[1] as usize, z + d[2] as usize);
+                    let vb = values[at(bx, by, bz)];
+                    if (va < iso) == (vb < iso) {
+                        continue;
+                    }
+                    let (fa, fb) = (va as f64 - iso as f64, vb as f64 - iso as f64);
+                    let t = (fa / (fa - fb)).clamp(T_MIN, 1.0 - T_MIN);
+                    let l = [x as i32, y as i32, z as i32];
+                    let p = DVec3::new(
+                        (origin[0] + l[0]) as f64 + t * d[0] as f64,
+                        (origin[1] + l[1]) as f64 + t * d[1] as f64,
+                        (origin[2] + l[2]) as f64 + t * d[2] as f64,
+                    );
+                    let code = edge_code(l, dir);
+                    rank[code as usize] = out.codes.len() as u16;
+                    out.codes.push(code);
+                    out.positions.push(DVec3::from(transform.index_to_world(p.to_array())));
+                }
+            }
+        }
+    }
+    for x in 0..8 {
+        for y in 0..8 {
+            for z in 0..8 {
+                let mut cell_mask = 0u8;
+                let mut cv = [0f32; 8];
+                for (c, v) in cv.iter_mut().enumerate() {
+                    let d = corner(c as u8);
+                    *v = values[at(x + d[0] as usize, y + d[1] as usize, z + d[2] as usize)];
+                    if *v < iso {
+                        cell_mask |= 1 << c;
+                    }
+                }
+                if cell_mask == 0 || cell_mask == 255 {
+                    continue;
+                }
+                let cell = [x as i32, y as i32, z as i32];
+                let key = |e: [u8; 2]| -> Corner {
+                    let (lo, hi) = if e[0] & e[1] == e[0] { (e[0], e[1]) } else { (e[1], e[0]) };
+                    let c = corner(lo);
+                    let l = [cell[0] + c[0], cell[1] + c[1], cell[2] + c[2]];
+                    let owner = (l[0] >= 8) as u8 | ((l[1] >= 8) as u8) << 1 | ((l[2] >= 8) as u8) << 2;
+                    let code = edge_code(l.map(|v| v % 8), lo ^ hi);
+                    if owner == 0 {
+                        (0, rank[code as usize])
+                    } else {
+                        (owner, code)
+                    }
+                };
+                for (t, cases) in table.iter().enumerate() {
+                    let tet = TETS[t];
+                    let mut mask = 0usize;
+                    for (i, &c) in tet.iter().enumerate() {
+                        if cell_mask & (1 << c) != 0 {
+                            mask |= 1 << i;
+                        }
+                    }
+                    let (a, b, n) = cases[mask];
+                    if n >= 1 {
+                        out.triangles.push(a.map(key));
+                    }
+                    if n == 2 {
+                        out.triangles.push(b.map(key));
+                    }
+                }
+            }
+        }
+    }
+    out
 }
+
+/// The six Kuhn tetrahedra, once.
+static TETS: std::sync::LazyLock<[[u8; 4]; 6]> = std::sync::LazyLock::new(tetrahedra);
 
 /// The zero set (`iso`) of `tree`, a level set or any scalar grid where
 /// values below `iso` are inside, in world coordinates of `transform`.
+///
+/// Each crossed edge's vertex is made once, by the block that owns the
+/// edge; blocks number their vertices in code order, one after another in
+/// block order, so the mesh is the same whatever the thread count.
 pub fn extract(tree: &Tree<f32>, transform: &Transform, iso: f32) -> Extracted {
-    let tets = tetrahedra();
+    let table = case_table(&TETS);
     let list = blocks(tree, iso);
     let parts: Vec<BlockMesh> = list
         .par_iter()
-        .map(|&o| block_triangles(tree, iso, o, &tets))
+        .map(|&o| block_triangles(tree, transform, iso, o, &table))
         .collect();
-    let mut verts: Vec<(EdgeKey, DVec3)> = parts.iter().flat_map(|p| p.1.iter().copied()).collect();
-    verts.par_sort_unstable_by(|a, b| a.0.cmp(&b.0));
-    verts.dedup_by(|a, b| a.0 == b.0);
-    let id = |k: &EdgeKey| -> u32 {
-        verts
-            .binary_search_by(|v| v.0.cmp(k))
-            .map_or(0, |i| i as u32)
+    let (mut offsets, mut tri_offsets) = (Vec::with_capacity(parts.len()), Vec::with_capacity(parts.len()));
+    let (mut total, mut total_tris) = (0u32, 0usize);
+    for p in &parts {
+        offsets.push(total);
+        tri_offsets.push(total_tris);
+        total += p.codes.len() as u32;
+        total_tris += p.triangles.len();
+    }
+    // The global index of a corner of block `b`'s triangle; u32::MAX where
+    // the owner is not among the blocks (made below).
+    let id = |b: usize, (owner, code): Corner| -> u32 {
+        if owner == 0 {
+            return offsets[b] + code as u32;
+        }
+        let d = corner(owner);
+        let o = list[b];
+        let target = [o[0] + 8 * d[0], o[1] + 8 * d[1], o[2] + 8 * d[2]];
+        list.binary_search(&target)
+            .ok()
+            .and_then(|ob| {
+                parts[ob]
+                    .codes
+                    .binary_search(&code)
+                    .ok()
+                    .map(|r| offsets[ob] + r as u32)
+            })
+            .unwrap_or(u32::MAX)
     };
-    let triangles: Vec<[u32; 3]> = parts
-        .par_iter()
-        .flat_map_iter(|p| p.0.iter().map(|t| [id(&t[0]), id(&t[1]), id(&t[2])]))
-        .collect();
-    let positions = verts
-        .par_iter()
-        .map(|(_, p)| DVec3::from(transform.index_to_world(p.to_array())))
-        .collect();
+    let mut triangles = vec![[0u32; 3]; total_tris];
+    {
+        let mut slices = Vec::with_capacity(parts.len());
+        let mut rest = triangles.as_mut_slice();
+        for p in &parts {
+            let (head, tail) = rest.split_at_mut(p.triangles.len());
+            slices.push(head);
+            rest = tail;
+        }
+        slices
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(b, out)| {
+                for (t, src) in out.iter_mut().zip(&parts[b].triangles) {
+                    *t = src.map(|c| id(b, c));
+                }
+            });
+    }
+    let mut positions: Vec<DVec3> = Vec::with_capacity(total as usize);
+    for p in &parts {
+        positions.extend_from_slice(&p.positions);
+    }
+    // Edges whose owner block was not listed: made here, once each.
+    if triangles.iter().flatten().any(|&i| i == u32::MAX) {
+        let key = |b: usize, (owner, code): Corner| -> EdgeKey {
+            let d = corner(owner);
+            let o = list[b];
+            let l = [(code >> 9) as i32 & 7, (code >> 6) as i32 & 7, (code >> 3) as i32 & 7];
+            (
+                [o[0] + 8 * d[0] + l[0], o[1] + 8 * d[1] + l[1], o[2] + 8 * d[2] + l[2]],
+                (code & 7) as u8,
+            )
+        };
+        let mut stray = Vec::new();
+        for (b, p) in parts.iter().enumerate() {
+            for (k, t) in p.triangles.iter().enumerate() {
+                for (j, c) in t.iter().enumerate() {
+                    if triangles[tri_offsets[b] + k][j] == u32::MAX {
+                        stray.push(key(b, *c));
+                    }
+                }
+            }
+        }
+        stray.sort_unstable();
+        stray.dedup();
+        for (l, dir) in &stray {
+            let d = corner(*dir);
+            let e = [l[0] + d[0], l[1] + d[1], l[2] + d[2]];
+            let clean = |v: f32| if v.is_nan() { iso } else { v };
+            let (va, vb) = (
+                clean(tree.get(*l)) as f64 - iso as f64,
+                clean(tree.get(e)) as f64 - iso as f64,
+            );
+            let t = (va / (va - vb)).clamp(T_MIN, 1.0 - T_MIN);
+            let p = [0, 1, 2].map(|k| l[k] as f64 + t * d[k] as f64);
+            positions.push(DVec3::from(transform.index_to_world(p)));
+        }
+        for (b, p) in parts.iter().enumerate() {
+            for (k, t) in p.triangles.iter().enumerate() {
+                for (j, c) in t.iter().enumerate() {
+                    let slot = &mut triangles[tri_offsets[b] + k][j];
+                    if *slot == u32::MAX {
+                        *slot = total + stray.binary_search(&key(b, *c)).map_or(0, |i| i as u32);
+                    }
+                }
+            }
+        }
+    }
     Extracted {
         positions,
         triangles,

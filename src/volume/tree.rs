@@ -300,6 +300,28 @@ impl<T: VoxelValue> Tree<T> {
         }
     }
 
+    /// The leaf holding `ijk`, or the value of the tile (or the background)
+    /// that covers it: one descent for a whole leaf's values.
+    pub fn leaf_or_value(&self, ijk: Coord) -> Result<&Leaf<T>, T> {
+        match self.root.get(&root_key(ijk)) {
+            Some(RootEntry::Child(u)) => {
+                let n = cell_index(ijk, 5, <Lower<T> as Node<T>>::TOTAL_LOG2);
+                match &u.children[n] {
+                    Some(l) => {
+                        let m = cell_index(ijk, 4, <Leaf<T> as Node<T>>::TOTAL_LOG2);
+                        match &l.children[m] {
+                            Some(leaf) => Ok(leaf),
+                            None => Err(l.tiles[m]),
+                        }
+                    }
+                    None => Err(u.tiles[n]),
+                }
+            }
+            Some(RootEntry::Tile { value, .. }) => Err(*value),
+            None => Err(self.background),
+        }
+    }
+
     /// Sets the value at `ijk` and marks it active.
     pub fn set(&mut self, ijk: Coord, value: T) {
         self.set_value(ijk, value, true);

@@ -254,6 +254,34 @@ fn case_table(tets: &[[u8; 4]; 6]) -> CaseTable {
     table
 }
 
+/// The triangles of a cell for each inside mask of its eight corners (bit
+/// c: corner c is inside), gathered from its six tetrahedra.
+type CellTable = Vec<Vec<[[u8; 2]; 3]>>;
+
+fn cell_table(tets: &[[u8; 4]; 6], table: &CaseTable) -> CellTable {
+    (0..256usize)
+        .map(|cell_mask| {
+            let mut tris = Vec::new();
+            for (t, tet) in tets.iter().enumerate() {
+                let mut mask = 0usize;
+                for (i, &c) in tet.iter().enumerate() {
+                    if cell_mask & (1 << c) != 0 {
+                        mask |= 1 << i;
+                    }
+                }
+                let (a, b, n) = table[t][mask];
+                if n >= 1 {
+                    tris.push(a);
+                }
+                if n == 2 {
+                    tris.push(b);
+                }
+            }
+            tris
+        })
+        .collect()
+}
+
 /// The triangles of one block of cells and the crossed edges it owns (those
 /// whose lower end lies in its 8³ points).
 fn block_triangles(
@@ -261,7 +289,7 @@ fn block_triangles(
     transform: &Transform,
     iso: f32,
     origin: [i32; 3],
-    table: &CaseTable,
+    cells: &CellTable,
 ) -> BlockMesh {
     let mut values = [0f32; 729];
     let at = |x: usize, y: usize, z: usize| (x * 9 + y) * 9 + z;
@@ -370,30 +398,14 @@ fn block_triangles(
                         (owner, code)
                     }
                 };
-                for (t, cases) in table.iter().enumerate() {
-                    let tet = TETS[t];
-                    let mut mask = 0usize;
-                    for (i, &c) in tet.iter().enumerate() {
-                        if cell_mask & (1 << c) != 0 {
-                            mask |= 1 << i;
-                        }
-                    }
-                    let (a, b, n) = cases[mask];
-                    if n >= 1 {
-                        out.triangles.push(a.map(key));
-                    }
-                    if n == 2 {
-                        out.triangles.push(b.map(key));
-                    }
+                for tri in &cells[cell_mask as usize] {
+                    out.triangles.push(tri.map(key));
                 }
             }
         }
     }
     out
 }
-
-/// The six Kuhn tetrahedra, once.
-static TETS: std::sync::LazyLock<[[u8; 4]; 6]> = std::sync::LazyLock::new(tetrahedra);
 
 /// The zero set (`iso`) of `tree`, a level set or any scalar grid where
 /// values below `iso` are inside, in world coordinates of `transform`.
@@ -402,11 +414,12 @@ static TETS: std::sync::LazyLock<[[u8; 4]; 6]> = std::sync::LazyLock::new(tetrah
 /// edge; blocks number their vertices in code order, one after another in
 /// block order, so the mesh is the same whatever the thread count.
 pub fn extract(tree: &Tree<f32>, transform: &Transform, iso: f32) -> Extracted {
-    let table = case_table(&TETS);
+    let tets = tetrahedra();
+    let cells = cell_table(&tets, &case_table(&tets));
     let list = blocks(tree, iso);
     let parts: Vec<BlockMesh> = list
         .par_iter()
-        .map(|&o| block_triangles(tree, transform, iso, o, &table))
+        .map(|&o| block_triangles(tree, transform, iso, o, &cells))
         .collect();
     let (mut offsets, mut tri_offsets) = (Vec::with_capacity(parts.len()), Vec::with_capacity(parts.len()));
     let (mut total, mut total_tris) = (0u32, 0usize);

@@ -9,7 +9,9 @@ fn help_lists_the_subcommands_and_version_matches_the_crate() {
     let out = stoneweather(&[&"--help"]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    for cmd in ["inspect", "convert", "voxelize", "weather", "surface", "demo"] {
+    for cmd in [
+        "inspect", "convert", "voxelize", "weather", "surface", "demo",
+    ] {
         assert!(text.contains(cmd), "--help does not list {cmd}:\n{text}");
     }
     let out = stoneweather(&[&"--version"]);
@@ -58,10 +60,19 @@ fn demo_runs_with_no_arguments() {
         .arg(demo.join("weathered.vdb"))
         .output()
         .unwrap();
-    assert!(listing.status.success(), "{}", String::from_utf8_lossy(&listing.stderr));
+    assert!(
+        listing.status.success(),
+        "{}",
+        String::from_utf8_lossy(&listing.stderr)
+    );
     let text = String::from_utf8_lossy(&listing.stdout);
-    for grid in ["density", "surface", "calcite", "carbon", "salt", "moisture", "decay", "crust", "Cd"] {
-        assert!(text.lines().any(|l| l.starts_with(grid)), "{grid} not in:\n{text}");
+    for grid in [
+        "density", "surface", "calcite", "carbon", "salt", "moisture", "decay", "crust", "Cd",
+    ] {
+        assert!(
+            text.lines().any(|l| l.starts_with(grid)),
+            "{grid} not in:\n{text}"
+        );
     }
     let stage = demo.join("weathered.usda");
     let check = std::process::Command::new(repo().join(".tools/venv/bin/python"))
@@ -69,16 +80,24 @@ fn demo_runs_with_no_arguments() {
         .arg(&stage)
         .output()
         .unwrap();
-    assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&check.stdout).unwrap();
     assert_eq!(v["validation_errors"], serde_json::json!([]), "{v}");
     let meshes = v["meshes"].as_array().unwrap();
     assert_eq!(meshes.len(), 5, "one mesh per epoch: {v}");
-    assert!(meshes.iter().all(|m| m["bound_material"] == "/Weathered/Looks/Stone"));
-    assert_eq!(v["time_codes"], serde_json::json!(["0.0", "5.0", "10.0", "15.0", "20.0"]));
+    assert!(meshes
+        .iter()
+        .all(|m| m["bound_material"] == "/Weathered/Looks/Stone"));
+    assert_eq!(
+        v["time_codes"],
+        serde_json::json!(["0.0", "5.0", "10.0", "15.0", "20.0"])
+    );
     let fields = v["volumes"][0]["fields"].as_object().unwrap();
     for f in fields["density"]["files"].as_array().unwrap() {
         assert_eq!(f["grid_found"], true, "{f}");
     }
 }
-

@@ -19,8 +19,10 @@ fn json(s: &str) -> Value {
 }
 
 fn run_ok(args: &[&str]) -> String {
-    let refs: Vec<&dyn AsRef<std::ffi::OsStr>> =
-        args.iter().map(|a| a as &dyn AsRef<std::ffi::OsStr>).collect();
+    let refs: Vec<&dyn AsRef<std::ffi::OsStr>> = args
+        .iter()
+        .map(|a| a as &dyn AsRef<std::ffi::OsStr>)
+        .collect();
     let out = stoneweather(&refs);
     assert!(
         out.status.success(),
@@ -36,8 +38,20 @@ fn weather_column(dir: &Path, extra: &[&str]) -> Value {
     let d = dir.display().to_string();
     let m = demo_column().display().to_string();
     let mut args = vec![
-        "weather", &m, "-o", &d, "--slabs", "40", "--resolution", "6", "--years", "20",
-        "--environment", "industrial", "--intensity", "50",
+        "weather",
+        &m,
+        "-o",
+        &d,
+        "--slabs",
+        "40",
+        "--resolution",
+        "6",
+        "--years",
+        "20",
+        "--environment",
+        "industrial",
+        "--intensity",
+        "50",
     ];
     args.extend_from_slice(extra);
     run_ok(&args);
@@ -66,7 +80,10 @@ fn epochs_play_the_weathering_as_time_samples_and_the_usdz_packs_them() {
     let v = stage_check(&dir.path().join("weathered.usda"));
     assert_eq!(v["validation_errors"], serde_json::json!([]), "{v}");
     assert_eq!(v["time_codes"], serde_json::json!(["0.0", "10.0", "20.0"]));
-    assert_eq!((v["start"].as_f64(), v["end"].as_f64()), (Some(0.0), Some(20.0)));
+    assert_eq!(
+        (v["start"].as_f64(), v["end"].as_f64()),
+        (Some(0.0), Some(20.0))
+    );
     // One mesh per epoch (erosion changes the topology), each visible at
     // its own time only, each bound to the material.
     let meshes = v["meshes"].as_array().unwrap();
@@ -169,8 +186,15 @@ fn epochs_play_the_weathering_as_time_samples_and_the_usdz_packs_them() {
 fn surface_meshes_openvdbs_level_sets_and_fog_and_our_grids() {
     let dir = tempfile::tempdir().unwrap();
     let vdb = dir.path().join("sphere.vdb");
-    let s = json(&run_python(&debian_python(), &script("vdb_sphere.py"), &[&vdb]));
-    let (r, h) = (s["radius"].as_f64().unwrap(), s["voxel_size"].as_f64().unwrap());
+    let s = json(&run_python(
+        &debian_python(),
+        &script("vdb_sphere.py"),
+        &[&vdb],
+    ));
+    let (r, h) = (
+        s["radius"].as_f64().unwrap(),
+        s["voxel_size"].as_f64().unwrap(),
+    );
     let c: Vec<f64> = s["center"]
         .as_array()
         .unwrap()
@@ -192,7 +216,12 @@ fn surface_meshes_openvdbs_level_sets_and_fog_and_our_grids() {
         let m = json(&run_python(
             &tools_python(),
             &script("sphere_fit.py"),
-            &[&path, &c[0].to_string(), &c[1].to_string(), &c[2].to_string()],
+            &[
+                &path,
+                &c[0].to_string(),
+                &c[1].to_string(),
+                &c[2].to_string(),
+            ],
         ));
         assert_eq!(m["watertight"], true, "{grid}: {m}");
         assert_eq!(m["winding_consistent"], true, "{grid}: {m}");
@@ -234,10 +263,20 @@ fn surface_meshes_openvdbs_level_sets_and_fog_and_our_grids() {
     assert!(d["max_vertices"].as_f64().unwrap() < 0.5 * hv, "{d}");
     let small = format!("{v}/small.glb");
     let summary = json(&run_ok(&[
-        "surface", &ours, "-o", &small, "--target-triangles", "1500", "--json",
+        "surface",
+        &ours,
+        "-o",
+        &small,
+        "--target-triangles",
+        "1500",
+        "--json",
     ]));
     assert!(summary["triangles"].as_u64().unwrap() <= 1500, "{summary}");
-    let t = json(&run_python(&tools_python(), &script("trimesh_watertight.py"), &[&small]));
+    let t = json(&run_python(
+        &tools_python(),
+        &script("trimesh_watertight.py"),
+        &[&small],
+    ));
     assert_eq!(t[&small]["watertight"], true, "{t}");
 
     // Bad requests: a clear error, a non-zero exit, no file.
@@ -252,8 +291,10 @@ fn surface_meshes_openvdbs_level_sets_and_fog_and_our_grids() {
         let target = dir.path().join(out_name).display().to_string();
         let mut args = vec!["surface", ours.as_str(), "-o", target.as_str()];
         args.extend_from_slice(&extra[2..]);
-        let refs: Vec<&dyn AsRef<std::ffi::OsStr>> =
-            args.iter().map(|a| a as &dyn AsRef<std::ffi::OsStr>).collect();
+        let refs: Vec<&dyn AsRef<std::ffi::OsStr>> = args
+            .iter()
+            .map(|a| a as &dyn AsRef<std::ffi::OsStr>)
+            .collect();
         let out = stoneweather(&refs);
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{args:?}");
@@ -288,9 +329,14 @@ fn world_grids_have_no_seams_across_slab_boundaries() {
     let index = SlabIndex::new(&prepared.grids.slabs);
     let h = w.world.voxel_size;
     let float = |name: &str| {
-        let g = w.world.grids().into_iter().find(|g| g.name == name).unwrap();
+        let g = w
+            .world
+            .grids()
+            .into_iter()
+            .find(|g| g.name == name)
+            .unwrap();
         match &g.data {
-            GridData::Float(t) => (t.clone(), g.transform.clone()),
+            GridData::Float(t) => (t.clone(), g.transform),
             GridData::Vec3(_) => panic!("{name} is a vector grid"),
         }
     };
@@ -306,7 +352,9 @@ fn world_grids_have_no_seams_across_slab_boundaries() {
             let th = std::f64::consts::TAU * k as f64 / n as f64;
             let dir = glam::DVec3::new(th.cos(), 0.0, th.sin());
             let mut r = 0.0;
-            while r < 1.0 && sample_world(&surface, &st, (dir * r + glam::DVec3::Y * y).to_array()) < 0.0 {
+            while r < 1.0
+                && sample_world(&surface, &st, (dir * r + glam::DVec3::Y * y).to_array()) < 0.0
+            {
                 r += h / 8.0;
             }
             ring.push(dir * (r - 1.5 * h) + glam::DVec3::Y * y);
@@ -321,11 +369,24 @@ fn world_grids_have_no_seams_across_slab_boundaries() {
         }
         path_points.push(ring[0]);
     }
-    let slab: Vec<Option<u32>> = path_points.iter().map(|p| index.locate(*p).map(|x| x.0)).collect();
+    let slab: Vec<Option<u32>> = path_points
+        .iter()
+        .map(|p| index.locate(*p).map(|x| x.0))
+        .collect();
     let mut crossings = 0;
-    for name in ["density", "calcite", "dolomite", "graphite", "iron_oxide", "carbon"] {
+    for name in [
+        "density",
+        "calcite",
+        "dolomite",
+        "graphite",
+        "iron_oxide",
+        "carbon",
+    ] {
         let (tree, tr) = float(name);
-        let v: Vec<f32> = path_points.iter().map(|p| sample_world(&tree, &tr, p.to_array())).collect();
+        let v: Vec<f32> = path_points
+            .iter()
+            .map(|p| sample_world(&tree, &tr, p.to_array()))
+            .collect();
         let (mut within, mut across) = (0.0f32, 0.0f32);
         let mut n_across = 0;
         for i in 0..path_points.len() - 1 {
@@ -349,7 +410,10 @@ fn world_grids_have_no_seams_across_slab_boundaries() {
             "{name}: a step across a slab boundary changes by {across}, inside a slab by at most {within}"
         );
     }
-    assert!(crossings >= 30, "the rings cross {crossings} slab boundaries");
+    assert!(
+        crossings >= 30,
+        "the rings cross {crossings} slab boundaries"
+    );
 }
 
 #[test]
@@ -358,7 +422,13 @@ fn blender_imports_the_asset_and_renders_the_stone_where_the_mesh_is() {
     weather_column(dir.path(), &["--outputs", "vdb,glb"]);
     let png = dir.path().join("blender.png");
     let out = std::process::Command::new("blender")
-        .args(["-b", "--factory-startup", "--python-exit-code", "1", "--python"])
+        .args([
+            "-b",
+            "--factory-startup",
+            "--python-exit-code",
+            "1",
+            "--python",
+        ])
         .arg(script("blender_check.py"))
         .arg("--")
         .arg(dir.path().join("weathered.glb"))
@@ -370,12 +440,24 @@ fn blender_imports_the_asset_and_renders_the_stone_where_the_mesh_is() {
     let line = stdout
         .lines()
         .find(|l| l.starts_with("{\"check\": \"blender_check\""))
-        .unwrap_or_else(|| panic!("no result from Blender:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr)));
+        .unwrap_or_else(|| {
+            panic!(
+                "no result from Blender:\n{stdout}\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            )
+        });
     let r = json(line);
-    assert!(out.status.success(), "{r}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{r}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_eq!(r["ok"], true, "{r}");
     for g in ["density", "surface", "Cd", "iron_oxide"] {
-        assert!(r["grids"].as_array().unwrap().iter().any(|x| x == g), "{g}: {r}");
+        assert!(
+            r["grids"].as_array().unwrap().iter().any(|x| x == g),
+            "{g}: {r}"
+        );
     }
     assert!(r["iou"].as_f64().unwrap() > 0.9, "{r}");
     assert!(r["coverage"].as_f64().unwrap() > 0.01, "{r}");

@@ -45,7 +45,8 @@ pub fn encode(files: &[(String, Vec<u8>)]) -> Result<Vec<u8>, (String, String)> 
         .large_file(false);
     for (name, bytes) in files {
         let fail = |e: &dyn std::fmt::Display| (name.clone(), e.to_string());
-        zip.start_file(name.as_str(), options).map_err(|e| fail(&e))?;
+        zip.start_file(name.as_str(), options)
+            .map_err(|e| fail(&e))?;
         zip.write_all(bytes).map_err(|e| fail(&e))?;
     }
     let cursor = zip
@@ -108,7 +109,10 @@ mod tests {
     fn files_are_stored_aligned_in_order_and_deterministic() {
         let files = vec![
             ("weathered.usda".to_string(), b"#usda 1.0\n".to_vec()),
-            ("weathered.vdb".to_string(), (0..1000u32).map(|i| i as u8).collect()),
+            (
+                "weathered.vdb".to_string(),
+                (0..1000u32).map(|i| i as u8).collect(),
+            ),
             ("a/b.vdb".to_string(), vec![7u8; 3]),
         ];
         let zip = encode(&files).unwrap();

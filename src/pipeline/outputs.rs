@@ -3,13 +3,15 @@
 //! ([`crate::sim::fields`]), the weathered surface ([`crate::surface`]) with
 //! its attributes, and the files they go to.
 
+use crate::mesh::Bvh;
 use crate::mesh::Mesh;
 use crate::quarry::Stone;
 use crate::sim::fields::SimFields;
 use crate::sim::Simulation;
 use crate::slab::grid::SlabGrids;
-use crate::mesh::Bvh;
-use crate::surface::{attach_fields, decimate, snap_unweathered, surface_of, Decimation, SurfaceError};
+use crate::surface::{
+    attach_fields, decimate, snap_unweathered, surface_of, Decimation, SurfaceError,
+};
 use crate::volume::world::{build, WorldGrids};
 use crate::voxelize::{deepen, level_set, LevelSet, Options, VoxelizeError};
 use glam::DVec3;

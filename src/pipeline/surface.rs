@@ -141,7 +141,11 @@ impl std::fmt::Display for Summary {
             self.vertices,
             self.triangles,
             self.attributes.len(),
-            if self.colors.is_some() { " and colours" } else { "" }
+            if self.colors.is_some() {
+                " and colours"
+            } else {
+                ""
+            }
         )
     }
 }
@@ -156,7 +160,11 @@ fn class_name(c: GridClass) -> &'static str {
 }
 
 /// The grid to mesh among `grids`, by the rule of the module doc.
-fn choose<'a>(grids: &'a [Grid], name: Option<&str>, path: &Path) -> Result<&'a Grid, SurfaceJobError> {
+fn choose<'a>(
+    grids: &'a [Grid],
+    name: Option<&str>,
+    path: &Path,
+) -> Result<&'a Grid, SurfaceJobError> {
     let names = || {
         grids
             .iter()
@@ -193,7 +201,10 @@ fn choose<'a>(grids: &'a [Grid], name: Option<&str>, path: &Path) -> Result<&'a 
     if !float(&found) {
         return Err(SurfaceJobError::Grid {
             path: path.to_path_buf(),
-            message: format!("grid {:?} is a vector grid; a surface needs a float grid", found.name),
+            message: format!(
+                "grid {:?} is a vector grid; a surface needs a float grid",
+                found.name
+            ),
         });
     }
     Ok(found)
@@ -202,7 +213,8 @@ fn choose<'a>(grids: &'a [Grid], name: Option<&str>, path: &Path) -> Result<&'a 
 /// Reads `job.input`, meshes the chosen grid, samples the others and writes
 /// `job.output` atomically.
 pub fn run(job: &Job) -> Result<Summary, SurfaceJobError> {
-    let format = MeshFile::of(&job.output).ok_or_else(|| SurfaceJobError::Extension(job.output.clone()))?;
+    let format =
+        MeshFile::of(&job.output).ok_or_else(|| SurfaceJobError::Extension(job.output.clone()))?;
     if let Some(v) = job.iso {
         if !v.is_finite() {
             return Err(SurfaceJobError::Iso(v));

@@ -685,8 +685,7 @@ pub fn write_assets(
             Output::Glb => crate::io::gltf_write::write(&path, &assets.surface)?,
             Output::Obj => crate::io::obj_write::write(&path, &assets.surface)?,
             Output::Usd => {
-                let stage =
-                    weathered_stage(assets, outputs.contains(&Output::Vdb), history, last);
+                let stage = weathered_stage(assets, outputs.contains(&Output::Vdb), history, last);
                 crate::io::usda::weathered::write_stage(&path, &stage).map_err(|source| {
                     WeatherJobError::Usd {
                         path: path.clone(),

@@ -199,11 +199,8 @@ fn manifold_defects(indices: &[u32]) -> Vec<u32> {
         let start = fan[0].0;
         let mut at = start;
         let mut steps = 0;
-        loop {
-            match next.get(&at) {
-                Some(&n) => at = n,
-                None => break,
-            }
+        while let Some(&n) = next.get(&at) {
+            at = n;
             steps += 1;
             if at == start || steps > fan.len() {
                 break;
@@ -302,7 +299,11 @@ mod tests {
             let th = std::f64::consts::PI * i as f64 / n as f64;
             for j in 0..2 * n {
                 let ph = std::f64::consts::PI * j as f64 / n as f64;
-                p.push(DVec3::new(th.sin() * ph.cos(), th.cos(), -th.sin() * ph.sin()));
+                p.push(DVec3::new(
+                    th.sin() * ph.cos(),
+                    th.cos(),
+                    -th.sin() * ph.sin(),
+                ));
             }
         }
         let ring = |i: u32, j: u32| 2 + (i - 1) * 2 * n + (j % (2 * n));
@@ -335,8 +336,16 @@ mod tests {
     fn reaches_the_budget_closed_and_keeps_vertex_data() {
         let mut m = sphere(40);
         let n = m.positions.len();
-        m.colors = Some(m.positions.iter().map(|p| glam::Vec3::splat(p.y as f32 * 0.5 + 0.5)).collect());
-        m.attributes.insert("iron".into(), m.positions.iter().map(|p| p.x as f32).collect());
+        m.colors = Some(
+            m.positions
+                .iter()
+                .map(|p| glam::Vec3::splat(p.y as f32 * 0.5 + 0.5))
+                .collect(),
+        );
+        m.attributes.insert(
+            "iron".into(),
+            m.positions.iter().map(|p| p.x as f32).collect(),
+        );
         let (d, info) = decimate(&m, 500);
         assert!(info.after <= 500 && info.after > 400, "{info:?}");
         assert!(d.positions.len() < n);

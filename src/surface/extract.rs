@@ -44,7 +44,6 @@ pub const T_MIN: f64 = 1e-3;
 /// A lattice edge: its lower end and its direction (bits x = 1, y = 2, z = 4).
 type EdgeKey = ([i32; 3], u8);
 
-
 /// The triangle mesh of a level set's zero set, in world coordinates.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Extracted {
@@ -212,17 +211,21 @@ type CaseTable = [[([[u8; 2]; 3], [[u8; 2]; 3], u8); 16]; 6];
 
 fn case_table(tets: &[[u8; 4]; 6]) -> CaseTable {
     let mut table = [[([[0u8; 2]; 3], [[0u8; 2]; 3], 0u8); 16]; 6];
-    for (t, tet) in tets.iter().enumerate() {
-        for mask in 0..16usize {
+    for (tet, cases) in tets.iter().zip(table.iter_mut()) {
+        for (mask, case) in cases.iter_mut().enumerate() {
             let is_in = |i: usize| mask & (1 << i) != 0;
             let inside: Vec<usize> = (0..4).filter(|&i| is_in(i)).collect();
             let outside: Vec<usize> = (0..4).filter(|&i| !is_in(i)).collect();
             let v = *tet;
-            table[t][mask] = match inside.len() {
+            *case = match inside.len() {
                 1 | 3 => {
                     // The lone vertex and the other three, as an even
                     // permutation of the tetrahedron.
-                    let lone = if inside.len() == 1 { inside[0] } else { outside[0] };
+                    let lone = if inside.len() == 1 {
+                        inside[0]
+                    } else {
+                        outside[0]
+                    };
                     let rest: Vec<usize> = (0..4).filter(|&i| i != lone).collect();
                     let mut p = [lone, rest[0], rest[1], rest[2]];
                     if !even(p) {
@@ -365,7 +368,8 @@ fn block_triangles(
                     let code = edge_code(l, dir);
                     rank[code as usize] = out.codes.len() as u16;
                     out.codes.push(code);
-                    out.positions.push(DVec3::from(transform.index_to_world(p.to_array())));
+                    out.positions
+                        .push(DVec3::from(transform.index_to_world(p.to_array())));
                 }
             }
         }
@@ -387,10 +391,15 @@ fn block_triangles(
                 }
                 let cell = [x as i32, y as i32, z as i32];
                 let key = |e: [u8; 2]| -> Corner {
-                    let (lo, hi) = if e[0] & e[1] == e[0] { (e[0], e[1]) } else { (e[1], e[0]) };
+                    let (lo, hi) = if e[0] & e[1] == e[0] {
+                        (e[0], e[1])
+                    } else {
+                        (e[1], e[0])
+                    };
                     let c = corner(lo);
                     let l = [cell[0] + c[0], cell[1] + c[1], cell[2] + c[2]];
-                    let owner = (l[0] >= 8) as u8 | ((l[1] >= 8) as u8) << 1 | ((l[2] >= 8) as u8) << 2;
+                    let owner =
+                        (l[0] >= 8) as u8 | ((l[1] >= 8) as u8) << 1 | ((l[2] >= 8) as u8) << 2;
                     let code = edge_code(l.map(|v| v % 8), lo ^ hi);
                     if owner == 0 {
                         (0, rank[code as usize])
@@ -421,7 +430,10 @@ pub fn extract(tree: &Tree<f32>, transform: &Transform, iso: f32) -> Extracted {
         .par_iter()
         .map(|&o| block_triangles(tree, transform, iso, o, &cells))
         .collect();
-    let (mut offsets, mut tri_offsets) = (Vec::with_capacity(parts.len()), Vec::with_capacity(parts.len()));
+    let (mut offsets, mut tri_offsets) = (
+        Vec::with_capacity(parts.len()),
+        Vec::with_capacity(parts.len()),
+    );
     let (mut total, mut total_tris) = (0u32, 0usize);
     for p in &parts {
         offsets.push(total);
@@ -458,14 +470,11 @@ pub fn extract(tree: &Tree<f32>, transform: &Transform, iso: f32) -> Extracted {
             slices.push(head);
             rest = tail;
         }
-        slices
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(b, out)| {
-                for (t, src) in out.iter_mut().zip(&parts[b].triangles) {
-                    *t = src.map(|c| id(b, c));
-                }
-            });
+        slices.into_par_iter().enumerate().for_each(|(b, out)| {
+            for (t, src) in out.iter_mut().zip(&parts[b].triangles) {
+                *t = src.map(|c| id(b, c));
+            }
+        });
     }
     let mut positions: Vec<DVec3> = Vec::with_capacity(total as usize);
     for p in &parts {
@@ -476,9 +485,17 @@ pub fn extract(tree: &Tree<f32>, transform: &Transform, iso: f32) -> Extracted {
         let key = |b: usize, (owner, code): Corner| -> EdgeKey {
             let d = corner(owner);
             let o = list[b];
-            let l = [(code >> 9) as i32 & 7, (code >> 6) as i32 & 7, (code >> 3) as i32 & 7];
+            let l = [
+                (code >> 9) as i32 & 7,
+                (code >> 6) as i32 & 7,
+                (code >> 3) as i32 & 7,
+            ];
             (
-                [o[0] + 8 * d[0] + l[0], o[1] + 8 * d[1] + l[1], o[2] + 8 * d[2] + l[2]],
+                [
+                    o[0] + 8 * d[0] + l[0],
+                    o[1] + 8 * d[1] + l[1],
+                    o[2] + 8 * d[2] + l[2],
+                ],
                 (code & 7) as u8,
             )
         };

@@ -13,7 +13,7 @@ static ALLOC: stoneweather::alloc::HugePages = stoneweather::alloc::HugePages;
 
 /// Weathered stone for asset pipelines: reads a production mesh, builds slabs
 /// around its surface, weathers procedural stone inside them, and writes
-/// OpenVDB, USD, glTF, OBJ, PLY and EXR for other tools.
+/// OpenVDB, USD, glTF, OBJ and PLY for other tools.
 #[derive(Parser, Debug)]
 #[command(name = "stoneweather", version, about, long_about = None)]
 struct Cli {

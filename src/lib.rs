@@ -14,6 +14,7 @@
 
 pub mod alloc;
 pub mod exposure;
+pub mod hash;
 pub mod io;
 pub mod mesh;
 pub mod pipeline;

@@ -5,6 +5,7 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use stoneweather::pipeline::weather::defaults as weather_defaults;
 
 /// Large blocks on huge pages ([`stoneweather::alloc`]): the same bytes, fewer
 /// TLB misses in the weathering step.
@@ -42,8 +43,8 @@ enum Command {
         /// The .vdb to write (atomically).
         output: PathBuf,
         /// Codec of the value arrays.
-        #[arg(long, value_enum, default_value = "blosc")]
-        codec: CodecArg,
+        #[arg(long, value_enum, default_value_t = stoneweather::io::vdb::Codec::default())]
+        codec: stoneweather::io::vdb::Codec,
         /// Store only active values (OpenVDB's active-mask compression).
         #[arg(long)]
         active_mask: bool,
@@ -197,22 +198,22 @@ enum Command {
         #[arg(short, long)]
         output: PathBuf,
         /// granite, marble, sandstone, limestone, or a stone file (TOML).
-        #[arg(long, default_value = "marble")]
+        #[arg(long, default_value = weather_defaults::STONE)]
         stone: String,
         /// Pollution, rain and calibrated recession (Meierding 1993).
-        #[arg(long, value_enum, default_value = "urban")]
-        environment: EnvironmentArg,
+        #[arg(long, value_enum, default_value_t = weather_defaults::ENVIRONMENT)]
+        environment: stoneweather::sim::Environment,
         /// Simulated years.
-        #[arg(long, default_value_t = 100.0)]
+        #[arg(long, default_value_t = weather_defaults::YEARS)]
         years: f64,
         /// X,Y,Z: the direction the rain falls (default: down the up axis).
         #[arg(long, allow_hyphen_values = true)]
         rain_dir: Option<String>,
         /// The seed of the stone and of the erosion events.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = weather_defaults::SEED)]
         seed: u64,
         /// About this many slabs.
-        #[arg(long, default_value_t = 300)]
+        #[arg(long, default_value_t = weather_defaults::SLABS)]
         slabs: u32,
         /// Build the cage again with twice the slabs (four times while far
         /// off) until at least this fraction of the surface facing air lies
@@ -221,13 +222,13 @@ enum Command {
         #[arg(long)]
         coverage: Option<f64>,
         /// Voxels per slab along the surface (u and v).
-        #[arg(long, default_value_t = 16)]
+        #[arg(long, default_value_t = weather_defaults::RESOLUTION)]
         resolution: u32,
         /// Voxels per slab across the surface (w); default: --resolution.
         #[arg(long)]
         normal_resolution: Option<u32>,
         /// Scales the rates for art direction; 1 is the calibrated value.
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, default_value_t = weather_defaults::INTENSITY)]
         intensity: f64,
         /// Also write DIR/checkpoint.swck, the state at the end.
         #[arg(long)]
@@ -294,20 +295,6 @@ enum Command {
     },
 }
 
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
-enum EnvironmentArg {
-    Rural,
-    Urban,
-    Industrial,
-}
-
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
-enum CodecArg {
-    None,
-    Zip,
-    Blosc,
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
@@ -343,13 +330,9 @@ fn run(command: Command) -> Result<()> {
             active_mask,
             half,
         } => {
-            use stoneweather::io::vdb::{Codec, WriteOptions};
+            use stoneweather::io::vdb::WriteOptions;
             let opts = WriteOptions {
-                codec: match codec {
-                    CodecArg::None => Codec::None,
-                    CodecArg::Zip => Codec::Zip,
-                    CodecArg::Blosc => Codec::Blosc,
-                },
+                codec,
                 active_mask,
                 half,
             };
@@ -505,15 +488,10 @@ fn run(command: Command) -> Result<()> {
             usdz,
             json,
         } => {
-            use stoneweather::sim::Environment;
             let rain_dir = rain_dir.map(|s| parse_vec3(&s)).transpose()?;
             let mut job = stoneweather::pipeline::weather::Job::new(mesh, output);
             job.stone = stone;
-            job.environment = match environment {
-                EnvironmentArg::Rural => Environment::Rural,
-                EnvironmentArg::Urban => Environment::Urban,
-                EnvironmentArg::Industrial => Environment::Industrial,
-            };
+            job.environment = environment;
             job.years = years;
             job.rain_dir = rain_dir;
             job.seed = seed;

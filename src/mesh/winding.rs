@@ -124,6 +124,12 @@ impl<'a> WindingNumber<'a> {
         WindingNumber { bvh, nodes, beta }
     }
 
+    /// Whether q is inside: a winding number above one half (the open
+    /// mesh's generalized inside, Jacobson et al. 2013).
+    pub fn inside(&self, q: DVec3) -> bool {
+        self.at(q) > 0.5
+    }
+
     /// The winding number at q.
     pub fn at(&self, q: DVec3) -> f64 {
         if self.bvh.nodes.is_empty() {

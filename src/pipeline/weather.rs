@@ -46,6 +46,21 @@ pub const MAX_YEARS: f64 = 100_000.0;
 /// Most epochs a run may write (each is a full set of world grids).
 pub const MAX_EPOCHS: u32 = 1000;
 
+/// The defaults of a job, used by [`Job::new`] and by the command line.
+pub mod defaults {
+    use crate::sim::Environment;
+    pub const STONE: &str = "marble";
+    pub const ENVIRONMENT: Environment = Environment::Urban;
+    pub const YEARS: f64 = 100.0;
+    pub const SEED: u64 = 1;
+    pub const SLABS: u32 = 300;
+    /// Voxels per slab along u and v (and along w unless given).
+    pub const RESOLUTION: u32 = 16;
+    pub const INTENSITY: f64 = 1.0;
+    /// Rays per vertex of the exposure maps.
+    pub const RAYS: usize = 32;
+}
+
 #[derive(Clone, Debug)]
 pub struct Job {
     pub input: PathBuf,
@@ -91,16 +106,16 @@ impl Job {
         Job {
             input,
             output,
-            stone: "marble".into(),
-            environment: Environment::Urban,
-            years: 100.0,
+            stone: defaults::STONE.into(),
+            environment: defaults::ENVIRONMENT,
+            years: defaults::YEARS,
             rain_dir: None,
-            seed: 1,
-            slabs: 300,
+            seed: defaults::SEED,
+            slabs: defaults::SLABS,
             coverage: None,
-            resolution: [16, 16],
-            intensity: 1.0,
-            rays: 32,
+            resolution: [defaults::RESOLUTION; 2],
+            intensity: defaults::INTENSITY,
+            rays: defaults::RAYS,
             checkpoint: false,
             resume: None,
             voxel_size: None,

@@ -212,13 +212,7 @@ struct Seams {
     fossils: f64,
 }
 
-/// splitmix64 finalizer (Steele, Lea and Flood 2014).
-pub fn mix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
+pub use crate::hash::mix64;
 
 fn hash_cell(seed: u64, c: [i64; 3], salt: u64) -> u64 {
     let mut h = mix64(seed ^ salt);

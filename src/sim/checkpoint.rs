@@ -42,15 +42,7 @@ pub enum CheckpointError {
     Checksum,
 }
 
-/// FNV-1a, 64 bits.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
+pub use crate::hash::fnv1a;
 
 const HEADER: usize = 8 + 4 + 4 + 8 + 8 + 8 + 8 * 5;
 

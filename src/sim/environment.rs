@@ -42,8 +42,8 @@ use serde::Serialize;
 /// Seconds in a (Julian) year.
 pub const YEAR: f64 = 365.25 * 86400.0;
 
-/// The environment presets.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+/// The environment presets (also the values of `--environment`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Environment {
     Rural,

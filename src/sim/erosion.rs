@@ -32,14 +32,10 @@ use rayon::prelude::*;
 
 /// Uniform in [0, 1) from (seed, voxel, step): SplitMix64 of their mix.
 pub fn uniform(seed: u64, voxel: u64, step: u64) -> f64 {
-    let mut z = seed
-        ^ voxel.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+    let z = seed
+        ^ voxel.wrapping_mul(crate::hash::GOLDEN)
         ^ step.wrapping_mul(0xD1B5_4A32_D192_ED69).rotate_left(17);
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64
+    (crate::hash::mix64(z) >> 11) as f64 / (1u64 << 53) as f64
 }
 
 /// The decay weight Ω of a stone voxel.

@@ -95,7 +95,7 @@ pub const SUBSAMPLES: usize = 4;
 /// The signed distance to the mesh behind `bvh`, negative inside.
 pub fn signed_distance(bvh: &Bvh, winding: &WindingNumber, p: DVec3) -> f64 {
     let d = bvh.closest(p).map_or(f64::INFINITY, |h| h.distance);
-    if winding.at(p) > 0.5 {
+    if winding.inside(p) {
         -d
     } else {
         d

@@ -380,8 +380,8 @@ fn exposed_with(
             if nrm == DVec3::ZERO {
                 return None;
             }
-            let a = winding.at(*p + nrm * eps) > 0.5;
-            let b = winding.at(*p - nrm * eps) > 0.5;
+            let a = winding.inside(*p + nrm * eps);
+            let b = winding.inside(*p - nrm * eps);
             (a != b).then_some(if a { -nrm } else { nrm })
         })
         .collect();

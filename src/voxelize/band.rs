@@ -275,7 +275,7 @@ fn leaf_band(key: IVec3, list: &[u32], ctx: &Ctx) -> (Option<Leaf>, SignStats) {
     let consistent = !risky
         || deepest.iter().all(|sides| {
             sides[0].is_none_or(|(_, n)| winding.at(pos(n)) <= 0.5)
-                && sides[1].is_none_or(|(_, n)| winding.at(pos(n)) > 0.5)
+                && sides[1].is_none_or(|(_, n)| winding.inside(pos(n)))
         });
     if !consistent {
         stats.leaves_rechecked = 1;
@@ -292,7 +292,7 @@ fn leaf_band(key: IVec3, list: &[u32], ctx: &Ctx) -> (Option<Leaf>, SignStats) {
             }
             _ => {
                 stats.by_winding_number += 1;
-                winding.at(pos(n)) > 0.5
+                winding.inside(pos(n))
             }
         };
         let d = dist2[n].sqrt() * ctx.voxel_size;
@@ -423,14 +423,14 @@ pub fn interior_blocks(
                 (*g * G * LEAF_DIM).as_dvec3() + DVec3::splat((G * LEAF_DIM) as f64 / 2.0 - 0.5);
             let clear = bvh.closest_within(centre, half_diag + 1.0).is_none();
             let inside: Vec<[i32; 3]> = if clear {
-                if winding.at(centre) > 0.5 {
+                if winding.inside(centre) {
                     keys.iter().map(|k| (*k * LEAF_DIM).to_array()).collect()
                 } else {
                     Vec::new()
                 }
             } else {
                 keys.iter()
-                    .filter(|k| winding.at((**k * LEAF_DIM).as_dvec3() + DVec3::splat(3.5)) > 0.5)
+                    .filter(|k| winding.inside((**k * LEAF_DIM).as_dvec3() + DVec3::splat(3.5)))
                     .map(|k| (*k * LEAF_DIM).to_array())
                     .collect()
             };
@@ -535,7 +535,7 @@ pub fn repair_signs(leaves: &mut [Leaf], winding: &WindingNumber, voxel_size: f6
                 let c = leaf.coord(n);
                 let p = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
                 let d = leaf.values[n].abs();
-                leaf.values[n] = if winding.at(p) > 0.5 { -d } else { d };
+                leaf.values[n] = if winding.inside(p) { -d } else { d };
             }
         });
     count

@@ -34,8 +34,8 @@ const MIN_BUFFERSIZE: usize = 128;
 /// The type size OpenVDB passes to blosc for every value type.
 pub const BLOSC_TYPESIZE: usize = 4;
 
-/// Which codec a file's value arrays use.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+/// Which codec a file's value arrays use (also the values of `--codec`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Codec {
     None,
     Zip,

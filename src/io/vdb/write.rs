@@ -133,13 +133,8 @@ pub fn encode(grids: &[Grid], opts: &WriteOptions) -> Result<Vec<u8>, (Option<St
 
 /// A version-4-shaped UUID string from two FNV-1a hashes of `bytes`.
 fn uuid_of(bytes: &[u8]) -> String {
-    let fnv = |seed: u64| {
-        bytes
-            .iter()
-            .fold(seed, |h, &b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
-    };
-    let a = fnv(0xcbf2_9ce4_8422_2325);
-    let b = fnv(0x6c62_272e_07bb_0142);
+    let a = crate::hash::fnv1a(bytes);
+    let b = crate::hash::fnv1a_from(0x6c62_272e_07bb_0142, bytes);
     let mut x = ((a as u128) << 64) | b as u128;
     x = (x & !(0xf000u128 << 64)) | (0x4000u128 << 64); // version 4
     x = (x & !(0xc000u128 << 48)) | (0x8000u128 << 48); // RFC 4122 variant

@@ -675,7 +675,7 @@ fn columns(
             // sheet: it then counts as meeting the surface at the level.
             let t = bvh
                 .closest_hit(o, -n, 0.0, level + reach_in)
-                .filter(|h| winding.at(o - n * (h.t + 1e-4 * level)) > 0.5)
+                .filter(|h| winding.inside(o - n * (h.t + 1e-4 * level)))
                 .map_or(level, |h| h.t.max(0.25 * level));
             let base = o - n * t;
             let below = inner_limit(bvh, base, n, reach_in);

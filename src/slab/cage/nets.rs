@@ -56,7 +56,7 @@ pub fn surface_net(
             let (i, j, k) = (id / (n[1] * n[2]), (id / n[2]) % n[1], id % n[2]);
             let p = pos(i, j, k);
             let d = bvh.closest(p).map_or(f64::INFINITY, |h| h.distance);
-            let d = if winding.at(p) > 0.5 { -d } else { d } - level;
+            let d = if winding.inside(p) { -d } else { d } - level;
             // Exactly 0 counts as outside, so every sign change is strict.
             if d == 0.0 {
                 1e-12 * cell

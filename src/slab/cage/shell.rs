@@ -37,7 +37,7 @@ pub fn snap(bvh: &Bvh, winding: &WindingNumber, x: DVec3, level: f64) -> (DVec3,
             let k = bvh.ids.iter().position(|&i| i == h.triangle).unwrap_or(0);
             let t = bvh.triangles[k];
             let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or(DVec3::Z);
-            let n = if winding.at(h.point + n * 1e-3 * level) > 0.5 {
+            let n = if winding.inside(h.point + n * 1e-3 * level) {
                 -n
             } else {
                 n
@@ -47,11 +47,7 @@ pub fn snap(bvh: &Bvh, winding: &WindingNumber, x: DVec3, level: f64) -> (DVec3,
             continue;
         }
         // Outward: away from the surface if x is outside, towards it if in.
-        let out = if winding.at(x) > 0.5 {
-            -v / len
-        } else {
-            v / len
-        };
+        let out = if winding.inside(x) { -v / len } else { v / len };
         dir = out;
         let next = h.point + out * level;
         let moved = next.distance(x);

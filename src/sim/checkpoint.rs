@@ -1,5 +1,5 @@
 //! Checkpoints: the whole [`State`] as bytes, so a run can stop and resume
-//! with the same result as one that never stopped (issue 7, item 11).
+//! with the same result as one that never stopped.
 //! Pure: [`crate::pipeline::weather`] reads and writes the files.
 //!
 //! # Format (little-endian)

@@ -2,7 +2,7 @@
 //! user (Dorsey et al. 1999, section 4.3: seasons, rain, pollution) and the
 //! calibration that makes a simulated year a year.
 //!
-//! # Calibration (issue 7, item 9)
+//! # Calibration
 //!
 //! Meierding (1993), "Marble tombstone weathering and air pollution in North
 //! America", Annals of the Association of American Geographers 83(4):568-588,

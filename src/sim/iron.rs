@@ -1,4 +1,4 @@
-//! Iron (issue 7, item 6; Dorsey et al. 1999, section 2: yellowing).
+//! Iron (Dorsey et al. 1999, section 2: yellowing).
 //!
 //! Iron leaves the iron-bearing minerals, is carried by the water, oxidizes
 //! where the water meets air and deposits near the surface as a yellow-brown

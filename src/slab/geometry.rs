@@ -24,12 +24,10 @@ pub const INVERSE_TOLERANCE: f64 = 1e-6;
 /// Most halvings of a Newton step in [`Slab::inverse`] before the iteration
 /// gives up from that start (a step of 2⁻¹⁰ of Newton's that still does not
 /// lower the residual means the start is hopeless, and the fallback seeds
-/// take over). It was 30: on spot's default cage (1.2 million inversions,
-/// 4.8 Newton iterations each) that spent 36 million evaluations of the map,
-/// 27 million of them in the 1.8 million iterations whose full step failed,
-/// against 9.4 million with 10 (docs/benchmarks.md, session 13). The
-/// default cages of spot, the teapots, fandisk and the chess rook are
-/// byte-identical; the bunny's covers 0.98617 against 0.98625.
+/// take over). More halvings spend many evaluations of the map on steps
+/// too small to help, and ten leave the slabs' inversions, and so the
+/// cages, the same or nearly so (the tuning record: docs/cage.md, section
+/// "Newton halvings").
 pub const NEWTON_HALVINGS: u32 = 10;
 
 /// A trilinear volume by its eight corners (corner `c`: u = bit 0, v = bit 1,

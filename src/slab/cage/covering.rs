@@ -2,11 +2,11 @@
 //! twice the slabs until it covers the asked-for fraction of the surface.
 //!
 //! Why: at a fixed count the automatic cage leaves parts finer than its
-//! slabs outside them (the bunny's ears at 313 slabs: 0.98947 covered;
-//! 1,252: 0.99469; 2,426: 0.99884; 4,540: 0.99996; docs/benchmarks.md,
-//! session 17), and which count covers a mesh cannot be told before its
-//! cage is built. A batch user who needs the whole surface to weather asks
-//! for the fraction instead (`stoneweather slabs --coverage 0.9999`).
+//! slabs outside them (the bunny's ears at the default 300 slabs), and
+//! which count covers a mesh cannot be told before its cage is built. A
+//! batch user who needs the whole surface to weather asks for the fraction
+//! instead (`stoneweather slabs --coverage 0.9999`; the tuning record:
+//! docs/cage.md, section "Coverage-driven slab count").
 //!
 //! The tries: the requested target first, then each with twice the slabs
 //! ([`Target::Count`] doubled, [`Target::Size`] divided by √2), or four
@@ -112,11 +112,9 @@ pub fn covering_with(
 
 /// Doublings of the slab count for the next try: two (four times the slabs)
 /// while more than ten times the area the goal allows is uncovered, else
-/// one. Each try costs about the same whatever its count (the bunny: 45 s
-/// at 313 slabs, 39 s at 2,426; a coarse cage builds nine candidates), so
-/// fewer tries save more than a tight count: the bunny reaches 4,540 slabs
-/// (0.99996) in three tries (313 → 1,252 → 4,540, 105 s) instead of five
-/// doublings (279 s; docs/benchmarks.md, session 17).
+/// one. Each try costs about the same whatever its count (a coarse cage
+/// builds nine candidates), so fewer tries save more than a tight count
+/// (the tuning record: docs/cage.md, section "Coverage-driven slab count").
 fn steps_towards(covered: f64, goal: f64) -> u32 {
     if 1.0 - covered > 10.0 * (1.0 - goal) {
         2

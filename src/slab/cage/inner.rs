@@ -25,19 +25,15 @@
 //! Not applied everywhere, for what it does elsewhere: by default
 //! (`Relaxation::Auto`) a coarse cage is built without and with 10 and 20
 //! rounds on each of its three shells and keeps the one that covers the
-//! most (`super::AUTO_ROUNDS` has the figures), and a fine cage is not
-//! relaxed. Measured first with columns along the distance gradient
-//! (`stoneweather slabs M -o c.usda --resolution 4
-//! --relax-columns R --json`, docs/benchmarks.md, session 9), coverage at
-//! 300 slabs with R = 0 → R = 20: bunny 0.958 → 0.972, teapot 0.979 → 0.974, fandisk
-//! 0.996 → 0.997, spot 0.985 → 0.9994, chess rook 0.965 → 0.985, USD teapot
-//! 0.975 → 0.981. But at 10,000 slabs (`--resolution 2`) it loses: rook
-//! 0.99977 → 0.9775, spot 0.9992 → 0.9948; a cap on how far an end may move
-//! (half an edge) keeps spot's 0.9992 there but loses the gains at 300; and
-//! it changes the calibrated 100-year recession of the tests' marble
-//! tombstone (24 slabs) from within Meierding's range to 0.175 mm rural,
-//! 1.13 mm industrial (tests/weather.rs). Why it loses at fine sizes is not
-//! known yet.
+//! most (`super::AUTO_ROUNDS`), and a fine cage is not relaxed. At about
+//! 300 slabs relaxation gains on some meshes and loses on others, so the
+//! cage is chosen by coverage; at 10,000 slabs it loses, and a cap on how
+//! far an end may move (half an edge) keeps the fine cages but loses the
+//! gains at 300. Forced on every cage, it also moves the calibrated
+//! 100-year recession of the tests' marble tombstone (24 slabs,
+//! tests/weather.rs) out of Meierding's range. Why it loses at fine sizes
+//! is not known (the tuning record: docs/cage.md, section "Relaxation of
+//! the inner ends").
 
 use super::nets::QuadMesh;
 use super::shell::{quad_normals_around, rings, snap};

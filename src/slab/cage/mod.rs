@@ -41,13 +41,9 @@
 //!    where the columns then converge), averaged over the one-ring
 //!    [`COLUMN_SMOOTHING`] times and turned to within 60° of every adjacent quad
 //!    ([`shell::column_directions`]); [`shell::untangle`] moves the vertices
-//!    of quads that still do not face their columns. Coverage at 300
-//!    slabs, gradient → vertex normals (shell at 0.75 c, the best of 0,
-//!    10, 15, 20 and 30 rounds of relaxation; docs/benchmarks.md, session 12): bunny 0.97274 →
-//!    0.98184, teapot 0.97937 → 0.98264, fandisk 0.99727 → 0.99817, spot
-//!    1.00000 → 0.99999, chess rook 0.98941 → 0.99959, USD teapot 0.98310 →
-//!    0.98299; at 10,000 slabs the teapots gain 5e-4 and 3.5e-3 and the
-//!    others move by 5e-5 or less.
+//!    of quads that still do not face their columns (the tuning record:
+//!    docs/cage.md, sections "Columns along the shell's normals" and
+//!    "Column smoothing").
 //! 3. Columns: each runs from its shell vertex (the cage's surface point,
 //!    outer extent 0) down along -n; a ray finds where it meets the mesh at t
 //!    (a hit that does not lead inside, by the winding number, means a hole:
@@ -62,7 +58,8 @@
 //!    its three shells (nine cages in all; fewer once one covers every
 //!    sample, since no later one can cover more), and the one that covers the most
 //!    of the samples is kept; `slabs --relax-columns R` asks for exactly R
-//!    rounds (on each shell).
+//!    rounds (on each shell) (docs/cage.md, sections "Relaxation of the
+//!    inner ends" and "Rounds of relaxation tried").
 //! 4. Validity first ([`repair::make_valid`]): slabs inverted at a check
 //!    point (scaled Jacobian ≤ 0.02 on a lattice through the voxel centres
 //!    nearest the corners) or overlapping another have their extents moved
@@ -80,18 +77,17 @@
 //!    looked for from the lattices of the raised slabs and of their
 //!    neighbours, [`index::overlapping_pairs_around`]: a grown slab can
 //!    swallow a neighbour's lattice points while none of its own lies in
-//!    that neighbour; looking from the raised slabs alone, fandisk's cage
-//!    at 300 slabs kept such overlaps until the final check shrank them
-//!    away, 0.99901 covered against 0.99999, session 16). A sample that
-//!    lies within the extents of all four columns of the quad nearest it on
-//!    the cage's surface (beside its slab) raises instead the slab around
-//!    that quad's corners that holds it in (u, v) ([`repair::holding_quad`];
-//!    session 13: coverage at 300 slabs +3.3e-3 on the bunny, +2.4e-3 on the
-//!    USD teapot, +1.6e-3 on the Utah teapot). The thickness
-//!    limits bound only the initial depth: as bounds on the raises they
-//!    kept slabs out of surface they could cover validly (coverage at 300
-//!    slabs, 16 rounds: teapot 0.943 → 0.976, rook 0.936 → 0.963, bunny
-//!    0.934 → 0.949; 24 rounds give 0.980, 0.967, 0.954).
+//!    that neighbour, and an overlap missed there is found only by the
+//!    final check, which shrinks the slabs and loses what they covered). A
+//!    sample that lies within the extents of all four columns of the quad
+//!    nearest it on the cage's surface (beside its slab) raises instead the
+//!    slab around that quad's corners that holds it in (u, v)
+//!    ([`repair::holding_quad`]). The thickness limits bound only the
+//!    initial depth: as bounds on the raises they would keep slabs out of
+//!    surface they can cover validly (the tuning record: docs/cage.md,
+//!    sections "Overlaps seen from the neighbours", "Holding quad",
+//!    "Thickness limits and the raises" and "Raises towards the finer
+//!    samples").
 //! 6. Tightening ([`repair::tighten`]): the outer end of every column comes
 //!    down to the margin m above where it meets the surface, wherever that
 //!    keeps every slab valid and every covered sample covered, so that slabs
@@ -100,9 +96,9 @@
 //!    [`repair::make_valid`] on the measures' lattice ([`FINAL_CHECK`]³);
 //!    what it leaves inverted or overlapping, or has shrunk to no thickness
 //!    ([`repair::degenerate`]), is left out of the cage with a warning
-//!    ([`repair::remove_slabs`]; `--json`'s `removed_slabs`). No slab is
-//!    left out on the shared meshes at the defaults; the bunny at 10,000
-//!    slabs with `--relax-columns 20` loses four (max aspect 6.3e15 → 18.3).
+//!    ([`repair::remove_slabs`]; `--json`'s `removed_slabs`; what this
+//!    leaves out on the shared meshes: docs/cage.md, section "Degenerate
+//!    slabs left out").
 //!
 //! Which surface must be covered: what bounds the solid and faces air
 //! connected to the outside ([`index::exposed_samples`]). Sheets buried in
@@ -111,30 +107,29 @@
 //! reported apart (`buried_area`, `sealed_area`).
 //!
 //! What this does not reach: surface deeper under the shell than a valid
-//! single layer of slabs can reach at the requested slab size. At 300
-//! slabs most uncovered samples lie under the inner face of the slab
-//! nearest it (w < 0; the Utah teapot's kept cage also leaves a third of
-//! its misses above the outer face, at the spout's tip), most of them
-//! 0.3 % to 1 % of the diagonal under it,
-//! where the straight columns converge below a shell that bridges a feature
-//! smaller than a cell: the bunny's ears (thinner than a cell and close
+//! single layer of slabs can reach at the requested slab size. At about
+//! 300 slabs most uncovered samples lie under the inner face of the slab
+//! nearest them (w < 0; the Utah teapot's kept cage also leaves some above
+//! the outer face, at the spout's tip), farther under it than a valid raise
+//! reaches, where the straight columns converge below a shell that bridges
+//! a feature smaller than a cell: the bunny's ears (thinner than a cell and close
 //! together, they share one fattened shell; the misses are on their cupped
 //! sides and where they meet the head), the Utah teapot's handle hole and
 //! the gap under its spout (slabs fill them from both sides and stop short
 //! of meeting), the USD teapot's lid ring. Finer slabs reach most of that
-//! (at 10,000 slabs the bunny 0.99995 and spot 1.0 covered, spot only on
-//! the lower fine shells: on the 0.75-cell one the raises of its ears'
-//! slabs and its head's overlap where they meet), but not the teapots' lid
-//! ring gaps and the curves where spout and handle run into the body (the
-//! body's sheet goes on inside them, and the thickness limits take it for
-//! a wall), nor all of fandisk's concave corners (0.99986 at 10,000), nor
-//! the chess rook's crenellations' inner corners (0.99977 at 10,000, less
-//! than at 300) (docs/benchmarks.md, sessions 8, 12, 14 and 15).
+//! (on spot, only the lower fine shells do: on the 0.75-cell one the raises
+//! of its ears' slabs and its head's overlap where they meet), but not the
+//! teapots' lid ring gaps and the curves where spout and handle run into
+//! the body (the body's sheet goes on inside them, and the thickness limits
+//! take it for a wall), nor all of fandisk's concave corners, nor the chess
+//! rook's crenellations' inner corners (there a fine cage covers less of
+//! the rook than one of about 300 slabs; the figures: docs/cage.md, section
+//! "What the cage does not reach").
 //! `stoneweather slabs --json` reports the covered fraction, and a .usda
 //! cage marks the uncovered samples (`/Cage/uncovered`). Where the count
 //! matters less than the coverage, [`covering`] builds the cage again with
-//! more slabs until it covers a goal (`--coverage`; the bunny reaches
-//! 0.99996 at 4,540 slabs).
+//! more slabs until it covers a goal (`--coverage`; docs/cage.md, section
+//! "Coverage-driven slab count").
 //!
 //! An artist's cage skips steps 1 to 3: its vertices stay where the artist
 //! put them, normals are the area-weighted quad normals smoothed twice, and
@@ -210,38 +205,26 @@ pub enum Relaxation {
 }
 
 /// Rounds of relaxation [`Relaxation::Auto`] tries on each shell, in this
-/// order (a tie keeps the earlier). Coverage at the default 300 slabs with 0
-/// / 10 / 20 rounds on the shell at 0.75 / 0.6 / 0.5 cell, the kept cage in
-/// bold, — where a cage that covers every sample ended the tries (from the
-/// debug log of `stoneweather slabs MESH -o c.usda --json`,
-/// `RUST_LOG=stoneweather::slab::cage=debug`; docs/benchmarks.md, session 18):
-///
-/// | mesh | 0.75 | 0.6 | 0.5 |
-/// |---|---|---|---|
-/// | bunny | .96794 / .98245 / **.98947** | .97502 / .97808 / .98103 | .96892 / .98360 / .98577 |
-/// | teapot | .98546 / .97960 / .98035 | **.99104** / .98636 / .98612 | .96375 / .96854 / .96587 |
-/// | fandisk | .99806 / .99846 / **1.00000** | — | — |
-/// | spot | .97797 / .99896 / **1.00000** | — | — |
-/// | chess rook | .99184 / .99663 / .99945 | .97377 / **1.00000** / — | — |
-/// | USD teapot | .98678 / .98632 / .97786 | **.98729** / .97941 / .97423 | .98057 / .96997 / .96760 |
-///
-/// Every count is kept on some mesh (0 on the teapots, 10 on the chess rook,
-/// 20 on the bunny, fandisk and spot), and so is every shell but the lowest.
-/// Session 12 also tried 15 and 30 rounds; the nine cages reached the best of
-/// those fifteen on every mesh but fandisk, which now reaches 1.0 with 20.
+/// order (a tie keeps the earlier). Which count covers the most depends on
+/// the mesh, and each of these is the one kept on some shared mesh at the
+/// default 300 slabs. Coverage against the rounds is not smooth, so more
+/// counts would mostly pick the luckiest, each for one more build per
+/// shell; 15 and 30 rounds, tried as well, beat these three on one mesh
+/// only (fandisk), which 20 rounds cover entirely (the tuning record, with
+/// the coverage of every candidate: docs/cage.md, section "Rounds of
+/// relaxation tried").
 pub const AUTO_ROUNDS: [u32; 3] = [0, 10, 20];
 
 /// Lower shell levels, in net cells, on which [`automatic`] also builds a
 /// coarse cage (one whose level [`LEVEL_PER_CELL`] cells is above the
 /// margin), keeping the one that covers the most of the measure's samples
-/// (ties keep the earlier, so [`LEVEL_PER_CELL`] first). Coverage at 300
-/// slabs, the 0.75-cell shell alone → the best of the three (each with the
-/// rounds of [`AUTO_ROUNDS`]): bunny 0.98184 → 0.98625 (0.5), teapot 0.98264
-/// → 0.98901 (0.6), fandisk 0.99817 → 0.99856 (0.5), spot 1.00000 (0.75),
-/// chess rook 0.99959 → 0.99997 (0.5), USD teapot 0.98299 (0.75). The net is
-/// sized to the target on each shell, so the slab count changes a little
-/// (the bunny 313 → 329). A shell whose level would fall under the margin
-/// is skipped.
+/// (ties keep the earlier, so [`LEVEL_PER_CELL`] first). A lower shell
+/// follows notches, holes and the gaps between close parts that a higher
+/// one bridges, but its net also enters gaps it cannot line, and which wins
+/// depends on the mesh. The net is sized to the target on each shell, so
+/// the slab count changes a little. A shell whose level would fall under
+/// the margin is skipped (the tuning record: docs/cage.md, section "Coarse
+/// cages on lower shells").
 pub const AUTO_LEVELS_PER_CELL: [f64; 2] = [0.6, 0.5];
 
 /// Lower shell levels, in net cells, on which [`automatic`] also builds a
@@ -250,15 +233,11 @@ pub const AUTO_LEVELS_PER_CELL: [f64; 2] = [0.6, 0.5];
 /// cell (so a few % fewer quads on each: a lower offset has less area),
 /// keeping the one that covers the most of the measure's samples (ties keep
 /// the earlier) and stopping once one covers them all; a shell whose net
-/// cannot be built is skipped. At 10,000 slabs
-/// (`--resolution 2`, docs/benchmarks.md, session 15) the 0.75-cell shell
-/// and the margin's against 0.6 and 0.5 cell (each also against the
-/// margin's, as kept): bunny 0.99995 / 0.99986 / 0.99980, teapot 0.99860 /
-/// 0.99841 / 0.99710, fandisk 0.99954 / 0.99978 / 0.99986, spot 0.99952 /
-/// 1.00000 / 1.00000, chess rook and USD teapot the margin's shell at all
-/// three (0.99977, 0.99363). A lower shell follows the grooves and the
+/// cannot be built is skipped. A lower shell follows the grooves and the
 /// junctions (spot's ears into its head, fandisk's concave corners) into
-/// which the columns of a higher one converge.
+/// which the columns of a higher one converge; which level covers the most
+/// depends on the mesh (the tuning record: docs/cage.md, section "Fine
+/// cages on lower shells").
 pub const FINE_LEVELS_PER_CELL: [f64; 2] = [0.6, 0.5];
 
 impl Default for CageOptions {
@@ -703,10 +682,9 @@ pub const COVERAGE_ROUNDS: u32 = 24;
 /// Most rounds of raising extents towards the measure's samples that lie
 /// outside every slab, after the [`COVERAGE_ROUNDS`] driven by four samples
 /// per triangle, where large triangles are sampled finer ([`CoverSamples`]).
-/// At 300 slabs, 4 / 8 / 24 rounds (session 16): USD teapot 0.98642 /
-/// 0.98729 / 0.98872, Utah teapot 0.99102 / 0.99104 / 0.99107, fandisk and
-/// spot 1.0 at all three; each round costs about as much as one of
-/// [`COVERAGE_ROUNDS`].
+/// A trade of coverage for time: each round costs about as much as one of
+/// [`COVERAGE_ROUNDS`], and past eight only some meshes gain (the tuning
+/// record: docs/cage.md, section "Raises towards the finer samples").
 pub const FINER_COVERAGE_ROUNDS: u32 = 8;
 
 /// The shell's level is at least this many net cells above the surface.
@@ -715,43 +693,24 @@ pub const FINER_COVERAGE_ROUNDS: u32 = 8;
 /// cells, and a shell at the margin bridges every notch and groove
 /// narrower than twice that: the columns under the bridge converge, and
 /// the slabs there must stop short of the surface, or are repaired down to
-/// nothing (the bunny at 10,000 slabs had a slab of no extent along one
-/// axis at its centre: aspect 1.2e15). A shell at this many cells follows the notches, but its net
-/// also enters gaps it cannot line (the lid gaps of the teapots), so a
-/// fine cage is built on both (and on the lower [`FINE_LEVELS_PER_CELL`])
-/// and keeps the one that covers the most. Coverage
-/// at 10,000 slabs asked for (`--resolution 2`), the margin's shell alone
-/// against the better of both: bunny 0.99951 / 0.99992 (9,440 slabs, the
-/// lower shell), teapot 0.99427 / 0.99695, fandisk 0.99534 / 0.99917,
-/// spot 0.99922 / 0.99944, chess rook 0.99977 / 0.99977 (the margin's),
-/// USD teapot 0.98931 / 0.99061; at about twice the time
-/// (docs/benchmarks.md, session 10; figures of before the holding quad,
-/// for which see [`FINE_LEVELS_PER_CELL`]). At about 300 slabs 0.75 cell is above
-/// the margin on every shared mesh, so there is one shell at that level,
-/// and the lower ones of [`AUTO_LEVELS_PER_CELL`] are tried as well.
+/// nothing (slabs of no extent along one axis). A shell at this many cells
+/// follows the notches, but its net also enters gaps it cannot line (the
+/// lid gaps of the teapots), so a fine cage is built on both (and on the
+/// lower [`FINE_LEVELS_PER_CELL`]) and keeps the one that covers the most,
+/// for about twice the time of one shell. At about 300 slabs 0.75 cell is
+/// above the margin on every shared mesh, so there is one shell at that
+/// level, and the lower ones of [`AUTO_LEVELS_PER_CELL`] are tried as well
+/// (the tuning record: docs/cage.md, section "Shell level per cell").
 pub const LEVEL_PER_CELL: f64 = 0.75;
 
 /// Rounds of one-ring averaging of the automatic cage's column directions
-/// ([`shell::column_directions`]). Starting from the shell's vertex normals
-/// (session 12; shell at 0.75 cell, relaxation chosen), coverage at 300
-/// slabs after 0 / 1 / 2 / 3 / 5 rounds: bunny 0.96611 / 0.97877 / 0.97959 /
-/// 0.98184 / 0.98089, teapot 0.97980 / 0.98086 / 0.98047 / 0.98264 /
-/// 0.97872, fandisk 0.99716 / 0.99731 / 0.99748 / 0.99817 / 0.99821, spot
-/// 0.99797 / 0.99997 / 0.99818 / 0.99999 / 0.99999, chess rook 0.99380 /
-/// 0.99928 / 0.99936 / 0.99959 / 0.99875, USD teapot 0.97564 / 0.98205 /
-/// 0.98270 / 0.98299 / 0.97626: three is best or within 4e-5 of it on
-/// every mesh. Starting from the distance gradient (sessions 5 to 11),
-/// after 0 / 1 / 2 / 3 / 4 / 6 rounds on the bunny: 0.825 / 0.922 / 0.954 / 0.958 / 0.961 /
-/// 0.948. With 2 rounds against 3, the others are teapot 0.980 / 0.980,
-/// fandisk 0.980 / 0.996, spot 0.978 / 0.986, rook 0.967 / 0.965, USD teapot
-/// 0.974 / 0.975. Four rounds do better on the bunny, fandisk and spot, but
-/// lose the teapot (0.966) and the rook (0.959). Too few rounds and the
-/// columns follow the distance gradient, which turns sharply where two parts
-/// of the surface are equally near. Of the bunny's samples below a slab's
-/// inner shell (2 rounds), 83 % would invert that slab or a neighbour if its
-/// columns were deepened past them (`examples/cage_diag.rs`). Too many and
-/// the slabs lean, leaving gaps beside them: at 6 rounds, 5,989 samples lie
-/// beside every slab, against 4,136 at 2.
+/// ([`shell::column_directions`]), starting from the shell's vertex
+/// normals. Too few rounds and neighbouring columns follow every turn of
+/// their start directions, so they cross soon below the surface, where
+/// deepening a slab past a sample inverts it or a neighbour; too many and
+/// the slabs lean, leaving gaps beside them. Three rounds cover the most,
+/// or nearly so, on every shared mesh (the tuning record: docs/cage.md,
+/// section "Column smoothing").
 pub const COLUMN_SMOOTHING: u32 = 3;
 
 /// The cell size a net was made at: its median edge length (a net's edges
@@ -963,9 +922,9 @@ fn warn_removed(cage: Cage) -> Cage {
 
 /// The surface samples a cage must cover ([`index::exposed_samples`]),
 /// made once per mesh: the automatic cage's tries ([`covering`]) and the
-/// pipeline's measure of the cage kept share them (the winding numbers
-/// behind them were a tenth of the bunny's `stoneweather slabs`, computed
-/// twice).
+/// pipeline's measure of the cage kept share them, so that the winding
+/// numbers behind them, a sizeable share of a run, are computed once (the
+/// tuning record: docs/cage.md, section "Surface samples made once").
 #[derive(Clone, Debug)]
 pub struct CoverSamples {
     /// Four per triangle: what the coverage raises are driven by first.
@@ -1002,16 +961,15 @@ impl CoverSamples {
         }
     }
 
-    /// [`CoverSamples::new`] on the mesh's `bvh`. Driving every raise by
-    /// the finer samples gave worse cages (fandisk at 300 slabs, by the
-    /// finer measure: 0.99985 against 0.99999 from four per triangle;
-    /// session 5: 0.986 against 0.996) and took about twice as long. Four
-    /// per triangle first and then the finer ones ([`FINER_COVERAGE_ROUNDS`],
-    /// session 16): fandisk 0.99999 → 1.0 at 300 slabs and 0.99986 →
-    /// 0.99993 at 10,000, Utah teapot 0.99065 → 0.99104, USD teapot 0.98536
-    /// → 0.98729, GLB bunny 0.99154 → 0.99183 (at 300), for 1.2 to 1.6
-    /// times the time; the OBJ bunny, whose triangles are all small, has
-    /// the same samples in both.
+    /// [`CoverSamples::new`] on the mesh's `bvh`. Two sets, because the
+    /// raises go by four samples per triangle first and by the finer ones
+    /// after ([`FINER_COVERAGE_ROUNDS`]): driving every raise by the finer
+    /// samples gives worse cages, even by the finer measure, and takes about
+    /// twice as long, while the finer rounds after the coarse ones gain on
+    /// meshes with large triangles for a fraction more time. A mesh whose
+    /// triangles are all small (the OBJ bunny) has the same samples in both
+    /// (the tuning record: docs/cage.md, section "Raises towards the finer
+    /// samples").
     fn with(mesh: &Mesh, bvh: &Bvh, diagonal: f64) -> CoverSamples {
         let tris: Vec<[DVec3; 3]> = (0..mesh.triangles.len())
             .map(|t| mesh.triangles[t].map(|i| mesh.positions[i as usize]))

@@ -28,7 +28,8 @@ pub const MIN_SCALED_JACOBIAN: f64 = 0.02;
 /// surface quad, and one shrunk 0.7 a few dozen times is a sheet 1e-13 of
 /// its width thick, which passes every check but covers nothing and gives
 /// a simulation voxels of no volume. Cages on the shared meshes stay under
-/// 40 (about 15 at 300 slabs); the sheets seen came out near 1e15.
+/// 40 (about 15 at 300 slabs), while such sheets come out near 1e15 (the
+/// tuning record: docs/cage.md, section "Degenerate slabs left out").
 pub const DEGENERATE_ASPECT: f64 = 1e6;
 
 /// Whether `slab` has (next to) no extent along one of its axes
@@ -216,10 +217,8 @@ pub fn surface_bvh(cage: &Cage) -> Bvh {
 /// The nearest quad is the one whose slab holds the sample in (u, v)
 /// ([`holding_quad`]) where the sample lies beside the slab of the quad
 /// nearest it on the cage's surface: raising that one's extents would not
-/// reach it. Coverage at 300 slabs, the nearest quad on the surface alone →
-/// with the holding quad (session 13): bunny 0.98617 → 0.98947, teapot
-/// 0.98901 → 0.99065, fandisk 0.99856 → 0.99901, spot 1.00000, chess rook
-/// 0.99997 → 1.00000, USD teapot 0.98299 → 0.98536.
+/// reach it, while the slab that holds it in (u, v) grows over it (the
+/// tuning record: docs/cage.md, section "Holding quad").
 ///
 /// `open` holds the indices of the samples to test (all at first); it is
 /// left holding those still outside every slab, since raising extents does

@@ -8,12 +8,12 @@
 //! parts are fattened by 2m, gaps under 2m close), so a net at slab size
 //! follows it without folds, and every point of the mesh lies within m of it.
 //! [`shell`] also returns the distance gradient at each vertex (the
-//! direction to the closest point of the mesh). The cage's columns used to
-//! start from it; since session 12 they start from the shell's own vertex
-//! normals, smoothed over the one-ring ([`column_directions`]): under a
-//! shell that bridges a valley or a hole, the gradient points at the lips,
-//! where the columns converge, while the shell's normals point down into
-//! it (see the cage module's step 2 for the coverage this gained).
+//! direction to the closest point of the mesh). The cage's columns do not
+//! start from it but from the shell's own vertex normals, smoothed over the
+//! one-ring ([`column_directions`]): under a shell that bridges a valley or
+//! a hole, the gradient points at the lips, where columns along it would
+//! converge, while the shell's normals point down into it (the tuning
+//! record: docs/cage.md, section "Columns along the shell's normals").
 
 use super::nets::QuadMesh;
 use crate::mesh::{Bvh, WindingNumber};

@@ -6,7 +6,7 @@ use stoneweather::voxelize::{level_set, Options};
 
 fn bunny(c: &mut Criterion) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/meshes/stanford-bunny.obj");
+        .join("fixtures/meshes/stanford-bunny.obj");
     let mesh = stoneweather::io::read_mesh(&path).expect("the shared bunny");
     let mut group = c.benchmark_group("voxelize_bunny");
     group.sample_size(10);

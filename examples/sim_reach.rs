@@ -39,7 +39,7 @@ fn main() {
     let mesh_path = PathBuf::from(
         args.first()
             .cloned()
-            .unwrap_or_else(|| "../shared/meshes/stanford-bunny.obj".into()),
+            .unwrap_or_else(|| "fixtures/meshes/stanford-bunny.obj".into()),
     );
     let num = |i: usize, d: u64| args.get(i).and_then(|a| a.parse().ok()).unwrap_or(d);
     let slabs = num(1, 281) as u32;

@@ -7,7 +7,7 @@ fn main() {
     let path = std::path::PathBuf::from(
         args.get(1)
             .map(String::as_str)
-            .unwrap_or("../shared/meshes/stanford-bunny.obj"),
+            .unwrap_or("fixtures/meshes/stanford-bunny.obj"),
     );
     let dim: u32 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(512);
     let mesh = stoneweather::io::read_mesh(&path).unwrap_or_else(|e| panic!("{e}"));

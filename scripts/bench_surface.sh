@@ -16,7 +16,7 @@ trap 'rm -rf "$work"' EXIT
 cd "$root"
 cargo build --release --quiet --example surface_bench
 cargo build --release --quiet
-target/release/stoneweather voxelize ../shared/meshes/stanford-bunny.obj -o "$work/bunny.vdb" --dim "$dim" >/dev/null
+target/release/stoneweather voxelize fixtures/meshes/stanford-bunny.obj -o "$work/bunny.vdb" --dim "$dim" >/dev/null
 /usr/bin/python3 - "$work/sphere.vdb" <<'PY'
 import sys
 import pyopenvdb as vdb

@@ -4,7 +4,7 @@
 # Usage: scripts/bench_voxelize.sh [MESH] [DIM] [REPEATS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-mesh="${1:-../shared/meshes/stanford-bunny.obj}"
+mesh="${1:-fixtures/meshes/stanford-bunny.obj}"
 dim="${2:-512}"
 reps="${3:-3}"
 cargo build --release --quiet --example voxelize_bunny

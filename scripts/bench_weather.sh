@@ -20,7 +20,7 @@ fi
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
-/usr/bin/time -f "wall %e s, max RSS %M kB" "$bin" weather ../shared/meshes/stanford-bunny.obj \
+/usr/bin/time -f "wall %e s, max RSS %M kB" "$bin" weather fixtures/meshes/stanford-bunny.obj \
   -o "$out" --slabs 281 --resolution 32 --years "$years" --json > "$out/stdout.json"
 echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)"
 python3 - "$out/report.json" <<'PY'

@@ -15,7 +15,7 @@ if [ -z "$new" ]; then
   new="$root/target/release/stoneweather"
 fi
 new="$(realpath "$new")"
-meshes="$root/../shared/meshes"
+meshes="$root/fixtures/meshes"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 run() {

@@ -11,7 +11,7 @@ fn root() -> &'static Path {
 }
 
 fn shared(name: &str) -> PathBuf {
-    root().join("../shared/meshes").join(name)
+    root().join("fixtures/meshes").join(name)
 }
 
 fn python(script: &str, args: &[&Path]) {

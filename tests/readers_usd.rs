@@ -11,7 +11,7 @@ use stoneweather::mesh::{Mesh, MeshFormat, UpAxis};
 
 fn shared(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/meshes")
+        .join("fixtures/meshes")
         .join(name)
 }
 

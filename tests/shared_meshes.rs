@@ -1,4 +1,4 @@
-//! Every mesh in ../shared/meshes read through `stoneweather inspect --json`,
+//! Every mesh in fixtures/meshes read through `stoneweather inspect --json`,
 //! with the figures the Foundation issue gives for each, and positions checked
 //! against an independent reader (trimesh).
 

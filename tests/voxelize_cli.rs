@@ -138,7 +138,7 @@ fn bad_requests_fail_cleanly_without_output() {
         vec!["--dim", "0"],
     ] {
         let mut a: Vec<&dyn AsRef<std::ffi::OsStr>> =
-            vec![&"voxelize", &"../shared/meshes/teapot.obj", &"-o", &out];
+            vec![&"voxelize", &"fixtures/meshes/teapot.obj", &"-o", &out];
         for s in &args {
             a.push(s);
         }

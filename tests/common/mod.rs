@@ -9,9 +9,10 @@ pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// `../shared/meshes/NAME`, the real meshes nobody here made.
+/// `fixtures/meshes/NAME`, the real meshes nobody here made (copies of
+/// the project's shared meshes, kept as they are; fixtures/meshes/SOURCES.md).
 pub fn shared_mesh(name: &str) -> PathBuf {
-    let p = repo().join("../shared/meshes").join(name);
+    let p = repo().join("fixtures/meshes").join(name);
     assert!(p.exists(), "shared mesh {} is missing", p.display());
     p
 }

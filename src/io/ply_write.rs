@@ -6,7 +6,7 @@
 //! plyfile (and by the crate's PLY reader, as attributes).
 //!
 //! The vertex record is `x y z [nx ny nz] [properties...] [red green blue]`.
-//! [`encode`] and [`write`] take colors already as bytes and write no normals;
+//! [`encode`] and [`write()`] take colors already as bytes and write no normals;
 //! [`encode_surface`] writes everything a weathered surface mesh holds, its
 //! linear colors converted to 8-bit sRGB, the encoding PLY viewers assume.
 

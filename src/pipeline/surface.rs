@@ -1,6 +1,6 @@
 //! `stoneweather surface IN.vdb -o OUT.{usda,glb,obj,ply}`: the surface of
 //! a level set or fog grid of any OpenVDB file (ours, or one edited in
-//! Houdini) as a closed triangle mesh ([`crate::surface::extract`]), with
+//! Houdini) as a closed triangle mesh ([`crate::surface::extract()`]), with
 //! every other float grid of the file sampled at its vertices as an
 //! attribute and a vector grid `Cd` (or `color`) as its colours.
 //!

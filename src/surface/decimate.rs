@@ -51,7 +51,7 @@ pub struct Decimation {
 /// closed manifold input gives a closed manifold result. meshoptimizer takes
 /// vertices at one position for the two sides of an attribute seam and does
 /// not close the mesh across them: the mesh must have no two vertices at
-/// one point, as [`super::extract`] and [`super::snap_unweathered`] ensure.
+/// one point, as [`super::extract()`] and [`super::snap_unweathered`] ensure.
 pub fn decimate(mesh: &Mesh, target: usize) -> (Mesh, Decimation) {
     let before = mesh.triangles.len();
     if target >= before || mesh.positions.is_empty() {

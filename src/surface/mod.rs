@@ -1,5 +1,5 @@
 //! The weathered surface: the zero set of the `surface` level set as a
-//! triangle mesh ([`extract`]: marching tetrahedra, closed and manifold by
+//! triangle mesh ([`extract()`]: marching tetrahedra, closed and manifold by
 //! construction), with smooth normals and per-vertex attributes sampled from
 //! the stone's fields ([`crate::volume::world::StoneFields`]): linear albedo as
 //! the mesh colour, and one attribute per field (each mineral, salt, carbon,

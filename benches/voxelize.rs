@@ -5,8 +5,8 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use stoneweather::voxelize::{level_set, Options};
 
 fn bunny(c: &mut Criterion) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/meshes/stanford-bunny.obj");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/meshes/stanford-bunny.obj");
     let mesh = stoneweather::io::read_mesh(&path).expect("the shared bunny");
     let mut group = c.benchmark_group("voxelize_bunny");
     group.sample_size(10);

@@ -24,22 +24,9 @@ fn weather(mesh: &Path, dir: &Path, extra: &[&str]) -> Value {
         "6".into(),
     ];
     args.extend(extra.iter().map(|s| s.to_string()));
-    let refs: Vec<&dyn AsRef<std::ffi::OsStr>> = args
-        .iter()
-        .map(|a| a as &dyn AsRef<std::ffi::OsStr>)
-        .collect();
-    let out = stoneweather(&refs);
-    assert!(
-        out.status.success(),
-        "weather {}: {}",
-        mesh.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    stoneweather_ok(&refs);
     serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap()
-}
-
-fn json(s: &str) -> Value {
-    serde_json::from_str(s.trim()).unwrap_or_else(|e| panic!("{e}: {s}"))
 }
 
 /// Largest distance from the weathered surface's vertices, and from its face

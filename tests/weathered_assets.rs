@@ -14,24 +14,6 @@ fn demo_column() -> PathBuf {
     repo().join("fixtures/demo/column.obj")
 }
 
-fn json(s: &str) -> Value {
-    serde_json::from_str(s.trim()).unwrap_or_else(|e| panic!("{e}: {s}"))
-}
-
-fn run_ok(args: &[&str]) -> String {
-    let refs: Vec<&dyn AsRef<std::ffi::OsStr>> = args
-        .iter()
-        .map(|a| a as &dyn AsRef<std::ffi::OsStr>)
-        .collect();
-    let out = stoneweather(&refs);
-    assert!(
-        out.status.success(),
-        "stoneweather {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
 /// `weather` on the demo column into `dir`, 20 industrial years at
 /// intensity 50 on a small cage; returns report.json.
 fn weather_column(dir: &Path, extra: &[&str]) -> Value {
@@ -54,7 +36,7 @@ fn weather_column(dir: &Path, extra: &[&str]) -> Value {
         "50",
     ];
     args.extend_from_slice(extra);
-    run_ok(&args);
+    stoneweather_ok(&args);
     json(&std::fs::read_to_string(dir.join("report.json")).unwrap())
 }
 
@@ -204,7 +186,7 @@ fn surface_meshes_openvdbs_level_sets_and_fog_and_our_grids() {
     let v = dir.path().display().to_string();
     for (grid, out, max_voxels) in [("sphere", "level.ply", 0.05), ("fog", "fog.obj", 0.15)] {
         let path = format!("{v}/{out}");
-        let summary = json(&run_ok(&[
+        let summary = json(&stoneweather_ok(&[
             "surface",
             &vdb.display().to_string(),
             "-o",
@@ -234,7 +216,7 @@ fn surface_meshes_openvdbs_level_sets_and_fog_and_our_grids() {
     }
     // The default grid of OpenVDB's file is its level set; the fog rides
     // along as a vertex attribute, 0.5 on the surface.
-    let summary = json(&run_ok(&[
+    let summary = json(&stoneweather_ok(&[
         "surface",
         &vdb.display().to_string(),
         "-o",
@@ -250,7 +232,9 @@ fn surface_meshes_openvdbs_level_sets_and_fog_and_our_grids() {
     let report = weather_column(&job, &["--outputs", "vdb,ply"]);
     let ours = job.join("weathered.vdb").display().to_string();
     let again = format!("{v}/again.ply");
-    let summary = json(&run_ok(&["surface", &ours, "-o", &again, "--json"]));
+    let summary = json(&stoneweather_ok(&[
+        "surface", &ours, "-o", &again, "--json",
+    ]));
     assert_eq!(summary["grid"], "surface");
     assert_eq!(summary["colors"], "Cd");
     assert_eq!(summary["vertices"], report["surface_vertices"]);
@@ -262,7 +246,7 @@ fn surface_meshes_openvdbs_level_sets_and_fog_and_our_grids() {
     let hv = report["voxel_size"].as_f64().unwrap();
     assert!(d["max_vertices"].as_f64().unwrap() < 0.5 * hv, "{d}");
     let small = format!("{v}/small.glb");
-    let summary = json(&run_ok(&[
+    let summary = json(&stoneweather_ok(&[
         "surface",
         &ours,
         "-o",

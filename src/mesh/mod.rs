@@ -96,6 +96,40 @@ pub struct Provenance {
     pub meters_per_unit: f64,
 }
 
+/// Area-weighted vertex normals of `triangles` over `positions`, unit
+/// length: the normalized sum of the cross products of each vertex's
+/// triangles; `fallback` for a vertex with no area around it (or that no
+/// triangle uses). Triangles with an index out of range are skipped.
+pub fn vertex_normals(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    fallback: glam::Vec3,
+) -> Vec<glam::Vec3> {
+    use rayon::prelude::*;
+    let n = positions.len();
+    let mut acc = vec![DVec3::ZERO; n];
+    for t in triangles {
+        if t.iter().any(|&i| i as usize >= n) {
+            continue;
+        }
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        let f = (b - a).cross(c - a);
+        for &i in t {
+            acc[i as usize] += f;
+        }
+    }
+    acc.par_iter()
+        .map(|v| {
+            let l = v.length();
+            if l > 0.0 && l.is_finite() {
+                (*v / l).as_vec3()
+            } else {
+                fallback
+            }
+        })
+        .collect()
+}
+
 /// A triangle mesh with optional per-vertex data.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
@@ -161,21 +195,7 @@ impl Mesh {
     /// degenerate, gets a zero vector, so callers can tell it apart; indices out
     /// of range are skipped (see [`Mesh::validate`]).
     pub fn area_weighted_normals(&self) -> Vec<glam::Vec3> {
-        let n = self.positions.len();
-        let mut sum = vec![DVec3::ZERO; n];
-        for t in &self.triangles {
-            if t.iter().any(|&i| i as usize >= n) {
-                continue;
-            }
-            let p = t.map(|i| self.positions[i as usize]);
-            let c = (p[1] - p[0]).cross(p[2] - p[0]);
-            for &i in t {
-                sum[i as usize] += c;
-            }
-        }
-        sum.into_iter()
-            .map(|s| s.normalize_or_zero().as_vec3())
-            .collect()
+        vertex_normals(&self.positions, &self.triangles, glam::Vec3::ZERO)
     }
 
     /// Total area of the triangles, square meters.

@@ -10,9 +10,9 @@ use crate::sim::fields::SimFields;
 use crate::sim::Simulation;
 use crate::slab::grid::SlabGrids;
 use crate::surface::{
-    attach_fields, decimate, snap_unweathered, surface_of, Decimation, SurfaceError,
+    attach_samples, decimate, snap_unweathered, surface_of, Decimation, SurfaceError,
 };
-use crate::volume::world::{build, WorldGrids};
+use crate::volume::world::{build, StoneFields, WorldGrids};
 use crate::voxelize::{deepen, level_set, LevelSet, Options, VoxelizeError};
 use glam::DVec3;
 use serde::Serialize;
@@ -180,8 +180,8 @@ impl<'a> Resampler<'a> {
         let fields = SimFields::new(grids, sim, stone, self.slab_h);
         let world = build(&self.level, &fields);
         let mut surface = surface_of(&world.surface, 0.0, true, &self.mesh.provenance)?;
-        snap_unweathered(&mut surface, &self.bvh, &fields, self.h);
-        attach_fields(&mut surface, &fields);
+        let samples = snap_unweathered(&mut surface, &self.bvh, &fields, self.h);
+        attach_samples(&mut surface, &fields.fields(), &samples);
         let mut decimation = None;
         if let Some(n) = target_triangles {
             let (m, d) = decimate(&surface, n);

@@ -37,6 +37,17 @@ pub struct Decimation {
     pub error: f64,
 }
 
+impl Decimation {
+    /// Nothing removed from a mesh of `triangles`.
+    fn unchanged(triangles: usize) -> Self {
+        Decimation {
+            before: triangles,
+            after: triangles,
+            error: 0.0,
+        }
+    }
+}
+
 /// Reduces `mesh` to at most `target` triangles (no change where it has
 /// that few already), keeping colours and attributes of the vertices that
 /// remain and recomputing normals. Deterministic.
@@ -55,14 +66,7 @@ pub struct Decimation {
 pub fn decimate(mesh: &Mesh, target: usize) -> (Mesh, Decimation) {
     let before = mesh.triangles.len();
     if target >= before || mesh.positions.is_empty() {
-        return (
-            mesh.clone(),
-            Decimation {
-                before,
-                after: before,
-                error: 0.0,
-            },
-        );
+        return (mesh.clone(), Decimation::unchanged(before));
     }
     // Positions relative to the centre keep f32 precision for assets far
     // from the origin.
@@ -106,14 +110,7 @@ pub fn decimate(mesh: &Mesh, target: usize) -> (Mesh, Decimation) {
                 "decimation to {target} triangles pinched the surface at {} vertices after {MAX_TRIES} tries; the surface is kept whole",
                 defects.len()
             );
-            return (
-                mesh.clone(),
-                Decimation {
-                    before,
-                    after: before,
-                    error: 0.0,
-                },
-            );
+            return (mesh.clone(), Decimation::unchanged(before));
         }
         let adj = adjacency.get_or_insert_with(|| vertex_adjacency(mesh));
         lock_rings(&mut locks, adj, &defects, rings);

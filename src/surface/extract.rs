@@ -25,8 +25,10 @@
 //!
 //! Work is split by 8³ blocks of cells (every block that touches a leaf, and
 //! the blocks along tiles that border a region of the other sign), run in
-//! parallel; vertices are numbered by sorting their edges, so the mesh is the
-//! same whatever the thread count.
+//! parallel. Each crossed edge's vertex is made once, by the block that
+//! holds the edge's lower end; blocks number their vertices in edge order,
+//! one block after another in block order, so the mesh is the same whatever
+//! the thread count.
 
 use crate::volume::tree::{Leaf, Lower, Node, RootEntry, Tree, Upper};
 use crate::volume::Transform;

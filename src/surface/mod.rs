@@ -12,7 +12,7 @@ pub use decimate::{decimate, Decimation};
 pub use extract::{extract, Extracted};
 
 use crate::mesh::{Mesh, Provenance};
-use crate::volume::world::{FieldSample, StoneFields};
+use crate::volume::world::{FieldInfo, FieldSample, StoneFields};
 use crate::volume::{Grid, GridData};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
@@ -26,26 +26,9 @@ pub enum SurfaceError {
     Empty(String),
 }
 
-/// Area-weighted vertex normals (unit; +Y for a vertex of no area).
+/// Area-weighted unit vertex normals, +Y for a vertex of no area.
 pub fn vertex_normals(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
-    let mut acc = vec![DVec3::ZERO; positions.len()];
-    for t in triangles {
-        let [a, b, c] = t.map(|i| positions[i as usize]);
-        let n = (b - a).cross(c - a);
-        for &i in t {
-            acc[i as usize] += n;
-        }
-    }
-    acc.par_iter()
-        .map(|n| {
-            let l = n.length();
-            if l > 0.0 && l.is_finite() {
-                (*n / l).as_vec3()
-            } else {
-                Vec3::Y
-            }
-        })
-        .collect()
+    crate::mesh::vertex_normals(positions, triangles, Vec3::Y)
 }
 
 /// The zero set of `grid` (a level set, or a fog volume with `iso` such as
@@ -97,6 +80,17 @@ fn negate(tree: &mut crate::volume::Tree<f32>) {
     }
 }
 
+/// `fields` at `p`.
+fn sample_at<F: StoneFields>(fields: &F, n: usize, p: DVec3) -> FieldSample {
+    let mut s = FieldSample {
+        cut: None,
+        values: vec![0.0; n],
+        albedo: [0.0; 3],
+    };
+    fields.sample(p, &mut s);
+    s
+}
+
 /// Moves every vertex where nothing eroded (no cut in `fields`) onto the
 /// closest point of the input surface (`input`, the BVH of the input mesh),
 /// when that lies within `reach` (m). The tetrahedral cut puts vertices on
@@ -104,64 +98,55 @@ fn negate(tree: &mut crate::volume::Tree<f32>) {
 /// sharp edges; on the input itself the unweathered surface keeps the
 /// input's detail at any voxel size. Topology is unchanged, so the mesh
 /// stays closed and manifold; no two vertices end on one point. Returns the
-/// number of vertices moved.
+/// fields sampled at every vertex where it ends (for [`attach_samples`]):
+/// the vertices that stay keep the sample that decided it, only those that
+/// moved are sampled again.
 pub fn snap_unweathered<F: StoneFields>(
     mesh: &mut Mesh,
     input: &crate::mesh::Bvh,
     fields: &F,
     reach: f64,
-) -> usize {
+) -> Vec<FieldSample> {
     let n = fields.fields().len();
-    let moved: Vec<Option<DVec3>> = mesh
+    let (mut samples, moved): (Vec<FieldSample>, Vec<Option<DVec3>>) = mesh
         .positions
         .par_iter()
         .map(|&p| {
-            let mut s = FieldSample {
-                cut: None,
-                values: vec![0.0; n],
-                albedo: [0.0; 3],
+            let s = sample_at(fields, n, p);
+            let q = match s.cut {
+                Some(_) => None,
+                None => input.closest_within(p, reach).map(|hit| hit.point),
             };
-            fields.sample(p, &mut s);
-            if s.cut.is_some() {
-                return None;
-            }
-            input.closest_within(p, reach).map(|hit| hit.point)
+            (s, q)
         })
-        .collect();
+        .unzip();
     // Two vertices whose closest points coincide (near a corner of the
     // input) would make a triangle of no area: the first keeps its snap,
     // the others stay where the extraction put them.
     let mut taken = std::collections::HashSet::new();
-    let mut count = 0;
-    for (p, m) in mesh.positions.iter_mut().zip(moved) {
+    let mut again = Vec::new();
+    for (i, (p, m)) in mesh.positions.iter_mut().zip(moved).enumerate() {
         if let Some(q) = m {
             if taken.insert(q.as_vec3().to_array().map(f32::to_bits)) {
                 *p = q;
-                count += 1;
+                again.push(i);
             }
         }
     }
+    let resampled: Vec<FieldSample> = again
+        .par_iter()
+        .map(|&i| sample_at(fields, n, mesh.positions[i]))
+        .collect();
+    for (i, s) in again.into_iter().zip(resampled) {
+        samples[i] = s;
+    }
     mesh.normals = Some(vertex_normals(&mesh.positions, &mesh.triangles));
-    count
+    samples
 }
 
-/// Samples `fields` at every vertex of `mesh`: the albedo becomes its
-/// colours, each field an attribute of the same name.
-pub fn attach_fields<F: StoneFields>(mesh: &mut Mesh, fields: &F) {
-    let infos = fields.fields();
-    let samples: Vec<FieldSample> = mesh
-        .positions
-        .par_iter()
-        .map(|&p| {
-            let mut s = FieldSample {
-                cut: None,
-                values: vec![0.0; infos.len()],
-                albedo: [0.0; 3],
-            };
-            fields.sample(p, &mut s);
-            s
-        })
-        .collect();
+/// Gives `mesh` the fields' `samples`, one per vertex: the albedo becomes
+/// its colours, each field of `infos` an attribute of the same name.
+pub fn attach_samples(mesh: &mut Mesh, infos: &[FieldInfo], samples: &[FieldSample]) {
     mesh.colors = Some(samples.iter().map(|s| Vec3::from(s.albedo)).collect());
     let mut attributes = BTreeMap::new();
     for (f, info) in infos.iter().enumerate() {

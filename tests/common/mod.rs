@@ -68,6 +68,26 @@ pub fn stoneweather(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
     cmd.output().expect("the stoneweather binary runs")
 }
 
+/// Runs the binary with `args`, asserts it succeeded, returns its stdout.
+pub fn stoneweather_ok(args: &[&str]) -> String {
+    let refs: Vec<&dyn AsRef<std::ffi::OsStr>> = args
+        .iter()
+        .map(|a| a as &dyn AsRef<std::ffi::OsStr>)
+        .collect();
+    let out = stoneweather(&refs);
+    assert!(
+        out.status.success(),
+        "stoneweather {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Parses one JSON value, naming the text when it is not one.
+pub fn json(s: &str) -> serde_json::Value {
+    serde_json::from_str(s.trim()).unwrap_or_else(|e| panic!("{e}: {s}"))
+}
+
 /// Reads a file of little-endian f64 values.
 pub fn read_f64s(path: &Path) -> Vec<f64> {
     let bytes = std::fs::read(path).unwrap();

@@ -190,27 +190,6 @@ pub fn write_stage(path: &Path, w: &WeatheredStage) -> Result<(), UsdWriteError>
     build_stage(w)?.write(path)
 }
 
-/// Area-weighted vertex normals, unit length; a vertex whose triangles have
-/// no area (or that no triangle uses) gets `+Y`, as no direction is better.
-fn vertex_normals(mesh: &Mesh) -> Vec<[f32; 3]> {
-    let mut n = vec![glam::DVec3::ZERO; mesh.positions.len()];
-    for t in &mesh.triangles {
-        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
-        let face = (b - a).cross(c - a);
-        for &i in t {
-            n[i as usize] += face;
-        }
-    }
-    n.iter()
-        .map(|v| {
-            v.try_normalize()
-                .unwrap_or(glam::DVec3::Y)
-                .as_vec3()
-                .to_array()
-        })
-        .collect()
-}
-
 /// A mesh prim for one epoch (unsampled values) or several of one topology
 /// (time-sampled values).
 fn surface(
@@ -247,7 +226,10 @@ fn surface(
             varying("normals", &|m| {
                 Value::Normal3fArray(match &m.normals {
                     Some(n) => n.iter().map(|v| v.to_array()).collect(),
-                    None => vertex_normals(m),
+                    None => crate::surface::vertex_normals(&m.positions, &m.triangles)
+                        .iter()
+                        .map(|v| v.to_array())
+                        .collect(),
                 })
             })
             .interpolation("vertex"),

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Checks that a change left the outputs byte-identical: runs the same jobs
 # with two builds (`demo`; `weather` on the bunny; `slabs` on spot; `voxelize`
-# and `surface` on the bunny) and compares every file they write, report.json
-# and summaries with their timings and the output folder's path removed.
+# and `surface` on the bunny; `quarry` slices of the four stones) and
+# compares every file they write, report.json and summaries with their
+# timings and the output folder's path removed.
 #   scripts/same_bytes.sh OLD_BINARY [NEW_BINARY]
 # NEW_BINARY defaults to a fresh release build of this tree. Prints one line
 # per file, "same" or "DIFFERENT", and exits 1 if any differs.
@@ -27,6 +28,9 @@ run() {
   "$bin" slabs "$meshes/spot.obj" -o "$out/spot-cage.usda" --slabs 100 --density --json > "$out/slabs.json" 2>/dev/null
   "$bin" voxelize "$meshes/stanford-bunny.obj" -o "$out/bunny.vdb" --dim 128 --json > "$out/voxelize.json"
   "$bin" surface "$out/weather/weathered.vdb" -o "$out/surface.ply" --json > "$out/surface.json"
+  for stone in granite marble sandstone limestone; do
+    "$bin" quarry --stone "$stone" --slice x=0.3 --seed 3 --size 256 -o "$out/quarry-$stone.png" >/dev/null
+  done
 }
 run "$old" "$work/old"
 run "$new" "$work/new"

@@ -15,7 +15,7 @@
 //! the next count stays within `max_slabs`. The first cage whose
 //! [`Cage::covered`] reaches the goal is kept; if none does, the one that
 //! covers the most (the earlier, fewer slabs, on a tie). Deterministic: each
-//! try is [`super::automatic`], itself deterministic.
+//! try is [`super::automatic()`], itself deterministic.
 
 use super::{automatic_with, Cage, CageError, CageOptions, CoverSamples, Target};
 use crate::mesh::Mesh;

@@ -1,0 +1,287 @@
+//! `stoneweather weather`: the main job, from a mesh to weathered slabs.
+//!
+//! Stages: read the mesh; exposure maps (wetness, deposit, salt per vertex,
+//! [`crate::exposure`]); the automatic cage and its slab grids; density from
+//! the signed distance and the maps at the surface voxels; the simulation
+//! ([`crate::sim`]) over the years asked; the fields resampled to world
+//! space. Writes, each atomically:
+//!
+//! * `DIR/report.json`: `input`, `stone`, `environment`, `intensity`,
+//!   `years`, `steps`, `seed`, `slabs`, `voxels`, `resolution`,
+//!   `stage_seconds` per stage, `mass_balance` (relative conservation error
+//!   per mineral and external species: solid + dissolved + crust + removed
+//!   by erosion, against the initial total plus what the environment brought
+//!   and washed off), `eroded_volume` (m³), `surface_area` (m², the area of
+//!   the mesh), `mean_recession_mm` (eroded volume over that area) and the
+//!   `outputs` (schema: `schemas/weather-report.schema.json`);
+//! * the weathered asset ([`crate::pipeline::outputs`], chosen by `outputs`):
+//!   `DIR/weathered.vdb` (the world grids of [`crate::volume::world`]),
+//!   `weathered.usda` (mesh, material and volume), `weathered.glb`, `.obj`
+//!   and `.ply` (the weathered surface with its attributes);
+//! * with `checkpoint`, `DIR/checkpoint.swck` ([`crate::sim::checkpoint`]);
+//!   `resume` continues from such a file to the total of `years`.
+
+mod assets;
+mod prepare;
+mod report;
+mod run;
+
+pub use assets::{epoch_vdb, weathered_stage, write_assets, Epoch};
+pub use prepare::{prepare, Prepared};
+pub use report::Report;
+pub use run::run_prepared;
+
+use crate::io::vdb::VdbError;
+use crate::io::{read_mesh, ReadError};
+use crate::mesh::Mesh;
+use crate::pipeline::exposure::ExposureJobError;
+use crate::pipeline::outputs::{Output, OutputError};
+use crate::pipeline::quarry::QuarryJobError;
+use crate::sim::{Environment, SimError};
+use crate::slab::cage::{self, CageError};
+use glam::DVec3;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Most voxels a run may simulate.
+pub const MAX_VOXELS: u64 = 50_000_000;
+/// Most years a run may simulate.
+pub const MAX_YEARS: f64 = 100_000.0;
+/// Most epochs a run may write (each is a full set of world grids).
+pub const MAX_EPOCHS: u32 = 1000;
+
+/// The defaults of a job, used by [`Job::new`] and by the command line.
+pub mod defaults {
+    use crate::sim::Environment;
+    pub const STONE: &str = "marble";
+    pub const ENVIRONMENT: Environment = Environment::Urban;
+    pub const YEARS: f64 = 100.0;
+    pub const SEED: u64 = 1;
+    pub const SLABS: u32 = 300;
+    /// Voxels per slab along u and v (and along w unless given).
+    pub const RESOLUTION: u32 = 16;
+    pub const INTENSITY: f64 = 1.0;
+    /// Rays per vertex of the exposure maps.
+    pub const RAYS: usize = 32;
+}
+
+#[derive(Clone, Debug)]
+pub struct Job {
+    pub input: PathBuf,
+    pub output: PathBuf,
+    /// Preset name or stone file.
+    pub stone: String,
+    pub environment: Environment,
+    pub years: f64,
+    pub rain_dir: Option<DVec3>,
+    pub seed: u64,
+    pub slabs: u32,
+    /// Grow the cage from `slabs` until it covers at least this fraction of
+    /// the surface facing air ([`crate::slab::cage::covering`]; up to
+    /// [`DEFAULT_MAX_SLABS`](crate::slab::cage::covering::DEFAULT_MAX_SLABS) slabs and [`MAX_VOXELS`] voxels).
+    pub coverage: Option<f64>,
+    /// Voxels per slab along u and v, and along w.
+    pub resolution: [u32; 2],
+    pub intensity: f64,
+    /// Rays per vertex for the exposure maps.
+    pub rays: usize,
+    /// Write `DIR/checkpoint.swck` at the end.
+    pub checkpoint: bool,
+    /// Resume from this checkpoint.
+    pub resume: Option<PathBuf>,
+    /// Edge of the world grids' voxels, m (`None`: the median slab voxel).
+    pub voxel_size: Option<f64>,
+    /// Store the world grids as 16-bit halves.
+    pub half: bool,
+    /// The files to write beside `report.json`.
+    pub outputs: Vec<Output>,
+    /// Decimate the weathered surface to at most this many triangles.
+    pub target_triangles: Option<usize>,
+    /// With N > 0, also the states after each of N equal spans of `years`:
+    /// `weathered.NNNN.vdb` and time samples in `weathered.usda`.
+    pub epochs: u32,
+    /// Also pack `weathered.usdz` (the stage and its .vdb files).
+    pub usdz: bool,
+}
+
+impl Job {
+    /// The defaults for a mesh and output directory.
+    pub fn new(input: PathBuf, output: PathBuf) -> Job {
+        Job {
+            input,
+            output,
+            stone: defaults::STONE.into(),
+            environment: defaults::ENVIRONMENT,
+            years: defaults::YEARS,
+            rain_dir: None,
+            seed: defaults::SEED,
+            slabs: defaults::SLABS,
+            coverage: None,
+            resolution: [defaults::RESOLUTION; 2],
+            intensity: defaults::INTENSITY,
+            rays: defaults::RAYS,
+            checkpoint: false,
+            resume: None,
+            voxel_size: None,
+            half: false,
+            outputs: Output::ALL.to_vec(),
+            target_triangles: None,
+            epochs: 0,
+            usdz: false,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum WeatherJobError {
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    #[error(transparent)]
+    Stone(#[from] QuarryJobError),
+    #[error(transparent)]
+    Exposure(#[from] ExposureJobError),
+    #[error("{}: {source}", path.display())]
+    Cage {
+        path: PathBuf,
+        #[source]
+        source: CageError,
+    },
+    #[error("{0}")]
+    Option(String),
+    #[error("{}: signed distance field: {source}", path.display())]
+    Field {
+        path: PathBuf,
+        #[source]
+        source: crate::voxelize::VoxelizeError,
+    },
+    #[error("{}: {source}", path.display())]
+    Sim {
+        path: PathBuf,
+        #[source]
+        source: SimError,
+    },
+    #[error("{}: cannot read: {source}", path.display())]
+    ReadFile {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: cannot write: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Vdb(#[from] VdbError),
+    #[error(transparent)]
+    MeshWrite(#[from] crate::io::MeshWriteError),
+    #[error(transparent)]
+    Usdz(#[from] crate::io::usdz::UsdzError),
+    #[error("{}: {source}", path.display())]
+    Usd {
+        path: PathBuf,
+        #[source]
+        source: crate::io::usda::UsdWriteError,
+    },
+    #[error("{}: {source}", path.display())]
+    Outputs {
+        path: PathBuf,
+        #[source]
+        source: OutputError,
+    },
+}
+
+fn check(job: &Job) -> Result<(), WeatherJobError> {
+    let bad = |m: String| Err(WeatherJobError::Option(m));
+    if !(job.years.is_finite() && (0.0..=MAX_YEARS).contains(&job.years)) {
+        return bad(format!(
+            "--years {}: expected a number of years from 0 to {MAX_YEARS}",
+            job.years
+        ));
+    }
+    if !(job.intensity.is_finite() && job.intensity > 0.0 && job.intensity <= 1e6) {
+        return bad(format!(
+            "--intensity {}: expected a positive number up to 1e6 (1 is calibrated)",
+            job.intensity
+        ));
+    }
+    let [t, n] = job.resolution;
+    if !(2..=256).contains(&t) || !(2..=256).contains(&n) {
+        return bad(format!(
+            "--resolution {t} (normal {n}): expected 2 to 256 voxels per slab axis"
+        ));
+    }
+    if job.slabs == 0 || job.slabs > cage::MAX_SLABS {
+        return bad(format!(
+            "--slabs {}: expected 1 to {}",
+            job.slabs,
+            cage::MAX_SLABS
+        ));
+    }
+    if let Some(g) = job.coverage {
+        if !(g > 0.0 && g <= 1.0) {
+            return bad(format!(
+                "--coverage {g}: expected a fraction of the surface above 0, at most 1"
+            ));
+        }
+    }
+    if let Some(h) = job.voxel_size {
+        if !(h.is_finite() && h > 0.0) {
+            return bad(format!(
+                "--voxel-size {h}: expected a positive number of metres"
+            ));
+        }
+    }
+    if job.epochs > MAX_EPOCHS {
+        return bad(format!(
+            "--epochs {}: expected 1 to {MAX_EPOCHS}",
+            job.epochs
+        ));
+    }
+    if job.epochs > 0 && job.resume.is_some() {
+        return bad(
+            "--epochs with --resume: the states before the checkpoint are gone; run the epochs from 0 years"
+                .to_string(),
+        );
+    }
+    if job.target_triangles == Some(0) {
+        return bad("--target-triangles 0: expected at least 1 triangle".to_string());
+    }
+    if job.usdz && !job.outputs.contains(&Output::Usd) {
+        return bad("--usdz packs weathered.usda: add usd to --outputs".to_string());
+    }
+    if !(1..=4096).contains(&job.rays) {
+        return bad(format!("rays {}: expected 1 to 4096", job.rays));
+    }
+    Ok(())
+}
+
+/// Reads the mesh and runs the job.
+pub fn run(job: &Job) -> Result<Report, WeatherJobError> {
+    check(job)?;
+    let start = Instant::now();
+    let mesh = read_mesh(&job.input)?;
+    let read = start.elapsed().as_secs_f64();
+    let mut report = run_mesh(&mesh, &job.input, job)?;
+    report.stage_seconds.insert("read", read);
+    Ok(report)
+}
+
+/// Runs the job on a mesh in memory (`label` names it in errors and the
+/// report).
+pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJobError> {
+    check(job)?;
+    // The checkpoint is read first: a missing one fails before the setup.
+    let resume = match &job.resume {
+        Some(path) => Some(
+            std::fs::read(path).map_err(|source| WeatherJobError::ReadFile {
+                path: path.clone(),
+                source,
+            })?,
+        ),
+        None => None,
+    };
+    let prepared = prepare(mesh, label, job)?;
+    run_prepared(mesh, label, job, prepared, resume.as_deref())
+}

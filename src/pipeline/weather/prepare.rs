@@ -1,0 +1,127 @@
+//! The stages of a job before the simulation runs: exposure maps, cage,
+//! slab grids, density and the simulation's initial state.
+
+use super::{check, Job, WeatherJobError, MAX_VOXELS};
+use crate::mesh::{Bvh, Mesh};
+use crate::pipeline::exposure::maps_for;
+use crate::pipeline::quarry::load_stone;
+use crate::quarry::Stone;
+use crate::sim::{Inputs, Lattice, Params, Simulation};
+use crate::slab::cage::covering::{covering, Try, DEFAULT_MAX_SLABS};
+use crate::slab::cage::{self, CageOptions, Target};
+use crate::slab::{density, grid::SlabGrids};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+/// The slab grids and the simulation of a job, before it runs (for the
+/// tests and tools that look inside).
+pub struct Prepared {
+    pub grids: SlabGrids,
+    pub sim: Simulation,
+    pub stone: String,
+    /// The cage's [`cage::Cage::covered`].
+    pub cage_coverage: f64,
+    /// With `coverage`: the cages tried ([`crate::slab::cage::covering`]).
+    pub coverage_tries: Vec<Try>,
+    /// The cage the grids were made from (the demo writes it out).
+    pub cage: cage::Cage,
+    pub stages: BTreeMap<&'static str, f64>,
+}
+
+/// Builds the exposure maps, cage, grids, density and simulation of `job`
+/// for `mesh` (`label` names it in errors).
+pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, WeatherJobError> {
+    check(job)?;
+    let spec = load_stone(&job.stone)?;
+    let stone = Stone::new(&spec, job.seed);
+    let mut params = Params::new(job.environment);
+    params.intensity = job.intensity;
+    let mut stages = BTreeMap::new();
+    let mut clock = Instant::now();
+    let mut lap = |name: &'static str, stages: &mut BTreeMap<&'static str, f64>| {
+        stages.insert(name, clock.elapsed().as_secs_f64());
+        clock = Instant::now();
+    };
+    let (maps, _) = maps_for(mesh, job.rain_dir, job.rays, false, label)?;
+    let mut with_maps = mesh.clone();
+    for (name, values) in maps.named() {
+        with_maps
+            .attributes
+            .insert(name.to_string(), values.clone());
+    }
+    lap("exposure", &mut stages);
+    let options = CageOptions {
+        target: Target::Count(job.slabs),
+        ..Default::default()
+    };
+    let cage_error = |source| WeatherJobError::Cage {
+        path: label.to_path_buf(),
+        source,
+    };
+    let [rt, rn] = job.resolution;
+    let (cage, coverage_tries) = match job.coverage {
+        Some(goal) => {
+            let per_slab = (rt as u64).pow(2) * rn as u64;
+            let cap = crate::pipeline::slabs::covering_cap(DEFAULT_MAX_SLABS, MAX_VOXELS, per_slab);
+            covering(mesh, &options, goal, cap).map_err(cage_error)?
+        }
+        None => (
+            cage::automatic(mesh, &options).map_err(cage_error)?,
+            Vec::new(),
+        ),
+    };
+    crate::pipeline::slabs::warn_short(label, cage.covered, job.coverage, &coverage_tries);
+    let voxels = cage.surface.quads.len() as u64 * (rt as u64).pow(2) * rn as u64;
+    if voxels > MAX_VOXELS {
+        return Err(WeatherJobError::Option(format!(
+            "--slabs {} at --resolution {rt}: {voxels} voxels, more than {MAX_VOXELS}",
+            job.slabs
+        )));
+    }
+    let grids = SlabGrids::new(cage.slabs(), &cage.surface.quads, rt, rn);
+    lap("cage", &mut stages);
+    let bvh = Bvh::new(&with_maps);
+    // The voxelizer's narrow band at half the slabs' voxel edge, sampled at
+    // the voxel corners (as `stoneweather slabs --density` does): a few
+    // seconds where exact distances and winding numbers at every corner of
+    // a sphinx-sized lattice took most of a minute.
+    let field = density::SdfField::for_grids(mesh, &grids, 0.5).map_err(|source| {
+        WeatherJobError::Field {
+            path: label.to_path_buf(),
+            source,
+        }
+    })?;
+    let dens = density::density(&grids, |p| field.at(p));
+    drop(field);
+    let surface = |name| density::surface_map(&grids, &with_maps, &bvh, name, &dens);
+    let (wet, dep, salt) = (surface("wetness"), surface("deposit"), surface("salt"));
+    let inputs = Inputs {
+        density: &dens,
+        wetness: wet.as_deref(),
+        deposit: dep.as_deref(),
+        salt: salt.as_deref(),
+        stone: &stone,
+        up: mesh.provenance.up_axis.vector(),
+    };
+    let sim = Simulation::new(
+        Lattice::skin_first(&grids, &dens),
+        &inputs,
+        params,
+        job.seed,
+    )
+    .map_err(|source| WeatherJobError::Sim {
+        path: label.to_path_buf(),
+        source,
+    })?;
+    lap("setup", &mut stages);
+    Ok(Prepared {
+        grids,
+        sim,
+        stone: stone.name.clone(),
+        cage_coverage: cage.covered,
+        coverage_tries,
+        cage,
+        stages,
+    })
+}

@@ -1,0 +1,292 @@
+//! The simulation of a prepared job over its years and epochs, then its
+//! outputs and report.
+
+use super::assets::{epoch_vdb, write_assets, write_world, Epoch};
+use super::{Job, Prepared, Report, WeatherJobError};
+use crate::mesh::Mesh;
+use crate::pipeline::outputs::{Output, OutputError, Resampler, Weathered, Written};
+use crate::pipeline::quarry::load_stone;
+use crate::quarry::Stone;
+use crate::sim::Simulation;
+use crate::slab::grid::SlabGrids;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Runs `job` on `mesh` from what [`super::prepare`] made of them (the demo
+/// writes the cage out first), going on from `resume`, the bytes of
+/// `job.resume`'s checkpoint where it has one.
+pub fn run_prepared(
+    mesh: &Mesh,
+    label: &Path,
+    job: &Job,
+    prepared: Prepared,
+    resume: Option<&[u8]>,
+) -> Result<Report, WeatherJobError> {
+    let Prepared {
+        grids,
+        mut sim,
+        stone,
+        cage_coverage,
+        coverage_tries,
+        cage: _,
+        mut stages,
+    } = prepared;
+    let total = sim.steps_for(job.years);
+    resume_from(&mut sim, job, resume, total)?;
+    std::fs::create_dir_all(&job.output).map_err(|source| WeatherJobError::Write {
+        path: job.output.clone(),
+        source,
+    })?;
+    let spec = load_stone(&job.stone)?;
+    let stone_model = Stone::new(&spec, job.seed);
+    let out_error = |source: OutputError| WeatherJobError::Outputs {
+        path: label.to_path_buf(),
+        source,
+    };
+    let mut clock = Clock::default();
+    let t = Instant::now();
+    let resampler = Resampler::new(mesh, &grids, &sim, job.voxel_size).map_err(out_error)?;
+    clock.add(Clock::RESAMPLE, t);
+    let run = Run {
+        job,
+        grids: &grids,
+        stone: &stone_model,
+        resampler: &resampler,
+        label,
+    };
+    let (history, mut outputs) = run.epochs(&mut sim, total, &mut clock)?;
+    let t = Instant::now();
+    sim.run(total - sim.state.step);
+    clock.add(Clock::SIMULATE, t);
+    let t = Instant::now();
+    let assets = run.weathered(&sim)?;
+    drop(resampler);
+    clock.add(Clock::RESAMPLE, t);
+    let t = Instant::now();
+    outputs.extend(write_final(job, &sim, &assets, &history)?);
+    clock.add(Clock::WRITE, t);
+    for (name, v) in ["simulate", "resample", "write"]
+        .into_iter()
+        .zip(clock.seconds)
+    {
+        stages.insert(name, v);
+    }
+    let area = mesh.surface_area();
+    let [rt, rn] = job.resolution;
+    let report = Report {
+        input: label.to_path_buf(),
+        stone,
+        environment: job.environment,
+        intensity: job.intensity,
+        years: job.years,
+        steps: total,
+        seed: job.seed,
+        slabs: grids.slabs.len(),
+        cage_coverage,
+        coverage_tries,
+        voxels: sim.lattice.len() as u64,
+        resolution: [rt, rt, rn],
+        stage_seconds: stages,
+        mass_balance: sim.mass_balance().into_iter().collect(),
+        eroded_volume: sim.state.eroded_volume,
+        surface_area: area,
+        mean_recession_mm: 1e3 * sim.state.eroded_volume / area.max(f64::MIN_POSITIVE),
+        voxel_size: assets.world.voxel_size,
+        surface_vertices: assets.surface.positions.len(),
+        surface_triangles: assets.surface.triangles.len(),
+        decimated_from: assets
+            .decimation
+            .filter(|d| d.after < d.before)
+            .map(|d| d.before),
+        decimation_error: assets
+            .decimation
+            .filter(|d| d.after < d.before)
+            .map(|d| d.error),
+        epoch_years: if job.epochs > 0 {
+            history
+                .iter()
+                .map(|e| e.years)
+                .chain(std::iter::once(job.years))
+                .collect()
+        } else {
+            Vec::new()
+        },
+        outputs: outputs
+            .into_iter()
+            .map(|path| Written {
+                bytes: std::fs::metadata(&path).map_or(0, |m| m.len()),
+                path,
+            })
+            .collect(),
+    };
+    write_report(&job.output.join("report.json"), &report)?;
+    Ok(report)
+}
+
+/// Seconds spent simulating, resampling and writing.
+#[derive(Default)]
+struct Clock {
+    seconds: [f64; 3],
+}
+
+impl Clock {
+    const SIMULATE: usize = 0;
+    const RESAMPLE: usize = 1;
+    const WRITE: usize = 2;
+
+    fn add(&mut self, stage: usize, since: Instant) {
+        self.seconds[stage] += since.elapsed().as_secs_f64();
+    }
+}
+
+/// What the epochs and the final state are resampled with.
+struct Run<'a> {
+    job: &'a Job,
+    grids: &'a SlabGrids,
+    stone: &'a Stone,
+    resampler: &'a Resampler<'a>,
+    label: &'a Path,
+}
+
+impl Run<'_> {
+    /// The weathered asset of `sim`'s current state.
+    fn weathered(&self, sim: &Simulation) -> Result<Weathered, WeatherJobError> {
+        self.resampler
+            .weathered(self.grids, sim, self.stone, self.job.target_triangles)
+            .map_err(|source| WeatherJobError::Outputs {
+                path: self.label.to_path_buf(),
+                source,
+            })
+    }
+
+    /// Runs `sim` through the job's epochs (none without `epochs`), writing
+    /// each epoch's grids as it goes; returns the epochs and the files.
+    fn epochs(
+        &self,
+        sim: &mut Simulation,
+        total: u64,
+        clock: &mut Clock,
+    ) -> Result<(Vec<Epoch>, Vec<PathBuf>), WeatherJobError> {
+        let job = self.job;
+        let with_vdb = job.outputs.contains(&Output::Vdb);
+        let mut outputs = Vec::new();
+        let mut history: Vec<Epoch> = Vec::new();
+        for k in 0..job.epochs {
+            let t = Instant::now();
+            let step = total * k as u64 / job.epochs as u64;
+            sim.run(step.saturating_sub(sim.state.step));
+            clock.add(Clock::SIMULATE, t);
+            let t = Instant::now();
+            let state = self.weathered(sim)?;
+            clock.add(Clock::RESAMPLE, t);
+            let t = Instant::now();
+            let vdb = with_vdb.then(|| epoch_vdb(k));
+            if let Some(name) = &vdb {
+                outputs.push(write_world(&job.output.join(name), job.half, &state)?);
+            }
+            clock.add(Clock::WRITE, t);
+            history.push(Epoch {
+                years: job.years * k as f64 / job.epochs as f64,
+                surface: state.surface,
+                vdb,
+            });
+        }
+        Ok((history, outputs))
+    }
+}
+
+/// Restores `sim` from the checkpoint bytes `resume` (of `job.resume`),
+/// refusing one past the job's `total` steps.
+fn resume_from(
+    sim: &mut Simulation,
+    job: &Job,
+    resume: Option<&[u8]>,
+    total: u64,
+) -> Result<(), WeatherJobError> {
+    let (Some(bytes), Some(path)) = (resume, &job.resume) else {
+        return Ok(());
+    };
+    sim.resume(bytes).map_err(|source| WeatherJobError::Sim {
+        path: path.clone(),
+        source,
+    })?;
+    if sim.state.step > total {
+        return Err(WeatherJobError::Option(format!(
+            "--resume {}: the checkpoint is at step {}, past the {total} steps of --years {}",
+            path.display(),
+            sim.state.step,
+            job.years
+        )));
+    }
+    Ok(())
+}
+
+/// Writes the final state: its grids as the last epoch, the asset files,
+/// the `.usdz` package and the checkpoint, as the job asks.
+fn write_final(
+    job: &Job,
+    sim: &Simulation,
+    assets: &Weathered,
+    history: &[Epoch],
+) -> Result<Vec<PathBuf>, WeatherJobError> {
+    let with_vdb = job.outputs.contains(&Output::Vdb);
+    let mut outputs = Vec::new();
+    if job.epochs > 0 && with_vdb {
+        outputs.push(write_world(
+            &job.output.join(epoch_vdb(job.epochs)),
+            job.half,
+            assets,
+        )?);
+    }
+    let last_vdb = if job.epochs > 0 {
+        epoch_vdb(job.epochs)
+    } else {
+        Output::Vdb.file_name().to_string()
+    };
+    outputs.extend(write_assets(
+        &job.output,
+        &job.outputs,
+        job.half,
+        assets,
+        history,
+        (job.years, &last_vdb),
+    )?);
+    if job.usdz {
+        let package = job.output.join("weathered.usdz");
+        let mut files = vec![job.output.join(Output::Usd.file_name())];
+        if with_vdb {
+            files.extend(
+                history
+                    .iter()
+                    .filter_map(|e| e.vdb.as_ref())
+                    .chain(std::iter::once(&last_vdb))
+                    .map(|n| job.output.join(n)),
+            );
+        }
+        crate::io::usdz::pack(&package, &job.output, &files)?;
+        outputs.push(package);
+    }
+    if job.checkpoint {
+        let path = job.output.join("checkpoint.swck");
+        crate::io::write_atomic(&path, &sim.checkpoint()).map_err(|source| {
+            WeatherJobError::Write {
+                path: path.clone(),
+                source,
+            }
+        })?;
+        outputs.push(path);
+    }
+    Ok(outputs)
+}
+
+/// Writes `report` as pretty JSON to `path`, atomically.
+fn write_report(path: &Path, report: &Report) -> Result<(), WeatherJobError> {
+    let json = serde_json::to_vec_pretty(report).map_err(|e| WeatherJobError::Write {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e),
+    })?;
+    crate::io::write_atomic(path, &json).map_err(|source| WeatherJobError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}

@@ -12,7 +12,9 @@
 use glam::DVec3;
 use std::time::Instant;
 use stoneweather::quarry::{Stone, StoneSpec};
-use stoneweather::sim::{moisture, transport, Environment, Inputs, Lattice, Params, Simulation};
+use stoneweather::sim::active::Visit;
+use stoneweather::sim::context::StepContext;
+use stoneweather::sim::{reference, transport, Environment, Inputs, Lattice, Params, Simulation};
 use stoneweather::slab::{grid::SlabGrids, Slab};
 
 fn main() {
@@ -70,13 +72,18 @@ fn main() {
     sim.run(4);
     let zones = sim.state.zones(&sim.lattice);
     let (_, dt, kappa, diffusivity) = sim.substeps();
+    let every: Vec<usize> = (0..sim.medium.species_count()).collect();
+    let cx = StepContext {
+        lat: &sim.lattice,
+        med: &sim.medium,
+        zones: &zones,
+        visit: Visit::All,
+    };
     let reps = 10;
     let t = Instant::now();
     for _ in 0..reps {
-        std::hint::black_box(moisture::substep(
-            &sim.lattice,
-            &sim.medium,
-            &zones,
+        std::hint::black_box(reference::moisture_substep(
+            cx,
             &sim.state.pressure,
             kappa,
             dt,
@@ -86,10 +93,8 @@ fn main() {
     let (mut dis, mut sol) = (sim.state.dissolved.clone(), sim.state.solid.clone());
     let t = Instant::now();
     for _ in 0..reps {
-        transport::substep(
-            &sim.lattice,
-            &sim.medium,
-            &zones,
+        reference::transport_substep(
+            cx,
             &sim.state.pressure,
             kappa,
             &diffusivity,
@@ -104,15 +109,14 @@ fn main() {
     let t = Instant::now();
     for _ in 0..reps {
         std::hint::black_box(transport::coupled_substep(
-            &sim.lattice,
-            &sim.medium,
-            &zones,
-            stoneweather::sim::active::Visit::All,
-            &(0..sim.medium.species_count()).collect::<Vec<_>>(),
+            cx,
+            transport::Substep {
+                dt,
+                kappa,
+                diffusivity: &diffusivity,
+                mobile: &every,
+            },
             &sim.state.pressure,
-            kappa,
-            &diffusivity,
-            dt,
             &mut conc,
             &mut next,
             &mut dis,

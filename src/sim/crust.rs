@@ -20,10 +20,10 @@
 //! Brought and washed masses are counted, so the external species balance
 //! too.
 
-use super::active::Visit;
+use super::context::StepContext;
 use super::environment::YEAR;
 use super::lattice::Lattice;
-use super::state::{exposed_mask, Medium, State, Zone, CARBON, SALT};
+use super::state::{exposed_mask, State, Zone, CARBON, SALT};
 use rayon::prelude::*;
 
 /// Salt brought at salt = 1, kg m⁻² yr⁻¹.
@@ -52,7 +52,13 @@ pub fn area_of_mask(lat: &Lattice, m: u8, a: usize) -> f64 {
 
 /// Moves supersaturated dissolved mass to the crust in the surface voxels
 /// of `visit`.
-pub fn evaporate(lat: &Lattice, med: &Medium, zones: &[Zone], visit: Visit, state: &mut State) {
+pub fn evaporate(cx: StepContext, state: &mut State) {
+    let StepContext {
+        lat,
+        med,
+        zones,
+        visit,
+    } = cx;
     let p = &state.pressure;
     let ns = med.species_count();
     let per = lat.per_slab;
@@ -83,12 +89,8 @@ pub fn evaporate(lat: &Lattice, med: &Medium, zones: &[Zone], visit: Visit, stat
 /// Salt and soot from the environment on the surface voxels of `visit` for
 /// `dt` seconds at season `season`; `masks` are the exposure masks of the
 /// current density ([`super::state::exposed_masks`]).
-#[allow(clippy::too_many_arguments)]
 pub fn deposit(
-    lat: &Lattice,
-    med: &Medium,
-    zones: &[Zone],
-    visit: Visit,
+    cx: StepContext,
     masks: &[u8],
     pollution: f64,
     intensity: f64,
@@ -96,6 +98,12 @@ pub fn deposit(
     dt: f64,
     state: &mut State,
 ) {
+    let StepContext {
+        lat,
+        med,
+        zones,
+        visit,
+    } = cx;
     let ns = med.species_count();
     let nm = med.minerals();
     let (salt, carbon) = (nm + SALT, nm + CARBON);

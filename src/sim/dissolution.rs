@@ -20,25 +20,26 @@
 //! already near saturation and dissolves little, so the difference is only
 //! where transport has carried saturated water away.
 
-use super::active::Visit;
-use super::lattice::Lattice;
-use super::state::{Medium, Zone};
+use super::context::StepContext;
+use super::state::Zone;
 use rayon::prelude::*;
 
 /// Dissolves or recrystallizes in every moist and surface voxel of `visit`
 /// for `t` seconds; `rates[i]` are the k_i in 1/s.
-#[allow(clippy::too_many_arguments)]
 pub fn step(
-    lat: &Lattice,
-    med: &Medium,
-    zones: &[Zone],
-    visit: Visit,
+    cx: StepContext,
     p: &[f64],
     rates: &[f64],
     t: f64,
     dissolved: &mut [f64],
     solid: &mut [f64],
 ) {
+    let StepContext {
+        lat,
+        med,
+        zones,
+        visit,
+    } = cx;
     let ns = med.species_count();
     let per = lat.per_slab;
     // e^{−k t} per species, the same for every voxel.

@@ -24,7 +24,7 @@
 //!   erosion); where the density reaches 0 the stone is gone and its
 //!   neighbours become surface: the surface moves inward.
 
-use super::active::Visit;
+use super::context::StepContext;
 use super::environment::{Params, YEAR};
 use super::lattice::{Lattice, NONE};
 use super::state::{exposed_mask, Medium, State, Zone};
@@ -90,17 +90,20 @@ fn weight_from(
 /// (0 where there is no stone; other entries are left as they are). `masks`
 /// are the exposure masks of the current density
 /// ([`super::state::exposed_masks`]).
-#[allow(clippy::too_many_arguments)]
 pub fn decay(
-    lat: &Lattice,
-    med: &Medium,
+    cx: StepContext,
     params: &Params,
     masks: &[u8],
-    ever: Visit,
     state: &mut State,
     dt: f64,
     omega: &mut Vec<f64>,
 ) {
+    let StepContext {
+        lat,
+        med,
+        visit: ever,
+        ..
+    } = cx;
     let relax = 1.0 - (-dt / YEAR).exp();
     let per = lat.per_slab;
     let p = &state.pressure;
@@ -142,19 +145,21 @@ pub fn decay(
 /// step, `masks` the exposure masks of the density before erosion
 /// ([`super::state::exposed_masks`]). Returns the voxels whose density fell
 /// to 0, in increasing order.
-#[allow(clippy::too_many_arguments)]
 pub fn erode(
-    lat: &Lattice,
-    med: &Medium,
+    cx: StepContext,
     params: &Params,
-    zones: &[Zone],
     masks: &[u8],
     omega: &[f64],
-    visit: Visit,
     seed: u64,
     state: &mut State,
     dt: f64,
 ) -> Vec<u32> {
+    let StepContext {
+        lat,
+        med,
+        zones,
+        visit,
+    } = cx;
     let delta = params.event_core + 5.0 * params.event_halo;
     let rate = params.intensity * params.climate.recession / delta.max(1e-12);
     let step = state.step;

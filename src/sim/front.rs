@@ -22,10 +22,11 @@
 //! dries out (its water counts as evaporated in place, its dissolved load
 //! recrystallizes in its pores).
 
-use super::active::{prefetch, Visit};
+use super::active::prefetch;
+use super::context::StepContext;
 use super::environment::Params;
 use super::lattice::{Lattice, NONE};
-use super::state::{Medium, Zone};
+use super::state::{Medium, State, Zone};
 use rayon::prelude::*;
 
 /// Where the front may reuse what it found in an earlier sub-step: in a
@@ -100,20 +101,23 @@ impl LinkFactors {
 /// Advances the front for `dt` seconds: new progress and wet flags of the
 /// dry voxels `visit` holds (a dry voxel with no wet neighbour does not
 /// move). Returns the voxels that turned moist, in increasing order.
-#[allow(clippy::too_many_arguments)]
 pub fn advance(
-    lat: &Lattice,
-    med: &Medium,
+    cx: StepContext,
     params: &Params,
-    zones: &[Zone],
-    visit: Visit,
-    p: &[f64],
     still: Option<Still>,
     factors: &mut [LinkFactors],
-    front: &mut [f64],
-    wet: &mut [u8],
+    state: &mut State,
     dt: f64,
 ) -> Vec<u32> {
+    let StepContext {
+        lat,
+        med,
+        zones,
+        visit,
+    } = cx;
+    let p: &[f64] = &state.pressure;
+    let front: &mut [f64] = &mut state.front;
+    let wet: &mut [u8] = &mut state.wet;
     let per = lat.per_slab;
     let (busy, words, cache): (&[u64], usize, &mut [f64]) = match still {
         Some(st) => (st.busy_bits, st.words, st.cache),

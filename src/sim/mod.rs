@@ -32,6 +32,7 @@
 
 pub mod active;
 pub mod checkpoint;
+pub mod context;
 pub mod crust;
 pub mod dissolution;
 pub mod environment;
@@ -41,6 +42,8 @@ pub mod front;
 pub mod iron;
 pub mod lattice;
 pub mod moisture;
+#[doc(hidden)]
+pub mod reference;
 pub mod state;
 pub mod transport;
 
@@ -48,6 +51,7 @@ pub use environment::{Environment, Params, YEAR};
 pub use lattice::Lattice;
 pub use state::{Inputs, Medium, State, Zone};
 
+use context::StepContext;
 use rayon::prelude::*;
 
 #[derive(Debug, thiserror::Error)]
@@ -326,15 +330,19 @@ impl Simulation {
                 state::WaterBalance::default()
             } else {
                 transport::coupled_substep(
-                    lat,
-                    med,
-                    &sets.zones,
-                    visit,
-                    &sets.mobile,
+                    StepContext {
+                        lat,
+                        med,
+                        zones: &sets.zones,
+                        visit,
+                    },
+                    transport::Substep {
+                        dt: sub,
+                        kappa,
+                        diffusivity: &diffusivity,
+                        mobile: &sets.mobile,
+                    },
                     &st.pressure,
-                    kappa,
-                    &diffusivity,
-                    sub,
                     conc,
                     next,
                     &mut st.dissolved,
@@ -359,20 +367,20 @@ impl Simulation {
                 words,
             };
             let moved = front::advance(
-                lat,
-                med,
+                StepContext {
+                    lat,
+                    med,
+                    zones: &sets.zones,
+                    visit,
+                },
                 &params,
-                &sets.zones,
-                visit,
-                &st.pressure,
                 dry.then_some(front::Still {
                     busy_bits: &sets.busy,
                     words,
                     cache: &mut sets.still_advance,
                 }),
                 &mut sets.front_factors,
-                &mut st.front,
-                &mut st.wet,
+                st,
                 sub,
             );
             let changes: Vec<active::Change> = moved
@@ -383,11 +391,14 @@ impl Simulation {
             in_front += front_clock.elapsed().as_secs_f64();
         }
         let rates: Vec<f64> = med.species.iter().map(|s| s.rate).collect();
-        dissolution::step(
+        let cx = StepContext {
             lat,
             med,
-            &sets.zones,
-            sets.visit(),
+            zones: &sets.zones,
+            visit: sets.visit(),
+        };
+        dissolution::step(
+            cx,
             &st.pressure,
             &rates,
             active,
@@ -395,15 +406,18 @@ impl Simulation {
             &mut st.solid,
         );
         if season == 0.0 {
-            let dried = self::dry_out(lat, med, &params, &sets.zones, sets.visit(), st);
+            let dried = self::dry_out(cx, &params, st);
             sets.apply(lat, &dried);
         }
-        crust::evaporate(lat, med, &sets.zones, sets.visit(), st);
-        crust::deposit(
+        let cx = StepContext {
             lat,
             med,
-            &sets.zones,
-            sets.visit(),
+            zones: &sets.zones,
+            visit: sets.visit(),
+        };
+        crust::evaporate(cx, st);
+        crust::deposit(
+            cx,
             &sets.masks,
             params.climate.pollution,
             params.intensity,
@@ -411,20 +425,16 @@ impl Simulation {
             dt,
             st,
         );
-        erosion::decay(lat, med, &params, &sets.masks, sets.ever(), st, dt, omega);
+        erosion::decay(
+            cx.visiting(sets.ever()),
+            &params,
+            &sets.masks,
+            st,
+            dt,
+            omega,
+        );
         if params.erosion {
-            let gone = erosion::erode(
-                lat,
-                med,
-                &params,
-                &sets.zones,
-                &sets.masks,
-                omega,
-                sets.visit(),
-                self.seed,
-                st,
-                dt,
-            );
+            let gone = erosion::erode(cx, &params, &sets.masks, omega, self.seed, st, dt);
             if !gone.is_empty() {
                 let changes = sets.eroded(lat, st, &gone);
                 // Moist voxels that erosion uncovered give their water to the air.
@@ -557,14 +567,13 @@ impl Simulation {
 /// In a dry season: moist voxels (of `visit`) whose pressure fell below the
 /// threshold dry out; their water evaporates in place and their load
 /// recrystallizes. Returns their zone changes, in increasing order.
-fn dry_out(
-    lat: &Lattice,
-    med: &Medium,
-    params: &Params,
-    zones: &[Zone],
-    visit: active::Visit,
-    st: &mut State,
-) -> Vec<active::Change> {
+fn dry_out(cx: StepContext, params: &Params, st: &mut State) -> Vec<active::Change> {
+    let StepContext {
+        lat,
+        med,
+        zones,
+        visit,
+    } = cx;
     let ns = med.species_count();
     let per = lat.per_slab;
     let parts: Vec<(f64, Vec<active::Change>)> = st

@@ -33,7 +33,7 @@
 //! quasi-equilibrium within a step either way.
 
 use super::lattice::Lattice;
-use super::state::{Medium, WaterBalance, Zone};
+use super::state::{Medium, Zone};
 use rayon::prelude::*;
 
 /// Harmonic mean of two porosities (symmetric to the bit).
@@ -77,71 +77,6 @@ pub fn rates(lat: &Lattice, med: &Medium) -> Vec<f64> {
             s / lat.volume[a].max(f64::MIN_POSITIVE)
         })
         .collect()
-}
-
-/// One explicit sub-step: the new pressure of the moist voxels (others
-/// unchanged) and the water that crossed the boundaries.
-pub fn substep(
-    lat: &Lattice,
-    med: &Medium,
-    zones: &[Zone],
-    p: &[f64],
-    kappa: f64,
-    dt: f64,
-) -> (Vec<f64>, WaterBalance) {
-    let per = lat.per_slab;
-    let mut next = p.to_vec();
-    let tallies: Vec<WaterBalance> = next
-        .par_chunks_mut(per)
-        .enumerate()
-        .map(|(s, out)| {
-            let mut w = WaterBalance::default();
-            for (l, slot) in out.iter_mut().enumerate() {
-                let a = s * per + l;
-                match zones[a] {
-                    Zone::Moist => {
-                        let mut sum = 0.0;
-                        for k in lat.links(a) {
-                            let b = lat.link_to[k] as usize;
-                            let zb = zones[b];
-                            if zb == Zone::Air {
-                                continue;
-                            }
-                            let q = water_flux(lat, med, p, a, k, kappa, dt);
-                            sum += q;
-                            match zb {
-                                Zone::Surface if q < 0.0 => w.inflow -= q,
-                                Zone::Surface => w.evaporation += q,
-                                Zone::Dry => w.front_uptake += q,
-                                _ => {}
-                            }
-                        }
-                        let v = med.storage * lat.volume[a];
-                        *slot = p[a] - sum / v;
-                    }
-                    Zone::Surface => {
-                        for k in lat.links(a) {
-                            let b = lat.link_to[k] as usize;
-                            if zones[b] == Zone::Dry {
-                                let q = water_flux(lat, med, p, a, k, kappa, dt);
-                                w.inflow += q;
-                                w.front_uptake += q;
-                            }
-                        }
-                    }
-                    Zone::Air | Zone::Dry => {}
-                }
-            }
-            w
-        })
-        .collect();
-    let mut total = WaterBalance::default();
-    for t in tallies {
-        total.inflow += t.inflow;
-        total.evaporation += t.evaporation;
-        total.front_uptake += t.front_uptake;
-    }
-    (next, total)
 }
 
 /// Water held by the moist voxels, m³.

@@ -1,3 +1,4 @@
+use super::context::StepContext;
 use super::testutil::*;
 use super::*;
 use glam::DVec3;
@@ -6,13 +7,13 @@ fn wet_plate(stone: &str) -> Plate {
     // Top at z = 0.0295 (inside the third-to-last voxel layer of 12).
     Plate::new(
         stone,
-        2,
-        6,
-        12,
+        (2, 6, 12),
         0.0315,
-        |p| 0.3 + 3.0 * p.x,
-        |p| p.y * 4.0,
-        |p| if p.x < 0.1 { 0.8 } else { 0.0 },
+        (
+            |p: DVec3| 0.3 + 3.0 * p.x,
+            |p: DVec3| p.y * 4.0,
+            |p: DVec3| if p.x < 0.1 { 0.8 } else { 0.0 },
+        ),
     )
 }
 
@@ -165,7 +166,18 @@ fn pure_diffusion_obeys_the_maximum_principle() {
         .collect();
     let (_, dt, kappa, _) = sim.substeps();
     for _ in 0..50 {
-        p = moisture::substep(lat, &sim.medium, &zones, &p, kappa, dt).0;
+        p = reference::moisture_substep(
+            StepContext {
+                lat,
+                med: &sim.medium,
+                zones: &zones,
+                visit: active::Visit::All,
+            },
+            &p,
+            kappa,
+            dt,
+        )
+        .0;
     }
     let (lo, hi) = p
         .iter()
@@ -230,7 +242,18 @@ fn diffusion_into_a_half_space_follows_erfc() {
     let dt = 0.2 * h * h / d;
     let steps = 400;
     for _ in 0..steps {
-        p = moisture::substep(lat, &sim.medium, &zones, &p, kappa, dt).0;
+        p = reference::moisture_substep(
+            StepContext {
+                lat,
+                med: &sim.medium,
+                zones: &zones,
+                visit: active::Visit::All,
+            },
+            &p,
+            kappa,
+            dt,
+        )
+        .0;
     }
     let t = dt * steps as f64;
     let mut worst = 0.0f64;
@@ -248,7 +271,7 @@ fn diffusion_into_a_half_space_follows_erfc() {
 
 #[test]
 fn the_front_advances_as_the_square_root_of_time() {
-    let plate = Plate::new("marble", 1, 3, 40, 0.0395, |_| 1.0, |_| 0.0, |_| 0.0);
+    let plate = Plate::new("marble", (1, 3, 40), 0.0395, (|_| 1.0, |_| 0.0, |_| 0.0));
     let mut params = Params::new(Environment::Rural);
     params.erosion = false;
     let mut sim = plate.simulation(params, 1);
@@ -404,32 +427,27 @@ fn wet_voxels_book_the_loads_the_dry_voxels_used_to_compute() {
     let zones = sim.state.zones(lat);
     let (_, dt, kappa, diffusivity) = sim.substeps();
     let p = &sim.state.pressure;
-    let (p_ref, w_ref) = moisture::substep(lat, med, &zones, p, kappa, dt);
-    let (mut dis_ref, mut sol_ref) = (sim.state.dissolved.clone(), sim.state.solid.clone());
-    transport::substep(
+    let cx = StepContext {
         lat,
         med,
-        &zones,
-        p,
-        kappa,
-        &diffusivity,
-        dt,
-        &mut dis_ref,
-        &mut sol_ref,
-    );
+        zones: &zones,
+        visit: active::Visit::All,
+    };
+    let (p_ref, w_ref) = reference::moisture_substep(cx, p, kappa, dt);
+    let (mut dis_ref, mut sol_ref) = (sim.state.dissolved.clone(), sim.state.solid.clone());
+    reference::transport_substep(cx, p, kappa, &diffusivity, dt, &mut dis_ref, &mut sol_ref);
     let (mut dis, mut sol) = (sim.state.dissolved.clone(), sim.state.solid.clone());
     let (mut conc, mut next) = (Vec::new(), Vec::new());
     let every: Vec<usize> = (0..med.species_count()).collect();
     let w = transport::coupled_substep(
-        lat,
-        med,
-        &zones,
-        active::Visit::All,
-        &every,
+        cx,
+        transport::Substep {
+            dt,
+            kappa,
+            diffusivity: &diffusivity,
+            mobile: &every,
+        },
         p,
-        kappa,
-        &diffusivity,
-        dt,
         &mut conc,
         &mut next,
         &mut dis,

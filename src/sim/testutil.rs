@@ -39,16 +39,18 @@ pub struct Plate {
 }
 
 impl Plate {
-    #[allow(clippy::too_many_arguments)]
+    /// A plate of `stone`, m × m slabs of t × t × n voxels, its top at
+    /// z = `top`, and the maps `(wetness, deposit, salt)` as functions of the
+    /// surface voxels' centres.
     pub fn new(
         stone: &str,
-        m: usize,
-        t: u32,
-        n: u32,
+        (m, t, n): (usize, u32, u32),
         top: f64,
-        wet: impl Fn(DVec3) -> f64,
-        dep: impl Fn(DVec3) -> f64,
-        salt: impl Fn(DVec3) -> f64,
+        (wet, dep, salt): (
+            impl Fn(DVec3) -> f64,
+            impl Fn(DVec3) -> f64,
+            impl Fn(DVec3) -> f64,
+        ),
     ) -> Plate {
         let grids = plate_grids(m, 0.2, 0.04, t, n);
         let density = crate::slab::density::density(&grids, |p| p.z - top);

@@ -19,120 +19,52 @@
 //! Within the sub-step bound of [`super::moisture`] no voxel loses more than
 //! it holds.
 
-use super::active::{prefetch, Visit};
+use super::active::prefetch;
+use super::context::StepContext;
 use super::lattice::Lattice;
-use super::moisture::{mean_porosity, water_flux};
 use super::state::{Medium, WaterBalance, Zone};
 use rayon::prelude::*;
 
+/// The rates and length of one sub-step of moisture and transport.
+#[derive(Clone, Copy, Debug)]
+pub struct Substep<'a> {
+    /// Length of the sub-step, s.
+    pub dt: f64,
+    /// The moisture equation's diffusivity scale κ (capped to the sub-step's
+    /// stability bound, [`super::Simulation::substeps`]).
+    pub kappa: f64,
+    /// D_i per species, m²/s (capped likewise).
+    pub diffusivity: &'a [f64],
+    /// The species transported (those that can hold dissolved mass).
+    pub mobile: &'a [usize],
+}
+
 /// Water volume of voxel a (m³) at pressure p (0 for dry and air voxels).
 #[inline]
-fn water(lat: &Lattice, med: &Medium, zones: &[Zone], p: &[f64], a: usize) -> f64 {
+pub(super) fn water(lat: &Lattice, med: &Medium, zones: &[Zone], p: &[f64], a: usize) -> f64 {
     match zones[a] {
         Zone::Moist | Zone::Surface => med.storage * lat.volume[a] * p[a].max(0.0),
         Zone::Air | Zone::Dry => 0.0,
     }
 }
 
-/// One sub-step of transport with the pressure `p` the moisture step
-/// started from. Updates `dissolved` (and `solid` of dry voxels at the
-/// front). `diffusivity[i]` are the capped D_i.
-#[allow(clippy::too_many_arguments)]
-pub fn substep(
-    lat: &Lattice,
-    med: &Medium,
-    zones: &[Zone],
-    p: &[f64],
-    kappa: f64,
-    diffusivity: &[f64],
-    dt: f64,
-    dissolved: &mut [f64],
-    solid: &mut [f64],
-) {
-    let ns = med.species_count();
-    let per = lat.per_slab;
-    // Concentrations at the start of the sub-step, kg/m³ of water.
-    let mut conc = vec![0.0; dissolved.len()];
-    conc.par_chunks_mut(per * ns)
-        .zip(dissolved.par_chunks(per * ns))
-        .enumerate()
-        .for_each(|(s, (c, d))| {
-            for l in 0..per {
-                let w = water(lat, med, zones, p, s * per + l);
-                if w > 0.0 {
-                    for i in 0..ns {
-                        c[l * ns + i] = d[l * ns + i] / w;
-                    }
-                }
-            }
-        });
-    dissolved
-        .par_chunks_mut(per * ns)
-        .zip(solid.par_chunks_mut(per * ns))
-        .enumerate()
-        .for_each(|(s, (dis, sol))| {
-            let mut flux = vec![0.0; ns];
-            for l in 0..per {
-                let a = s * per + l;
-                let za = zones[a];
-                if za == Zone::Air {
-                    continue;
-                }
-                flux.iter_mut().for_each(|f| *f = 0.0);
-                let mut any = false;
-                for k in lat.links(a) {
-                    let b = lat.link_to[k] as usize;
-                    let zb = zones[b];
-                    let wet_a = matches!(za, Zone::Moist | Zone::Surface);
-                    let wet_b = matches!(zb, Zone::Moist | Zone::Surface);
-                    if zb == Zone::Air || !(wet_a || wet_b) {
-                        continue;
-                    }
-                    any = true;
-                    let q = water_flux(lat, med, p, a, k, kappa, dt);
-                    let both = wet_a && wet_b;
-                    let phi = mean_porosity(med.porosity[a], med.porosity[b]);
-                    let film = if both {
-                        dt * lat.link_g[k] * phi * med.storage * p[a].min(p[b]).max(0.0)
-                    } else {
-                        0.0
-                    };
-                    for i in 0..ns {
-                        let (ca, cb) = (conc[a * ns + i], conc[b * ns + i]);
-                        let adv = if q > 0.0 { q * ca } else { q * cb };
-                        let diff = film * diffusivity[i] * (ca - cb);
-                        flux[i] += adv + diff;
-                    }
-                }
-                if !any {
-                    continue;
-                }
-                for i in 0..ns {
-                    if za == Zone::Dry {
-                        sol[l * ns + i] -= flux[i];
-                    } else {
-                        dis[l * ns + i] -= flux[i];
-                    }
-                }
-            }
-        });
-}
-
 /// Concentrations C = M / W (kg/m³ of water) of the visited voxels and the
 /// species `mobile` at pressure `p`, into `conc` as `[voxel × mobile]` (0
 /// where there is no water; entries of voxels not visited are left as they
 /// are).
-#[allow(clippy::too_many_arguments)]
 fn concentrations(
-    lat: &Lattice,
-    med: &Medium,
-    zones: &[Zone],
+    cx: StepContext,
     p: &[f64],
     dissolved: &[f64],
     mobile: &[usize],
-    visit: Visit,
     conc: &mut Vec<f64>,
 ) {
+    let StepContext {
+        lat,
+        med,
+        zones,
+        visit,
+    } = cx;
     let ns = med.species_count();
     let nm = mobile.len();
     let per = lat.per_slab;
@@ -182,25 +114,30 @@ fn concentrations(
 /// Only the species `mobile` are transported: the others must have no
 /// dissolved mass anywhere (to the bit: +0), which transport keeps
 /// ([`super::active::mobile_species`] finds them).
-#[allow(clippy::too_many_arguments)]
 pub fn coupled_substep(
-    lat: &Lattice,
-    med: &Medium,
-    zones: &[Zone],
-    visit: Visit,
-    mobile: &[usize],
+    cx: StepContext,
+    sub: Substep,
     p: &[f64],
-    kappa: f64,
-    diffusivity: &[f64],
-    dt: f64,
     conc: &mut Vec<f64>,
     next: &mut Vec<f64>,
     dissolved: &mut [f64],
     solid: &mut [f64],
 ) -> WaterBalance {
+    let StepContext {
+        lat,
+        med,
+        zones,
+        visit,
+    } = cx;
+    let Substep {
+        dt,
+        kappa,
+        diffusivity,
+        mobile,
+    } = sub;
     let ns = med.species_count();
     let per = lat.per_slab;
-    concentrations(lat, med, zones, p, dissolved, mobile, visit, conc);
+    concentrations(cx, p, dissolved, mobile, conc);
     let conc = &conc[..];
     let nm = mobile.len();
     let dm: Vec<f64> = mobile.iter().map(|&i| diffusivity[i]).collect();

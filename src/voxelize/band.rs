@@ -122,29 +122,10 @@ pub fn bin(tris: &[[DVec3; 3]], w: f64) -> Vec<(IVec3, Vec<u32>)> {
 
 /// Distances and signs of every narrow-band leaf. Values are meters
 /// (`voxel_size` times the index-space distance), negative inside.
-#[allow(clippy::too_many_arguments)]
-pub fn signed_band(
-    bins: &[(IVec3, Vec<u32>)],
-    tris: &[[DVec3; 3]],
-    indices: &[[u32; 3]],
-    w: f64,
-    voxel_size: f64,
-    normals: &PseudoNormals,
-    winding: &WindingNumber,
-    risk: &Risk,
-) -> (Vec<Leaf>, SignStats) {
-    let ctx = Ctx {
-        tris,
-        indices,
-        w,
-        voxel_size,
-        normals,
-        winding,
-        risk,
-    };
+pub fn signed_band(bins: &[(IVec3, Vec<u32>)], ctx: &Band) -> (Vec<Leaf>, SignStats) {
     let results: Vec<(Option<Leaf>, SignStats)> = bins
         .par_iter()
-        .map(|(key, list)| leaf_band(*key, list, &ctx))
+        .map(|(key, list)| leaf_band(*key, list, ctx))
         .collect();
     let mut stats = SignStats::default();
     let mut leaves = Vec::with_capacity(results.len());
@@ -157,17 +138,22 @@ pub fn signed_band(
     (leaves, stats)
 }
 
-struct Ctx<'a> {
-    tris: &'a [[DVec3; 3]],
-    indices: &'a [[u32; 3]],
-    w: f64,
-    voxel_size: f64,
-    normals: &'a PseudoNormals,
-    winding: &'a WindingNumber<'a>,
-    risk: &'a Risk,
+/// What every leaf of the band is computed from.
+pub struct Band<'a> {
+    /// The mesh's triangles, in index space, and their vertex indices.
+    pub tris: &'a [[DVec3; 3]],
+    pub indices: &'a [[u32; 3]],
+    /// Half-width of the band, voxels.
+    pub w: f64,
+    /// Voxel edge, m.
+    pub voxel_size: f64,
+    pub normals: &'a PseudoNormals,
+    pub winding: &'a WindingNumber<'a>,
+    /// Where the pseudo-normal sign may be wrong.
+    pub risk: &'a Risk,
 }
 
-fn leaf_band(key: IVec3, list: &[u32], ctx: &Ctx) -> (Option<Leaf>, SignStats) {
+fn leaf_band(key: IVec3, list: &[u32], ctx: &Band) -> (Option<Leaf>, SignStats) {
     let (tris, w) = (ctx.tris, ctx.w);
     let origin = key * LEAF_DIM;
     let w2 = w * w;

@@ -227,13 +227,15 @@ pub fn level_set(mesh: &Mesh, options: &Options) -> Result<LevelSet, VoxelizeErr
     let winding = WindingNumber::new(&bvh);
     let (mut leaves, sign) = band::signed_band(
         &bins,
-        &tris,
-        &mesh.triangles,
-        w,
-        vs,
-        &normals,
-        &winding,
-        &risk,
+        &band::Band {
+            tris: &tris,
+            indices: &mesh.triangles,
+            w,
+            voxel_size: vs,
+            normals: &normals,
+            winding: &winding,
+            risk: &risk,
+        },
     );
     let repaired = band::repair_signs(&mut leaves, &winding, vs);
     let mut interior_tiles = band::interior_blocks(&leaves, &bvh, &winding, w);

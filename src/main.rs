@@ -2,7 +2,7 @@
 //! the work is in `stoneweather::pipeline`.
 
 use anyhow::Result;
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use stoneweather::pipeline::weather::defaults as weather_defaults;
@@ -29,270 +29,297 @@ struct Cli {
 enum Command {
     /// Describe a mesh file (counts, bounds, topology, units, up axis) or,
     /// for .vdb, each grid of an OpenVDB file.
-    Inspect {
-        /// A mesh (.obj, .ply, .gltf, .glb, .usd, .usda, .usdc, .usdz) or a .vdb.
-        file: PathBuf,
-        /// Print one JSON object instead of text.
-        #[arg(long)]
-        json: bool,
-    },
+    Inspect(InspectArgs),
     /// Read every grid of an OpenVDB file and write it again with our writer.
-    Convert {
-        /// The .vdb to read.
-        input: PathBuf,
-        /// The .vdb to write (atomically).
-        output: PathBuf,
-        /// Codec of the value arrays.
-        #[arg(long, value_enum, default_value_t = stoneweather::io::vdb::Codec::default())]
-        codec: stoneweather::io::vdb::Codec,
-        /// Store only active values (OpenVDB's active-mask compression).
-        #[arg(long)]
-        active_mask: bool,
-        /// Store values as 16-bit halves.
-        #[arg(long)]
-        half: bool,
-    },
+    Convert(ConvertArgs),
     /// Turn a mesh into an OpenVDB narrow-band level set (grid `surface`) or
     /// fog volume (grid `density`), signed by the generalized winding number so
     /// that open scans come out right.
-    Voxelize {
-        /// The mesh to voxelize.
-        mesh: PathBuf,
-        /// The .vdb to write (atomically).
-        #[arg(short, long)]
-        output: PathBuf,
-        /// Edge of a voxel in meters.
-        #[arg(long, conflicts_with = "dim")]
-        voxel_size: Option<f64>,
-        /// Voxels along the longest side of the bounding box (default 256).
-        #[arg(long)]
-        dim: Option<u32>,
-        /// Half-width of the narrow band in voxels.
-        #[arg(long, default_value_t = 3.0)]
-        half_width: f64,
-        /// Also activate every voxel inside the mesh, with its exact distance.
-        #[arg(long)]
-        fill_interior: bool,
-        /// Write a fog volume: density 1 inside, ramping to 0 across the inner band.
-        #[arg(long)]
-        fog: bool,
-        /// Store values as 16-bit halves.
-        #[arg(long)]
-        half: bool,
-        /// Print a JSON summary.
-        #[arg(long)]
-        json: bool,
-    },
+    Voxelize(VoxelizeArgs),
     /// Build the cage of slabs around a mesh (section 4.1 of Dorsey et al.
     /// 1999): automatic, or an artist's quad mesh given with --cage, and write
     /// it (outer shell, inner shell, walls) as .obj or .usda.
-    Slabs {
-        /// The mesh to wrap.
-        mesh: PathBuf,
-        /// The cage to write (.obj or .usda), atomically.
-        #[arg(short, long)]
-        output: PathBuf,
-        /// About this many slabs (default 300).
-        #[arg(long, conflicts_with = "slab_size")]
-        slabs: Option<u32>,
-        /// Slabs about this wide along the surface, meters.
-        #[arg(long)]
-        slab_size: Option<f64>,
-        /// Inner depth below the surface: meters, or a percentage of the
-        /// bounding-box diagonal (3%).
-        #[arg(long, default_value = "3%", value_parser = stoneweather::pipeline::slabs::parse_length)]
-        depth: stoneweather::slab::cage::Length,
-        /// Outer margin above the surface: meters or a percentage (1.5%).
-        #[arg(long, default_value = "1.5%", value_parser = stoneweather::pipeline::slabs::parse_length)]
-        margin: stoneweather::slab::cage::Length,
-        /// Voxels per slab along the surface (u and v).
-        #[arg(long, default_value_t = 32)]
-        resolution: u32,
-        /// Voxels per slab across the surface (w); default: --resolution.
-        #[arg(long)]
-        normal_resolution: Option<u32>,
-        /// An artist's cage: an all-quad mesh (.obj, .usda, ...) to extrude.
-        #[arg(long)]
-        cage: Option<PathBuf>,
-        /// Also fill the slab grids with density from the signed distance and
-        /// report it.
-        #[arg(long)]
-        density: bool,
-        /// Relax the automatic cage's inner shell exactly this many rounds
-        /// (0: none): columns bend apart where they converge. Without it,
-        /// a cage of about 300 slabs is built unrelaxed and with 10 and 20
-        /// rounds, on shells 0.75, 0.6 and 0.5 of a cell above the surface,
-        /// and keeps the one that covers the most (--json reports the rounds
-        /// kept as relax_columns and the shell as shell_level); a fine cage
-        /// (10,000 slabs), where relaxing covers less, is not relaxed
-        /// (docs/benchmarks.md). With it, the three shells are still tried.
-        #[arg(long, value_parser = clap::value_parser!(u32).range(0..=1000))]
-        relax_columns: Option<u32>,
-        /// Build the automatic cage again with twice the slabs until at
-        /// least this fraction of the surface facing air lies in slabs
-        /// (0.9999 for the whole surface to 1e-4), keeping the first cage
-        /// that does, or the one that covers the most; --json lists every
-        /// try as coverage_tries.
-        #[arg(long, conflicts_with = "cage")]
-        coverage: Option<f64>,
-        /// With --coverage: no cage over this many slabs (nor over 500
-        /// million voxels at --resolution).
-        #[arg(long, default_value_t = stoneweather::slab::cage::covering::DEFAULT_MAX_SLABS, requires = "coverage")]
-        max_slabs: u32,
-        /// Print the measures as JSON.
-        #[arg(long)]
-        json: bool,
-    },
+    Slabs(SlabsArgs),
     /// Write a slice of a procedural stone's color through its unit cube
     /// (1 m of stone) as a PNG.
-    Quarry {
-        /// granite, marble, sandstone, limestone, or a stone file (TOML, see
-        /// fixtures/stones/).
-        #[arg(long)]
-        stone: String,
-        /// AXIS=VALUE: the plane of the slice, AXIS x, y or z, VALUE in [0, 1].
-        #[arg(long, default_value = "z=0.5")]
-        slice: String,
-        /// The seed that makes the stone reproducible.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Pixels along each side.
-        #[arg(long, default_value_t = 512)]
-        size: u32,
-        /// The .png to write (atomically).
-        #[arg(short, long)]
-        output: PathBuf,
-    },
+    Quarry(QuarryArgs),
     /// Compute per-vertex rain wetness, deposits and salt exposure of a mesh and
     /// write the mesh with them (PLY float properties or USD float primvars named
     /// wetness, deposit, salt, and vertex colors: red deposit, green salt, blue wetness).
-    Exposure {
-        /// The mesh to expose.
-        mesh: PathBuf,
-        /// The .ply or .usda to write (atomically).
-        #[arg(short, long)]
-        output: PathBuf,
-        /// X,Y,Z: the direction the rain falls, in the mesh's frame (default: down
-        /// the mesh's up axis, 0,-1,0 for a Y-up mesh).
-        #[arg(long, allow_hyphen_values = true)]
-        rain_dir: Option<String>,
-        /// Rays per vertex toward the rain and toward the sky.
-        #[arg(long, default_value_t = 64)]
-        rays: usize,
-        /// Take wetness, deposit and salt from the input mesh's vertex attributes
-        /// or primvars where it has them.
-        #[arg(long)]
-        use_mesh_maps: bool,
-        /// Print a JSON summary.
-        #[arg(long)]
-        json: bool,
-    },
+    Exposure(ExposureArgs),
     /// Weather a mesh (Dorsey et al. 1999, section 4.3): exposure maps, cage of
     /// slabs, procedural stone, then moisture, dissolution, transport, crusts,
     /// iron and erosion over calibrated years. Writes DIR/report.json and the
     /// weathered asset: weathered.vdb, .usda, .glb, .obj and .ply (--outputs).
-    Weather {
-        /// The mesh to weather.
-        mesh: PathBuf,
-        /// The output directory.
-        #[arg(short, long)]
-        output: PathBuf,
-        /// granite, marble, sandstone, limestone, or a stone file (TOML).
-        #[arg(long, default_value = weather_defaults::STONE)]
-        stone: String,
-        /// Pollution, rain and calibrated recession (Meierding 1993).
-        #[arg(long, value_enum, default_value_t = weather_defaults::ENVIRONMENT)]
-        environment: stoneweather::sim::Environment,
-        /// Simulated years.
-        #[arg(long, default_value_t = weather_defaults::YEARS)]
-        years: f64,
-        /// X,Y,Z: the direction the rain falls (default: down the up axis).
-        #[arg(long, allow_hyphen_values = true)]
-        rain_dir: Option<String>,
-        /// The seed of the stone and of the erosion events.
-        #[arg(long, default_value_t = weather_defaults::SEED)]
-        seed: u64,
-        /// About this many slabs.
-        #[arg(long, default_value_t = weather_defaults::SLABS)]
-        slabs: u32,
-        /// Build the cage again with twice the slabs (four times while far
-        /// off) until at least this fraction of the surface facing air lies
-        /// in slabs (0.9999: all of it to 1e-4), up to 20,000 slabs and 50
-        /// million voxels; the report lists every try as coverage_tries.
-        #[arg(long)]
-        coverage: Option<f64>,
-        /// Voxels per slab along the surface (u and v).
-        #[arg(long, default_value_t = weather_defaults::RESOLUTION)]
-        resolution: u32,
-        /// Voxels per slab across the surface (w); default: --resolution.
-        #[arg(long)]
-        normal_resolution: Option<u32>,
-        /// Scales the rates for art direction; 1 is the calibrated value.
-        #[arg(long, default_value_t = weather_defaults::INTENSITY)]
-        intensity: f64,
-        /// Also write DIR/checkpoint.swck, the state at the end.
-        #[arg(long)]
-        checkpoint: bool,
-        /// Continue from a checkpoint of the same mesh and options to --years in all.
-        #[arg(long)]
-        resume: Option<PathBuf>,
-        /// Voxel edge of the world grids and the surface, metres (default:
-        /// the median slab voxel).
-        #[arg(long)]
-        voxel_size: Option<f64>,
-        /// Store the world grids as 16-bit halves.
-        #[arg(long)]
-        half: bool,
-        /// The files to write beside report.json, comma separated.
-        #[arg(long, value_delimiter = ',', default_value = "vdb,usd,glb,obj,ply", value_parser = parse_output)]
-        outputs: Vec<stoneweather::pipeline::outputs::Output>,
-        /// Decimate the weathered surface to at most this many triangles
-        /// (meshoptimizer's quadric collapse, weighing colour and minerals),
-        /// keeping each vertex's attributes.
-        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
-        target_triangles: Option<u64>,
-        /// Also write the states after each of N equal spans of --years:
-        /// DIR/weathered.NNNN.vdb (0000 the fresh stone) and, in
-        /// weathered.usda, time samples in years that play the weathering.
-        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=stoneweather::pipeline::weather::MAX_EPOCHS as i64))]
-        epochs: Option<u32>,
-        /// Also pack DIR/weathered.usdz: the stage and its .vdb files,
-        /// uncompressed and 64-byte aligned as USDZ requires.
-        #[arg(long)]
-        usdz: bool,
-        /// Print the report as JSON.
-        #[arg(long)]
-        json: bool,
-    },
+    Weather(WeatherArgs),
     /// Mesh a level set or fog grid of an OpenVDB file (ours, or one edited
     /// in Houdini): the grid `surface`, else the first level set, else
     /// `density` or the first fog volume; every other float grid becomes a
     /// per-vertex attribute and `Cd` the colours.
-    Surface {
-        /// The .vdb to read.
-        vdb: PathBuf,
-        /// The mesh to write (atomically): .usda, .glb, .obj or .ply.
-        #[arg(short, long)]
-        output: PathBuf,
-        /// The grid to mesh.
-        #[arg(long)]
-        grid: Option<String>,
-        /// The value to cut at (default 0 for a level set, 0.5 for a fog volume).
-        #[arg(long, allow_hyphen_values = true)]
-        iso: Option<f64>,
-        /// Decimate to at most this many triangles.
-        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
-        target_triangles: Option<u64>,
-        /// Print the summary as JSON.
-        #[arg(long)]
-        json: bool,
-    },
+    Surface(SurfaceArgs),
     /// Run the whole pipeline, as far as it exists, on an embedded default mesh.
-    Demo {
-        /// Where to write the outputs.
-        #[arg(long, default_value = "stoneweather-demo")]
-        out: PathBuf,
-    },
+    Demo(DemoArgs),
+}
+
+#[derive(Args, Debug)]
+struct InspectArgs {
+    /// A mesh (.obj, .ply, .gltf, .glb, .usd, .usda, .usdc, .usdz) or a .vdb.
+    file: PathBuf,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args, Debug)]
+struct ConvertArgs {
+    /// The .vdb to read.
+    input: PathBuf,
+    /// The .vdb to write (atomically).
+    output: PathBuf,
+    /// Codec of the value arrays.
+    #[arg(long, value_enum, default_value_t = stoneweather::io::vdb::Codec::default())]
+    codec: stoneweather::io::vdb::Codec,
+    /// Store only active values (OpenVDB's active-mask compression).
+    #[arg(long)]
+    active_mask: bool,
+    /// Store values as 16-bit halves.
+    #[arg(long)]
+    half: bool,
+}
+
+#[derive(Args, Debug)]
+struct VoxelizeArgs {
+    /// The mesh to voxelize.
+    mesh: PathBuf,
+    /// The .vdb to write (atomically).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Edge of a voxel in meters.
+    #[arg(long, conflicts_with = "dim")]
+    voxel_size: Option<f64>,
+    /// Voxels along the longest side of the bounding box (default 256).
+    #[arg(long)]
+    dim: Option<u32>,
+    /// Half-width of the narrow band in voxels.
+    #[arg(long, default_value_t = 3.0)]
+    half_width: f64,
+    /// Also activate every voxel inside the mesh, with its exact distance.
+    #[arg(long)]
+    fill_interior: bool,
+    /// Write a fog volume: density 1 inside, ramping to 0 across the inner band.
+    #[arg(long)]
+    fog: bool,
+    /// Store values as 16-bit halves.
+    #[arg(long)]
+    half: bool,
+    /// Print a JSON summary.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args, Debug)]
+struct SlabsArgs {
+    /// The mesh to wrap.
+    mesh: PathBuf,
+    /// The cage to write (.obj or .usda), atomically.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// About this many slabs (default 300).
+    #[arg(long, conflicts_with = "slab_size")]
+    slabs: Option<u32>,
+    /// Slabs about this wide along the surface, meters.
+    #[arg(long)]
+    slab_size: Option<f64>,
+    /// Inner depth below the surface: meters, or a percentage of the
+    /// bounding-box diagonal (3%).
+    #[arg(long, default_value = "3%", value_parser = stoneweather::pipeline::slabs::parse_length)]
+    depth: stoneweather::slab::cage::Length,
+    /// Outer margin above the surface: meters or a percentage (1.5%).
+    #[arg(long, default_value = "1.5%", value_parser = stoneweather::pipeline::slabs::parse_length)]
+    margin: stoneweather::slab::cage::Length,
+    /// Voxels per slab along the surface (u and v).
+    #[arg(long, default_value_t = 32)]
+    resolution: u32,
+    /// Voxels per slab across the surface (w); default: --resolution.
+    #[arg(long)]
+    normal_resolution: Option<u32>,
+    /// An artist's cage: an all-quad mesh (.obj, .usda, ...) to extrude.
+    #[arg(long)]
+    cage: Option<PathBuf>,
+    /// Also fill the slab grids with density from the signed distance and
+    /// report it.
+    #[arg(long)]
+    density: bool,
+    /// Relax the automatic cage's inner shell exactly this many rounds
+    /// (0: none): columns bend apart where they converge. Without it,
+    /// a cage of about 300 slabs is built unrelaxed and with 10 and 20
+    /// rounds, on shells 0.75, 0.6 and 0.5 of a cell above the surface,
+    /// and keeps the one that covers the most (--json reports the rounds
+    /// kept as relax_columns and the shell as shell_level); a fine cage
+    /// (10,000 slabs), where relaxing covers less, is not relaxed
+    /// (docs/benchmarks.md). With it, the three shells are still tried.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=1000))]
+    relax_columns: Option<u32>,
+    /// Build the automatic cage again with twice the slabs until at
+    /// least this fraction of the surface facing air lies in slabs
+    /// (0.9999 for the whole surface to 1e-4), keeping the first cage
+    /// that does, or the one that covers the most; --json lists every
+    /// try as coverage_tries.
+    #[arg(long, conflicts_with = "cage")]
+    coverage: Option<f64>,
+    /// With --coverage: no cage over this many slabs (nor over 500
+    /// million voxels at --resolution).
+    #[arg(long, default_value_t = stoneweather::slab::cage::covering::DEFAULT_MAX_SLABS, requires = "coverage")]
+    max_slabs: u32,
+    /// Print the measures as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args, Debug)]
+struct QuarryArgs {
+    /// granite, marble, sandstone, limestone, or a stone file (TOML, see
+    /// fixtures/stones/).
+    #[arg(long)]
+    stone: String,
+    /// AXIS=VALUE: the plane of the slice, AXIS x, y or z, VALUE in [0, 1].
+    #[arg(long, default_value = "z=0.5")]
+    slice: String,
+    /// The seed that makes the stone reproducible.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Pixels along each side.
+    #[arg(long, default_value_t = 512)]
+    size: u32,
+    /// The .png to write (atomically).
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+#[derive(Args, Debug)]
+struct ExposureArgs {
+    /// The mesh to expose.
+    mesh: PathBuf,
+    /// The .ply or .usda to write (atomically).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// X,Y,Z: the direction the rain falls, in the mesh's frame (default: down
+    /// the mesh's up axis, 0,-1,0 for a Y-up mesh).
+    #[arg(long, allow_hyphen_values = true)]
+    rain_dir: Option<String>,
+    /// Rays per vertex toward the rain and toward the sky.
+    #[arg(long, default_value_t = 64)]
+    rays: usize,
+    /// Take wetness, deposit and salt from the input mesh's vertex attributes
+    /// or primvars where it has them.
+    #[arg(long)]
+    use_mesh_maps: bool,
+    /// Print a JSON summary.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args, Debug)]
+struct WeatherArgs {
+    /// The mesh to weather.
+    mesh: PathBuf,
+    /// The output directory.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// granite, marble, sandstone, limestone, or a stone file (TOML).
+    #[arg(long, default_value = weather_defaults::STONE)]
+    stone: String,
+    /// Pollution, rain and calibrated recession (Meierding 1993).
+    #[arg(long, value_enum, default_value_t = weather_defaults::ENVIRONMENT)]
+    environment: stoneweather::sim::Environment,
+    /// Simulated years.
+    #[arg(long, default_value_t = weather_defaults::YEARS)]
+    years: f64,
+    /// X,Y,Z: the direction the rain falls (default: down the up axis).
+    #[arg(long, allow_hyphen_values = true)]
+    rain_dir: Option<String>,
+    /// The seed of the stone and of the erosion events.
+    #[arg(long, default_value_t = weather_defaults::SEED)]
+    seed: u64,
+    /// About this many slabs.
+    #[arg(long, default_value_t = weather_defaults::SLABS)]
+    slabs: u32,
+    /// Build the cage again with twice the slabs (four times while far
+    /// off) until at least this fraction of the surface facing air lies
+    /// in slabs (0.9999: all of it to 1e-4), up to 20,000 slabs and 50
+    /// million voxels; the report lists every try as coverage_tries.
+    #[arg(long)]
+    coverage: Option<f64>,
+    /// Voxels per slab along the surface (u and v).
+    #[arg(long, default_value_t = weather_defaults::RESOLUTION)]
+    resolution: u32,
+    /// Voxels per slab across the surface (w); default: --resolution.
+    #[arg(long)]
+    normal_resolution: Option<u32>,
+    /// Scales the rates for art direction; 1 is the calibrated value.
+    #[arg(long, default_value_t = weather_defaults::INTENSITY)]
+    intensity: f64,
+    /// Also write DIR/checkpoint.swck, the state at the end.
+    #[arg(long)]
+    checkpoint: bool,
+    /// Continue from a checkpoint of the same mesh and options to --years in all.
+    #[arg(long)]
+    resume: Option<PathBuf>,
+    /// Voxel edge of the world grids and the surface, metres (default:
+    /// the median slab voxel).
+    #[arg(long)]
+    voxel_size: Option<f64>,
+    /// Store the world grids as 16-bit halves.
+    #[arg(long)]
+    half: bool,
+    /// The files to write beside report.json, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "vdb,usd,glb,obj,ply", value_parser = parse_output)]
+    outputs: Vec<stoneweather::pipeline::outputs::Output>,
+    /// Decimate the weathered surface to at most this many triangles
+    /// (meshoptimizer's quadric collapse, weighing colour and minerals),
+    /// keeping each vertex's attributes.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    target_triangles: Option<u64>,
+    /// Also write the states after each of N equal spans of --years:
+    /// DIR/weathered.NNNN.vdb (0000 the fresh stone) and, in
+    /// weathered.usda, time samples in years that play the weathering.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=stoneweather::pipeline::weather::MAX_EPOCHS as i64))]
+    epochs: Option<u32>,
+    /// Also pack DIR/weathered.usdz: the stage and its .vdb files,
+    /// uncompressed and 64-byte aligned as USDZ requires.
+    #[arg(long)]
+    usdz: bool,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args, Debug)]
+struct SurfaceArgs {
+    /// The .vdb to read.
+    vdb: PathBuf,
+    /// The mesh to write (atomically): .usda, .glb, .obj or .ply.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// The grid to mesh.
+    #[arg(long)]
+    grid: Option<String>,
+    /// The value to cut at (default 0 for a level set, 0.5 for a fog volume).
+    #[arg(long, allow_hyphen_values = true)]
+    iso: Option<f64>,
+    /// Decimate to at most this many triangles.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    target_triangles: Option<u64>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args, Debug)]
+struct DemoArgs {
+    /// Where to write the outputs.
+    #[arg(long, default_value = "stoneweather-demo")]
+    out: PathBuf,
 }
 
 fn main() -> ExitCode {
@@ -314,7 +341,22 @@ fn main() -> ExitCode {
 
 fn run(command: Command) -> Result<()> {
     match command {
-        Command::Inspect { file, json } if is_vdb(&file) => {
+        Command::Inspect(args) => args.run(),
+        Command::Convert(args) => args.run(),
+        Command::Voxelize(args) => args.run(),
+        Command::Slabs(args) => args.run(),
+        Command::Quarry(args) => args.run(),
+        Command::Exposure(args) => args.run(),
+        Command::Weather(args) => args.run(),
+        Command::Surface(args) => args.run(),
+        Command::Demo(args) => args.run(),
+    }
+}
+
+impl InspectArgs {
+    fn run(self) -> Result<()> {
+        let InspectArgs { file, json } = self;
+        if is_vdb(&file) {
             let grids = stoneweather::io::vdb::read_vdb(&file)?;
             let report = stoneweather::pipeline::inspect_vdb::VdbReport::new(&grids);
             if json {
@@ -322,24 +364,7 @@ fn run(command: Command) -> Result<()> {
             } else {
                 print!("{}\n{report}", file.display());
             }
-        }
-        Command::Convert {
-            input,
-            output,
-            codec,
-            active_mask,
-            half,
-        } => {
-            use stoneweather::io::vdb::WriteOptions;
-            let opts = WriteOptions {
-                codec,
-                active_mask,
-                half,
-            };
-            let summary = stoneweather::pipeline::convert::run(&input, &output, &opts)?;
-            println!("{}: {summary}", output.display());
-        }
-        Command::Inspect { file, json } => {
+        } else {
             let report = stoneweather::pipeline::inspect::MeshReport::of_file(&file)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);
@@ -347,7 +372,34 @@ fn run(command: Command) -> Result<()> {
                 println!("{}\n{report}", file.display());
             }
         }
-        Command::Voxelize {
+        Ok(())
+    }
+}
+
+impl ConvertArgs {
+    fn run(self) -> Result<()> {
+        let ConvertArgs {
+            input,
+            output,
+            codec,
+            active_mask,
+            half,
+        } = self;
+        use stoneweather::io::vdb::WriteOptions;
+        let opts = WriteOptions {
+            codec,
+            active_mask,
+            half,
+        };
+        let summary = stoneweather::pipeline::convert::run(&input, &output, &opts)?;
+        println!("{}: {summary}", output.display());
+        Ok(())
+    }
+}
+
+impl VoxelizeArgs {
+    fn run(self) -> Result<()> {
+        let VoxelizeArgs {
             mesh,
             output,
             voxel_size,
@@ -357,33 +409,38 @@ fn run(command: Command) -> Result<()> {
             fog,
             half,
             json,
-        } => {
-            use stoneweather::pipeline::voxelize::{run, Job, Resolution};
-            let resolution = match voxel_size {
-                Some(s) => Resolution::VoxelSize(s),
-                None => Resolution::Dim(dim.unwrap_or(256)),
-            };
-            let write = stoneweather::io::vdb::WriteOptions {
-                half,
-                ..Default::default()
-            };
-            let job = Job {
-                input: mesh,
-                output,
-                resolution,
-                half_width,
-                fill_interior,
-                fog,
-                write,
-            };
-            let summary = run(&job)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&summary)?);
-            } else {
-                println!("{summary}");
-            }
+        } = self;
+        use stoneweather::pipeline::voxelize::{run, Job, Resolution};
+        let resolution = match voxel_size {
+            Some(s) => Resolution::VoxelSize(s),
+            None => Resolution::Dim(dim.unwrap_or(256)),
+        };
+        let write = stoneweather::io::vdb::WriteOptions {
+            half,
+            ..Default::default()
+        };
+        let job = Job {
+            input: mesh,
+            output,
+            resolution,
+            half_width,
+            fill_interior,
+            fog,
+            write,
+        };
+        let summary = run(&job)?;
+        if json {
+            println!("{}", serde_json::to_string_pretty(&summary)?);
+        } else {
+            println!("{summary}");
         }
-        Command::Slabs {
+        Ok(())
+    }
+}
+
+impl SlabsArgs {
+    fn run(self) -> Result<()> {
+        let SlabsArgs {
             mesh,
             output,
             slabs,
@@ -398,74 +455,89 @@ fn run(command: Command) -> Result<()> {
             coverage,
             max_slabs,
             json,
-        } => {
-            use stoneweather::pipeline::slabs::{run, Job};
-            use stoneweather::slab::cage::Target;
-            let target = match slab_size {
-                Some(s) => Target::Size(s),
-                None => Target::Count(slabs.unwrap_or(300)),
-            };
-            let job = Job {
-                input: mesh,
-                output,
-                target,
-                depth,
-                margin,
-                resolution: [resolution, normal_resolution.unwrap_or(resolution)],
-                cage,
-                density,
-                relax_columns,
-                coverage,
-                max_slabs,
-            };
-            let summary = run(&job)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&summary)?);
-            } else {
-                println!("{summary}");
-            }
+        } = self;
+        use stoneweather::pipeline::slabs::{run, Job};
+        use stoneweather::slab::cage::Target;
+        let target = match slab_size {
+            Some(s) => Target::Size(s),
+            None => Target::Count(slabs.unwrap_or(300)),
+        };
+        let job = Job {
+            input: mesh,
+            output,
+            target,
+            depth,
+            margin,
+            resolution: [resolution, normal_resolution.unwrap_or(resolution)],
+            cage,
+            density,
+            relax_columns,
+            coverage,
+            max_slabs,
+        };
+        let summary = run(&job)?;
+        if json {
+            println!("{}", serde_json::to_string_pretty(&summary)?);
+        } else {
+            println!("{summary}");
         }
-        Command::Quarry {
+        Ok(())
+    }
+}
+
+impl QuarryArgs {
+    fn run(self) -> Result<()> {
+        let QuarryArgs {
             stone,
             slice,
             seed,
             size,
             output,
-        } => {
-            let job = stoneweather::pipeline::quarry::Job {
-                stone,
-                seed,
-                slice,
-                size,
-                output,
-            };
-            let name = stoneweather::pipeline::quarry::run(&job)?;
-            println!("{}: {name}, slice {}", job.output.display(), job.slice);
-        }
-        Command::Exposure {
+        } = self;
+        let job = stoneweather::pipeline::quarry::Job {
+            stone,
+            seed,
+            slice,
+            size,
+            output,
+        };
+        let name = stoneweather::pipeline::quarry::run(&job)?;
+        println!("{}: {name}, slice {}", job.output.display(), job.slice);
+        Ok(())
+    }
+}
+
+impl ExposureArgs {
+    fn run(self) -> Result<()> {
+        let ExposureArgs {
             mesh,
             output,
             rain_dir,
             rays,
             use_mesh_maps,
             json,
-        } => {
-            let rain_dir = rain_dir.map(|s| parse_vec3(&s)).transpose()?;
-            let job = stoneweather::pipeline::exposure::Job {
-                input: mesh,
-                output,
-                rain_dir,
-                rays,
-                use_mesh_maps,
-            };
-            let summary = stoneweather::pipeline::exposure::run(&job)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&summary)?);
-            } else {
-                println!("{summary}");
-            }
+        } = self;
+        let rain_dir = rain_dir.map(|s| parse_vec3(&s)).transpose()?;
+        let job = stoneweather::pipeline::exposure::Job {
+            input: mesh,
+            output,
+            rain_dir,
+            rays,
+            use_mesh_maps,
+        };
+        let summary = stoneweather::pipeline::exposure::run(&job)?;
+        if json {
+            println!("{}", serde_json::to_string_pretty(&summary)?);
+        } else {
+            println!("{summary}");
         }
-        Command::Weather {
+        Ok(())
+    }
+}
+
+impl WeatherArgs {
+    fn run(self) -> Result<()> {
+        let WeatherArgs {
             mesh,
             output,
             stone,
@@ -487,61 +559,70 @@ fn run(command: Command) -> Result<()> {
             epochs,
             usdz,
             json,
-        } => {
-            let rain_dir = rain_dir.map(|s| parse_vec3(&s)).transpose()?;
-            let mut job = stoneweather::pipeline::weather::Job::new(mesh, output);
-            job.stone = stone;
-            job.environment = environment;
-            job.years = years;
-            job.rain_dir = rain_dir;
-            job.seed = seed;
-            job.slabs = slabs;
-            job.coverage = coverage;
-            job.resolution = [resolution, normal_resolution.unwrap_or(resolution)];
-            job.intensity = intensity;
-            job.checkpoint = checkpoint;
-            job.resume = resume;
-            job.voxel_size = voxel_size;
-            job.half = half;
-            job.outputs = outputs;
-            job.target_triangles = target_triangles.map(|n| n as usize);
-            job.epochs = epochs.unwrap_or(0);
-            job.usdz = usdz;
-            let report = stoneweather::pipeline::weather::run(&job)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&report)?);
-            } else {
-                println!("{report}");
-            }
+        } = self;
+        let rain_dir = rain_dir.map(|s| parse_vec3(&s)).transpose()?;
+        let mut job = stoneweather::pipeline::weather::Job::new(mesh, output);
+        job.stone = stone;
+        job.environment = environment;
+        job.years = years;
+        job.rain_dir = rain_dir;
+        job.seed = seed;
+        job.slabs = slabs;
+        job.coverage = coverage;
+        job.resolution = [resolution, normal_resolution.unwrap_or(resolution)];
+        job.intensity = intensity;
+        job.checkpoint = checkpoint;
+        job.resume = resume;
+        job.voxel_size = voxel_size;
+        job.half = half;
+        job.outputs = outputs;
+        job.target_triangles = target_triangles.map(|n| n as usize);
+        job.epochs = epochs.unwrap_or(0);
+        job.usdz = usdz;
+        let report = stoneweather::pipeline::weather::run(&job)?;
+        if json {
+            println!("{}", serde_json::to_string_pretty(&report)?);
+        } else {
+            println!("{report}");
         }
-        Command::Surface {
+        Ok(())
+    }
+}
+
+impl SurfaceArgs {
+    fn run(self) -> Result<()> {
+        let SurfaceArgs {
             vdb,
             output,
             grid,
             iso,
             target_triangles,
             json,
-        } => {
-            let job = stoneweather::pipeline::surface::Job {
-                input: vdb,
-                output,
-                grid,
-                iso,
-                target_triangles: target_triangles.map(|n| n as usize),
-            };
-            let summary = stoneweather::pipeline::surface::run(&job)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&summary)?);
-            } else {
-                println!("{summary}");
-            }
-        }
-        Command::Demo { out } => {
-            let summary = stoneweather::pipeline::demo::run(&out)?;
+        } = self;
+        let job = stoneweather::pipeline::surface::Job {
+            input: vdb,
+            output,
+            grid,
+            iso,
+            target_triangles: target_triangles.map(|n| n as usize),
+        };
+        let summary = stoneweather::pipeline::surface::run(&job)?;
+        if json {
+            println!("{}", serde_json::to_string_pretty(&summary)?);
+        } else {
             println!("{summary}");
         }
+        Ok(())
     }
-    Ok(())
+}
+
+impl DemoArgs {
+    fn run(self) -> Result<()> {
+        let DemoArgs { out } = self;
+        let summary = stoneweather::pipeline::demo::run(&out)?;
+        println!("{summary}");
+        Ok(())
+    }
 }
 
 /// Parses `X,Y,Z`.

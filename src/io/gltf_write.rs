@@ -199,7 +199,6 @@ fn fixed_normals(mesh: &Mesh, normals: &[Vec3]) -> Vec<Vec3> {
 pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
     mesh.validate().map_err(MeshDataError::Invalid)?;
     let n = mesh.positions.len();
-    let up = mesh.provenance.up_axis;
     let attrs = semantics(mesh)?;
     if n >= u32::MAX as usize {
         return Err(MeshDataError::TooLarge(format!(
@@ -207,7 +206,49 @@ pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
             u32::MAX - 1
         )));
     }
+    let (positions, lo, hi) = checked_positions(mesh, &attrs)?;
+    let mut root = json::Root {
+        asset: json::Asset {
+            generator: Some(GENERATOR.into()),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let mut bin = Bin {
+        data: Vec::with_capacity(
+            n * (12
+                + 12 * usize::from(mesh.normals.is_some())
+                + 12 * usize::from(mesh.colors.is_some())
+                + 4 * attrs.len())
+                + 12 * mesh.triangles.len()
+                + 16,
+        ),
+    };
+    let attributes = vertex_attributes(&mut root, &mut bin, mesh, (&positions, lo, hi), &attrs);
+    let indices = index_accessor(&mut root, &mut bin, mesh);
+    while !bin.data.len().is_multiple_of(4) {
+        bin.data.push(0);
+    }
+    root.push(json::Buffer {
+        byte_length: USize64::from(bin.data.len()),
+        extensions: Default::default(),
+        extras: Default::default(),
+        name: None,
+        uri: None,
+    });
+    add_scene(&mut root, mesh, attributes, indices);
+    to_glb(&root, bin)
+}
 
+/// The positions of `mesh` turned to Y up as `f32`, with their bounds;
+/// refuses a position too large for `f32` and a non-finite colour or
+/// attribute value (`attrs`: the attributes by glTF semantic).
+fn checked_positions(
+    mesh: &Mesh,
+    attrs: &[(String, &[f32])],
+) -> Result<(Vec<Vec3>, Vec3, Vec3), MeshDataError> {
+    let n = mesh.positions.len();
+    let up = mesh.provenance.up_axis;
     let mut positions = Vec::with_capacity(n);
     for (i, p) in mesh.positions.iter().enumerate() {
         let q = to_y_up(*p, up).as_vec3();
@@ -231,7 +272,7 @@ pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
             });
         }
     }
-    for (sem, values) in &attrs {
+    for (sem, values) in attrs {
         if let Some(i) = values.iter().position(|v| !v.is_finite()) {
             return Err(MeshDataError::NonFinite {
                 what: format!("attribute {sem} value"),
@@ -240,34 +281,32 @@ pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
         }
     }
 
+    Ok((positions, lo, hi))
+}
+
+/// Writes the vertex arrays (positions with their bounds `lo`, `hi`;
+/// normals, colours and `attrs` where the mesh has them) into `bin` and
+/// their accessors into `root`; returns the primitive's attributes.
+fn vertex_attributes(
+    root: &mut json::Root,
+    bin: &mut Bin,
+    mesh: &Mesh,
+    (positions, lo, hi): (&[Vec3], Vec3, Vec3),
+    attrs: &[(String, &[f32])],
+) -> BTreeMap<json::validation::Checked<json::mesh::Semantic>, json::Index<json::Accessor>> {
     use json::accessor::{ComponentType, Type};
     use json::buffer::Target;
-    let mut root = json::Root {
-        asset: json::Asset {
-            generator: Some(GENERATOR.into()),
-            ..Default::default()
-        },
-        ..Default::default()
-    };
-    let mut bin = Bin {
-        data: Vec::with_capacity(
-            n * (12
-                + 12 * usize::from(mesh.normals.is_some())
-                + 12 * usize::from(mesh.colors.is_some())
-                + 4 * attrs.len())
-                + 12 * mesh.triangles.len()
-                + 16,
-        ),
-    };
+    let n = mesh.positions.len();
+    let up = mesh.provenance.up_axis;
     let mut attributes = BTreeMap::new();
 
     let view = bin.view(
-        &mut root,
+        root,
         |out| positions.iter().for_each(|&p| push_vec3(out, p)),
         Target::ArrayBuffer,
     );
     let acc = accessor(
-        &mut root,
+        root,
         view,
         n,
         ComponentType::F32,
@@ -279,7 +318,7 @@ pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
     if let Some(normals) = &mesh.normals {
         let fixed = fixed_normals(mesh, normals);
         let view = bin.view(
-            &mut root,
+            root,
             |out| {
                 for &v in &fixed {
                     let r = to_y_up(v.as_dvec3(), up).as_vec3();
@@ -288,13 +327,13 @@ pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
             },
             Target::ArrayBuffer,
         );
-        let acc = accessor(&mut root, view, n, ComponentType::F32, Type::Vec3, None);
+        let acc = accessor(root, view, n, ComponentType::F32, Type::Vec3, None);
         attributes.insert(Valid(json::mesh::Semantic::Normals), acc);
     }
 
     if let Some(colors) = &mesh.colors {
         let view = bin.view(
-            &mut root,
+            root,
             |out| {
                 for c in colors {
                     push_vec3(out, c.clamp(Vec3::ZERO, Vec3::ONE));
@@ -302,25 +341,38 @@ pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
             },
             Target::ArrayBuffer,
         );
-        let acc = accessor(&mut root, view, n, ComponentType::F32, Type::Vec3, None);
+        let acc = accessor(root, view, n, ComponentType::F32, Type::Vec3, None);
         attributes.insert(Valid(json::mesh::Semantic::Colors(0)), acc);
     }
 
-    for (sem, values) in &attrs {
+    for (sem, values) in attrs {
         let view = bin.view(
-            &mut root,
+            root,
             |out| values.iter().for_each(|v| out.extend(v.to_le_bytes())),
             Target::ArrayBuffer,
         );
-        let acc = accessor(&mut root, view, n, ComponentType::F32, Type::Scalar, None);
+        let acc = accessor(root, view, n, ComponentType::F32, Type::Scalar, None);
         // The semantic without its leading `_`, which `Extras` adds back.
         let name = sem[1..].to_string();
         attributes.insert(Valid(json::mesh::Semantic::Extras(name)), acc);
     }
 
+    attributes
+}
+
+/// Writes the triangles' indices (16-bit where every index fits) into
+/// `bin` and returns their accessor.
+fn index_accessor(
+    root: &mut json::Root,
+    bin: &mut Bin,
+    mesh: &Mesh,
+) -> json::Index<json::Accessor> {
+    use json::accessor::{ComponentType, Type};
+    use json::buffer::Target;
+    let n = mesh.positions.len();
     let short = n <= u16::MAX as usize;
     let view = bin.view(
-        &mut root,
+        root,
         |out| {
             for t in &mesh.triangles {
                 for &i in t {
@@ -339,25 +391,26 @@ pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
     } else {
         ComponentType::U32
     };
-    let indices = accessor(
-        &mut root,
+    accessor(
+        root,
         view,
         3 * mesh.triangles.len(),
         component,
         Type::Scalar,
         None,
-    );
-    while !bin.data.len().is_multiple_of(4) {
-        bin.data.push(0);
-    }
-    root.push(json::Buffer {
-        byte_length: USize64::from(bin.data.len()),
-        extensions: Default::default(),
-        extras: Default::default(),
-        name: None,
-        uri: None,
-    });
+    )
+}
 
+/// Adds the material, the mesh of one primitive, its node and the scene.
+fn add_scene(
+    root: &mut json::Root,
+    mesh: &Mesh,
+    attributes: BTreeMap<
+        json::validation::Checked<json::mesh::Semantic>,
+        json::Index<json::Accessor>,
+    >,
+    indices: json::Index<json::Accessor>,
+) {
     let material = root.push(json::Material {
         name: Some("weathered_stone".into()),
         pbr_metallic_roughness: json::material::PbrMetallicRoughness {
@@ -401,8 +454,11 @@ pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
         nodes: vec![node],
     });
     root.scene = Some(scene);
+}
 
-    let text = json::serialize::to_string(&root)
+/// The GLB container of `root` and `bin`; refuses one over 4 GiB.
+fn to_glb(root: &json::Root, bin: Bin) -> Result<Vec<u8>, MeshDataError> {
+    let text = json::serialize::to_string(root)
         .map_err(|e| MeshDataError::Invalid(format!("cannot serialize the glTF JSON: {e}")))?;
     // 12-byte header, two 8-byte chunk headers, both chunks padded to 4.
     let total = 28 + text.len().next_multiple_of(4) + bin.data.len();

@@ -16,7 +16,7 @@ pub mod winding;
 
 pub use bvh::{Bvh, ClosestHit, TriangleSource};
 pub use ray::RayHit;
-pub use triangulate::{newell_normal, triangulate_polygon};
+pub use triangulate::{fan_triangles, newell_normal, strip_triangles, triangulate_polygon};
 pub use winding::WindingNumber;
 
 pub use topology::{DisjointSets, Topology, TopologyStats};

@@ -1,5 +1,5 @@
 //! Triangulation of one planar-ish polygon, shared by the OBJ, PLY and USD
-//! readers.
+//! readers, and the triangles of strips and fans (PLY and glTF).
 //!
 //! Triangles and quads take the fast paths (a quad is split along the diagonal
 //! that keeps both halves on the polygon's side of its Newell normal, so
@@ -9,6 +9,35 @@
 //! exactly n - 2 triangles and no corner is lost.
 
 use glam::{DVec2, DVec3};
+
+/// The non-degenerate triangles of a triangle strip: triangle i is
+/// (s[i], s[i+1], s[i+2]) for even i and (s[i], s[i+2], s[i+1]) for odd i,
+/// so every one keeps the first's winding; those with a repeated index (the
+/// joins between strips) are left out.
+pub fn strip_triangles(strip: &[u32]) -> impl Iterator<Item = [u32; 3]> + '_ {
+    (0..strip.len().saturating_sub(2))
+        .map(|i| {
+            if i % 2 == 0 {
+                [strip[i], strip[i + 1], strip[i + 2]]
+            } else {
+                [strip[i], strip[i + 2], strip[i + 1]]
+            }
+        })
+        .filter(|t| !degenerate(t))
+}
+
+/// The non-degenerate triangles of a triangle fan around f[0], in glTF's
+/// order (f[i+1], f[i+2], f[0]).
+pub fn fan_triangles(fan: &[u32]) -> impl Iterator<Item = [u32; 3]> + '_ {
+    (0..fan.len().saturating_sub(2))
+        .map(|i| [fan[i + 1], fan[i + 2], fan[0]])
+        .filter(|t| !degenerate(t))
+}
+
+/// A triangle with a repeated index.
+fn degenerate(t: &[u32; 3]) -> bool {
+    t[0] == t[1] || t[1] == t[2] || t[0] == t[2]
+}
 
 /// Appends the triangles of the polygon `corners` (indices into `positions`)
 /// to `out`. Polygons with fewer than 3 corners add nothing.

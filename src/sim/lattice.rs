@@ -41,6 +41,8 @@
 //! fields flow across slab boundaries with no seams.
 
 use crate::slab::grid::SlabGrids;
+use crate::slab::laplacian::Stencil;
+use crate::slab::Slab;
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -187,103 +189,11 @@ impl Lattice {
     /// The lattice of `grids` with voxel `g` (grid order) at `order[g]`
     /// (empty: at g).
     fn ordered(grids: &SlabGrids, order: Vec<u32>) -> Lattice {
-        let (t, n) = (grids.tangential as i32, grids.normal as i32);
         let per_slab = grids.voxels_per_slab();
         let slabs = grids.slabs.len();
-        let global = |(s, ijk): (u32, [i32; 3])| (s as usize * per_slab + grids.linear(ijk)) as u32;
-        struct PerSlab {
-            volume: Vec<f64>,
-            center: Vec<DVec3>,
-            edge: Vec<[f64; 3]>,
-            axis: Vec<[u32; 6]>,
-            directed: Vec<(u32, u32, f64)>,
-        }
         let parts: Vec<PerSlab> = (0..slabs)
             .into_par_iter()
-            .map(|s| {
-                let slab = &grids.slabs[s];
-                let stencils = grids.slab_stencils(s as u32);
-                let mut p = PerSlab {
-                    volume: vec![0.0; per_slab],
-                    center: vec![DVec3::ZERO; per_slab],
-                    edge: vec![[0.0; 3]; per_slab],
-                    axis: vec![[NONE; 6]; per_slab],
-                    directed: Vec::new(),
-                };
-                for i in 0..t {
-                    for j in 0..t {
-                        for k in 0..n {
-                            let l = grids.linear([i, j, k]);
-                            let uvw = DVec3::new(
-                                (i as f64 + 0.5) / t as f64,
-                                (j as f64 + 0.5) / t as f64,
-                                (k as f64 + 0.5) / n as f64,
-                            );
-                            let jac = slab.jacobian(uvw);
-                            let vol = jac.determinant().abs() / (t * t * n) as f64;
-                            p.volume[l] = vol;
-                            p.center[l] = slab.point(uvw);
-                            p.edge[l] = [
-                                jac.col(0).length() / t as f64,
-                                jac.col(1).length() / t as f64,
-                                jac.col(2).length() / n as f64,
-                            ];
-                            let steps = [
-                                [1, 0, 0],
-                                [-1, 0, 0],
-                                [0, 1, 0],
-                                [0, -1, 0],
-                                [0, 0, 1],
-                                [0, 0, -1],
-                            ];
-                            for (d, o) in steps.iter().enumerate() {
-                                p.axis[l][d] = grids
-                                    .resolve(s as u32, [i + o[0], j + o[1], k + o[2]])
-                                    .map_or(NONE, global);
-                            }
-                            let me = (s * per_slab + l) as u32;
-                            let full = stencils[l]
-                                .as_ref()
-                                .filter(|st| grids.full_stencil(s as u32, [i, j, k], st));
-                            match full {
-                                Some(st) => {
-                                    for (o, &w) in st.offsets.iter().zip(&st.weights).skip(1) {
-                                        if w.is_nan() || w <= 0.0 {
-                                            continue;
-                                        }
-                                        if let Some(b) =
-                                            grids.resolve(s as u32, [i + o[0], j + o[1], k + o[2]])
-                                        {
-                                            let b = global(b);
-                                            if b != me {
-                                                p.directed.push((me, b, vol * w));
-                                            }
-                                        }
-                                    }
-                                }
-                                None => {
-                                    // Border voxel: two-point fluxes to the
-                                    // axis neighbours, V / L².
-                                    for &b in &p.axis[l] {
-                                        if b == NONE || b == me {
-                                            continue;
-                                        }
-                                        let q = grids.center(
-                                            (b as usize / per_slab) as u32,
-                                            grids.ijk(b as usize % per_slab),
-                                        );
-                                        let d2 = q.distance_squared(p.center[l]);
-                                        if d2 > 0.0 {
-                                            p.directed.push((me, b, vol / d2));
-                                        }
-                                    }
-                                }
-                            }
-                        }
-                    }
-                }
-                p
-            })
+            .map(|s| PerSlab::of(grids, s))
             .collect();
         let total = slabs * per_slab;
         let map = |g: u32| {
@@ -312,18 +222,177 @@ impl Lattice {
                 (a.min(b), a.max(b), c)
             }));
         }
-        // Entries that compare equal are equal to the bit, so an unstable
-        // (parallel) sort gives the same order as a stable one.
-        pairs.par_sort_unstable_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)).then(x.2.total_cmp(&y.2)));
-        let mut merged: Vec<(u32, u32, f64)> = Vec::new();
-        for (a, b, c) in pairs {
-            match merged.last_mut() {
-                Some(m) if m.0 == a && m.1 == b => m.2 = m.2.max(c),
-                _ => merged.push((a, b, c)),
+        let merged = merge_pairs(pairs);
+        let links = Links::of(total, &merged, &center);
+        let mut grid = vec![0u32; if order.is_empty() { 0 } else { total }];
+        for (g, &a) in order.iter().enumerate() {
+            grid[a as usize] = g as u32;
+        }
+        Lattice {
+            slabs,
+            per_slab,
+            tangential: grids.tangential,
+            normal: grids.normal,
+            volume,
+            center,
+            edge,
+            axis,
+            link_start: links.start,
+            link_to: links.to,
+            link_g: links.g,
+            link_len: links.len,
+            grid,
+            order,
+        }
+    }
+}
+
+/// One slab's voxels before they are put in the lattice's order: volumes,
+/// centres, edges, axis neighbours and the directed conductances.
+struct PerSlab {
+    volume: Vec<f64>,
+    center: Vec<DVec3>,
+    edge: Vec<[f64; 3]>,
+    axis: Vec<[u32; 6]>,
+    directed: Vec<(u32, u32, f64)>,
+}
+
+impl PerSlab {
+    /// Slab `s` of `grids`, voxels in grid order.
+    fn of(grids: &SlabGrids, s: usize) -> PerSlab {
+        let (t, n) = (grids.tangential as i32, grids.normal as i32);
+        let per_slab = grids.voxels_per_slab();
+        let slab = &grids.slabs[s];
+        let stencils = grids.slab_stencils(s as u32);
+        let mut p = PerSlab {
+            volume: vec![0.0; per_slab],
+            center: vec![DVec3::ZERO; per_slab],
+            edge: vec![[0.0; 3]; per_slab],
+            axis: vec![[NONE; 6]; per_slab],
+            directed: Vec::new(),
+        };
+        for i in 0..t {
+            for j in 0..t {
+                for k in 0..n {
+                    p.voxel(grids, s, slab, &stencils, [i, j, k]);
+                }
             }
         }
+        p
+    }
+
+    /// Voxel `[i, j, k]` of slab `s`: its geometry, its axis neighbours, and
+    /// its directed conductances (the stencil's positive weights times its
+    /// volume, or two-point fluxes V / L² to the axis neighbours at a border).
+    fn voxel(
+        &mut self,
+        grids: &SlabGrids,
+        s: usize,
+        slab: &Slab,
+        stencils: &[Option<Stencil>],
+        [i, j, k]: [i32; 3],
+    ) {
+        let (t, n) = (grids.tangential as i32, grids.normal as i32);
+        let per_slab = grids.voxels_per_slab();
+        let global = |(s, ijk): (u32, [i32; 3])| (s as usize * per_slab + grids.linear(ijk)) as u32;
+        let p = self;
+        let l = grids.linear([i, j, k]);
+        let uvw = DVec3::new(
+            (i as f64 + 0.5) / t as f64,
+            (j as f64 + 0.5) / t as f64,
+            (k as f64 + 0.5) / n as f64,
+        );
+        let jac = slab.jacobian(uvw);
+        let vol = jac.determinant().abs() / (t * t * n) as f64;
+        p.volume[l] = vol;
+        p.center[l] = slab.point(uvw);
+        p.edge[l] = [
+            jac.col(0).length() / t as f64,
+            jac.col(1).length() / t as f64,
+            jac.col(2).length() / n as f64,
+        ];
+        let steps = [
+            [1, 0, 0],
+            [-1, 0, 0],
+            [0, 1, 0],
+            [0, -1, 0],
+            [0, 0, 1],
+            [0, 0, -1],
+        ];
+        for (d, o) in steps.iter().enumerate() {
+            p.axis[l][d] = grids
+                .resolve(s as u32, [i + o[0], j + o[1], k + o[2]])
+                .map_or(NONE, global);
+        }
+        let me = (s * per_slab + l) as u32;
+        let full = stencils[l]
+            .as_ref()
+            .filter(|st| grids.full_stencil(s as u32, [i, j, k], st));
+        match full {
+            Some(st) => {
+                for (o, &w) in st.offsets.iter().zip(&st.weights).skip(1) {
+                    if w.is_nan() || w <= 0.0 {
+                        continue;
+                    }
+                    if let Some(b) = grids.resolve(s as u32, [i + o[0], j + o[1], k + o[2]]) {
+                        let b = global(b);
+                        if b != me {
+                            p.directed.push((me, b, vol * w));
+                        }
+                    }
+                }
+            }
+            None => {
+                // Border voxel: two-point fluxes to the
+                // axis neighbours, V / L².
+                for &b in &p.axis[l] {
+                    if b == NONE || b == me {
+                        continue;
+                    }
+                    let q = grids.center(
+                        (b as usize / per_slab) as u32,
+                        grids.ijk(b as usize % per_slab),
+                    );
+                    let d2 = q.distance_squared(p.center[l]);
+                    if d2 > 0.0 {
+                        p.directed.push((me, b, vol / d2));
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The unordered pairs of `pairs` (a < b) merged, each with the larger of
+/// its directed conductances, sorted by (a, b).
+fn merge_pairs(mut pairs: Vec<(u32, u32, f64)>) -> Vec<(u32, u32, f64)> {
+    // Entries that compare equal are equal to the bit, so an unstable
+    // (parallel) sort gives the same order as a stable one.
+    pairs.par_sort_unstable_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)).then(x.2.total_cmp(&y.2)));
+    let mut merged: Vec<(u32, u32, f64)> = Vec::new();
+    for (a, b, c) in pairs {
+        match merged.last_mut() {
+            Some(m) if m.0 == a && m.1 == b => m.2 = m.2.max(c),
+            _ => merged.push((a, b, c)),
+        }
+    }
+    merged
+}
+
+/// The links of every voxel, in compressed rows.
+struct Links {
+    start: Vec<u32>,
+    to: Vec<u32>,
+    g: Vec<f64>,
+    len: Vec<f64>,
+}
+
+impl Links {
+    /// The links of `total` voxels from the `merged` pairs, both ways, with
+    /// their lengths between the voxels' `center`s.
+    fn of(total: usize, merged: &[(u32, u32, f64)], center: &[DVec3]) -> Links {
         let mut count = vec![0u32; total + 1];
-        for &(a, b, _) in &merged {
+        for &(a, b, _) in merged {
             count[a as usize + 1] += 1;
             count[b as usize + 1] += 1;
         }
@@ -345,30 +414,16 @@ impl Lattice {
             link_len[at] = len;
             fill[from as usize] += 1;
         };
-        for &(a, b, g) in &merged {
+        for &(a, b, g) in merged {
             let len = center[a as usize].distance(center[b as usize]);
             put(a, b, g, len);
             put(b, a, g, len);
         }
-        let mut grid = vec![0u32; if order.is_empty() { 0 } else { total }];
-        for (g, &a) in order.iter().enumerate() {
-            grid[a as usize] = g as u32;
-        }
-        Lattice {
-            slabs,
-            per_slab,
-            tangential: grids.tangential,
-            normal: grids.normal,
-            volume,
-            center,
-            edge,
-            axis,
-            link_start,
-            link_to,
-            link_g,
-            link_len,
-            grid,
-            order,
+        Links {
+            start: link_start,
+            to: link_to,
+            g: link_g,
+            len: link_len,
         }
     }
 }

@@ -45,13 +45,13 @@ pub mod moisture;
 #[doc(hidden)]
 pub mod reference;
 pub mod state;
+mod step;
 pub mod transport;
 
 pub use environment::{Environment, Params, YEAR};
 pub use lattice::Lattice;
 pub use state::{Inputs, Medium, State, Zone};
 
-use context::StepContext;
 use rayon::prelude::*;
 
 #[derive(Debug, thiserror::Error)]
@@ -259,212 +259,6 @@ impl Simulation {
         self.scratch.active = None;
     }
 
-    /// One step with the visit sets built.
-    ///
-    /// Runs, in order: the surface pressure of the season; `n` sub-steps of
-    /// moisture and transport in one pass ([`transport::coupled_substep`])
-    /// each followed by the front; dissolution over the active time; drying
-    /// in dry seasons; crust; deposits; decay; erosion. The exposure masks do
-    /// not change before erosion, which updates them where it made air.
-    fn advance(&mut self) {
-        let clock = std::time::Instant::now();
-        let (n, sub, kappa, diffusivity) = self.substeps();
-        let season = self.season(self.state.step);
-        let lat = &self.lattice;
-        let med = &self.medium;
-        let params = self.params;
-        let dt = params.dt();
-        let active = dt * params.active_fraction;
-        let st = &mut self.state;
-        let Scratch {
-            active: sets,
-            next,
-            conc,
-            omega,
-        } = &mut self.scratch;
-        let Some(sets) = sets.as_mut() else {
-            return;
-        };
-        let per = lat.per_slab;
-        // Surface pressure of the season; air left by the last erosion to 0.
-        let rain = params.climate.rain;
-        {
-            let (zones, visit) = (&sets.zones, sets.visit());
-            st.pressure
-                .par_chunks_mut(per)
-                .enumerate()
-                .for_each(|(s, p)| {
-                    visit.each(s, per, |l| {
-                        let a = s * per + l;
-                        if zones[a] == Zone::Surface {
-                            p[l] = med.wetness[a] * rain * season;
-                        }
-                    })
-                });
-        }
-        for a in std::mem::take(&mut sets.to_zero) {
-            st.pressure[a as usize] = 0.0;
-        }
-        // Seconds in the sub-steps' moisture and transport pass and in the
-        // front, for the step's debug log.
-        let (mut in_pass, mut in_front) = (0.0, 0.0);
-        for _ in 0..n {
-            let pass = std::time::Instant::now();
-            // In a dry season only the moist voxels can hold a pressure:
-            // the sub-step changes nothing but them and their neighbours
-            // (`busy`), and the rest of the front advances by gravity alone.
-            // (Marking them costs a walk of their links: worth it while
-            // they are few, as on marble, not in a soaked sandstone.)
-            let dry = season == 0.0
-                && !sets.sweep
-                && sets.moist * 8 < sets.visit.iter().map(|w| w.count_ones() as usize).sum();
-            if dry {
-                sets.mark_busy(lat);
-            }
-            let visit = if dry { sets.busy() } else { sets.visit() };
-            // In a dry season with no moist voxel every pressure the
-            // sub-step reads is 0: no water or solute moves (only the front,
-            // by gravity), so the pass would change nothing.
-            let still = dry && sets.moist == 0;
-            let w = if still {
-                state::WaterBalance::default()
-            } else {
-                transport::coupled_substep(
-                    StepContext {
-                        lat,
-                        med,
-                        zones: &sets.zones,
-                        visit,
-                    },
-                    transport::Substep {
-                        dt: sub,
-                        kappa,
-                        diffusivity: &diffusivity,
-                        mobile: &sets.mobile,
-                    },
-                    &st.pressure,
-                    conc,
-                    next,
-                    &mut st.dissolved,
-                    &mut st.solid,
-                )
-            };
-            if !still {
-                let fresh = &next[..];
-                st.pressure
-                    .par_chunks_mut(per)
-                    .enumerate()
-                    .for_each(|(s, p)| visit.each(s, per, |l| p[l] = fresh[s * per + l]));
-            }
-            st.water.inflow += w.inflow;
-            st.water.evaporation += w.evaporation;
-            st.water.front_uptake += w.front_uptake;
-            in_pass += pass.elapsed().as_secs_f64();
-            let front_clock = std::time::Instant::now();
-            let words = sets.words;
-            let visit = active::Visit::Bits {
-                bits: &sets.visit,
-                words,
-            };
-            let moved = front::advance(
-                StepContext {
-                    lat,
-                    med,
-                    zones: &sets.zones,
-                    visit,
-                },
-                &params,
-                dry.then_some(front::Still {
-                    busy_bits: &sets.busy,
-                    words,
-                    cache: &mut sets.still_advance,
-                }),
-                &mut sets.front_factors,
-                st,
-                sub,
-            );
-            let changes: Vec<active::Change> = moved
-                .into_iter()
-                .map(|a| (a, Zone::Dry, Zone::Moist))
-                .collect();
-            sets.apply(lat, &changes);
-            in_front += front_clock.elapsed().as_secs_f64();
-        }
-        let rates: Vec<f64> = med.species.iter().map(|s| s.rate).collect();
-        let cx = StepContext {
-            lat,
-            med,
-            zones: &sets.zones,
-            visit: sets.visit(),
-        };
-        dissolution::step(
-            cx,
-            &st.pressure,
-            &rates,
-            active,
-            &mut st.dissolved,
-            &mut st.solid,
-        );
-        if season == 0.0 {
-            let dried = self::dry_out(cx, &params, st);
-            sets.apply(lat, &dried);
-        }
-        let cx = StepContext {
-            lat,
-            med,
-            zones: &sets.zones,
-            visit: sets.visit(),
-        };
-        crust::evaporate(cx, st);
-        crust::deposit(
-            cx,
-            &sets.masks,
-            params.climate.pollution,
-            params.intensity,
-            season,
-            dt,
-            st,
-        );
-        erosion::decay(
-            cx.visiting(sets.ever()),
-            &params,
-            &sets.masks,
-            st,
-            dt,
-            omega,
-        );
-        if params.erosion {
-            let gone = erosion::erode(cx, &params, &sets.masks, omega, self.seed, st, dt);
-            if !gone.is_empty() {
-                let changes = sets.eroded(lat, st, &gone);
-                // Moist voxels that erosion uncovered give their water to the air.
-                for &(a, before, after) in &changes {
-                    if before == Zone::Moist && after != Zone::Moist {
-                        let a = a as usize;
-                        st.water.evaporation += med.storage * lat.volume[a] * st.pressure[a];
-                    }
-                }
-                sets.apply(lat, &changes);
-            }
-        }
-        tracing::debug!(
-            step = st.step,
-            season,
-            substeps = n,
-            visited = sets
-                .visit
-                .iter()
-                .map(|w| w.count_ones() as u64)
-                .sum::<u64>(),
-            moist = sets.moist,
-            pass = in_pass,
-            front = in_front,
-            seconds = clock.elapsed().as_secs_f64(),
-            "step"
-        );
-        st.step += 1;
-    }
-
     /// Totals per species, summed slab by slab in order.
     pub fn totals(&self) -> Vec<Totals> {
         let ns = self.medium.species_count();
@@ -562,48 +356,6 @@ impl Simulation {
         let zones = self.state.zones(&self.lattice);
         moisture::moist_water(&self.lattice, &self.medium, &zones, &self.state.pressure)
     }
-}
-
-/// In a dry season: moist voxels (of `visit`) whose pressure fell below the
-/// threshold dry out; their water evaporates in place and their load
-/// recrystallizes. Returns their zone changes, in increasing order.
-fn dry_out(cx: StepContext, params: &Params, st: &mut State) -> Vec<active::Change> {
-    let StepContext {
-        lat,
-        med,
-        zones,
-        visit,
-    } = cx;
-    let ns = med.species_count();
-    let per = lat.per_slab;
-    let parts: Vec<(f64, Vec<active::Change>)> = st
-        .wet
-        .par_chunks_mut(per)
-        .zip(st.pressure.par_chunks_mut(per))
-        .zip(st.solid.par_chunks_mut(per * ns))
-        .zip(st.dissolved.par_chunks_mut(per * ns))
-        .enumerate()
-        .map(|(s, (((wet, p), sol), dis))| {
-            let mut dried = 0.0;
-            let mut changes = Vec::new();
-            visit.each(s, per, |l| {
-                let a = s * per + l;
-                if zones[a] == Zone::Moist && p[l] < params.dry_threshold {
-                    dried += med.storage * lat.volume[a] * p[l];
-                    p[l] = 0.0;
-                    wet[l] = 0;
-                    for i in 0..ns {
-                        sol[l * ns + i] += dis[l * ns + i];
-                        dis[l * ns + i] = 0.0;
-                    }
-                    changes.push((a as u32, Zone::Moist, Zone::Dry));
-                }
-            });
-            (dried, changes)
-        })
-        .collect();
-    st.water.dried += parts.iter().map(|p| p.0).sum::<f64>();
-    parts.into_iter().flat_map(|p| p.1).collect()
 }
 
 #[cfg(test)]

@@ -153,21 +153,19 @@ pub fn coupled_substep(
         .enumerate()
         .map(|(s, ((out, dis), sol))| {
             let mut w = WaterBalance::default();
-            let mut elsewhere = Vec::new();
+            let mut loads = DryLoads {
+                here: s * per..(s + 1) * per,
+                sol,
+                elsewhere: Vec::new(),
+            };
             let mut flux = vec![0.0; nm];
             let mut fd = vec![0.0; nm];
-            let here = s * per..(s + 1) * per;
             visit.each_ahead(s, per, |l, ahead| {
                 let c = s * per + ahead;
                 // Only a wet voxel walks its links (see below): fetch those
                 // of the wet voxel ahead.
                 if matches!(zones[c], Zone::Moist | Zone::Surface) {
-                    let kc = lat.link_start[c] as usize;
-                    prefetch(&lat.link_to, kc);
-                    prefetch(&lat.link_g, kc);
-                    prefetch(&lat.link_g, kc + 8);
-                    prefetch(&med.link_phi, kc);
-                    prefetch(&med.link_phi, kc + 8);
+                    prefetch_links(cx, c);
                     prefetch(dis, ahead * ns);
                 }
                 let a = s * per + l;
@@ -202,22 +200,10 @@ pub fn coupled_substep(
                     let phi = med.link_phi[k];
                     // moisture::water_flux, term by term.
                     let q = sk * g * phi * (pa - pb) * dt;
-                    match za {
-                        Zone::Moist => {
-                            sum += q;
-                            match zb {
-                                Zone::Surface if q < 0.0 => w.inflow -= q,
-                                Zone::Surface => w.evaporation += q,
-                                Zone::Dry => w.front_uptake += q,
-                                _ => {}
-                            }
-                        }
-                        Zone::Surface if zb == Zone::Dry => {
-                            w.inflow += q;
-                            w.front_uptake += q;
-                        }
-                        _ => {}
+                    if za == Zone::Moist {
+                        sum += q;
                     }
+                    book_water(&mut w, za, zb, q);
                     let wet_b = matches!(zb, Zone::Moist | Zone::Surface);
                     let film = if wet_b {
                         dt * g * phi * med.storage * pa.min(pb).max(0.0)
@@ -244,16 +230,7 @@ pub fn coupled_substep(
                         // Water that runs into dry stone leaves its load in
                         // the dry voxel's solid (C = 0 there, so up = C_a
                         // whenever anything moves).
-                        if here.contains(&b) {
-                            let pool = &mut sol[(b - s * per) * ns..(b - s * per + 1) * ns];
-                            for (&i, &c) in mobile.iter().zip(up) {
-                                pool[i] += q * c;
-                            }
-                        } else {
-                            for (&i, &c) in mobile.iter().zip(up) {
-                                elsewhere.push((b as u32, i as u32, q * c));
-                            }
-                        }
+                        loads.leave(b, ns, mobile, up, q);
                     }
                 }
                 if za == Zone::Moist {
@@ -268,7 +245,7 @@ pub fn coupled_substep(
                     pool[i] -= f;
                 }
             });
-            (w, elsewhere)
+            (w, loads.elsewhere)
         })
         .collect();
     let mut total = WaterBalance::default();
@@ -281,4 +258,64 @@ pub fn coupled_substep(
         }
     }
     total
+}
+
+/// Where the loads that water carries into dry voxels go: the solid `sol`
+/// of the voxels `here` (one slab's, in the pass over that slab), and the
+/// others' (voxel, species, kg) in `elsewhere`, added after the pass.
+struct DryLoads<'a> {
+    here: std::ops::Range<usize>,
+    sol: &'a mut [f64],
+    elsewhere: Vec<(u32, u32, f64)>,
+}
+
+impl DryLoads<'_> {
+    /// Leaves `q` m³ of water at concentrations `up` (of the species
+    /// `mobile`, of `ns`) in dry voxel `b`.
+    #[inline(always)]
+    fn leave(&mut self, b: usize, ns: usize, mobile: &[usize], up: &[f64], q: f64) {
+        if self.here.contains(&b) {
+            let l = b - self.here.start;
+            let pool = &mut self.sol[l * ns..(l + 1) * ns];
+            for (&i, &c) in mobile.iter().zip(up) {
+                pool[i] += q * c;
+            }
+        } else {
+            for (&i, &c) in mobile.iter().zip(up) {
+                self.elsewhere.push((b as u32, i as u32, q * c));
+            }
+        }
+    }
+}
+
+/// Fetches the links of wet voxel `c` ahead of their walk.
+#[inline(always)]
+fn prefetch_links(cx: StepContext, c: usize) {
+    let (lat, med) = (cx.lat, cx.med);
+    let kc = lat.link_start[c] as usize;
+    prefetch(&lat.link_to, kc);
+    prefetch(&lat.link_g, kc);
+    prefetch(&lat.link_g, kc + 8);
+    prefetch(&med.link_phi, kc);
+    prefetch(&med.link_phi, kc + 8);
+}
+
+/// Books the water `q` (m³) that crossed from a wet voxel of zone `za` to
+/// its neighbour of zone `zb` into the boundary tallies: rain taken in and
+/// evaporation at the surface, uptake by the front.
+#[inline(always)]
+fn book_water(w: &mut WaterBalance, za: Zone, zb: Zone, q: f64) {
+    match za {
+        Zone::Moist => match zb {
+            Zone::Surface if q < 0.0 => w.inflow -= q,
+            Zone::Surface => w.evaporation += q,
+            Zone::Dry => w.front_uptake += q,
+            _ => {}
+        },
+        Zone::Surface if zb == Zone::Dry => {
+            w.inflow += q;
+            w.front_uptake += q;
+        }
+        _ => {}
+    }
 }

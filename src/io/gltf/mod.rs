@@ -36,7 +36,7 @@
 mod data;
 
 use crate::io::{read_bytes, Location, ReadError};
-use crate::mesh::{Mesh, MeshFormat, Provenance, UpAxis};
+use crate::mesh::{fan_triangles, strip_triangles, Mesh, MeshFormat, Provenance, UpAxis};
 use data::{load_buffers, read_accessor, Values};
 use glam::{DMat3, DMat4, DQuat, DVec3, Vec3};
 use gltf::mesh::{Mode, Semantic};
@@ -175,7 +175,17 @@ struct Builder {
     skipped: usize,
 }
 
+/// A primitive's optional vertex arrays: NORMAL, COLOR_0 and the custom
+/// scalar attributes (`_NAME`, by name without the underscore).
+struct Given {
+    normals: Option<Values>,
+    colors: Option<Values>,
+    attrs: Vec<(String, Values)>,
+}
+
 impl Builder {
+    /// Adds primitive `prim` of mesh `mesh`, placed by `world`; skips (with a
+    /// warning) one that is not made of triangles.
     fn add(
         &mut self,
         prim: &gltf::Primitive,
@@ -215,89 +225,20 @@ impl Builder {
                 "the scene has more than 2^32 - 1 vertices",
             ));
         }
-        let same_count = |acc: &gltf::Accessor, values: &Values, what: &str| {
-            if values.count() == n {
-                Ok(())
-            } else {
-                Err(ReadError::malformed(
-                    path,
-                    Location::Accessor(acc.index()),
-                    format!(
-                        "{what} has {} elements but POSITION has {n}",
-                        values.count()
-                    ),
-                ))
-            }
-        };
-
-        let mut normals = None;
-        let mut colors = None;
-        let mut attrs = Vec::new();
-        for (semantic, acc) in prim.attributes() {
-            match semantic {
-                Semantic::Normals => {
-                    let v = read_vec(&acc, &[3], "NORMAL", buffers, path)?;
-                    same_count(&acc, &v, "NORMAL")?;
-                    normals = Some(v);
-                }
-                Semantic::Colors(0) => {
-                    let v = read_vec(&acc, &[3, 4], "COLOR_0", buffers, path)?;
-                    same_count(&acc, &v, "COLOR_0")?;
-                    colors = Some(v);
-                }
-                Semantic::Extras(name) => {
-                    if acc.dimensions() != gltf::accessor::Dimensions::Scalar {
-                        tracing::warn!(
-                            "{}: {}: attribute _{name} is not SCALAR; skipped",
-                            path.display(),
-                            label()
-                        );
-                        continue;
-                    }
-                    let v = read_accessor(&acc, buffers, path)?;
-                    same_count(&acc, &v, &format!("_{name}"))?;
-                    attrs.push((name, v));
-                }
-                _ => {}
-            }
+        let given = read_given(prim, n, buffers, path, &label())?;
+        let indices = read_indices(prim, &pos_acc, n, buffers, path)?;
+        if self.push_triangles(mode, &indices, world, base) == 0 {
+            tracing::warn!("{}: {}: no triangles", path.display(), label());
         }
+        self.primitives += 1;
+        self.append_vertices(world, base, &positions, given);
+        Ok(())
+    }
 
-        let indices: Vec<u32> = match prim.indices() {
-            Some(acc) => {
-                let v = read_vec(&acc, &[1], "indices", buffers, path)?;
-                let mut out = Vec::with_capacity(v.data.len());
-                for (k, &i) in v.data.iter().enumerate() {
-                    if i.fract() != 0.0 || i < 0.0 || i >= n as f64 {
-                        return Err(ReadError::malformed(
-                            path,
-                            Location::Accessor(acc.index()),
-                            format!(
-                                "index {k} is {i}, out of range for the {n} vertices of POSITION"
-                            ),
-                        ));
-                    }
-                    out.push(i as u32);
-                }
-                out
-            }
-            None => (0..n as u32).collect(),
-        };
-        if mode == Mode::Triangles && !indices.len().is_multiple_of(3) {
-            let at = prim
-                .indices()
-                .map_or(Location::Accessor(pos_acc.index()), |a| {
-                    Location::Accessor(a.index())
-                });
-            return Err(ReadError::malformed(
-                path,
-                at,
-                format!(
-                    "a TRIANGLES primitive has {} vertices, not a multiple of 3",
-                    indices.len()
-                ),
-            ));
-        }
-
+    /// Appends the triangles `indices` make in `mode` (strips and fans
+    /// without their degenerate joins), offset by `base` and turned to keep
+    /// their winding where `world` mirrors; returns how many.
+    fn push_triangles(&mut self, mode: Mode, indices: &[u32], world: &DMat4, base: usize) -> usize {
         let flip = DMat3::from_mat4(*world).determinant() < 0.0;
         let b = base as u32;
         let before = self.triangles.len();
@@ -305,29 +246,26 @@ impl Builder {
             let t = if flip { [t[0], t[2], t[1]] } else { t };
             self.triangles.push(t.map(|i| i + b));
         };
-        let degenerate = |t: &[u32; 3]| t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
-        let m = indices.len();
         match mode {
             Mode::Triangles => indices
                 .chunks_exact(3)
                 .for_each(|c| push([c[0], c[1], c[2]])),
-            Mode::TriangleStrip => (0..m.saturating_sub(2))
-                .map(|i| {
-                    let odd = i % 2;
-                    [indices[i], indices[i + 1 + odd], indices[i + 2 - odd]]
-                })
-                .filter(|t| !degenerate(t))
-                .for_each(&mut push),
-            _ => (0..m.saturating_sub(2))
-                .map(|i| [indices[i + 1], indices[i + 2], indices[0]])
-                .filter(|t| !degenerate(t))
-                .for_each(&mut push),
+            Mode::TriangleStrip => strip_triangles(indices).for_each(&mut push),
+            _ => fan_triangles(indices).for_each(&mut push),
         }
-        if self.triangles.len() == before {
-            tracing::warn!("{}: {}: no triangles", path.display(), label());
-        }
-        self.primitives += 1;
+        self.triangles.len() - before
+    }
 
+    /// Appends the `positions` placed by `world`, and the `given` arrays
+    /// (normals by the inverse transpose), filling the arrays one side
+    /// lacks for the vertices from `base` on.
+    fn append_vertices(&mut self, world: &DMat4, base: usize, positions: &Values, given: Given) {
+        let n = positions.count();
+        let Given {
+            normals,
+            colors,
+            attrs,
+        } = given;
         self.positions.extend(
             positions
                 .data
@@ -380,7 +318,6 @@ impl Builder {
                 self.attributes.insert(name, s);
             }
         }
-        Ok(())
     }
 
     fn finish(self, path: &Path, format: MeshFormat) -> Result<Mesh, ReadError> {
@@ -409,6 +346,117 @@ impl Builder {
             },
         })
     }
+}
+
+/// The NORMAL, COLOR_0 and scalar `_NAME` arrays of `prim`, each checked to
+/// have the `n` elements of POSITION (`label` names the primitive in
+/// warnings).
+fn read_given(
+    prim: &gltf::Primitive,
+    n: usize,
+    buffers: &[Vec<u8>],
+    path: &Path,
+    label: &str,
+) -> Result<Given, ReadError> {
+    let same_count = |acc: &gltf::Accessor, values: &Values, what: &str| {
+        if values.count() == n {
+            Ok(())
+        } else {
+            Err(ReadError::malformed(
+                path,
+                Location::Accessor(acc.index()),
+                format!(
+                    "{what} has {} elements but POSITION has {n}",
+                    values.count()
+                ),
+            ))
+        }
+    };
+
+    let mut normals = None;
+    let mut colors = None;
+    let mut attrs = Vec::new();
+    for (semantic, acc) in prim.attributes() {
+        match semantic {
+            Semantic::Normals => {
+                let v = read_vec(&acc, &[3], "NORMAL", buffers, path)?;
+                same_count(&acc, &v, "NORMAL")?;
+                normals = Some(v);
+            }
+            Semantic::Colors(0) => {
+                let v = read_vec(&acc, &[3, 4], "COLOR_0", buffers, path)?;
+                same_count(&acc, &v, "COLOR_0")?;
+                colors = Some(v);
+            }
+            Semantic::Extras(name) => {
+                if acc.dimensions() != gltf::accessor::Dimensions::Scalar {
+                    tracing::warn!(
+                        "{}: {}: attribute _{name} is not SCALAR; skipped",
+                        path.display(),
+                        label
+                    );
+                    continue;
+                }
+                let v = read_accessor(&acc, buffers, path)?;
+                same_count(&acc, &v, &format!("_{name}"))?;
+                attrs.push((name, v));
+            }
+            _ => {}
+        }
+    }
+
+    Ok(Given {
+        normals,
+        colors,
+        attrs,
+    })
+}
+
+/// The indices of `prim` (0 to n - 1 where it has none), each checked to
+/// be a vertex of POSITION (`pos_acc`, `n` elements), and for TRIANGLES a
+/// multiple of 3.
+fn read_indices(
+    prim: &gltf::Primitive,
+    pos_acc: &gltf::Accessor,
+    n: usize,
+    buffers: &[Vec<u8>],
+    path: &Path,
+) -> Result<Vec<u32>, ReadError> {
+    let indices: Vec<u32> = match prim.indices() {
+        Some(acc) => {
+            let v = read_vec(&acc, &[1], "indices", buffers, path)?;
+            let mut out = Vec::with_capacity(v.data.len());
+            for (k, &i) in v.data.iter().enumerate() {
+                if i.fract() != 0.0 || i < 0.0 || i >= n as f64 {
+                    return Err(ReadError::malformed(
+                        path,
+                        Location::Accessor(acc.index()),
+                        format!("index {k} is {i}, out of range for the {n} vertices of POSITION"),
+                    ));
+                }
+                out.push(i as u32);
+            }
+            out
+        }
+        None => (0..n as u32).collect(),
+    };
+    if prim.mode() == Mode::Triangles && !indices.len().is_multiple_of(3) {
+        let at = prim
+            .indices()
+            .map_or(Location::Accessor(pos_acc.index()), |a| {
+                Location::Accessor(a.index())
+            });
+        return Err(ReadError::malformed(
+            path,
+            at,
+            format!(
+                "a TRIANGLES primitive has {} vertices, not a multiple of 3",
+                indices.len()
+            ),
+        ));
+    }
+
+    Ok(indices)
 }
 
 /// Reads an accessor that must have one of `dims` components per element.

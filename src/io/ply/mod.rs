@@ -33,7 +33,7 @@ mod data;
 mod header;
 
 use crate::io::{Location, ReadError};
-use crate::mesh::{triangulate_polygon, Mesh, MeshFormat, Provenance, UpAxis};
+use crate::mesh::{strip_triangles, triangulate_polygon, Mesh, MeshFormat, Provenance, UpAxis};
 use data::Cursor;
 use glam::{DVec3, Vec3};
 use header::{Element, Encoding, Kind, Scalar};
@@ -255,19 +255,11 @@ fn vertex_index(
     Ok(v as u32)
 }
 
-/// Appends the non-degenerate triangles of one strip; returns how many.
+/// Appends the non-degenerate triangles of one strip
+/// ([`strip_triangles`]); returns how many.
 fn push_strip(strip: &[u32], out: &mut Vec<[u32; 3]>) -> usize {
     let before = out.len();
-    for i in 0..strip.len().saturating_sub(2) {
-        let t = if i % 2 == 0 {
-            [strip[i], strip[i + 1], strip[i + 2]]
-        } else {
-            [strip[i], strip[i + 2], strip[i + 1]]
-        };
-        if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
-            out.push(t);
-        }
-    }
+    out.extend(strip_triangles(strip));
     out.len() - before
 }
 

@@ -8,10 +8,15 @@
 #     readers), numpy (kept apart from
 #     Debian's numpy 1.24 that pyopenvdb needs; see ../shared/reference/validators.md).
 #   - npm, in .tools/node: gltf-validator.
+#   - rustup: clippy, for the house rules (scripts/house_check.sh).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 tools="$root/.tools"
 mkdir -p "$tools"
+
+if ! cargo clippy --version >/dev/null 2>&1 && command -v rustup >/dev/null 2>&1; then
+  rustup component add clippy
+fi
 
 need_apt=0
 command -v vdb_print >/dev/null 2>&1 || need_apt=1

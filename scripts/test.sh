@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite, on a fresh machine or this one: installs the
-# independent tools the tests check our outputs with, then runs cargo test and
-# closes with one line totalling every test binary: "N passed, N failed".
+# independent tools the tests check our outputs with, runs cargo test, then the
+# house rules (scripts/house_check.sh: clippy, rustdoc, file sizes), and closes
+# with one line totalling every test binary: "N passed, N failed".
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-test-tools.sh
@@ -13,6 +14,12 @@ passed=$(grep -Eo 'test result: [a-zA-Z]+\. [0-9]+ passed' "$log" | grep -Eo '[0
 failed=$(grep -Eo '[0-9]+ failed;' "$log" | awk '{s+=$1} END {print s+0}')
 if [ "$status" -ne 0 ] && [ "$failed" -eq 0 ]; then
   failed=1  # the build or a test binary failed before it could report
+fi
+house=0
+bash scripts/house_check.sh || house=$?
+if [ "$house" -ne 0 ]; then
+  failed=$((failed + 1))
+  [ "$status" -ne 0 ] || status=$house
 fi
 echo
 echo "$passed passed, $failed failed"

@@ -11,6 +11,9 @@
 // rejects NaN along with the values out of range, which `x <= 0.0` would let
 // through.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+// No function outside the tests over 120 lines (clippy.toml).
+#![warn(clippy::too_many_lines)]
+#![cfg_attr(test, allow(clippy::too_many_lines))]
 
 pub mod alloc;
 pub mod exposure;

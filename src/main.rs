@@ -1,6 +1,9 @@
 //! The `stoneweather` command line. Argument parsing and error reporting only:
 //! the work is in `stoneweather::pipeline`.
 
+// No function over 120 lines (clippy.toml).
+#![warn(clippy::too_many_lines)]
+
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;

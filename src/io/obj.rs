@@ -14,6 +14,10 @@ use crate::mesh::{triangulate_polygon, Mesh, MeshFormat, Provenance, UpAxis};
 use glam::{DVec3, Vec3};
 use std::path::Path;
 
+/// A face's corners, resolved to 0-based indices, with the line that
+/// defined it: vertex and (where given) normal of each corner.
+type Face = (usize, Vec<i64>, Vec<Option<i64>>);
+
 /// Parses an OBJ file held in memory. `path` is used for provenance and errors.
 pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh, ReadError> {
     let mut positions: Vec<DVec3> = Vec::new();
@@ -22,7 +26,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh, ReadError> {
     // Corner lists of every face, with the line that defined it, resolved to
     // 0-based indices. Positive indices may point forward (some exporters
     // write faces first), so ranges are checked once the whole file is read.
-    let mut faces: Vec<(usize, Vec<i64>, Vec<Option<i64>>)> = Vec::new();
+    let mut faces: Vec<Face> = Vec::new();
     let mut texcoords = 0i64;
 
     let malformed =
@@ -41,26 +45,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh, ReadError> {
         };
         match keyword {
             "v" => {
-                let vals = parse_floats(words, lineno, path)?;
-                let (p, c) = match vals.len() {
-                    3 | 4 => (DVec3::new(vals[0], vals[1], vals[2]), None),
-                    6 | 7 => (
-                        DVec3::new(vals[0], vals[1], vals[2]),
-                        Some(Vec3::new(vals[3] as f32, vals[4] as f32, vals[5] as f32)),
-                    ),
-                    n => {
-                        return Err(malformed(
-                            lineno,
-                            format!("vertex has {n} numbers; expected 3, 4, 6 or 7"),
-                        ))
-                    }
-                };
-                if !p.is_finite() {
-                    return Err(malformed(
-                        lineno,
-                        format!("vertex position {p} is not finite"),
-                    ));
-                }
+                let (p, c) = parse_vertex(words, lineno, path)?;
                 positions.push(p);
                 colors.push(c);
             }
@@ -75,35 +60,12 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh, ReadError> {
                 file_normals.push(Vec3::new(vals[0] as f32, vals[1] as f32, vals[2] as f32));
             }
             "vt" => texcoords += 1,
-            "f" | "fo" => {
-                let mut corners = Vec::new();
-                let mut corner_normals = Vec::new();
-                for word in words {
-                    let mut parts = word.split('/');
-                    let v = parts.next().unwrap_or("");
-                    let vt = parts.next();
-                    let vn = parts.next();
-                    let vi = parse_index(v, positions.len(), lineno, path, "vertex")?;
-                    if let Some(vt) = vt.filter(|s| !s.is_empty()) {
-                        parse_index(vt, texcoords as usize, lineno, path, "texture coordinate")?;
-                    }
-                    let ni = match vn.filter(|s| !s.is_empty()) {
-                        Some(s) => {
-                            Some(parse_index(s, file_normals.len(), lineno, path, "normal")?)
-                        }
-                        None => None,
-                    };
-                    corners.push(vi);
-                    corner_normals.push(ni);
-                }
-                if corners.len() < 3 {
-                    return Err(malformed(
-                        lineno,
-                        format!("face has {} corners; at least 3 needed", corners.len()),
-                    ));
-                }
-                faces.push((lineno, corners, corner_normals));
-            }
+            "f" | "fo" => faces.push(parse_face(
+                words,
+                (positions.len(), texcoords as usize, file_normals.len()),
+                lineno,
+                path,
+            )?),
             // Grouping, materials and free-form geometry carry nothing we use.
             "o" | "g" | "s" | "usemtl" | "mtllib" | "l" | "p" | "vp" | "cstype" | "deg"
             | "curv" | "curv2" | "surf" | "parm" | "trim" | "hole" | "scrv" | "sp" | "end"
@@ -120,11 +82,116 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh, ReadError> {
         }
     }
 
+    let (triangles, normals) = assemble(&positions, &file_normals, &faces, path)?;
+    let colors = if colors.iter().any(Option::is_some) {
+        Some(colors.into_iter().map(|c| c.unwrap_or(Vec3::ONE)).collect())
+    } else {
+        None
+    };
+
+    Ok(Mesh {
+        positions,
+        triangles,
+        normals,
+        colors,
+        attributes: Default::default(),
+        source_polygons: faces.len(),
+        provenance: Provenance {
+            source: path.to_path_buf(),
+            format: MeshFormat::Obj,
+            up_axis: UpAxis::Y,
+            meters_per_unit: 1.0,
+        },
+    })
+}
+
+/// A `v` statement: the position, and the colour where it has one.
+fn parse_vertex<'a>(
+    words: impl Iterator<Item = &'a str>,
+    lineno: usize,
+    path: &Path,
+) -> Result<(DVec3, Option<Vec3>), ReadError> {
+    let malformed =
+        |line: usize, msg: String| ReadError::malformed(path, Location::Line(line), msg);
+    let vals = parse_floats(words, lineno, path)?;
+    let (p, c) = match vals.len() {
+        3 | 4 => (DVec3::new(vals[0], vals[1], vals[2]), None),
+        6 | 7 => (
+            DVec3::new(vals[0], vals[1], vals[2]),
+            Some(Vec3::new(vals[3] as f32, vals[4] as f32, vals[5] as f32)),
+        ),
+        n => {
+            return Err(malformed(
+                lineno,
+                format!("vertex has {n} numbers; expected 3, 4, 6 or 7"),
+            ))
+        }
+    };
+    if !p.is_finite() {
+        return Err(malformed(
+            lineno,
+            format!("vertex position {p} is not finite"),
+        ));
+    }
+    Ok((p, c))
+}
+
+/// An `f` statement's corners, resolved against the `counts` of vertices,
+/// texture coordinates and normals read so far.
+fn parse_face<'a>(
+    words: impl Iterator<Item = &'a str>,
+    counts: (usize, usize, usize),
+    lineno: usize,
+    path: &Path,
+) -> Result<Face, ReadError> {
+    let malformed =
+        |line: usize, msg: String| ReadError::malformed(path, Location::Line(line), msg);
+    let mut corners = Vec::new();
+    let mut corner_normals = Vec::new();
+    for word in words {
+        let mut parts = word.split('/');
+        let v = parts.next().unwrap_or("");
+        let vt = parts.next();
+        let vn = parts.next();
+        let vi = parse_index(v, counts.0, lineno, path, "vertex")?;
+        if let Some(vt) = vt.filter(|s| !s.is_empty()) {
+            parse_index(vt, counts.1, lineno, path, "texture coordinate")?;
+        }
+        let ni = match vn.filter(|s| !s.is_empty()) {
+            Some(s) => Some(parse_index(s, counts.2, lineno, path, "normal")?),
+            None => None,
+        };
+        corners.push(vi);
+        corner_normals.push(ni);
+    }
+    if corners.len() < 3 {
+        return Err(malformed(
+            lineno,
+            format!("face has {} corners; at least 3 needed", corners.len()),
+        ));
+    }
+    Ok((lineno, corners, corner_normals))
+}
+
+/// Triangles, and vertex normals where the file gives any.
+type Assembled = (Vec<[u32; 3]>, Option<Vec<Vec3>>);
+
+/// The triangles of `faces`, each corner checked against the vertices and
+/// normals read, and the vertex normals (the sum of each vertex's corner
+/// normals, normalized) where the faces give any.
+fn assemble(
+    positions: &[DVec3],
+    file_normals: &[Vec3],
+    faces: &[Face],
+    path: &Path,
+) -> Result<Assembled, ReadError> {
+    let malformed =
+        |line: usize, msg: String| ReadError::malformed(path, Location::Line(line), msg);
     let nv = positions.len();
     let mut triangles = Vec::with_capacity(faces.len() * 2);
     let mut normal_sum = vec![Vec3::ZERO; if file_normals.is_empty() { 0 } else { nv }];
     let mut corners_u32 = Vec::new();
-    for (lineno, corners, corner_normals) in &faces {
+    for (lineno, corners, corner_normals) in faces {
         corners_u32.clear();
         for (&c, &cn) in corners.iter().zip(corner_normals) {
             if c < 0 || c as usize >= nv {
@@ -151,7 +218,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh, ReadError> {
             }
             corners_u32.push(c as u32);
         }
-        triangulate_polygon(&positions, &corners_u32, &mut triangles);
+        triangulate_polygon(positions, &corners_u32, &mut triangles);
     }
 
     let normals = if normal_sum.iter().any(|n| *n != Vec3::ZERO) {
@@ -164,26 +231,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh, ReadError> {
     } else {
         None
     };
-    let colors = if colors.iter().any(Option::is_some) {
-        Some(colors.into_iter().map(|c| c.unwrap_or(Vec3::ONE)).collect())
-    } else {
-        None
-    };
-
-    Ok(Mesh {
-        positions,
-        triangles,
-        normals,
-        colors,
-        attributes: Default::default(),
-        source_polygons: faces.len(),
-        provenance: Provenance {
-            source: path.to_path_buf(),
-            format: MeshFormat::Obj,
-            up_axis: UpAxis::Y,
-            meters_per_unit: 1.0,
-        },
-    })
+    Ok((triangles, normals))
 }
 
 fn parse_floats<'a>(

@@ -11,7 +11,7 @@
 use glam::{DVec2, DVec3};
 
 /// The non-degenerate triangles of a triangle strip: triangle i is
-/// (s[i], s[i+1], s[i+2]) for even i and (s[i], s[i+2], s[i+1]) for odd i,
+/// `(s[i], s[i+1], s[i+2])` for even i and `(s[i], s[i+2], s[i+1])` for odd i,
 /// so every one keeps the first's winding; those with a repeated index (the
 /// joins between strips) are left out.
 pub fn strip_triangles(strip: &[u32]) -> impl Iterator<Item = [u32; 3]> + '_ {
@@ -26,8 +26,8 @@ pub fn strip_triangles(strip: &[u32]) -> impl Iterator<Item = [u32; 3]> + '_ {
         .filter(|t| !degenerate(t))
 }
 
-/// The non-degenerate triangles of a triangle fan around f[0], in glTF's
-/// order (f[i+1], f[i+2], f[0]).
+/// The non-degenerate triangles of a triangle fan around `f[0]`, in glTF's
+/// order `(f[i+1], f[i+2], f[0])`.
 pub fn fan_triangles(fan: &[u32]) -> impl Iterator<Item = [u32; 3]> + '_ {
     (0..fan.len().saturating_sub(2))
         .map(|i| [fan[i + 1], fan[i + 2], fan[0]])

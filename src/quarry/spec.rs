@@ -303,16 +303,17 @@ impl StoneSpec {
 
     /// Checks every value; the message names the mineral, phase or field.
     fn check(&self) -> Result<(), String> {
-        let finite_nonneg = |what: String, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(format!("{what} is {v}, expected a finite value >= 0"))
-            }
-        };
         if !(self.ior.is_finite() && self.ior >= 1.0 && self.ior <= 4.0) {
             return Err(format!("ior is {}, expected 1 to 4", self.ior));
         }
+        self.check_minerals()?;
+        self.check_phases()?;
+        self.check_pattern()
+    }
+
+    /// The minerals: named once each, positive density, finite non-negative
+    /// rates and optics with some extinction.
+    fn check_minerals(&self) -> Result<(), String> {
         if self.minerals.is_empty() {
             return Err("no [[minerals]]".into());
         }
@@ -342,6 +343,12 @@ impl StoneSpec {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The phases: shares and fractions in [0, 1] summing to 1, porosity
+    /// below 1, compositions of listed minerals.
+    fn check_phases(&self) -> Result<(), String> {
         if self.phases.is_empty() {
             return Err("no [[phases]]".into());
         }
@@ -389,6 +396,11 @@ impl StoneSpec {
         if (total - 1.0).abs() > 1e-6 {
             return Err(format!("the phase shares sum to {total}, expected 1"));
         }
+        Ok(())
+    }
+
+    /// The pattern's parameters, each in its range.
+    fn check_pattern(&self) -> Result<(), String> {
         let check_normal = |n: [f64; 3]| {
             let len = glam::DVec3::from(n).length();
             if len.is_finite() && len > 1e-12 {
@@ -461,6 +473,15 @@ impl StoneSpec {
             }
         }
         Ok(())
+    }
+}
+
+/// Ok where `v` is finite and at least 0; else a message naming `what`.
+fn finite_nonneg(what: String, v: f64) -> Result<(), String> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(format!("{what} is {v}, expected a finite value >= 0"))
     }
 }
 

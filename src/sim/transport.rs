@@ -92,8 +92,8 @@ fn concentrations(
 }
 
 /// One sub-step of moisture and transport in one pass over the links: the
-/// same results as [`super::moisture::substep`] (into `next`, its water
-/// balance returned) followed by [`substep`] (on `dissolved` and `solid`),
+/// same results as [`super::reference::moisture_substep`] (into `next`, its water
+/// balance returned) followed by [`super::reference::transport_substep`] (on `dissolved` and `solid`),
 /// both from the pressure `p` the sub-step starts from: the pressure, the
 /// balance and the dissolved pools to the bit, the solid of the dry voxels
 /// at the front up to the order of its sum. Only wet voxels walk their
@@ -108,7 +108,7 @@ fn concentrations(
 /// must match `med.porosity` (see [`Medium::refresh_link_phi`]).
 ///
 /// Only the voxels of `visit` are updated, and only their entries of `next`
-/// are written: with [`Visit::All`] `next` is the whole new pressure; with
+/// are written: with [`Visit::All`](super::active::Visit::All) `next` is the whole new pressure; with
 /// the step's visit set ([`super::active`]: the wet voxels and the front,
 /// the only ones a sub-step changes) the caller copies those entries back.
 /// Only the species `mobile` are transported: the others must have no

@@ -153,64 +153,18 @@ pub struct Band<'a> {
     pub risk: &'a Risk,
 }
 
+/// The narrow-band leaf at `key` (leaf coordinates) from the triangles
+/// `list` binned to it: exact distances, signed by the pseudo-normals where
+/// they agree with the winding number and by the winding number elsewhere.
 fn leaf_band(key: IVec3, list: &[u32], ctx: &Band) -> (Option<Leaf>, SignStats) {
-    let (tris, w) = (ctx.tris, ctx.w);
+    let w = ctx.w;
     let origin = key * LEAF_DIM;
-    let w2 = w * w;
-    let mut dist2 = [f64::INFINITY; LEAF_VOXELS];
-    let mut best = [u32::MAX; LEAF_VOXELS];
-    let mut feature = [Feature::Face; LEAF_VOXELS];
-    let mut offset = [DVec3::ZERO; LEAF_VOXELS];
-    for &ti in list {
-        let t = &tris[ti as usize];
-        let (lo, hi) = voxel_range(t, w);
-        let lo = lo.max(origin);
-        let hi = hi.min(origin + IVec3::splat(LEAF_DIM - 1));
-        let n = (t[1] - t[0]).cross(t[2] - t[0]);
-        let n_len = n.length();
-        let nh = if n_len > 0.0 { n / n_len } else { DVec3::ZERO };
-        // Bounding sphere of the triangle: a voxel farther than w from it
-        // cannot be within w of the triangle.
-        let centre = (t[0] + t[1] + t[2]) / 3.0;
-        let radius = t.iter().map(|v| v.distance(centre)).fold(0.0, f64::max);
-        let reach2 = (radius + w) * (radius + w);
-        for x in lo.x..=hi.x {
-            for y in lo.y..=hi.y {
-                // The distance to the plane bounds the distance from below:
-                // only z with |h0 + z nz| < w can be in the band.
-                let (mut z0, mut z1) = (lo.z, hi.z);
-                if n_len > 0.0 {
-                    let h0 = (DVec3::new(x as f64, y as f64, 0.0) - t[0]).dot(nh);
-                    if nh.z.abs() > 1e-12 {
-                        let (a, b) = ((-w - h0) / nh.z, (w - h0) / nh.z);
-                        let (a, b) = (a.min(b), a.max(b));
-                        z0 = z0.max(a.floor() as i32);
-                        z1 = z1.min(b.ceil() as i32);
-                    } else if h0.abs() >= w {
-                        continue;
-                    }
-                }
-                for z in z0..=z1 {
-                    let p = DVec3::new(x as f64, y as f64, z as f64);
-                    if p.distance_squared(centre) >= reach2 {
-                        continue;
-                    }
-                    let idx =
-                        (((x - origin.x) << 6) | ((y - origin.y) << 3) | (z - origin.z)) as usize;
-                    let c = closest_on_triangle(p, t[0], t[1], t[2]);
-                    let d2 = c.point.distance_squared(p);
-                    // Triangles come in ascending order: strict < keeps the
-                    // lowest index on ties.
-                    if d2 < dist2[idx] && d2 < w2 {
-                        dist2[idx] = d2;
-                        best[idx] = ti;
-                        feature[idx] = c.feature;
-                        offset[idx] = p - c.point;
-                    }
-                }
-            }
-        }
-    }
+    let Closest {
+        dist2,
+        best,
+        feature,
+        offset,
+    } = closest_in_leaf(origin, list, ctx);
     let pos = |n: usize| {
         DVec3::new(
             (origin.x + (n >> 6) as i32) as f64,
@@ -286,6 +240,82 @@ fn leaf_band(key: IVec3, list: &[u32], ctx: &Band) -> (Option<Leaf>, SignStats) 
     }
     flood_fill_signs(&mut leaf, (w * ctx.voxel_size) as f32);
     (Some(leaf), stats)
+}
+
+/// Per voxel of a leaf: the squared distance (voxels²) to the nearest
+/// triangle within the band, that triangle (`u32::MAX`: none), the feature
+/// of it that is closest and the offset from the closest point.
+struct Closest {
+    dist2: [f64; LEAF_VOXELS],
+    best: [u32; LEAF_VOXELS],
+    feature: [Feature; LEAF_VOXELS],
+    offset: [DVec3; LEAF_VOXELS],
+}
+
+/// [`Closest`] for the leaf at `origin` (voxels) over the triangles `list`.
+fn closest_in_leaf(origin: IVec3, list: &[u32], ctx: &Band) -> Closest {
+    let (tris, w) = (ctx.tris, ctx.w);
+    let w2 = w * w;
+    let mut dist2 = [f64::INFINITY; LEAF_VOXELS];
+    let mut best = [u32::MAX; LEAF_VOXELS];
+    let mut feature = [Feature::Face; LEAF_VOXELS];
+    let mut offset = [DVec3::ZERO; LEAF_VOXELS];
+    for &ti in list {
+        let t = &tris[ti as usize];
+        let (lo, hi) = voxel_range(t, w);
+        let lo = lo.max(origin);
+        let hi = hi.min(origin + IVec3::splat(LEAF_DIM - 1));
+        let n = (t[1] - t[0]).cross(t[2] - t[0]);
+        let n_len = n.length();
+        let nh = if n_len > 0.0 { n / n_len } else { DVec3::ZERO };
+        // Bounding sphere of the triangle: a voxel farther than w from it
+        // cannot be within w of the triangle.
+        let centre = (t[0] + t[1] + t[2]) / 3.0;
+        let radius = t.iter().map(|v| v.distance(centre)).fold(0.0, f64::max);
+        let reach2 = (radius + w) * (radius + w);
+        for x in lo.x..=hi.x {
+            for y in lo.y..=hi.y {
+                // The distance to the plane bounds the distance from below:
+                // only z with |h0 + z nz| < w can be in the band.
+                let (mut z0, mut z1) = (lo.z, hi.z);
+                if n_len > 0.0 {
+                    let h0 = (DVec3::new(x as f64, y as f64, 0.0) - t[0]).dot(nh);
+                    if nh.z.abs() > 1e-12 {
+                        let (a, b) = ((-w - h0) / nh.z, (w - h0) / nh.z);
+                        let (a, b) = (a.min(b), a.max(b));
+                        z0 = z0.max(a.floor() as i32);
+                        z1 = z1.min(b.ceil() as i32);
+                    } else if h0.abs() >= w {
+                        continue;
+                    }
+                }
+                for z in z0..=z1 {
+                    let p = DVec3::new(x as f64, y as f64, z as f64);
+                    if p.distance_squared(centre) >= reach2 {
+                        continue;
+                    }
+                    let idx =
+                        (((x - origin.x) << 6) | ((y - origin.y) << 3) | (z - origin.z)) as usize;
+                    let c = closest_on_triangle(p, t[0], t[1], t[2]);
+                    let d2 = c.point.distance_squared(p);
+                    // Triangles come in ascending order: strict < keeps the
+                    // lowest index on ties.
+                    if d2 < dist2[idx] && d2 < w2 {
+                        dist2[idx] = d2;
+                        best[idx] = ti;
+                        feature[idx] = c.feature;
+                        offset[idx] = p - c.point;
+                    }
+                }
+            }
+        }
+    }
+    Closest {
+        dist2,
+        best,
+        feature,
+        offset,
+    }
 }
 
 /// Gives every inactive voxel of a band leaf the value ±background with the

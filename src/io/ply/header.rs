@@ -163,26 +163,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Header, ReadError> {
                 if encoding.is_some() {
                     return Err(bad(lineno, "a second format line".into()));
                 }
-                let enc = match words.get(1).copied() {
-                    Some("ascii") => Encoding::Ascii,
-                    Some("binary_little_endian") => Encoding::BinaryLittleEndian,
-                    Some("binary_big_endian") => Encoding::BinaryBigEndian,
-                    other => {
-                        return Err(bad(
-                            lineno,
-                            format!(
-                                "bad format {:?}: expected ascii, binary_little_endian or binary_big_endian",
-                                other.unwrap_or("")
-                            ),
-                        ))
-                    }
-                };
-                if words.len() != 3 || words[2] != "1.0" {
-                    return Err(bad(
-                        lineno,
-                        format!("bad format line {text:?}: expected \"format <encoding> 1.0\""),
-                    ));
-                }
+                let enc = parse_format(&words, text, lineno, path)?;
                 encoding = Some(enc);
             }
             Some("element") => {
@@ -206,37 +187,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Header, ReadError> {
                 let Some(element) = elements.last_mut() else {
                     return Err(bad(lineno, "a property before any element".into()));
                 };
-                let ty = |name: &str| {
-                    Scalar::from_name(name)
-                        .ok_or_else(|| bad(lineno, format!("unknown property type {name:?}")))
-                };
-                let (kind, name) = match words.as_slice() {
-                    ["property", "list", count, item, name] => {
-                        let count = ty(count)?;
-                        if !count.is_integer() {
-                            return Err(bad(
-                                lineno,
-                                format!("list {name} has a non-integer count type"),
-                            ));
-                        }
-                        (
-                            Kind::List {
-                                count,
-                                item: ty(item)?,
-                            },
-                            *name,
-                        )
-                    }
-                    ["property", t, name] if *t != "list" => (Kind::Scalar(ty(t)?), *name),
-                    _ => {
-                        return Err(bad(
-                            lineno,
-                            format!(
-                                "bad property line {text:?}: expected \"property <type> <name>\" or \"property list <count type> <item type> <name>\""
-                            ),
-                        ))
-                    }
-                };
+                let (kind, name) = parse_property(&words, text, lineno, path)?;
                 if element.property(name).is_some() {
                     return Err(bad(
                         lineno,
@@ -263,4 +214,78 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Header, ReadError> {
         data_start: pos,
         lines: lineno,
     })
+}
+
+/// A `format` line's encoding (`words`, the line split; `text`, the line).
+fn parse_format(
+    words: &[&str],
+    text: &str,
+    lineno: usize,
+    path: &Path,
+) -> Result<Encoding, ReadError> {
+    let bad = |line: usize, msg: String| ReadError::malformed(path, Location::Line(line), msg);
+    let enc = match words.get(1).copied() {
+        Some("ascii") => Encoding::Ascii,
+        Some("binary_little_endian") => Encoding::BinaryLittleEndian,
+        Some("binary_big_endian") => Encoding::BinaryBigEndian,
+        other => {
+            return Err(bad(
+                lineno,
+                format!(
+                    "bad format {:?}: expected ascii, binary_little_endian or binary_big_endian",
+                    other.unwrap_or("")
+                ),
+            ))
+        }
+    };
+    if words.len() != 3 || words[2] != "1.0" {
+        return Err(bad(
+            lineno,
+            format!("bad format line {text:?}: expected \"format <encoding> 1.0\""),
+        ));
+    }
+    Ok(enc)
+}
+
+/// A `property` line's kind and name (`words`, the line split; `text`, the
+/// line).
+fn parse_property<'a>(
+    words: &[&'a str],
+    text: &str,
+    lineno: usize,
+    path: &Path,
+) -> Result<(Kind, &'a str), ReadError> {
+    let bad = |line: usize, msg: String| ReadError::malformed(path, Location::Line(line), msg);
+    let ty = |name: &str| {
+        Scalar::from_name(name)
+            .ok_or_else(|| bad(lineno, format!("unknown property type {name:?}")))
+    };
+    let (kind, name) = match words {
+        ["property", "list", count, item, name] => {
+            let count = ty(count)?;
+            if !count.is_integer() {
+                return Err(bad(
+                    lineno,
+                    format!("list {name} has a non-integer count type"),
+                ));
+            }
+            (
+                Kind::List {
+                    count,
+                    item: ty(item)?,
+                },
+                *name,
+            )
+        }
+        ["property", t, name] if *t != "list" => (Kind::Scalar(ty(t)?), *name),
+        _ => {
+            return Err(bad(
+                lineno,
+                format!(
+                    "bad property line {text:?}: expected \"property <type> <name>\" or \"property list <count type> <item type> <name>\""
+                ),
+            ))
+        }
+    };
+    Ok((kind, name))
 }

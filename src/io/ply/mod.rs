@@ -45,40 +45,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh, ReadError> {
     let header = header::parse(bytes, path)?;
     check_counts(&header, bytes.len(), path)?;
 
-    let vertex_count = match header.elements.iter().find(|e| e.name == "vertex") {
-        Some(e) => e.count,
-        None => {
-            return Err(ReadError::malformed(
-                path,
-                Location::Line(header.lines),
-                "the header has no vertex element",
-            ))
-        }
-    };
-    if header
-        .elements
-        .iter()
-        .filter(|e| e.name == "vertex")
-        .count()
-        > 1
-    {
-        return Err(ReadError::malformed(
-            path,
-            Location::Line(header.lines),
-            "the header has more than one vertex element",
-        ));
-    }
-    if !header
-        .elements
-        .iter()
-        .any(|e| e.name == "face" || e.name == "tristrips")
-    {
-        return Err(ReadError::unsupported(
-            path,
-            Location::File,
-            "no face or tristrips element: a point cloud is not a mesh",
-        ));
-    }
+    let vertex_count = vertex_count(&header, path)?;
 
     let mut cursor = Cursor::new(
         bytes,
@@ -171,6 +138,46 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh, ReadError> {
             meters_per_unit: 1.0,
         },
     })
+}
+
+/// The count of the header's one vertex element; refuses a header with
+/// none or several, or with no face or tristrips element.
+fn vertex_count(header: &header::Header, path: &Path) -> Result<u64, ReadError> {
+    let vertex_count = match header.elements.iter().find(|e| e.name == "vertex") {
+        Some(e) => e.count,
+        None => {
+            return Err(ReadError::malformed(
+                path,
+                Location::Line(header.lines),
+                "the header has no vertex element",
+            ))
+        }
+    };
+    if header
+        .elements
+        .iter()
+        .filter(|e| e.name == "vertex")
+        .count()
+        > 1
+    {
+        return Err(ReadError::malformed(
+            path,
+            Location::Line(header.lines),
+            "the header has more than one vertex element",
+        ));
+    }
+    if !header
+        .elements
+        .iter()
+        .any(|e| e.name == "face" || e.name == "tristrips")
+    {
+        return Err(ReadError::unsupported(
+            path,
+            Location::File,
+            "no face or tristrips element: a point cloud is not a mesh",
+        ));
+    }
+    Ok(vertex_count)
 }
 
 /// Face corners, all faces in one array.

@@ -331,6 +331,92 @@ fn read_mesh_prim(
     meters_per_unit: f64,
     first_vertex: usize,
 ) -> Result<Part, ReadError> {
+    let (points, counts, indices) = read_topology(prim, ctx)?;
+    let np = points.len();
+    let nf = counts.len();
+    let hole = read_holes(prim, ctx, nf)?;
+    let (left_handed, subdivision_scheme) = read_orientation(prim, ctx)?;
+    let flipped = left_handed ^ (world.determinant() < 0.0);
+
+    let positions: Vec<DVec3> = points
+        .iter()
+        .map(|p| world.transform_point3(DVec3::from_array(*p)) * meters_per_unit)
+        .collect();
+    if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
+        return Err(ctx.malformed(format!(
+            "point {i} is not finite in world space ({p}); the transform overflows"
+        )));
+    }
+
+    // Faces as (start, count) runs of `indices`, all checked above.
+    let faces: Vec<(usize, usize)> = counts
+        .iter()
+        .scan(0usize, |start, &c| {
+            let run = (*start, c as usize);
+            *start += c as usize;
+            Some(run)
+        })
+        .collect();
+    let mut triangles = Vec::with_capacity(indices.len().saturating_sub(2 * nf));
+    let mut corners = Vec::new();
+    let mut polygons = 0;
+    for (f, &(start, count)) in faces.iter().enumerate() {
+        if hole[f] {
+            continue;
+        }
+        corners.clear();
+        corners.extend(indices[start..start + count].iter().map(|&i| i as u32));
+        let before = triangles.len();
+        triangulate_polygon(&positions, &corners, &mut triangles);
+        if flipped {
+            for t in &mut triangles[before..] {
+                t.swap(1, 2);
+            }
+        }
+        polygons += 1;
+    }
+    // Local indices become merged ones in `merge`.
+    let topo = Topo {
+        np,
+        faces: &faces,
+        indices: &indices,
+    };
+
+    let (colors, normals) = vertex_primvars(prim, &topo, world, ctx)?;
+
+    let attributes = other_primvars(prim, &topo, ctx)?;
+
+    let summary = PrimSummary {
+        path: ctx.prim.clone(),
+        points: np,
+        faces: nf,
+        holes: hole.iter().filter(|&&h| h).count(),
+        triangles: triangles.len(),
+        subdivision_scheme,
+        flipped,
+        first_vertex,
+    };
+    Ok(Part {
+        positions,
+        triangles,
+        normals,
+        colors,
+        attributes,
+        polygons,
+        summary,
+    })
+}
+
+/// A mesh prim's points, faceVertexCounts and faceVertexIndices.
+type Topology = (Vec<[f64; 3]>, Vec<i64>, Vec<i64>);
+
+/// Per-vertex colours and normals, where the mesh has them.
+type ColorsNormals = (Option<Vec<Vec3>>, Option<Vec<Vec3>>);
+
+/// The mesh's points, faceVertexCounts and faceVertexIndices, checked: the
+/// points finite, every face of at least 3 vertices, the counts summing to
+/// the indices, every index a point.
+fn read_topology(prim: &openusd::usd::Prim, ctx: &Ctx) -> Result<Topology, ReadError> {
     let required = |name: &str| -> Result<sdf::Value, ReadError> {
         values::resolved(&prim.attribute(name), ctx)?
             .ok_or_else(|| ctx.malformed(format!("the mesh has no {name}")))
@@ -386,7 +472,11 @@ fn read_mesh_prim(
             "faceVertexIndices[{k}] = {i} is out of range for {np} points"
         )));
     }
-    let nf = counts.len();
+    Ok((points, counts, indices))
+}
+
+/// Which of the `nf` faces holeIndices marks as holes.
+fn read_holes(prim: &openusd::usd::Prim, ctx: &Ctx, nf: usize) -> Result<Vec<bool>, ReadError> {
     let mut hole = vec![false; nf];
     if let Some(h) = values::resolved(&prim.attribute("holeIndices"), ctx)? {
         let h = values::int_array(&h).ok_or_else(|| {
@@ -404,6 +494,12 @@ fn read_mesh_prim(
             hole[f as usize] = true;
         }
     }
+    Ok(hole)
+}
+
+/// Whether the mesh is left-handed (orientation), and its
+/// subdivisionScheme.
+fn read_orientation(prim: &openusd::usd::Prim, ctx: &Ctx) -> Result<(bool, String), ReadError> {
     let token = |name: &str, fallback: &str| -> Result<String, ReadError> {
         Ok(values::resolved(&prim.attribute(name), ctx)?
             .as_ref()
@@ -420,58 +516,23 @@ fn read_mesh_prim(
         }
     };
     let subdivision_scheme = token("subdivisionScheme", "catmullClark")?;
-    let flipped = left_handed ^ (world.determinant() < 0.0);
+    Ok((left_handed, subdivision_scheme))
+}
 
-    let positions: Vec<DVec3> = points
-        .iter()
-        .map(|p| world.transform_point3(DVec3::from_array(*p)) * meters_per_unit)
-        .collect();
-    if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
-        return Err(ctx.malformed(format!(
-            "point {i} is not finite in world space ({p}); the transform overflows"
-        )));
-    }
-
-    // Faces as (start, count) runs of `indices`, all checked above.
-    let faces: Vec<(usize, usize)> = counts
-        .iter()
-        .scan(0usize, |start, &c| {
-            let run = (*start, c as usize);
-            *start += c as usize;
-            Some(run)
-        })
-        .collect();
-    let mut triangles = Vec::with_capacity(indices.len().saturating_sub(2 * nf));
-    let mut corners = Vec::new();
-    let mut polygons = 0;
-    for (f, &(start, count)) in faces.iter().enumerate() {
-        if hole[f] {
-            continue;
-        }
-        corners.clear();
-        corners.extend(indices[start..start + count].iter().map(|&i| i as u32));
-        let before = triangles.len();
-        triangulate_polygon(&positions, &corners, &mut triangles);
-        if flipped {
-            for t in &mut triangles[before..] {
-                t.swap(1, 2);
-            }
-        }
-        polygons += 1;
-    }
-    // Local indices become merged ones in `merge`.
-    let topo = Topo {
-        np,
-        faces: &faces,
-        indices: &indices,
-    };
-
+/// The displayColor and normals primvars on the vertices (normals by the
+/// inverse transpose of `world`), where the mesh has them.
+fn vertex_primvars(
+    prim: &openusd::usd::Prim,
+    topo: &Topo,
+    world: DMat4,
+    ctx: &Ctx,
+) -> Result<ColorsNormals, ReadError> {
     let colors = match values::primvar(prim, "primvars:displayColor", Interpolation::Constant, ctx)?
     {
         None => None,
         Some(pv) => {
-            check_primvar(&pv, "primvars:displayColor", 3, &topo, ctx)?;
-            to_vertices(&pv, &topo).map(|v| {
+            check_primvar(&pv, "primvars:displayColor", 3, topo, ctx)?;
+            to_vertices(&pv, topo).map(|v| {
                 v.into_iter()
                     .map(|c| c.map_or(Vec3::ONE, |c| Vec3::new(c[0], c[1], c[2]) / c[3]))
                     .collect()
@@ -486,8 +547,8 @@ fn read_mesh_prim(
         ("normals", Interpolation::Vertex),
     ] {
         if let Some(pv) = values::primvar(prim, name, fallback, ctx)? {
-            check_primvar(&pv, name, 3, &topo, ctx)?;
-            normals = to_vertices(&pv, &topo).map(|v| {
+            check_primvar(&pv, name, 3, topo, ctx)?;
+            normals = to_vertices(&pv, topo).map(|v| {
                 v.into_iter()
                     .map(|n| {
                         let n = n.unwrap_or([0.0; 4]);
@@ -500,27 +561,7 @@ fn read_mesh_prim(
         }
     }
 
-    let attributes = other_primvars(prim, &topo, ctx)?;
-
-    let summary = PrimSummary {
-        path: ctx.prim.clone(),
-        points: np,
-        faces: nf,
-        holes: hole.iter().filter(|&&h| h).count(),
-        triangles: triangles.len(),
-        subdivision_scheme,
-        flipped,
-        first_vertex,
-    };
-    Ok(Part {
-        positions,
-        triangles,
-        normals,
-        colors,
-        attributes,
-        polygons,
-        summary,
-    })
+    Ok((colors, normals))
 }
 
 /// Concatenates the parts, offsetting indices, filling per-point data a part

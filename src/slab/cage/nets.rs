@@ -47,14 +47,17 @@ pub fn surface_net(
         return None;
     }
     let n = [ext.x as usize, ext.y as usize, ext.z as usize];
-    let node = |i: usize, j: usize, k: usize| (i * n[1] + j) * n[2] + k;
-    let pos =
-        |i: usize, j: usize, k: usize| origin + DVec3::new(i as f64, j as f64, k as f64) * cell;
-    let sdf: Vec<f64> = (0..n[0] * n[1] * n[2])
+    let mut grid = NetGrid {
+        origin,
+        cell,
+        n,
+        sdf: Vec::new(),
+    };
+    grid.sdf = (0..n[0] * n[1] * n[2])
         .into_par_iter()
         .map(|id| {
             let (i, j, k) = (id / (n[1] * n[2]), (id / n[2]) % n[1], id % n[2]);
-            let p = pos(i, j, k);
+            let p = grid.pos(i, j, k);
             let d = bvh.closest(p).map_or(f64::INFINITY, |h| h.distance);
             let d = if winding.inside(p) { -d } else { d } - level;
             // Exactly 0 counts as outside, so every sign change is strict.
@@ -65,108 +68,160 @@ pub fn surface_net(
             }
         })
         .collect();
-    let inside = |i: usize, j: usize, k: usize| sdf[node(i, j, k)] < 0.0;
-    // One vertex per cell with a sign change.
-    let cells = [n[0] - 1, n[1] - 1, n[2] - 1];
-    let cell_id = |i: usize, j: usize, k: usize| (i * cells[1] + j) * cells[2] + k;
-    let mut vertex_of = vec![u32::MAX; cells[0] * cells[1] * cells[2]];
-    let mut positions = Vec::new();
-    const EDGES: [([usize; 3], [usize; 3]); 12] = [
-        ([0, 0, 0], [1, 0, 0]),
-        ([0, 1, 0], [1, 1, 0]),
-        ([0, 0, 1], [1, 0, 1]),
-        ([0, 1, 1], [1, 1, 1]),
-        ([0, 0, 0], [0, 1, 0]),
-        ([1, 0, 0], [1, 1, 0]),
-        ([0, 0, 1], [0, 1, 1]),
-        ([1, 0, 1], [1, 1, 1]),
-        ([0, 0, 0], [0, 0, 1]),
-        ([1, 0, 0], [1, 0, 1]),
-        ([0, 1, 0], [0, 1, 1]),
-        ([1, 1, 0], [1, 1, 1]),
-    ];
-    for i in 0..cells[0] {
-        for j in 0..cells[1] {
-            for k in 0..cells[2] {
-                let mut sum = DVec3::ZERO;
-                let mut count = 0;
-                for (a, b) in EDGES {
-                    let (ia, ib) = (
-                        node(i + a[0], j + a[1], k + a[2]),
-                        node(i + b[0], j + b[1], k + b[2]),
-                    );
-                    let (da, db) = (sdf[ia], sdf[ib]);
-                    if (da < 0.0) != (db < 0.0) {
-                        let t = da / (da - db);
-                        let pa = pos(i + a[0], j + a[1], k + a[2]);
-                        let pb = pos(i + b[0], j + b[1], k + b[2]);
-                        sum += pa + (pb - pa) * t;
-                        count += 1;
+    let (vertex_of, positions) = grid.cell_vertices();
+    let quads = grid.quads(&vertex_of);
+    Some(QuadMesh { positions, quads })
+}
+
+/// The grid of a surface net: nodes `origin + (i, j, k) · cell`, `n` per
+/// axis, with the level set's signed distance φ − ℓ at each (`sdf`).
+struct NetGrid {
+    origin: DVec3,
+    cell: f64,
+    n: [usize; 3],
+    sdf: Vec<f64>,
+}
+
+impl NetGrid {
+    fn node(&self, i: usize, j: usize, k: usize) -> usize {
+        (i * self.n[1] + j) * self.n[2] + k
+    }
+
+    fn pos(&self, i: usize, j: usize, k: usize) -> DVec3 {
+        self.origin + DVec3::new(i as f64, j as f64, k as f64) * self.cell
+    }
+
+    fn inside(&self, i: usize, j: usize, k: usize) -> bool {
+        self.sdf[self.node(i, j, k)] < 0.0
+    }
+
+    /// Cells per axis.
+    fn cells(&self) -> [usize; 3] {
+        [self.n[0] - 1, self.n[1] - 1, self.n[2] - 1]
+    }
+
+    fn cell_id(&self, i: usize, j: usize, k: usize) -> usize {
+        let cells = self.cells();
+        (i * cells[1] + j) * cells[2] + k
+    }
+
+    /// One vertex per cell with a sign change, at the mean of its edges'
+    /// crossings: the vertex of each cell (`u32::MAX` for none) and the
+    /// vertices' positions.
+    fn cell_vertices(&self) -> (Vec<u32>, Vec<DVec3>) {
+        let node = |i, j, k| self.node(i, j, k);
+        let pos = |i, j, k| self.pos(i, j, k);
+        let sdf = &self.sdf;
+        let cells = self.cells();
+        let mut vertex_of = vec![u32::MAX; cells[0] * cells[1] * cells[2]];
+        let mut positions = Vec::new();
+        const EDGES: [([usize; 3], [usize; 3]); 12] = [
+            ([0, 0, 0], [1, 0, 0]),
+            ([0, 1, 0], [1, 1, 0]),
+            ([0, 0, 1], [1, 0, 1]),
+            ([0, 1, 1], [1, 1, 1]),
+            ([0, 0, 0], [0, 1, 0]),
+            ([1, 0, 0], [1, 1, 0]),
+            ([0, 0, 1], [0, 1, 1]),
+            ([1, 0, 1], [1, 1, 1]),
+            ([0, 0, 0], [0, 0, 1]),
+            ([1, 0, 0], [1, 0, 1]),
+            ([0, 1, 0], [0, 1, 1]),
+            ([1, 1, 0], [1, 1, 1]),
+        ];
+        for i in 0..cells[0] {
+            for j in 0..cells[1] {
+                for k in 0..cells[2] {
+                    let mut sum = DVec3::ZERO;
+                    let mut count = 0;
+                    for (a, b) in EDGES {
+                        let (ia, ib) = (
+                            node(i + a[0], j + a[1], k + a[2]),
+                            node(i + b[0], j + b[1], k + b[2]),
+                        );
+                        let (da, db) = (sdf[ia], sdf[ib]);
+                        if (da < 0.0) != (db < 0.0) {
+                            let t = da / (da - db);
+                            let pa = pos(i + a[0], j + a[1], k + a[2]);
+                            let pb = pos(i + b[0], j + b[1], k + b[2]);
+                            sum += pa + (pb - pa) * t;
+                            count += 1;
+                        }
+                    }
+                    if count > 0 {
+                        vertex_of[self.cell_id(i, j, k)] = positions.len() as u32;
+                        positions.push(sum / count as f64);
                     }
                 }
-                if count > 0 {
-                    vertex_of[cell_id(i, j, k)] = positions.len() as u32;
-                    positions.push(sum / count as f64);
+            }
+        }
+        (vertex_of, positions)
+    }
+
+    /// One quad per sign-changing grid edge with four cells around it,
+    /// facing out of the level set.
+    fn quads(&self, vertex_of: &[u32]) -> Vec<[u32; 4]> {
+        let n = self.n;
+        let (inside, cell_id) = (
+            |i, j, k| self.inside(i, j, k),
+            |i, j, k| self.cell_id(i, j, k),
+        );
+        let mut quads = Vec::new();
+        for i in 0..n[0] {
+            for j in 0..n[1] {
+                for k in 0..n[2] {
+                    let here = inside(i, j, k);
+                    // Edge along x: cells (i, j-1..j, k-1..k).
+                    if i + 1 < n[0]
+                        && j >= 1
+                        && k >= 1
+                        && j < n[1] - 1
+                        && k < n[2] - 1
+                        && here != inside(i + 1, j, k)
+                    {
+                        let c = [
+                            cell_id(i, j - 1, k - 1),
+                            cell_id(i, j, k - 1),
+                            cell_id(i, j, k),
+                            cell_id(i, j - 1, k),
+                        ];
+                        push_quad(&mut quads, vertex_of, c, here);
+                    }
+                    if j + 1 < n[1]
+                        && i >= 1
+                        && k >= 1
+                        && i < n[0] - 1
+                        && k < n[2] - 1
+                        && here != inside(i, j + 1, k)
+                    {
+                        let c = [
+                            cell_id(i - 1, j, k - 1),
+                            cell_id(i - 1, j, k),
+                            cell_id(i, j, k),
+                            cell_id(i, j, k - 1),
+                        ];
+                        push_quad(&mut quads, vertex_of, c, here);
+                    }
+                    if k + 1 < n[2]
+                        && i >= 1
+                        && j >= 1
+                        && i < n[0] - 1
+                        && j < n[1] - 1
+                        && here != inside(i, j, k + 1)
+                    {
+                        let c = [
+                            cell_id(i - 1, j - 1, k),
+                            cell_id(i, j - 1, k),
+                            cell_id(i, j, k),
+                            cell_id(i - 1, j, k),
+                        ];
+                        push_quad(&mut quads, vertex_of, c, here);
+                    }
                 }
             }
         }
+        quads
     }
-    // One quad per sign-changing grid edge with four cells around it.
-    let mut quads = Vec::new();
-    for i in 0..n[0] {
-        for j in 0..n[1] {
-            for k in 0..n[2] {
-                let here = inside(i, j, k);
-                // Edge along x: cells (i, j-1..j, k-1..k).
-                if i + 1 < n[0]
-                    && j >= 1
-                    && k >= 1
-                    && j < n[1] - 1
-                    && k < n[2] - 1
-                    && here != inside(i + 1, j, k)
-                {
-                    let c = [
-                        cell_id(i, j - 1, k - 1),
-                        cell_id(i, j, k - 1),
-                        cell_id(i, j, k),
-                        cell_id(i, j - 1, k),
-                    ];
-                    push_quad(&mut quads, &vertex_of, c, here);
-                }
-                if j + 1 < n[1]
-                    && i >= 1
-                    && k >= 1
-                    && i < n[0] - 1
-                    && k < n[2] - 1
-                    && here != inside(i, j + 1, k)
-                {
-                    let c = [
-                        cell_id(i - 1, j, k - 1),
-                        cell_id(i - 1, j, k),
-                        cell_id(i, j, k),
-                        cell_id(i, j, k - 1),
-                    ];
-                    push_quad(&mut quads, &vertex_of, c, here);
-                }
-                if k + 1 < n[2]
-                    && i >= 1
-                    && j >= 1
-                    && i < n[0] - 1
-                    && j < n[1] - 1
-                    && here != inside(i, j, k + 1)
-                {
-                    let c = [
-                        cell_id(i - 1, j - 1, k),
-                        cell_id(i, j - 1, k),
-                        cell_id(i, j, k),
-                        cell_id(i - 1, j, k),
-                    ];
-                    push_quad(&mut quads, &vertex_of, c, here);
-                }
-            }
-        }
-    }
-    Some(QuadMesh { positions, quads })
 }
 
 /// Adds the quad over cells `c` (counter-clockwise about the edge's positive

@@ -12,7 +12,6 @@
 use glam::DVec3;
 use std::time::Instant;
 use stoneweather::quarry::{Stone, StoneSpec};
-use stoneweather::sim::active::Visit;
 use stoneweather::sim::context::StepContext;
 use stoneweather::sim::{reference, transport, Environment, Inputs, Lattice, Params, Simulation};
 use stoneweather::slab::{grid::SlabGrids, Slab};
@@ -73,12 +72,7 @@ fn main() {
     let zones = sim.state.zones(&sim.lattice);
     let (_, dt, kappa, diffusivity) = sim.substeps();
     let every: Vec<usize> = (0..sim.medium.species_count()).collect();
-    let cx = StepContext {
-        lat: &sim.lattice,
-        med: &sim.medium,
-        zones: &zones,
-        visit: Visit::All,
-    };
+    let cx = StepContext::every_voxel(&sim.lattice, &sim.medium, &zones);
     let reps = 10;
     let t = Instant::now();
     for _ in 0..reps {

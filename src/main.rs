@@ -432,12 +432,7 @@ impl VoxelizeArgs {
             write,
         };
         let summary = run(&job)?;
-        if json {
-            println!("{}", serde_json::to_string_pretty(&summary)?);
-        } else {
-            println!("{summary}");
-        }
-        Ok(())
+        print_summary(&summary, json)
     }
 }
 
@@ -479,12 +474,7 @@ impl SlabsArgs {
             max_slabs,
         };
         let summary = run(&job)?;
-        if json {
-            println!("{}", serde_json::to_string_pretty(&summary)?);
-        } else {
-            println!("{summary}");
-        }
-        Ok(())
+        print_summary(&summary, json)
     }
 }
 
@@ -529,12 +519,7 @@ impl ExposureArgs {
             use_mesh_maps,
         };
         let summary = stoneweather::pipeline::exposure::run(&job)?;
-        if json {
-            println!("{}", serde_json::to_string_pretty(&summary)?);
-        } else {
-            println!("{summary}");
-        }
-        Ok(())
+        print_summary(&summary, json)
     }
 }
 
@@ -583,12 +568,7 @@ impl WeatherArgs {
         job.epochs = epochs.unwrap_or(0);
         job.usdz = usdz;
         let report = stoneweather::pipeline::weather::run(&job)?;
-        if json {
-            println!("{}", serde_json::to_string_pretty(&report)?);
-        } else {
-            println!("{report}");
-        }
-        Ok(())
+        print_summary(&report, json)
     }
 }
 
@@ -610,12 +590,7 @@ impl SurfaceArgs {
             target_triangles: target_triangles.map(|n| n as usize),
         };
         let summary = stoneweather::pipeline::surface::run(&job)?;
-        if json {
-            println!("{}", serde_json::to_string_pretty(&summary)?);
-        } else {
-            println!("{summary}");
-        }
-        Ok(())
+        print_summary(&summary, json)
     }
 }
 
@@ -628,12 +603,23 @@ impl DemoArgs {
     }
 }
 
-/// Parses `X,Y,Z`.
+/// Prints `summary` as pretty JSON with `json`, else as its text.
+fn print_summary<T: serde::Serialize + std::fmt::Display>(summary: &T, json: bool) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(summary)?);
+    } else {
+        println!("{summary}");
+    }
+    Ok(())
+}
+
+/// Parses one item of `--outputs`.
 fn parse_output(s: &str) -> Result<stoneweather::pipeline::outputs::Output, String> {
     stoneweather::pipeline::outputs::Output::parse(s)
         .ok_or_else(|| format!("{s:?}: expected vdb, usd, glb, obj or ply"))
 }
 
+/// Parses `X,Y,Z`.
 fn parse_vec3(s: &str) -> Result<glam::DVec3> {
     let v: Vec<f64> = s
         .split(',')

@@ -18,6 +18,22 @@ pub struct StepContext<'a> {
 }
 
 impl<'a> StepContext<'a> {
+    /// The context of `lat`, `med` and `zones` walking every voxel (the
+    /// reference kernels, the tests).
+    pub fn every_voxel(lat: &'a Lattice, med: &'a Medium, zones: &'a [Zone]) -> StepContext<'a> {
+        StepContext {
+            lat,
+            med,
+            zones,
+            visit: Visit::All,
+        }
+    }
+
+    /// The lattice, the medium, the zones and the visit set.
+    pub fn parts(self) -> (&'a Lattice, &'a Medium, &'a [Zone], Visit<'a>) {
+        (self.lat, self.med, self.zones, self.visit)
+    }
+
     /// The same context walking `visit` instead.
     pub fn visiting(self, visit: Visit<'a>) -> StepContext<'a> {
         StepContext { visit, ..self }

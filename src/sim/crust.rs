@@ -53,12 +53,7 @@ pub fn area_of_mask(lat: &Lattice, m: u8, a: usize) -> f64 {
 /// Moves supersaturated dissolved mass to the crust in the surface voxels
 /// of `visit`.
 pub fn evaporate(cx: StepContext, state: &mut State) {
-    let StepContext {
-        lat,
-        med,
-        zones,
-        visit,
-    } = cx;
+    let (lat, med, zones, visit) = cx.parts();
     let p = &state.pressure;
     let ns = med.species_count();
     let per = lat.per_slab;
@@ -98,12 +93,7 @@ pub fn deposit(
     dt: f64,
     state: &mut State,
 ) {
-    let StepContext {
-        lat,
-        med,
-        zones,
-        visit,
-    } = cx;
+    let (lat, med, zones, visit) = cx.parts();
     let ns = med.species_count();
     let nm = med.minerals();
     let (salt, carbon) = (nm + SALT, nm + CARBON);

@@ -34,12 +34,7 @@ pub fn step(
     dissolved: &mut [f64],
     solid: &mut [f64],
 ) {
-    let StepContext {
-        lat,
-        med,
-        zones,
-        visit,
-    } = cx;
+    let (lat, med, zones, visit) = cx.parts();
     let ns = med.species_count();
     let per = lat.per_slab;
     // e^{−k t} per species, the same for every voxel.

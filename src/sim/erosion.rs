@@ -154,12 +154,7 @@ pub fn erode(
     state: &mut State,
     dt: f64,
 ) -> Vec<u32> {
-    let StepContext {
-        lat,
-        med,
-        zones,
-        visit,
-    } = cx;
+    let (lat, med, zones, visit) = cx.parts();
     let delta = params.event_core + 5.0 * params.event_halo;
     let rate = params.intensity * params.climate.recession / delta.max(1e-12);
     let step = state.step;

@@ -109,12 +109,7 @@ pub fn advance(
     state: &mut State,
     dt: f64,
 ) -> Vec<u32> {
-    let StepContext {
-        lat,
-        med,
-        zones,
-        visit,
-    } = cx;
+    let (lat, med, zones, visit) = cx.parts();
     let p: &[f64] = &state.pressure;
     let front: &mut [f64] = &mut state.front;
     let wet: &mut [u8] = &mut state.wet;

@@ -41,7 +41,7 @@
 //! fields flow across slab boundaries with no seams.
 
 use crate::slab::grid::SlabGrids;
-use crate::slab::laplacian::Stencil;
+use crate::slab::laplacian::{Stencil, AXIS_OFFSETS};
 use crate::slab::Slab;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -311,15 +311,7 @@ impl PerSlab {
             jac.col(1).length() / t as f64,
             jac.col(2).length() / n as f64,
         ];
-        let steps = [
-            [1, 0, 0],
-            [-1, 0, 0],
-            [0, 1, 0],
-            [0, -1, 0],
-            [0, 0, 1],
-            [0, 0, -1],
-        ];
-        for (d, o) in steps.iter().enumerate() {
+        for (d, o) in AXIS_OFFSETS.iter().enumerate() {
             p.axis[l][d] = grids
                 .resolve(s as u32, [i + o[0], j + o[1], k + o[2]])
                 .map_or(NONE, global);

@@ -329,12 +329,7 @@ fn decay_and_erosion(
 /// threshold dry out; their water evaporates in place and their load
 /// recrystallizes. Returns their zone changes, in increasing order.
 fn dry_out(cx: StepContext, params: &Params, st: &mut State) -> Vec<active::Change> {
-    let StepContext {
-        lat,
-        med,
-        zones,
-        visit,
-    } = cx;
+    let (lat, med, zones, visit) = cx.parts();
     let ns = med.species_count();
     let per = lat.per_slab;
     let parts: Vec<(f64, Vec<active::Change>)> = st

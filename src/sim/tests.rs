@@ -167,12 +167,7 @@ fn pure_diffusion_obeys_the_maximum_principle() {
     let (_, dt, kappa, _) = sim.substeps();
     for _ in 0..50 {
         p = reference::moisture_substep(
-            StepContext {
-                lat,
-                med: &sim.medium,
-                zones: &zones,
-                visit: active::Visit::All,
-            },
+            StepContext::every_voxel(lat, &sim.medium, &zones),
             &p,
             kappa,
             dt,
@@ -243,12 +238,7 @@ fn diffusion_into_a_half_space_follows_erfc() {
     let steps = 400;
     for _ in 0..steps {
         p = reference::moisture_substep(
-            StepContext {
-                lat,
-                med: &sim.medium,
-                zones: &zones,
-                visit: active::Visit::All,
-            },
+            StepContext::every_voxel(lat, &sim.medium, &zones),
             &p,
             kappa,
             dt,
@@ -427,12 +417,7 @@ fn wet_voxels_book_the_loads_the_dry_voxels_used_to_compute() {
     let zones = sim.state.zones(lat);
     let (_, dt, kappa, diffusivity) = sim.substeps();
     let p = &sim.state.pressure;
-    let cx = StepContext {
-        lat,
-        med,
-        zones: &zones,
-        visit: active::Visit::All,
-    };
+    let cx = StepContext::every_voxel(lat, med, &zones);
     let (p_ref, w_ref) = reference::moisture_substep(cx, p, kappa, dt);
     let (mut dis_ref, mut sol_ref) = (sim.state.dissolved.clone(), sim.state.solid.clone());
     reference::transport_substep(cx, p, kappa, &diffusivity, dt, &mut dis_ref, &mut sol_ref);

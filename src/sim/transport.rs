@@ -59,12 +59,7 @@ fn concentrations(
     mobile: &[usize],
     conc: &mut Vec<f64>,
 ) {
-    let StepContext {
-        lat,
-        med,
-        zones,
-        visit,
-    } = cx;
+    let (lat, med, zones, visit) = cx.parts();
     let ns = med.species_count();
     let nm = mobile.len();
     let per = lat.per_slab;
@@ -123,12 +118,7 @@ pub fn coupled_substep(
     dissolved: &mut [f64],
     solid: &mut [f64],
 ) -> WaterBalance {
-    let StepContext {
-        lat,
-        med,
-        zones,
-        visit,
-    } = cx;
+    let (lat, med, zones, visit) = cx.parts();
     let Substep {
         dt,
         kappa,

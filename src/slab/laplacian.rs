@@ -75,16 +75,27 @@ impl Stencil {
     }
 }
 
+/// The six axis neighbours' offsets: +u, −u, +v, −v, +w, −w.
+pub const AXIS_OFFSETS: [[i32; 3]; 6] = [
+    [1, 0, 0],
+    [-1, 0, 0],
+    [0, 1, 0],
+    [0, -1, 0],
+    [0, 0, 1],
+    [0, 0, -1],
+];
+
 /// The lattice offsets for diagonal signs `s = [s_uv, s_uw, s_vw]`.
 pub fn offsets(s: [i32; 3]) -> [[i32; 3]; POINTS] {
+    let a = AXIS_OFFSETS;
     [
         [0, 0, 0],
-        [1, 0, 0],
-        [-1, 0, 0],
-        [0, 1, 0],
-        [0, -1, 0],
-        [0, 0, 1],
-        [0, 0, -1],
+        a[0],
+        a[1],
+        a[2],
+        a[3],
+        a[4],
+        a[5],
         [1, s[0], 0],
         [-1, -s[0], 0],
         [1, 0, s[1]],

@@ -133,4 +133,21 @@ np.savetxt(sys.argv[2] + '/f.txt', m.faces, fmt='%d')
         &dir.path().join("v.txt"),
         Some(&dir.path().join("f.txt")),
     );
+    // The same surface as the OBJ it was converted from: triangle for
+    // triangle, corner for corner, to f32 rounding (trimesh dropped the
+    // OBJ's unreferenced vertices). So every stage after the reader sees
+    // the OBJ bunny to 1e-7, and the cage tests run on the OBJ alone.
+    let obj = read_mesh(&shared("stanford-bunny.obj")).unwrap();
+    assert_eq!(obj.triangles.len(), mesh.triangles.len());
+    let mut worst = 0.0f64;
+    for (a, b) in obj.triangles.iter().zip(&mesh.triangles) {
+        for k in 0..3 {
+            let (p, q) = (obj.positions[a[k] as usize], mesh.positions[b[k] as usize]);
+            worst = worst.max(p.distance(q));
+        }
+    }
+    assert!(
+        worst < 1e-7,
+        "the glb's corners lie up to {worst} m from the OBJ's"
+    );
 }

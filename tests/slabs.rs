@@ -201,10 +201,6 @@ fn cage_of_the_bunny_obj() {
     );
 }
 #[test]
-fn cage_of_the_bunny_glb() {
-    cage_on("stanford-bunny.glb", 0.988, 20);
-}
-#[test]
 fn cage_of_the_teapot() {
     cage_on("teapot.obj", 0.987, 0);
 }

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Checks that a change left the outputs byte-identical: runs the same jobs
 # with two builds (`demo`; `weather` on the bunny; `slabs` on spot; `voxelize`
-# and `surface` on the bunny; `quarry` slices of the four stones) and
+# and `surface` on the bunny; `voxelize` of the .glb, .usdc and .usda meshes
+# and two OBJ; `quarry` slices of the four stones) and
 # compares every file they write, report.json and summaries with their
 # timings and the output folder's path removed.
 #   scripts/same_bytes.sh OLD_BINARY [NEW_BINARY]
@@ -28,6 +29,9 @@ run() {
   "$bin" slabs "$meshes/spot.obj" -o "$out/spot-cage.usda" --slabs 100 --density --json > "$out/slabs.json" 2>/dev/null
   "$bin" voxelize "$meshes/stanford-bunny.obj" -o "$out/bunny.vdb" --dim 128 --json > "$out/voxelize.json"
   "$bin" surface "$out/weather/weathered.vdb" -o "$out/surface.ply" --json > "$out/surface.json"
+  for m in stanford-bunny.glb chess-rook.usdc utah-teapot.usda fandisk.obj teapot.obj; do
+    "$bin" voxelize "$meshes/$m" -o "$out/vox-$m.vdb" --dim 64 --fill-interior >/dev/null
+  done
   for stone in granite marble sandstone limestone; do
     "$bin" quarry --stone "$stone" --slice x=0.3 --seed 3 --size 256 -o "$out/quarry-$stone.png" >/dev/null
   done

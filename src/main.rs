@@ -8,6 +8,8 @@ use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use stoneweather::pipeline::slabs::defaults as slabs_defaults;
+use stoneweather::pipeline::voxelize::defaults as voxelize_defaults;
 use stoneweather::pipeline::weather::defaults as weather_defaults;
 
 /// Large blocks on huge pages ([`stoneweather::alloc`]): the same bytes, fewer
@@ -100,11 +102,11 @@ struct VoxelizeArgs {
     /// Edge of a voxel in meters.
     #[arg(long, conflicts_with = "dim")]
     voxel_size: Option<f64>,
-    /// Voxels along the longest side of the bounding box (default 256).
-    #[arg(long)]
-    dim: Option<u32>,
+    /// Voxels along the longest side of the bounding box.
+    #[arg(long, default_value_t = voxelize_defaults::DIM)]
+    dim: u32,
     /// Half-width of the narrow band in voxels.
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = voxelize_defaults::HALF_WIDTH)]
     half_width: f64,
     /// Also activate every voxel inside the mesh, with its exact distance.
     #[arg(long)]
@@ -127,21 +129,21 @@ struct SlabsArgs {
     /// The cage to write (.obj or .usda), atomically.
     #[arg(short, long)]
     output: PathBuf,
-    /// About this many slabs (default 300).
-    #[arg(long, conflicts_with = "slab_size")]
-    slabs: Option<u32>,
+    /// About this many slabs.
+    #[arg(long, conflicts_with = "slab_size", default_value_t = slabs_defaults::SLABS)]
+    slabs: u32,
     /// Slabs about this wide along the surface, meters.
     #[arg(long)]
     slab_size: Option<f64>,
     /// Inner depth below the surface: meters, or a percentage of the
     /// bounding-box diagonal (3%).
-    #[arg(long, default_value = "3%", value_parser = stoneweather::pipeline::slabs::parse_length)]
+    #[arg(long, default_value_t = slabs_defaults::DEPTH, value_parser = stoneweather::pipeline::slabs::parse_length)]
     depth: stoneweather::slab::cage::Length,
     /// Outer margin above the surface: meters or a percentage (1.5%).
-    #[arg(long, default_value = "1.5%", value_parser = stoneweather::pipeline::slabs::parse_length)]
+    #[arg(long, default_value_t = slabs_defaults::MARGIN, value_parser = stoneweather::pipeline::slabs::parse_length)]
     margin: stoneweather::slab::cage::Length,
     /// Voxels per slab along the surface (u and v).
-    #[arg(long, default_value_t = 32)]
+    #[arg(long, default_value_t = slabs_defaults::RESOLUTION)]
     resolution: u32,
     /// Voxels per slab across the surface (w); default: --resolution.
     #[arg(long)]
@@ -172,7 +174,7 @@ struct SlabsArgs {
     coverage: Option<f64>,
     /// With --coverage: no cage over this many slabs (nor over 500
     /// million voxels at --resolution).
-    #[arg(long, default_value_t = stoneweather::slab::cage::covering::DEFAULT_MAX_SLABS, requires = "coverage")]
+    #[arg(long, default_value_t = slabs_defaults::MAX_SLABS, requires = "coverage")]
     max_slabs: u32,
     /// Print the measures as JSON.
     #[arg(long)]
@@ -186,13 +188,13 @@ struct QuarryArgs {
     #[arg(long)]
     stone: String,
     /// AXIS=VALUE: the plane of the slice, AXIS x, y or z, VALUE in [0, 1].
-    #[arg(long, default_value = "z=0.5")]
+    #[arg(long, default_value = stoneweather::pipeline::quarry::defaults::SLICE)]
     slice: String,
     /// The seed that makes the stone reproducible.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = stoneweather::pipeline::quarry::defaults::SEED)]
     seed: u64,
     /// Pixels along each side.
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = stoneweather::pipeline::quarry::defaults::SIZE)]
     size: u32,
     /// The .png to write (atomically).
     #[arg(short, long)]
@@ -211,7 +213,7 @@ struct ExposureArgs {
     #[arg(long, allow_hyphen_values = true)]
     rain_dir: Option<String>,
     /// Rays per vertex toward the rain and toward the sky.
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = stoneweather::exposure::Options::DEFAULT_RAYS)]
     rays: usize,
     /// Take wetness, deposit and salt from the input mesh's vertex attributes
     /// or primvars where it has them.
@@ -276,7 +278,7 @@ struct WeatherArgs {
     #[arg(long)]
     half: bool,
     /// The files to write beside report.json, comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "vdb,usd,glb,obj,ply", value_parser = parse_output)]
+    #[arg(long, value_delimiter = ',', default_value = weather_defaults::OUTPUTS, value_parser = parse_output)]
     outputs: Vec<stoneweather::pipeline::outputs::Output>,
     /// Decimate the weathered surface to at most this many triangles
     /// (meshoptimizer's quadric collapse, weighing colour and minerals),
@@ -321,7 +323,7 @@ struct SurfaceArgs {
 #[derive(Args, Debug)]
 struct DemoArgs {
     /// Where to write the outputs.
-    #[arg(long, default_value = "stoneweather-demo")]
+    #[arg(long, default_value = stoneweather::pipeline::demo::DEFAULT_OUT)]
     out: PathBuf,
 }
 
@@ -416,7 +418,7 @@ impl VoxelizeArgs {
         use stoneweather::pipeline::voxelize::{run, Job, Resolution};
         let resolution = match voxel_size {
             Some(s) => Resolution::VoxelSize(s),
-            None => Resolution::Dim(dim.unwrap_or(256)),
+            None => Resolution::Dim(dim),
         };
         let write = stoneweather::io::vdb::WriteOptions {
             half,
@@ -458,7 +460,7 @@ impl SlabsArgs {
         use stoneweather::slab::cage::Target;
         let target = match slab_size {
             Some(s) => Target::Size(s),
-            None => Target::Count(slabs.unwrap_or(300)),
+            None => Target::Count(slabs),
         };
         let job = Job {
             input: mesh,

@@ -67,6 +67,9 @@ pub enum ExposureError {
 }
 
 impl Options {
+    /// Rays per vertex toward the rain and toward the sky.
+    pub const DEFAULT_RAYS: usize = 64;
+
     /// The defaults for a mesh: rain straight down its up axis, the sky as the
     /// deposit source.
     pub fn for_mesh(mesh: &Mesh) -> Options {
@@ -77,7 +80,7 @@ impl Options {
         Options {
             rain_dir: -up,
             rain_spread: 15f64.to_radians(),
-            rays: 64,
+            rays: Self::DEFAULT_RAYS,
             sources: vec![DepositSource {
                 direction: up,
                 half_angle: std::f64::consts::FRAC_PI_2,

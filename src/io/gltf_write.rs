@@ -197,7 +197,7 @@ fn fixed_normals(mesh: &Mesh, normals: &[Vec3]) -> Vec<Vec3> {
 /// for `f32`, a non-finite color or attribute value, attribute names that
 /// collide, and a file over the 4 GiB that GLB can address.
 pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
-    mesh.validate().map_err(MeshDataError::Invalid)?;
+    mesh.validate()?;
     let n = mesh.positions.len();
     let attrs = semantics(mesh)?;
     if n >= u32::MAX as usize {
@@ -459,7 +459,7 @@ fn add_scene(
 /// The GLB container of `root` and `bin`; refuses one over 4 GiB.
 fn to_glb(root: &json::Root, bin: Bin) -> Result<Vec<u8>, MeshDataError> {
     let text = json::serialize::to_string(root)
-        .map_err(|e| MeshDataError::Invalid(format!("cannot serialize the glTF JSON: {e}")))?;
+        .map_err(|e| MeshDataError::Encoding(format!("cannot serialize the glTF JSON: {e}")))?;
     // 12-byte header, two 8-byte chunk headers, both chunks padded to 4.
     let total = 28 + text.len().next_multiple_of(4) + bin.data.len();
     if total > u32::MAX as usize {
@@ -478,7 +478,7 @@ fn to_glb(root: &json::Root, bin: Bin) -> Result<Vec<u8>, MeshDataError> {
         bin: Some(Cow::Owned(bin.data)),
     };
     glb.to_vec()
-        .map_err(|e| MeshDataError::Invalid(format!("cannot assemble the GLB: {e}")))
+        .map_err(|e| MeshDataError::Encoding(format!("cannot assemble the GLB: {e}")))
 }
 
 /// Writes [`encode`]'s bytes to `path` atomically.
@@ -540,7 +540,10 @@ mod tests {
         let mut m = tetra();
         m.attributes.insert("short".into(), vec![0.0; 3]);
         let err = encode(&m).unwrap_err();
-        assert!(matches!(err, MeshDataError::Invalid(ref s) if s.contains("short")));
+        assert!(matches!(
+            err,
+            MeshDataError::Invalid(crate::mesh::InvalidMesh::AttributeLength { ref name, .. }) if name == "short"
+        ));
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.glb");
         let err = write(&path, &m).unwrap_err();

@@ -115,7 +115,20 @@ pub enum MeshDataError {
     /// The mesh breaks an invariant of [`Mesh::validate`] (no triangles, an
     /// index out of range, a per-vertex array of the wrong length, ...).
     #[error("invalid mesh: {0}")]
-    Invalid(String),
+    Invalid(#[from] crate::mesh::InvalidMesh),
+    /// The provenance's meters per unit is not a positive number.
+    #[error("invalid mesh: meters per unit is {0}, not a positive number")]
+    MetersPerUnit(f64),
+    /// An array given beside the mesh, not one value per vertex.
+    #[error("invalid mesh: {what} has {len} values for {vertices} vertices")]
+    Length {
+        what: String,
+        len: usize,
+        vertices: usize,
+    },
+    /// The container could not be assembled (the encoder's message).
+    #[error("invalid mesh: {0}")]
+    Encoding(String),
     /// A value that the format cannot hold or that readers reject.
     #[error("{what} {index} is not finite")]
     NonFinite { what: String, index: usize },
@@ -217,7 +230,7 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, ReadError> {
 pub fn check(mesh: Mesh, path: &Path) -> Result<Mesh, ReadError> {
     match mesh.validate() {
         Ok(()) => Ok(mesh),
-        Err(msg) => Err(ReadError::malformed(path, Location::File, msg)),
+        Err(e) => Err(ReadError::malformed(path, Location::File, e.to_string())),
     }
 }
 

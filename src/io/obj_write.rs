@@ -39,13 +39,11 @@ fn push_f32(out: &mut String, buf: &mut zmij::Buffer, v: f32) {
 /// The OBJ text of `mesh` (see the module documentation). Refuses a mesh that
 /// fails [`Mesh::validate`] and non-finite normals or colors.
 pub fn encode(mesh: &Mesh) -> Result<Vec<u8>, MeshDataError> {
-    mesh.validate().map_err(MeshDataError::Invalid)?;
+    mesh.validate()?;
     let n = mesh.positions.len();
     let mpu = mesh.provenance.meters_per_unit;
     if !(mpu.is_finite() && mpu > 0.0) {
-        return Err(MeshDataError::Invalid(format!(
-            "meters per unit is {mpu}, not a positive number"
-        )));
+        return Err(MeshDataError::MetersPerUnit(mpu));
     }
     if let Some(normals) = &mesh.normals {
         if let Some(i) = normals.iter().position(|v| !v.is_finite()) {

@@ -40,15 +40,17 @@ pub fn encode_with(
     properties: &[(&str, &[f32])],
     colors: Option<&[[u8; 3]]>,
 ) -> Result<Vec<u8>, MeshDataError> {
-    mesh.validate().map_err(MeshDataError::Invalid)?;
+    mesh.validate()?;
     let n = mesh.positions.len();
     let length = |what: &str, len: usize| {
         if len == n {
             Ok(())
         } else {
-            Err(MeshDataError::Invalid(format!(
-                "{what} has {len} values for {n} vertices"
-            )))
+            Err(MeshDataError::Length {
+                what: what.to_string(),
+                len,
+                vertices: n,
+            })
         }
     };
     if let Some(v) = normals {

@@ -6,6 +6,7 @@
 //! stores it: vertices are never merged or dropped, so unreferenced vertices stay
 //! and are counted.
 
+mod assembly;
 pub mod bvh;
 pub mod closest;
 pub mod exterior;
@@ -14,17 +15,47 @@ mod topology;
 mod triangulate;
 pub mod winding;
 
+pub use assembly::{Assembly, MeshPart};
 pub use bvh::{Bvh, ClosestHit, TriangleSource};
 pub use ray::RayHit;
 pub use triangulate::{fan_triangles, newell_normal, strip_triangles, triangulate_polygon};
 pub use winding::WindingNumber;
 
-pub use topology::{DisjointSets, Topology, TopologyStats};
+pub use topology::{edge_uses, sorted_sides, DisjointSets, Side, Topology, TopologyStats};
 
 use glam::DVec3;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
+
+/// A broken invariant of [`Mesh`], the first one [`Mesh::validate`] finds.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum InvalidMesh {
+    #[error("the mesh has no triangles")]
+    NoTriangles,
+    #[error("vertex {vertex} has a non-finite position {position}")]
+    NonFinite { vertex: usize, position: DVec3 },
+    #[error("triangle {triangle} has index out of range {indices:?} (vertices: {vertices})")]
+    IndexOutOfRange {
+        triangle: usize,
+        indices: [u32; 3],
+        vertices: usize,
+    },
+    /// Normals or colours, not one per vertex.
+    #[error("{len} {what} for {vertices} vertices")]
+    Length {
+        what: &'static str,
+        len: usize,
+        vertices: usize,
+    },
+    /// A named attribute, not one value per vertex.
+    #[error("attribute {name} has {len} values for {vertices} vertices")]
+    AttributeLength {
+        name: String,
+        len: usize,
+        vertices: usize,
+    },
+}
 
 /// The axis that points up in the source file's convention.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -210,48 +241,59 @@ impl Mesh {
     }
 
     /// Checks the invariants every reader guarantees: indices in range, finite
-    /// positions, per-vertex arrays of the right length. Returns a description
-    /// of the first violation.
-    pub fn validate(&self) -> Result<(), String> {
+    /// positions, per-vertex arrays of the right length. Returns the first
+    /// violation.
+    pub fn validate(&self) -> Result<(), InvalidMesh> {
         let n = self.positions.len();
         if self.triangles.is_empty() {
-            return Err("the mesh has no triangles".into());
+            return Err(InvalidMesh::NoTriangles);
         }
-        if let Some((i, p)) = self
+        if let Some((vertex, p)) = self
             .positions
             .iter()
             .enumerate()
             .find(|(_, p)| !p.is_finite())
         {
-            return Err(format!("vertex {i} has a non-finite position {p}"));
+            return Err(InvalidMesh::NonFinite {
+                vertex,
+                position: *p,
+            });
         }
-        if let Some((t, tri)) = self
+        if let Some((triangle, tri)) = self
             .triangles
             .iter()
             .enumerate()
             .find(|(_, t)| t.iter().any(|&i| i as usize >= n))
         {
-            return Err(format!(
-                "triangle {t} has index out of range {tri:?} (vertices: {n})"
-            ));
+            return Err(InvalidMesh::IndexOutOfRange {
+                triangle,
+                indices: *tri,
+                vertices: n,
+            });
         }
-        if let Some(nrm) = &self.normals {
-            if nrm.len() != n {
-                return Err(format!("{} normals for {n} vertices", nrm.len()));
+        let length = |what: &'static str, len: usize| {
+            if len == n {
+                Ok(())
+            } else {
+                Err(InvalidMesh::Length {
+                    what,
+                    len,
+                    vertices: n,
+                })
             }
+        };
+        if let Some(nrm) = &self.normals {
+            length("normals", nrm.len())?;
         }
         if let Some(c) = &self.colors {
-            if c.len() != n {
-                return Err(format!("{} colors for {n} vertices", c.len()));
-            }
+            length("colors", c.len())?;
         }
-        for (name, a) in &self.attributes {
-            if a.len() != n {
-                return Err(format!(
-                    "attribute {name} has {} values for {n} vertices",
-                    a.len()
-                ));
-            }
+        if let Some((name, a)) = self.attributes.iter().find(|(_, a)| a.len() != n) {
+            return Err(InvalidMesh::AttributeLength {
+                name: name.clone(),
+                len: a.len(),
+                vertices: n,
+            });
         }
         Ok(())
     }

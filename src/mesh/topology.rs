@@ -7,6 +7,7 @@
 //! sharing a vertex.
 
 use super::Mesh;
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Figures reported by `stoneweather inspect`.
@@ -20,26 +21,73 @@ pub struct TopologyStats {
     pub watertight: bool,
 }
 
-/// Sorted edge list of a mesh: each entry is `(a, b)` with `a < b`, one per
-/// triangle side, so that runs of equal entries give the edge's use count.
+/// One side of a face (triangle or quad): side `side` runs from corner
+/// `side` to the next corner. `key` is the undirected edge it lies on,
+/// `low << 32 | high` by vertex index, and `forward` says whether the side
+/// runs from the low vertex to the high one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Side {
+    pub key: u64,
+    pub face: u32,
+    pub side: u8,
+    pub forward: bool,
+}
+
+impl Side {
+    /// The edge's two vertices, low first.
+    pub fn ends(&self) -> (u32, u32) {
+        ((self.key >> 32) as u32, self.key as u32)
+    }
+}
+
+/// Every side of every face, sorted by edge (then face and side), so that
+/// each run of equal keys holds the faces around one edge: the one edge
+/// table of the crate, built by sorting rather than hashing, in an order
+/// that does not depend on the thread count.
+pub fn sorted_sides<const N: usize>(faces: &[[u32; N]]) -> Vec<Side> {
+    let mut sides: Vec<Side> = faces
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(f, face)| {
+            (0..N).map(move |k| {
+                let (a, b) = (face[k], face[(k + 1) % N]);
+                let (lo, hi) = (a.min(b), a.max(b));
+                Side {
+                    key: (u64::from(lo) << 32) | u64::from(hi),
+                    face: f as u32,
+                    side: k as u8,
+                    forward: a < b,
+                }
+            })
+        })
+        .collect();
+    sides.par_sort_unstable();
+    sides
+}
+
+/// Each distinct edge of `faces`, low vertex first, with the number of face
+/// sides on it, in edge order.
+pub fn edge_uses<const N: usize>(faces: &[[u32; N]]) -> Vec<((u32, u32), usize)> {
+    sorted_sides(faces)
+        .chunk_by(|x, y| x.key == y.key)
+        .map(|run| (run[0].ends(), run.len()))
+        .collect()
+}
+
+/// The edges of a triangle mesh, one entry per triangle side that joins two
+/// distinct vertices, sorted, so that runs of equal entries give the edge's
+/// use count.
 pub struct Topology {
     edges: Vec<u64>,
 }
 
 impl Topology {
     pub fn new(mesh: &Mesh) -> Self {
-        let mut edges = Vec::with_capacity(mesh.triangles.len() * 3);
-        for t in &mesh.triangles {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                if a == b {
-                    continue;
-                }
-                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-                edges.push(((lo as u64) << 32) | hi as u64);
-            }
-        }
-        edges.sort_unstable();
+        let edges = sorted_sides(&mesh.triangles)
+            .into_iter()
+            .filter(|s| s.ends().0 != s.ends().1)
+            .map(|s| s.key)
+            .collect();
         Topology { edges }
     }
 
@@ -107,7 +155,7 @@ fn is_degenerate(mesh: &Mesh, t: &[u32; 3]) -> bool {
 }
 
 /// Union-find over `0..n` with path halving and union by size (shared by the
-/// topology figures and the voxelizer's sign-risk map).
+/// topology figures and the voxelizer's sign checks).
 pub struct DisjointSets {
     parent: Vec<u32>,
     size: Vec<u32>,

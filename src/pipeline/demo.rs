@@ -71,6 +71,9 @@ pub enum DemoError {
     },
 }
 
+/// The folder the demo writes into unless told otherwise.
+pub const DEFAULT_OUT: &str = "stoneweather-demo";
+
 /// Runs the demo, writing into `out` (created if missing).
 pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
     let label = Path::new("<embedded demo>/column.obj");
@@ -89,7 +92,7 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
     let vdb_path = out.join("column.vdb");
     let options = crate::voxelize::Options {
         voxel_size: 0.005,
-        half_width: 3.0,
+        half_width: crate::voxelize::DEFAULT_HALF_WIDTH,
         fill_interior: false,
     };
     crate::pipeline::voxelize::write_level_set(&mesh, &options, &vdb_path)?;

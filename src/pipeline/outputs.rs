@@ -64,7 +64,7 @@ impl Output {
         }
     }
 
-    /// Parses one name of `--outputs`.
+    /// Parses one name of `--outputs` ([`Output::name`]).
     pub fn parse(s: &str) -> Option<Output> {
         Output::ALL.into_iter().find(|o| o.name() == s)
     }
@@ -153,7 +153,7 @@ impl<'a> Resampler<'a> {
             mesh,
             &Options {
                 voxel_size: h,
-                half_width: 3.0,
+                half_width: crate::voxelize::DEFAULT_HALF_WIDTH,
                 fill_interior: false,
             },
         )?;

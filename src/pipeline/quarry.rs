@@ -4,6 +4,14 @@ use crate::quarry::slice::{color_slice, Axis};
 use crate::quarry::{QuarryError, Stone, StoneSpec, PRESETS};
 use std::path::{Path, PathBuf};
 
+/// The command's defaults, one definition for the CLI and the library.
+pub mod defaults {
+    pub const SLICE: &str = "z=0.5";
+    pub const SEED: u64 = 1;
+    /// Pixels along each side.
+    pub const SIZE: u32 = 512;
+}
+
 #[derive(Clone, Debug)]
 pub struct Job {
     /// A preset name (granite, marble, sandstone, limestone) or a stone file.

@@ -17,6 +17,16 @@ use std::fmt;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// The command's defaults, one definition for the CLI and the library.
+pub mod defaults {
+    pub use crate::slab::cage::covering::DEFAULT_MAX_SLABS as MAX_SLABS;
+    pub use crate::slab::cage::{
+        DEFAULT_DEPTH as DEPTH, DEFAULT_MARGIN as MARGIN, DEFAULT_SLABS as SLABS,
+    };
+    /// Voxels per slab along u and v (and along w unless given).
+    pub const RESOLUTION: u32 = 32;
+}
+
 /// Most voxels the grids of one cage may have (about 2 GB of f32 fields).
 pub const MAX_VOXELS: u64 = 500_000_000;
 

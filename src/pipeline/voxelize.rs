@@ -8,6 +8,13 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The command's defaults, one definition for the CLI and the library.
+pub mod defaults {
+    /// Voxels along the longest side of the bounds when no size is given.
+    pub const DIM: u32 = 256;
+    pub use crate::voxelize::DEFAULT_HALF_WIDTH as HALF_WIDTH;
+}
+
 /// How the voxel size is given.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Resolution {

@@ -25,6 +25,9 @@ pub mod optics;
 pub mod pattern;
 pub mod slice;
 pub mod spec;
+mod spec_check;
+
+pub use spec_check::SpecProblem;
 
 pub use spec::{
     LimestoneSpec, MarbleSpec, MineralSpec, PatternSpec, PhaseSpec, SandstoneSpec, StoneSpec,
@@ -46,10 +49,11 @@ pub enum QuarryError {
         message: String,
     },
     /// A value is out of range or inconsistent.
-    #[error("{source_name}: {message}")]
+    #[error("{source_name}: {source}")]
     Invalid {
         source_name: String,
-        message: String,
+        #[source]
+        source: SpecProblem,
     },
 }
 

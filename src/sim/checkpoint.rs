@@ -34,8 +34,15 @@ pub enum CheckpointError {
     Magic,
     #[error("checkpoint version {0} (this build reads version {VERSION})")]
     Version(u32),
-    #[error("checkpoint is for another run: {0}")]
-    Mismatch(String),
+    #[error("checkpoint is for another run: {count} voxels and {species} species, this run has {expected_count} and {expected_species}")]
+    Shape {
+        count: u64,
+        species: usize,
+        expected_count: usize,
+        expected_species: usize,
+    },
+    #[error("checkpoint is for another run: made with another mesh, stone, environment, resolution or seed")]
+    Key,
     #[error("checkpoint is {got} bytes, expected {expected}")]
     Length { got: usize, expected: usize },
     #[error("checkpoint checksum does not match (corrupt file)")]
@@ -143,14 +150,15 @@ pub fn decode(bytes: &[u8], n: usize, species: usize, key: u64) -> Result<State,
     let s = r.u32() as usize;
     let count = r.u64();
     if s != species || count != n as u64 {
-        return Err(CheckpointError::Mismatch(format!(
-            "{count} voxels and {s} species, this run has {n} and {species}"
-        )));
+        return Err(CheckpointError::Shape {
+            count,
+            species: s,
+            expected_count: n,
+            expected_species: species,
+        });
     }
     if r.u64() != key {
-        return Err(CheckpointError::Mismatch(
-            "made with another mesh, stone, environment, resolution or seed".into(),
-        ));
+        return Err(CheckpointError::Key);
     }
     let expected = expected_len(n, species).unwrap_or(usize::MAX);
     if bytes.len() != expected {

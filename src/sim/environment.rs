@@ -185,25 +185,36 @@ impl Params {
         (0..n).map(|s| self.season(s)).sum::<f64>() / n as f64
     }
 
-    /// Checks the values a user can set; the message names the problem.
-    pub fn check(&self) -> Result<(), String> {
+    /// Checks the values a user can set.
+    pub fn check(&self) -> Result<(), ParamsError> {
         if !(self.intensity.is_finite() && self.intensity > 0.0 && self.intensity <= 1e6) {
-            return Err(format!(
-                "intensity {} must be a number in (0, 1e6]",
-                self.intensity
-            ));
+            return Err(ParamsError::Intensity(self.intensity));
         }
         if !(1..=1000).contains(&self.steps_per_cycle) || !(1..=64).contains(&self.max_substeps) {
-            return Err("steps per cycle must be 1 to 1000 and sub-steps 1 to 64".into());
+            return Err(ParamsError::Steps {
+                steps_per_cycle: self.steps_per_cycle,
+                max_substeps: self.max_substeps,
+            });
         }
         if !(self.active_fraction > 0.0 && self.active_fraction <= 1.0) {
-            return Err(format!(
-                "active fraction {} must be in (0, 1]",
-                self.active_fraction
-            ));
+            return Err(ParamsError::ActiveFraction(self.active_fraction));
         }
         Ok(())
     }
+}
+
+/// A [`Params`] value out of its range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ParamsError {
+    #[error("intensity {0} must be a number in (0, 1e6]")]
+    Intensity(f64),
+    #[error("steps per cycle must be 1 to 1000 and sub-steps 1 to 64 (got {steps_per_cycle} and {max_substeps})")]
+    Steps {
+        steps_per_cycle: u32,
+        max_substeps: u32,
+    },
+    #[error("active fraction {0} must be in (0, 1]")]
+    ActiveFraction(f64),
 }
 
 #[cfg(test)]

@@ -48,7 +48,7 @@ pub mod state;
 mod step;
 pub mod transport;
 
-pub use environment::{Environment, Params, YEAR};
+pub use environment::{Environment, Params, ParamsError, YEAR};
 pub use lattice::Lattice;
 pub use state::{Inputs, Medium, State, Zone};
 
@@ -56,8 +56,8 @@ use rayon::prelude::*;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
-    #[error("{0}")]
-    Params(String),
+    #[error(transparent)]
+    Params(#[from] ParamsError),
     #[error("{what} has {got} voxels, the lattice {expected}")]
     Size {
         what: &'static str,
@@ -132,7 +132,7 @@ impl Simulation {
         params: Params,
         seed: u64,
     ) -> Result<Simulation, SimError> {
-        params.check().map_err(SimError::Params)?;
+        params.check()?;
         let n = lattice.len();
         let size = |what, m: Option<&[Vec<f32>]>| -> Result<(), SimError> {
             if let Some(m) = m {

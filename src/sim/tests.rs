@@ -371,16 +371,14 @@ fn resuming_a_checkpoint_equals_running_through() {
     huge[16..24].copy_from_slice(&u64::MAX.to_le_bytes());
     assert!(matches!(
         resumed.resume(&huge),
-        Err(SimError::Checkpoint(checkpoint::CheckpointError::Mismatch(
-            _
-        )))
+        Err(SimError::Checkpoint(
+            checkpoint::CheckpointError::Shape { .. }
+        ))
     ));
     let other = plate.simulation(params, 8);
     assert!(matches!(
         other.clone().resume(&bytes),
-        Err(SimError::Checkpoint(checkpoint::CheckpointError::Mismatch(
-            _
-        )))
+        Err(SimError::Checkpoint(checkpoint::CheckpointError::Key))
     ));
 }
 

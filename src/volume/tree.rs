@@ -82,6 +82,29 @@ pub struct Leaf<T> {
 impl<T: VoxelValue> Leaf<T> {
     pub const LOG2: u32 = 3;
     pub const SIZE: usize = 512;
+    /// A leaf at `origin` with every voxel inactive at `fill`.
+    pub fn new(origin: Coord, fill: T) -> Self {
+        Leaf {
+            origin,
+            value_mask: [0; 8],
+            values: vec![fill; Self::SIZE],
+        }
+    }
+    /// Sets voxel `n` to `value` and makes it active.
+    pub fn set_on(&mut self, n: usize, value: T) {
+        self.values[n] = value;
+        set_bit(&mut self.value_mask, n, true);
+    }
+    /// The index coordinates of voxel `n`.
+    pub fn coord(&self, n: usize) -> Coord {
+        cell_origin(self.origin, n, Self::LOG2, 0)
+    }
+    /// Every active voxel as (index coordinates, value), in voxel order.
+    pub fn active(&self) -> impl Iterator<Item = (Coord, T)> + '_ {
+        (0..Self::SIZE)
+            .filter(|&n| self.is_on(n))
+            .map(|n| (self.coord(n), self.values[n]))
+    }
     /// Number of active voxels.
     pub fn active_voxels(&self) -> u32 {
         self.value_mask.iter().map(|w| w.count_ones()).sum()

@@ -105,19 +105,6 @@ struct Built {
     albedo: Option<Leaf<[f32; 3]>>,
 }
 
-fn empty<T: super::VoxelValue>(origin: [i32; 3], fill: T) -> Leaf<T> {
-    Leaf {
-        origin,
-        value_mask: [0; 8],
-        values: vec![fill; 512],
-    }
-}
-
-fn set_on<T: Copy>(leaf: &mut Leaf<T>, n: usize, v: T) {
-    leaf.values[n] = v;
-    leaf.value_mask[n >> 6] |= 1 << (n & 63);
-}
-
 /// The weathered value φ_w of a voxel: `max(φ₀, cut)`.
 pub fn weathered_distance(phi0: f64, cut: Option<f64>) -> f64 {
     match cut {
@@ -140,7 +127,7 @@ pub fn build<F: StoneFields>(level: &LevelSet, fields: &F) -> WorldGrids {
         .par_iter()
         .map(|src| {
             let mut out = Built {
-                surface: empty(src.origin, bg),
+                surface: Leaf::new(src.origin, bg),
                 density: None,
                 fields: vec![None; nf],
                 albedo: None,
@@ -153,12 +140,14 @@ pub fn build<F: StoneFields>(level: &LevelSet, fields: &F) -> WorldGrids {
             for n in 0..512 {
                 let phi0 = src.values[n] as f64;
                 let ijk = src.coord(n);
-                if !src.is_active(n) {
+                if !src.is_on(n) {
                     // Beyond the input's band: only the sign is known.
                     if phi0 < 0.0 {
                         out.surface.values[n] = -bg;
-                        let d = out.density.get_or_insert_with(|| empty(src.origin, 0.0));
-                        set_on(d, n, 1.0);
+                        let d = out
+                            .density
+                            .get_or_insert_with(|| Leaf::new(src.origin, 0.0));
+                        d.set_on(n, 1.0);
                     }
                     continue;
                 }
@@ -170,22 +159,24 @@ pub fn build<F: StoneFields>(level: &LevelSet, fields: &F) -> WorldGrids {
                 }
                 let v = phi as f32;
                 if v.abs() < bg {
-                    set_on(&mut out.surface, n, v);
+                    out.surface.set_on(n, v);
                 } else {
                     out.surface.values[n] = if v < 0.0 { -bg } else { bg };
                 }
                 let dens = (0.5 - phi / h).clamp(0.0, 1.0);
                 if dens > 0.0 {
-                    let d = out.density.get_or_insert_with(|| empty(src.origin, 0.0));
-                    set_on(d, n, dens as f32);
+                    let d = out
+                        .density
+                        .get_or_insert_with(|| Leaf::new(src.origin, 0.0));
+                    d.set_on(n, dens as f32);
                     for (f, slot) in out.fields.iter_mut().enumerate() {
-                        let l = slot.get_or_insert_with(|| empty(src.origin, 0.0));
-                        set_on(l, n, sample.values[f]);
+                        let l = slot.get_or_insert_with(|| Leaf::new(src.origin, 0.0));
+                        l.set_on(n, sample.values[f]);
                     }
                     let a = out
                         .albedo
-                        .get_or_insert_with(|| empty(src.origin, [0.0; 3]));
-                    set_on(a, n, sample.albedo);
+                        .get_or_insert_with(|| Leaf::new(src.origin, [0.0; 3]));
+                    a.set_on(n, sample.albedo);
                 }
             }
             out

@@ -3,7 +3,7 @@
 //! values written in meters.
 
 use super::pseudo_normal::PseudoNormals;
-use super::risk::Risk;
+use super::sign_check::SignCheck;
 use super::SignStats;
 use crate::mesh::bvh::Bvh;
 use crate::mesh::closest::closest_on_triangle;
@@ -13,64 +13,12 @@ use glam::{DVec3, IVec3};
 use rayon::prelude::*;
 
 /// Voxels along a leaf edge (OpenVDB's leaf level: 2³ = 8).
-pub const LEAF_DIM: i32 = 8;
-pub const LEAF_VOXELS: usize = 512;
+pub const LEAF_DIM: i32 = 1 << Leaf::LOG2;
+pub const LEAF_VOXELS: usize = Leaf::SIZE;
 
-/// One 8³ block of voxels with values and an active mask. Voxel n is at
-/// origin + (n >> 6, (n >> 3) & 7, n & 7), OpenVDB's leaf order.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Leaf {
-    pub origin: [i32; 3],
-    pub values: Box<[f32; LEAF_VOXELS]>,
-    pub mask: [u64; 8],
-}
-
-impl Leaf {
-    pub fn new(origin: [i32; 3], fill: f32) -> Self {
-        Leaf {
-            origin,
-            values: Box::new([fill; LEAF_VOXELS]),
-            mask: [0; 8],
-        }
-    }
-
-    pub fn is_active(&self, n: usize) -> bool {
-        self.mask[n >> 6] >> (n & 63) & 1 == 1
-    }
-
-    pub fn set(&mut self, n: usize, value: f32) {
-        self.values[n] = value;
-        self.mask[n >> 6] |= 1 << (n & 63);
-    }
-
-    pub fn active_count(&self) -> u32 {
-        self.mask.iter().map(|m| m.count_ones()).sum()
-    }
-
-    pub fn coord(&self, n: usize) -> [i32; 3] {
-        let o = self.origin;
-        [
-            o[0] + (n >> 6) as i32,
-            o[1] + ((n >> 3) & 7) as i32,
-            o[2] + (n & 7) as i32,
-        ]
-    }
-
-    pub fn active(&self) -> impl Iterator<Item = ([i32; 3], f32)> + '_ {
-        (0..LEAF_VOXELS)
-            .filter(|&n| self.is_active(n))
-            .map(|n| (self.coord(n), self.values[n]))
-    }
-
-    /// The same block as a leaf of [`crate::volume::Tree`] (same voxel order).
-    pub fn to_volume_leaf(&self) -> crate::volume::Leaf<f32> {
-        crate::volume::Leaf {
-            origin: self.origin,
-            value_mask: self.mask,
-            values: self.values.to_vec(),
-        }
-    }
-}
+/// The band's 8³ blocks are the volume tree's leaves, so the grid takes them
+/// as they are.
+pub type Leaf = crate::volume::Leaf<f32>;
 
 fn leaf_key(i: IVec3) -> IVec3 {
     IVec3::new(
@@ -150,7 +98,7 @@ pub struct Band<'a> {
     pub normals: &'a PseudoNormals,
     pub winding: &'a WindingNumber<'a>,
     /// Where the pseudo-normal sign may be wrong.
-    pub risk: &'a Risk,
+    pub sign_check: &'a SignCheck,
 }
 
 /// The narrow-band leaf at `key` (leaf coordinates) from the triangles
@@ -172,10 +120,12 @@ fn leaf_band(key: IVec3, list: &[u32], ctx: &Band) -> (Option<Leaf>, SignStats) 
             (origin.z + (n & 7) as i32) as f64,
         )
     };
-    let risky = ctx.risk.risky(origin.as_dvec3() + DVec3::splat(3.5), list);
+    let doubtful = ctx
+        .sign_check
+        .needs_winding(origin.as_dvec3() + DVec3::splat(3.5), list);
     let mut stats = SignStats::default();
     // Local signs from pseudo-normals; None where the winding number must
-    // decide. Per octant (one octant for the whole leaf when not risky) and
+    // decide. Per octant (one octant for the whole leaf when not doubtful) and
     // local sign, the voxel farthest from the surface: where the winding
     // number checks the local sign.
     let mut local: [Option<bool>; LEAF_VOXELS] = [None; LEAF_VOXELS];
@@ -197,7 +147,7 @@ fn leaf_band(key: IVec3, list: &[u32], ctx: &Band) -> (Option<Leaf>, SignStats) 
             });
         local[n] = inside;
         if let Some(side) = inside {
-            let octant = if risky {
+            let octant = if doubtful {
                 ((n >> 8) & 1) << 2 | ((n >> 5) & 1) << 1 | ((n >> 2) & 1)
             } else {
                 0
@@ -212,7 +162,7 @@ fn leaf_band(key: IVec3, list: &[u32], ctx: &Band) -> (Option<Leaf>, SignStats) 
         return (None, stats);
     }
     let winding = ctx.winding;
-    let consistent = !risky
+    let consistent = !doubtful
         || deepest.iter().all(|sides| {
             sides[0].is_none_or(|(_, n)| winding.at(pos(n)) <= 0.5)
                 && sides[1].is_none_or(|(_, n)| winding.inside(pos(n)))
@@ -236,7 +186,7 @@ fn leaf_band(key: IVec3, list: &[u32], ctx: &Band) -> (Option<Leaf>, SignStats) 
             }
         };
         let d = dist2[n].sqrt() * ctx.voxel_size;
-        leaf.set(n, if inside { -d as f32 } else { d as f32 });
+        leaf.set_on(n, if inside { -d as f32 } else { d as f32 });
     }
     flood_fill_signs(&mut leaf, (w * ctx.voxel_size) as f32);
     (Some(leaf), stats)
@@ -333,7 +283,7 @@ pub fn flood_fill_signs(leaf: &mut Leaf, background: f32) {
     for x in 0..8 {
         for y in 0..8 {
             let actives: Vec<(usize, bool)> = (0..8)
-                .filter(|&z| leaf.is_active(idx(x, y, z)))
+                .filter(|&z| leaf.is_on(idx(x, y, z)))
                 .map(|z| (z, leaf.values[idx(x, y, z)] < 0.0))
                 .collect();
             if actives.is_empty() {
@@ -374,7 +324,7 @@ pub fn flood_fill_signs(leaf: &mut Leaf, background: f32) {
         for y in 0..8 {
             for z in 0..8 {
                 let n = idx(x, y, z);
-                if !leaf.is_active(n) {
+                if !leaf.is_on(n) {
                     leaf.values[n] = if sign[x][y][z] == Some(true) {
                         -background
                     } else {
@@ -475,9 +425,9 @@ pub fn fill_interior(leaves: &mut Vec<Leaf>, interior: &[[i32; 3]], bvh: &Bvh, v
     };
     leaves.par_iter_mut().for_each(|leaf| {
         for n in 0..LEAF_VOXELS {
-            if !leaf.is_active(n) && leaf.values[n] < 0.0 {
+            if !leaf.is_on(n) && leaf.values[n] < 0.0 {
                 let v = exact(pos(leaf.origin, n));
-                leaf.set(n, v);
+                leaf.set_on(n, v);
             }
         }
     });
@@ -486,7 +436,7 @@ pub fn fill_interior(leaves: &mut Vec<Leaf>, interior: &[[i32; 3]], bvh: &Bvh, v
         .map(|&o| {
             let mut leaf = Leaf::new(o, 0.0);
             for n in 0..LEAF_VOXELS {
-                leaf.set(n, exact(pos(o, n)));
+                leaf.set_on(n, exact(pos(o, n)));
             }
             leaf
         })
@@ -516,14 +466,14 @@ pub fn repair_signs(leaves: &mut [Leaf], winding: &WindingNumber, voxel_size: f6
         let leaf = &leaves[*at.get(&o)?];
         let d = [0, 1, 2].map(|a| (ijk[a] - o[a]) as usize);
         let n = (d[0] << 6) | (d[1] << 3) | d[2];
-        leaf.is_active(n).then(|| leaf.values[n])
+        leaf.is_on(n).then(|| leaf.values[n])
     };
     let marked: Vec<Vec<usize>> = leaves
         .par_iter()
         .map(|leaf| {
             let mut out = Vec::new();
             for n in 0..LEAF_VOXELS {
-                if !leaf.is_active(n) {
+                if !leaf.is_on(n) {
                     continue;
                 }
                 let c = leaf.coord(n);

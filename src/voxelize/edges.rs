@@ -1,7 +1,8 @@
-//! The edge table of a triangle mesh by vertex index, built once by sorting
-//! (no hashing) and shared by the pseudo-normals and the sign-risk map.
+//! The triangles across each edge of a mesh, from the crate's edge table
+//! ([`crate::mesh::sorted_sides`]), shared by the pseudo-normals and the
+//! sign checks.
 
-use rayon::prelude::*;
+use crate::mesh::sorted_sides;
 
 /// For each triangle side (a-b, b-c, c-a): the triangle across a consistently
 /// oriented manifold edge, or `None` on a boundary, non-manifold or
@@ -16,28 +17,16 @@ pub struct Edges {
 
 impl Edges {
     pub fn new(indices: &[[u32; 3]]) -> Self {
-        // (edge key, triangle, side, direction a<b)
-        let mut sides: Vec<(u64, u32, u8, bool)> = indices
-            .par_iter()
-            .enumerate()
-            .flat_map_iter(|(ti, t)| {
-                (0..3u8).map(move |k| {
-                    let (a, b) = (t[k as usize], t[(k as usize + 1) % 3]);
-                    let (lo, hi) = (a.min(b), a.max(b));
-                    (((lo as u64) << 32) | hi as u64, ti as u32, k, a < b)
-                })
-            })
-            .collect();
-        sides.par_sort_unstable();
+        let sides = sorted_sides(indices);
         let mut across = vec![[None; 3]; indices.len()];
         let mut boundary = Vec::new();
         let mut defective = false;
-        for run in sides.chunk_by(|x, y| x.0 == y.0) {
+        for run in sides.chunk_by(|x, y| x.key == y.key) {
             match run {
-                [one] => boundary.push(((one.0 >> 32) as u32, one.0 as u32)),
-                [x, y] if x.3 != y.3 && (x.0 >> 32) != (x.0 & 0xffff_ffff) => {
-                    across[x.1 as usize][x.2 as usize] = Some(y.1);
-                    across[y.1 as usize][y.2 as usize] = Some(x.1);
+                [one] => boundary.push(one.ends()),
+                [x, y] if x.forward != y.forward && x.ends().0 != x.ends().1 => {
+                    across[x.face as usize][x.side as usize] = Some(y.face);
+                    across[y.face as usize][y.side as usize] = Some(x.face);
                 }
                 _ => defective = true,
             }

@@ -28,7 +28,7 @@
 mod band;
 mod edges;
 mod pseudo_normal;
-mod risk;
+mod sign_check;
 
 pub use band::{Leaf, LEAF_DIM, LEAF_VOXELS};
 
@@ -40,6 +40,9 @@ use rayon::prelude::*;
 /// Most voxels (summed over triangle bounds) a call may touch: about 16 GB of
 /// work, far beyond what a useful voxel size asks.
 pub const MAX_WORK_VOXELS: f64 = 4e9;
+
+/// Half-width of the narrow band in voxels, OpenVDB's default.
+pub const DEFAULT_HALF_WIDTH: f64 = 3.0;
 
 /// How to voxelize.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -107,7 +110,7 @@ pub struct LevelSet {
 
 impl LevelSet {
     pub fn active_voxels(&self) -> u64 {
-        self.leaves.iter().map(|l| l.active_count() as u64).sum()
+        self.leaves.iter().map(|l| l.active_voxels() as u64).sum()
     }
 
     /// Every active voxel as (index, value), leaf by leaf in origin order.
@@ -123,7 +126,7 @@ impl LevelSet {
         let mut grid = Grid::new_float(name, GridClass::LevelSet, transform, self.background);
         if let GridData::Float(tree) = &mut grid.data {
             for leaf in &self.leaves {
-                tree.insert_leaf(leaf.to_volume_leaf());
+                tree.insert_leaf(leaf.clone());
             }
             for &o in &self.interior_tiles {
                 tree.set_leaf_tile(o, -self.background, false);
@@ -139,7 +142,7 @@ impl LevelSet {
         let mut grid = Grid::new_float(name, GridClass::FogVolume, transform, 0.0);
         if let GridData::Float(tree) = &mut grid.data {
             for leaf in self.to_fog() {
-                tree.insert_leaf(leaf.to_volume_leaf());
+                tree.insert_leaf(leaf);
             }
             for &o in &self.interior_tiles {
                 tree.set_leaf_tile(o, 1.0, true);
@@ -159,11 +162,11 @@ impl LevelSet {
             .filter_map(|l| {
                 let mut out = Leaf::new(l.origin, 0.0);
                 for (n, &d) in l.values.iter().enumerate() {
-                    if l.is_active(n) && d < 0.0 {
-                        out.set(n, (-d / bg).clamp(0.0, 1.0));
+                    if l.is_on(n) && d < 0.0 {
+                        out.set_on(n, (-d / bg).clamp(0.0, 1.0));
                     }
                 }
-                (out.active_count() > 0).then_some(out)
+                (out.active_voxels() > 0).then_some(out)
             })
             .collect()
     }
@@ -212,16 +215,16 @@ pub fn level_set(mesh: &Mesh, options: &Options) -> Result<LevelSet, VoxelizeErr
     }
 
     // The serial set-up steps run side by side: the tree (and its winding
-    // expansions) on one side, the edge table, pseudo-normals, risk map and
+    // expansions) on one side, the edge table, pseudo-normals, sign checks and
     // leaf bins on the other.
     let nv = mesh.positions.len();
-    let (bvh, (normals, risk, bins)) = rayon::join(
+    let (bvh, (normals, sign_check, bins)) = rayon::join(
         || Bvh::new(&tris[..]),
         || {
             let edges = edges::Edges::new(&mesh.triangles);
             let normals = pseudo_normal::PseudoNormals::new(&tris[..], &mesh.triangles, nv, &edges);
-            let risk = risk::Risk::new(&tris, &mesh.triangles, nv, w, &edges);
-            (normals, risk, band::bin(&tris, w))
+            let sign_check = sign_check::SignCheck::new(&tris, &mesh.triangles, nv, w, &edges);
+            (normals, sign_check, band::bin(&tris, w))
         },
     );
     let winding = WindingNumber::new(&bvh);
@@ -234,7 +237,7 @@ pub fn level_set(mesh: &Mesh, options: &Options) -> Result<LevelSet, VoxelizeErr
             voxel_size: vs,
             normals: &normals,
             winding: &winding,
-            risk: &risk,
+            sign_check: &sign_check,
         },
     );
     let repaired = band::repair_signs(&mut leaves, &winding, vs);
@@ -292,13 +295,13 @@ pub fn deepen(level: &mut LevelSet, bvh: &Bvh, depth: f64) {
     }
     let deep = |leaf: &mut Leaf| {
         for n in 0..LEAF_VOXELS {
-            if leaf.is_active(n) || leaf.values[n] >= 0.0 {
+            if leaf.is_on(n) || leaf.values[n] >= 0.0 {
                 continue;
             }
             let c = leaf.coord(n);
             let p = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * h;
             if let Some(hit) = bvh.closest_within(p, depth) {
-                leaf.set(n, -(hit.distance as f32));
+                leaf.set_on(n, -(hit.distance as f32));
             }
         }
     };
@@ -311,7 +314,7 @@ pub fn deepen(level: &mut LevelSet, bvh: &Bvh, depth: f64) {
         .filter_map(|&&o| {
             let mut leaf = Leaf::new(o, -bg);
             deep(&mut leaf);
-            (leaf.active_count() > 0).then_some(leaf)
+            (leaf.active_voxels() > 0).then_some(leaf)
         })
         .collect();
     let gone: BTreeSet<[i32; 3]> = grown.iter().map(|l| l.origin).collect();

@@ -36,11 +36,12 @@
 mod data;
 
 use crate::io::{read_bytes, Location, ReadError};
-use crate::mesh::{fan_triangles, strip_triangles, Mesh, MeshFormat, Provenance, UpAxis};
+use crate::mesh::{
+    fan_triangles, strip_triangles, Assembly, Mesh, MeshFormat, MeshPart, Provenance, UpAxis,
+};
 use data::{load_buffers, read_accessor, Values};
 use glam::{DMat3, DMat4, DQuat, DVec3, Vec3};
 use gltf::mesh::{Mode, Semantic};
-use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The most nodes a scene walk visits, so that a node graph that repeats
@@ -166,11 +167,7 @@ fn local_matrix(node: &gltf::Node) -> DMat4 {
 /// The mesh being assembled from primitives.
 #[derive(Default)]
 struct Builder {
-    positions: Vec<DVec3>,
-    triangles: Vec<[u32; 3]>,
-    normals: Option<Vec<Vec3>>,
-    colors: Option<Vec<Vec3>>,
-    attributes: BTreeMap<String, Vec<f32>>,
+    all: Assembly,
     primitives: usize,
     skipped: usize,
 }
@@ -217,8 +214,7 @@ impl Builder {
         };
         let positions = read_vec(&pos_acc, &[3], "POSITION", buffers, path)?;
         let n = positions.count();
-        let base = self.positions.len();
-        if base + n > u32::MAX as usize {
+        if self.all.vertices() + n > u32::MAX as usize {
             return Err(ReadError::unsupported(
                 path,
                 Location::Accessor(pos_acc.index()),
@@ -227,101 +223,17 @@ impl Builder {
         }
         let given = read_given(prim, n, buffers, path, &label())?;
         let indices = read_indices(prim, &pos_acc, n, buffers, path)?;
-        if self.push_triangles(mode, &indices, world, base) == 0 {
+        let triangles = triangles(mode, &indices, world);
+        if triangles.is_empty() {
             tracing::warn!("{}: {}: no triangles", path.display(), label());
         }
         self.primitives += 1;
-        self.append_vertices(world, base, &positions, given);
+        self.all.push(part(world, &positions, triangles, given));
         Ok(())
     }
 
-    /// Appends the triangles `indices` make in `mode` (strips and fans
-    /// without their degenerate joins), offset by `base` and turned to keep
-    /// their winding where `world` mirrors; returns how many.
-    fn push_triangles(&mut self, mode: Mode, indices: &[u32], world: &DMat4, base: usize) -> usize {
-        let flip = DMat3::from_mat4(*world).determinant() < 0.0;
-        let b = base as u32;
-        let before = self.triangles.len();
-        let mut push = |t: [u32; 3]| {
-            let t = if flip { [t[0], t[2], t[1]] } else { t };
-            self.triangles.push(t.map(|i| i + b));
-        };
-        match mode {
-            Mode::Triangles => indices
-                .chunks_exact(3)
-                .for_each(|c| push([c[0], c[1], c[2]])),
-            Mode::TriangleStrip => strip_triangles(indices).for_each(&mut push),
-            _ => fan_triangles(indices).for_each(&mut push),
-        }
-        self.triangles.len() - before
-    }
-
-    /// Appends the `positions` placed by `world`, and the `given` arrays
-    /// (normals by the inverse transpose), filling the arrays one side
-    /// lacks for the vertices from `base` on.
-    fn append_vertices(&mut self, world: &DMat4, base: usize, positions: &Values, given: Given) {
-        let n = positions.count();
-        let Given {
-            normals,
-            colors,
-            attrs,
-        } = given;
-        self.positions.extend(
-            positions
-                .data
-                .chunks_exact(3)
-                .map(|p| world.transform_point3(DVec3::new(p[0], p[1], p[2]))),
-        );
-        let normal_matrix = DMat3::from_mat4(*world).inverse().transpose();
-        append(
-            &mut self.normals,
-            base,
-            n,
-            Vec3::ZERO,
-            normals.map(|v| {
-                v.data
-                    .chunks_exact(3)
-                    .map(|c| {
-                        (normal_matrix * DVec3::new(c[0], c[1], c[2]))
-                            .normalize_or_zero()
-                            .as_vec3()
-                    })
-                    .collect()
-            }),
-        );
-        append(
-            &mut self.colors,
-            base,
-            n,
-            Vec3::ONE,
-            colors.map(|v| {
-                v.data
-                    .chunks_exact(v.dims)
-                    .map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32))
-                    .collect()
-            }),
-        );
-        let mut given: BTreeMap<String, Vec<f32>> = attrs
-            .into_iter()
-            .map(|(name, v)| (name, v.data.iter().map(|&x| x as f32).collect()))
-            .collect();
-        let names: std::collections::BTreeSet<String> = self
-            .attributes
-            .keys()
-            .chain(given.keys())
-            .cloned()
-            .collect();
-        for name in names {
-            let mut slot = self.attributes.remove(&name);
-            append(&mut slot, base, n, 0.0, given.remove(&name));
-            if let Some(s) = slot {
-                self.attributes.insert(name, s);
-            }
-        }
-    }
-
     fn finish(self, path: &Path, format: MeshFormat) -> Result<Mesh, ReadError> {
-        if self.triangles.is_empty() {
+        if self.all.triangles() == 0 {
             return Err(ReadError::malformed(
                 path,
                 Location::File,
@@ -331,20 +243,68 @@ impl Builder {
                 ),
             ));
         }
-        Ok(Mesh {
-            source_polygons: self.triangles.len(),
-            positions: self.positions,
-            triangles: self.triangles,
-            normals: self.normals,
-            colors: self.colors,
-            attributes: self.attributes,
-            provenance: Provenance {
-                source: path.to_path_buf(),
-                format,
-                up_axis: UpAxis::Y,
-                meters_per_unit: 1.0,
-            },
-        })
+        let provenance = Provenance {
+            source: path.to_path_buf(),
+            format,
+            up_axis: UpAxis::Y,
+            meters_per_unit: 1.0,
+        };
+        let triangles = self.all.triangles();
+        Ok(self.all.into_mesh(triangles, provenance))
+    }
+}
+
+/// The triangles `indices` make in `mode` (strips and fans without their
+/// degenerate joins), turned to keep their winding where `world` mirrors.
+fn triangles(mode: Mode, indices: &[u32], world: &DMat4) -> Vec<[u32; 3]> {
+    let flip = DMat3::from_mat4(*world).determinant() < 0.0;
+    let turn = |t: [u32; 3]| if flip { [t[0], t[2], t[1]] } else { t };
+    match mode {
+        Mode::Triangles => indices
+            .chunks_exact(3)
+            .map(|c| turn([c[0], c[1], c[2]]))
+            .collect(),
+        Mode::TriangleStrip => strip_triangles(indices).map(turn).collect(),
+        _ => fan_triangles(indices).map(turn).collect(),
+    }
+}
+
+/// One primitive as a part: the `positions` placed by `world`, and the
+/// `given` arrays (normals by the inverse transpose).
+fn part(world: &DMat4, positions: &Values, triangles: Vec<[u32; 3]>, given: Given) -> MeshPart {
+    let Given {
+        normals,
+        colors,
+        attrs,
+    } = given;
+    let normal_matrix = DMat3::from_mat4(*world).inverse().transpose();
+    MeshPart {
+        positions: positions
+            .data
+            .chunks_exact(3)
+            .map(|p| world.transform_point3(DVec3::new(p[0], p[1], p[2])))
+            .collect(),
+        triangles,
+        normals: normals.map(|v| {
+            v.data
+                .chunks_exact(3)
+                .map(|c| {
+                    (normal_matrix * DVec3::new(c[0], c[1], c[2]))
+                        .normalize_or_zero()
+                        .as_vec3()
+                })
+                .collect()
+        }),
+        colors: colors.map(|v| {
+            v.data
+                .chunks_exact(v.dims)
+                .map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32))
+                .collect()
+        }),
+        attributes: attrs
+            .into_iter()
+            .map(|(name, v)| (name, v.data.iter().map(|&x| x as f32).collect()))
+            .collect(),
     }
 }
 
@@ -479,28 +439,6 @@ fn read_vec(
         ));
     }
     Ok(v)
-}
-
-/// Appends the `n` values of one primitive to a per-vertex array that holds
-/// `base` values so far, creating it (filled with `fill`) when the first
-/// primitive that has it comes, and filling where a primitive lacks it.
-fn append<T: Copy>(
-    slot: &mut Option<Vec<T>>,
-    base: usize,
-    n: usize,
-    fill: T,
-    values: Option<Vec<T>>,
-) {
-    match (slot.as_mut(), values) {
-        (Some(s), Some(v)) => s.extend(v),
-        (Some(s), None) => s.extend(std::iter::repeat_n(fill, n)),
-        (None, Some(v)) => {
-            let mut s = vec![fill; base];
-            s.extend(v);
-            *slot = Some(s);
-        }
-        (None, None) => {}
-    }
 }
 
 #[cfg(test)]

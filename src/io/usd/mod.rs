@@ -71,26 +71,26 @@
 //!
 //! openusd 0.6 also sizes buffers by unchecked counts from crate files, and a
 //! failed allocation aborts the process (no unwinding). A `.usdc` file (also
-//! `.usd` with crate content) is therefore first checked by `crate_guard`,
+//! `.usd` with crate content) is therefore first checked by `usdc_precheck`,
 //! which rejects structural counts, section sizes and value lengths (arrays,
 //! vectors, dictionaries, list ops) that the file cannot hold. Not covered:
 //! values nested in time samples, crate layers inside a
 //! `.usdz` package, and crate layers reached through sublayers, references or
 //! payloads; a corrupt count there can still abort the process.
 
-mod crate_guard;
 mod primvars;
+mod usdc_precheck;
 mod values;
 mod xform;
 
 use crate::io::{Location, ReadError};
-use crate::mesh::{triangulate_polygon, Mesh, MeshFormat, Provenance, UpAxis};
+use crate::mesh::{triangulate_polygon, Assembly, Mesh, MeshFormat, MeshPart, Provenance, UpAxis};
 use glam::{DMat3, DMat4, DVec3, Vec3};
 use openusd::sdf;
 use openusd::usd::{PrimPredicate, Stage};
 use primvars::{check_primvar, other_primvars, to_vertices, Topo};
 use serde::Serialize;
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 use std::io::Read;
 use std::path::Path;
 use values::{Ctx, Interpolation};
@@ -129,14 +129,14 @@ pub fn read(path: &Path) -> Result<Mesh, ReadError> {
 pub fn read_with_prims(path: &Path) -> Result<(Mesh, Vec<PrimSummary>), ReadError> {
     let format = sniff(path)?;
     if format == MeshFormat::Usdc {
-        crate_guard::check(&crate::io::read_bytes(path)?, path)?;
+        usdc_precheck::check(&crate::io::read_bytes(path)?, path)?;
     }
     let name = path.to_str().ok_or_else(|| {
         ReadError::unsupported(path, Location::File, "the path is not valid UTF-8")
     })?;
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         if format == MeshFormat::Usdc {
-            crate_guard::check_values(&crate::io::read_bytes(path)?, path)?;
+            usdc_precheck::check_values(&crate::io::read_bytes(path)?, path)?;
         }
         read_stage(path, name, format)
     }));
@@ -193,11 +193,7 @@ pub fn sniff(path: &Path) -> Result<MeshFormat, ReadError> {
 
 /// One Mesh prim, read and taken to world space (meters).
 struct Part {
-    positions: Vec<DVec3>,
-    triangles: Vec<[u32; 3]>,
-    normals: Option<Vec<Vec3>>,
-    colors: Option<Vec<Vec3>>,
-    attributes: BTreeMap<String, Vec<f32>>,
+    mesh: MeshPart,
     polygons: usize,
     summary: PrimSummary,
 }
@@ -270,7 +266,7 @@ fn read_stage(
         }
         let world = world_matrix(&stage, prim_path, &mut worlds, path)?;
         let part = read_mesh_prim(&prim, &ctx, world, meters_per_unit, first_vertex)?;
-        first_vertex += part.positions.len();
+        first_vertex += part.mesh.positions.len();
         parts.push(part);
     }
     if parts.is_empty() {
@@ -397,11 +393,13 @@ fn read_mesh_prim(
         first_vertex,
     };
     Ok(Part {
-        positions,
-        triangles,
-        normals,
-        colors,
-        attributes,
+        mesh: MeshPart {
+            positions,
+            triangles,
+            normals,
+            colors,
+            attributes,
+        },
         polygons,
         summary,
     })
@@ -564,8 +562,7 @@ fn vertex_primvars(
     Ok((colors, normals))
 }
 
-/// Concatenates the parts, offsetting indices, filling per-point data a part
-/// lacks (white colors, zero normals, zero attributes).
+/// Concatenates the parts ([`Assembly`]), with the stage's provenance.
 fn merge(
     parts: Vec<Part>,
     path: &Path,
@@ -573,63 +570,19 @@ fn merge(
     up_axis: UpAxis,
     meters_per_unit: f64,
 ) -> (Mesh, Vec<PrimSummary>) {
-    let total: usize = parts.iter().map(|p| p.positions.len()).sum();
-    let any_normals = parts.iter().any(|p| p.normals.is_some());
-    let any_colors = parts.iter().any(|p| p.colors.is_some());
-    let names: std::collections::BTreeSet<String> = parts
-        .iter()
-        .flat_map(|p| p.attributes.keys().cloned())
-        .collect();
-    let mut positions = Vec::with_capacity(total);
-    let mut triangles = Vec::new();
-    let mut normals = any_normals.then(|| Vec::with_capacity(total));
-    let mut colors = any_colors.then(|| Vec::with_capacity(total));
-    let mut attributes: BTreeMap<String, Vec<f32>> = names
-        .iter()
-        .map(|n| (n.clone(), Vec::with_capacity(total)))
-        .collect();
+    let mut all = Assembly::default();
     let mut polygons = 0;
     let mut summaries = Vec::with_capacity(parts.len());
     for part in parts {
-        let n = part.positions.len();
-        let offset = positions.len() as u32;
-        triangles.extend(part.triangles.iter().map(|t| t.map(|i| i + offset)));
-        positions.extend(part.positions);
-        if let Some(all) = &mut normals {
-            match part.normals {
-                Some(v) => all.extend(v),
-                None => all.extend(std::iter::repeat_n(Vec3::ZERO, n)),
-            }
-        }
-        if let Some(all) = &mut colors {
-            match part.colors {
-                Some(v) => all.extend(v),
-                None => all.extend(std::iter::repeat_n(Vec3::ONE, n)),
-            }
-        }
-        let mut own = part.attributes;
-        for (name, all) in &mut attributes {
-            match own.remove(name) {
-                Some(v) => all.extend(v),
-                None => all.extend(std::iter::repeat_n(0.0, n)),
-            }
-        }
+        all.push(part.mesh);
         polygons += part.polygons;
         summaries.push(part.summary);
     }
-    let mesh = Mesh {
-        positions,
-        triangles,
-        normals,
-        colors,
-        attributes,
-        source_polygons: polygons,
-        provenance: Provenance {
-            source: path.to_path_buf(),
-            format,
-            up_axis,
-            meters_per_unit,
-        },
+    let provenance = Provenance {
+        source: path.to_path_buf(),
+        format,
+        up_axis,
+        meters_per_unit,
     };
-    (mesh, summaries)
+    (all.into_mesh(polygons, provenance), summaries)
 }

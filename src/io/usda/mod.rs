@@ -53,6 +53,13 @@ pub enum UsdWriteError {
     /// root prim, a description that does not fit together).
     #[error("{0}")]
     Invalid(String),
+    /// The mesh of a surface epoch breaks an invariant of [`crate::mesh::Mesh`].
+    #[error("epoch {epoch}: {source}")]
+    Mesh {
+        epoch: usize,
+        #[source]
+        source: crate::mesh::InvalidMesh,
+    },
     /// The file could not be written.
     #[error("{}: cannot write: {source}", path.display())]
     Io {

@@ -133,7 +133,7 @@ pub fn build_stage(w: &WeatheredStage) -> Result<Stage, UsdWriteError> {
     for (i, e) in w.epochs.iter().enumerate() {
         e.mesh
             .validate()
-            .map_err(|m| invalid(format!("epoch {i}: {m}")))?;
+            .map_err(|source| UsdWriteError::Mesh { epoch: i, source })?;
     }
     let material = format!("/{ROOT}/Looks/Stone");
     let first = w.epochs[0].mesh;

@@ -57,12 +57,22 @@ pub mod defaults {
     pub const ENVIRONMENT: Environment = Environment::Urban;
     pub const YEARS: f64 = 100.0;
     pub const SEED: u64 = 1;
-    pub const SLABS: u32 = 300;
+    pub use crate::slab::cage::DEFAULT_SLABS as SLABS;
     /// Voxels per slab along u and v (and along w unless given).
     pub const RESOLUTION: u32 = 16;
     pub const INTENSITY: f64 = 1.0;
     /// Rays per vertex of the exposure maps.
     pub const RAYS: usize = 32;
+    /// The files written beside report.json, as `--outputs` lists them.
+    pub const OUTPUTS: &str = "vdb,usd,glb,obj,ply";
+
+    /// [`OUTPUTS`] parsed.
+    pub fn outputs() -> Vec<crate::pipeline::outputs::Output> {
+        OUTPUTS
+            .split(',')
+            .filter_map(crate::pipeline::outputs::Output::parse)
+            .collect()
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -124,7 +134,7 @@ impl Job {
             resume: None,
             voxel_size: None,
             half: false,
-            outputs: Output::ALL.to_vec(),
+            outputs: defaults::outputs(),
             target_triangles: None,
             epochs: 0,
             usdz: false,
@@ -146,8 +156,8 @@ pub enum WeatherJobError {
         #[source]
         source: CageError,
     },
-    #[error("{0}")]
-    Option(String),
+    #[error(transparent)]
+    Option(#[from] OptionError),
     #[error("{}: signed distance field: {source}", path.display())]
     Field {
         path: PathBuf,
@@ -192,67 +202,118 @@ pub enum WeatherJobError {
     },
 }
 
+/// A job option out of its range, or options that do not go together.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OptionError {
+    /// `option` was given `value`; `expected` says what it takes.
+    #[error("{option} {value}: expected {expected}")]
+    Range {
+        option: &'static str,
+        value: String,
+        expected: String,
+    },
+    /// Options that do not go together, or one that needs another.
+    #[error("{0}")]
+    Conflict(&'static str),
+    /// The cage and resolution ask for more voxels than a run may hold.
+    #[error("--slabs {slabs} at --resolution {resolution}: {voxels} voxels, more than {max}")]
+    TooManyVoxels {
+        slabs: u32,
+        resolution: u32,
+        voxels: u64,
+        max: u64,
+    },
+    /// A checkpoint from further into the run than the job goes.
+    #[error("--resume {}: the checkpoint is at step {step}, past the {total} steps of --years {years}", path.display())]
+    ResumePastEnd {
+        path: PathBuf,
+        step: u64,
+        total: u64,
+        years: f64,
+    },
+}
+
 fn check(job: &Job) -> Result<(), WeatherJobError> {
-    let bad = |m: String| Err(WeatherJobError::Option(m));
+    let range = |option: &'static str, value: String, expected: String| {
+        Err(OptionError::Range {
+            option,
+            value,
+            expected,
+        }
+        .into())
+    };
     if !(job.years.is_finite() && (0.0..=MAX_YEARS).contains(&job.years)) {
-        return bad(format!(
-            "--years {}: expected a number of years from 0 to {MAX_YEARS}",
-            job.years
-        ));
+        return range(
+            "--years",
+            job.years.to_string(),
+            format!("a number of years from 0 to {MAX_YEARS}"),
+        );
     }
     if !(job.intensity.is_finite() && job.intensity > 0.0 && job.intensity <= 1e6) {
-        return bad(format!(
-            "--intensity {}: expected a positive number up to 1e6 (1 is calibrated)",
-            job.intensity
-        ));
+        return range(
+            "--intensity",
+            job.intensity.to_string(),
+            "a positive number up to 1e6 (1 is calibrated)".into(),
+        );
     }
     let [t, n] = job.resolution;
     if !(2..=256).contains(&t) || !(2..=256).contains(&n) {
-        return bad(format!(
-            "--resolution {t} (normal {n}): expected 2 to 256 voxels per slab axis"
-        ));
+        return range(
+            "--resolution",
+            format!("{t} (normal {n})"),
+            "2 to 256 voxels per slab axis".into(),
+        );
     }
     if job.slabs == 0 || job.slabs > cage::MAX_SLABS {
-        return bad(format!(
-            "--slabs {}: expected 1 to {}",
-            job.slabs,
-            cage::MAX_SLABS
-        ));
+        return range(
+            "--slabs",
+            job.slabs.to_string(),
+            format!("1 to {}", cage::MAX_SLABS),
+        );
     }
     if let Some(g) = job.coverage {
         if !(g > 0.0 && g <= 1.0) {
-            return bad(format!(
-                "--coverage {g}: expected a fraction of the surface above 0, at most 1"
-            ));
+            return range(
+                "--coverage",
+                g.to_string(),
+                "a fraction of the surface above 0, at most 1".into(),
+            );
         }
     }
     if let Some(h) = job.voxel_size {
         if !(h.is_finite() && h > 0.0) {
-            return bad(format!(
-                "--voxel-size {h}: expected a positive number of metres"
-            ));
+            return range(
+                "--voxel-size",
+                h.to_string(),
+                "a positive number of metres".into(),
+            );
         }
     }
     if job.epochs > MAX_EPOCHS {
-        return bad(format!(
-            "--epochs {}: expected 1 to {MAX_EPOCHS}",
-            job.epochs
-        ));
-    }
-    if job.epochs > 0 && job.resume.is_some() {
-        return bad(
-            "--epochs with --resume: the states before the checkpoint are gone; run the epochs from 0 years"
-                .to_string(),
+        return range(
+            "--epochs",
+            job.epochs.to_string(),
+            format!("1 to {MAX_EPOCHS}"),
         );
     }
     if job.target_triangles == Some(0) {
-        return bad("--target-triangles 0: expected at least 1 triangle".to_string());
-    }
-    if job.usdz && !job.outputs.contains(&Output::Usd) {
-        return bad("--usdz packs weathered.usda: add usd to --outputs".to_string());
+        return range(
+            "--target-triangles",
+            "0".into(),
+            "at least 1 triangle".into(),
+        );
     }
     if !(1..=4096).contains(&job.rays) {
-        return bad(format!("rays {}: expected 1 to 4096", job.rays));
+        return range("rays", job.rays.to_string(), "1 to 4096".into());
+    }
+    let conflict = |why: &'static str| Err(OptionError::Conflict(why).into());
+    if job.epochs > 0 && job.resume.is_some() {
+        return conflict(
+            "--epochs with --resume: the states before the checkpoint are gone; run the epochs from 0 years",
+        );
+    }
+    if job.usdz && !job.outputs.contains(&Output::Usd) {
+        return conflict("--usdz packs weathered.usda: add usd to --outputs");
     }
     Ok(())
 }
@@ -284,4 +345,14 @@ pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJ
     };
     let prepared = prepare(mesh, label, job)?;
     run_prepared(mesh, label, job, prepared, resume.as_deref())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_outputs_are_every_output_once() {
+        assert_eq!(defaults::outputs(), Output::ALL.to_vec());
+    }
 }

@@ -1,7 +1,7 @@
 //! The stages of a job before the simulation runs: exposure maps, cage,
 //! slab grids, density and the simulation's initial state.
 
-use super::{check, Job, WeatherJobError, MAX_VOXELS};
+use super::{check, Job, OptionError, WeatherJobError, MAX_VOXELS};
 use crate::mesh::{Bvh, Mesh};
 use crate::pipeline::exposure::maps_for;
 use crate::pipeline::quarry::load_stone;
@@ -74,10 +74,13 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     crate::pipeline::slabs::warn_short(label, cage.covered, job.coverage, &coverage_tries);
     let voxels = cage.surface.quads.len() as u64 * (rt as u64).pow(2) * rn as u64;
     if voxels > MAX_VOXELS {
-        return Err(WeatherJobError::Option(format!(
-            "--slabs {} at --resolution {rt}: {voxels} voxels, more than {MAX_VOXELS}",
-            job.slabs
-        )));
+        return Err(OptionError::TooManyVoxels {
+            slabs: job.slabs,
+            resolution: rt,
+            voxels,
+            max: MAX_VOXELS,
+        }
+        .into());
     }
     let grids = SlabGrids::new(cage.slabs(), &cage.surface.quads, rt, rn);
     lap("cage", &mut stages);

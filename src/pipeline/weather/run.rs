@@ -2,7 +2,7 @@
 //! outputs and report.
 
 use super::assets::{epoch_vdb, write_assets, write_world, Epoch};
-use super::{Job, Prepared, Report, WeatherJobError};
+use super::{Job, OptionError, Prepared, Report, WeatherJobError};
 use crate::mesh::Mesh;
 use crate::pipeline::outputs::{Output, OutputError, Resampler, Weathered, Written};
 use crate::pipeline::quarry::load_stone;
@@ -211,12 +211,13 @@ fn resume_from(
         source,
     })?;
     if sim.state.step > total {
-        return Err(WeatherJobError::Option(format!(
-            "--resume {}: the checkpoint is at step {}, past the {total} steps of --years {}",
-            path.display(),
-            sim.state.step,
-            job.years
-        )));
+        return Err(OptionError::ResumePastEnd {
+            path: path.clone(),
+            step: sim.state.step,
+            total,
+            years: job.years,
+        }
+        .into());
     }
     Ok(())
 }

@@ -150,7 +150,9 @@ pub mod tuning;
 pub use artist_cage::{artist, artist_with};
 pub use automatic_cage::{automatic, automatic_with};
 pub use nets::QuadMesh;
-pub use options::{CageOptions, Length, Relaxation, Target};
+pub use options::{
+    CageOptions, Length, Relaxation, Target, DEFAULT_DEPTH, DEFAULT_MARGIN, DEFAULT_SLABS,
+};
 pub use samples::CoverSamples;
 pub use tuning::*;
 

@@ -8,6 +8,24 @@ pub enum Length {
     Fraction(f64),
 }
 
+/// Slabs the automatic cage aims for when no count or size is given.
+pub const DEFAULT_SLABS: u32 = 300;
+/// Inner depth of the slabs below the surface: 3 % of the diagonal.
+pub const DEFAULT_DEPTH: Length = Length::Fraction(0.03);
+/// Outer margin of the slabs above the surface: 1.5 % of the diagonal.
+pub const DEFAULT_MARGIN: Length = Length::Fraction(0.015);
+
+/// As the command line writes it: meters (`0.01`), or a percentage of the
+/// diagonal (`3%`).
+impl std::fmt::Display for Length {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Length::Meters(m) => write!(f, "{m}"),
+            Length::Fraction(x) => write!(f, "{}%", x * 100.0),
+        }
+    }
+}
+
 impl Length {
     pub fn meters(self, diagonal: f64) -> f64 {
         match self {
@@ -59,9 +77,9 @@ pub enum Relaxation {
 impl Default for CageOptions {
     fn default() -> Self {
         CageOptions {
-            target: Target::Count(300),
-            depth: Length::Fraction(0.03),
-            margin: Length::Fraction(0.015),
+            target: Target::Count(DEFAULT_SLABS),
+            depth: DEFAULT_DEPTH,
+            margin: DEFAULT_MARGIN,
             check_resolution: 6,
             inner_relaxation: Relaxation::Auto,
         }

@@ -250,15 +250,8 @@ pub fn turn_towards_quads(q: &QuadMesh, normals: &mut [DVec3], min_cos: f64) {
 }
 
 /// How many quads use each edge (a, b), a < b.
-fn edge_uses(quads: &[[u32; 4]]) -> std::collections::HashMap<(u32, u32), u32> {
-    let mut uses = std::collections::HashMap::new();
-    for q in quads {
-        for e in 0..4 {
-            let (a, b) = (q[e], q[(e + 1) % 4]);
-            *uses.entry((a.min(b), a.max(b))).or_insert(0) += 1;
-        }
-    }
-    uses
+fn edge_uses(quads: &[[u32; 4]]) -> std::collections::HashMap<(u32, u32), usize> {
+    crate::mesh::edge_uses(quads).into_iter().collect()
 }
 
 /// Splits the vertices where the net pinches (its quads around a vertex form

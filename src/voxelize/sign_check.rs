@@ -2,7 +2,7 @@
 //!
 //! The angle-weighted pseudo-normal gives the exact inside/outside sign of a
 //! closed, consistently oriented manifold mesh that does not overlap itself.
-//! A leaf of the band is *risky* when that may not hold around it:
+//! A leaf of the band is *in doubt* when that may not hold around it:
 //! * the mesh has non-manifold or inconsistently oriented edges anywhere;
 //! * the leaf is near a hole: within 1.2 R + (leaf half-diagonal) + band
 //!   half-width of the centre of a boundary loop's bounding sphere (radius R).
@@ -14,7 +14,7 @@
 //! * a closed component is inside out (negative signed volume): the winding
 //!   number, not its normals, decides there.
 //!
-//! Risky leaves check the winding number at the deepest voxel of each sign in
+//! Leaves in doubt check the winding number at the deepest voxel of each sign in
 //! each of their 4³ octants; other leaves take the pseudo-normal sign as it is.
 
 use super::edges::Edges;
@@ -22,7 +22,7 @@ use crate::mesh::DisjointSets;
 use glam::DVec3;
 use std::collections::HashMap;
 
-pub struct Risk {
+pub struct SignCheck {
     global: bool,
     component: Vec<u32>,
     inside_out: std::collections::HashSet<u32>,
@@ -31,7 +31,7 @@ pub struct Risk {
     reach_extra: f64,
 }
 
-impl Risk {
+impl SignCheck {
     pub fn new(
         tris: &[[DVec3; 3]],
         indices: &[[u32; 3]],
@@ -85,7 +85,7 @@ impl Risk {
             .values()
             .map(|(lo, hi)| (0.5 * (*lo + *hi), 0.5 * (*hi - *lo).length()))
             .collect();
-        Risk {
+        SignCheck {
             global,
             component,
             inside_out,
@@ -94,8 +94,9 @@ impl Risk {
         }
     }
 
-    /// Is the leaf with these triangles, centred at `centre` (index space), risky?
-    pub fn risky(&self, centre: DVec3, list: &[u32]) -> bool {
+    /// Does the leaf with these triangles, centred at `centre` (index space),
+    /// need the winding number to confirm its sign?
+    pub fn needs_winding(&self, centre: DVec3, list: &[u32]) -> bool {
         if self.global {
             return true;
         }

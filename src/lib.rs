@@ -6,6 +6,45 @@
 //!
 //! Only [`io`] and [`pipeline`] touch files; every other module is pure and
 //! deterministic.
+//!
+//! # The public API
+//!
+//! Everything else is `pub(crate)`: what `cargo doc` shows is this list.
+//!
+//! - [`pipeline`]: one module per command, each a `Job` (with its
+//!   `defaults`), a `run` and a summary or report: [`pipeline::weather`],
+//!   [`pipeline::slabs`], [`pipeline::voxelize`], [`pipeline::surface`],
+//!   [`pipeline::exposure`], [`pipeline::quarry`], [`pipeline::convert`],
+//!   [`pipeline::demo`], the reports of [`pipeline::inspect`] and
+//!   [`pipeline::inspect_vdb`], and the output set of [`pipeline::outputs`].
+//! - [`io`]: [`io::read_mesh`] for OBJ, PLY, glTF and USD; the mesh writers
+//!   [`io::obj_write`], [`io::ply_write`], [`io::gltf_write`]; USD stages
+//!   ([`io::usda::Stage`], [`io::usda::weathered`]); OpenVDB
+//!   ([`io::vdb::read_vdb`], [`io::vdb::write_vdb`]); [`io::write_atomic`].
+//! - [`mesh`]: [`mesh::Mesh`] and its queries ([`mesh::Bvh`],
+//!   [`mesh::WindingNumber`], [`mesh::closest`], the edge table
+//!   [`mesh::sorted_sides`], [`mesh::Topology`]).
+//! - [`volume`]: sparse grids ([`volume::Grid`], [`volume::Tree`],
+//!   [`volume::Leaf`], [`volume::Transform`]) and their sampling
+//!   ([`volume::sample`]).
+//! - [`voxelize`]: [`voxelize::level_set`], a mesh's narrow-band signed
+//!   distance.
+//! - [`slab`]: cages ([`slab::cage::automatic`], [`slab::cage::artist`] and
+//!   the steps the tests check: [`slab::cage::nets`], [`slab::cage::shell`],
+//!   [`slab::cage::repair`], [`slab::cage::tuning`]), the slab map
+//!   ([`slab::Slab`]), grids ([`slab::grid::SlabGrids`]), density
+//!   ([`slab::density`]) and the coverage index ([`slab::index`]).
+//! - [`quarry`]: stone files ([`quarry::StoneSpec`]) and the stone they
+//!   make ([`quarry::Stone`]), its optics and slices.
+//! - [`exposure`]: the wetness, deposit and salt maps
+//!   ([`exposure::compute`]).
+//! - [`sim`]: the weathering [`sim::Simulation`] with its
+//!   [`sim::Params`] and [`sim::Environment`], checkpoints
+//!   ([`sim::checkpoint`]), and for tests and benchmarks the kernels'
+//!   [`sim::context::StepContext`] and [`sim::transport::coupled_substep`].
+//! - [`surface`]: the weathered surface ([`surface::extract`],
+//!   [`surface::surface_of`], [`surface::decimate()`]).
+//! - [`alloc`]: the huge-page allocator switch.
 
 // `!(x > 0.0)` is how lengths, counts and goals from input are checked: it
 // rejects NaN along with the values out of range, which `x <= 0.0` would let
@@ -17,7 +56,7 @@
 
 pub mod alloc;
 pub mod exposure;
-pub mod hash;
+pub(crate) mod hash;
 pub mod io;
 pub mod mesh;
 pub mod pipeline;

@@ -2,7 +2,7 @@
 //! stone, as per-vertex maps in [0, 1] that the slabs will sample.
 //!
 //! - `wetness`, from visibility to a directional rain source ([`rain`]);
-//! - `deposit`, from accessibility (Miller 1994, [`access`]) combined with
+//! - `deposit`, from accessibility (Miller 1994, `access`) combined with
 //!   visibility to area deposit sources;
 //! - `salt`, an exposure map for salts: rising damp from the ground and airborne
 //!   salts that rain does not wash off.
@@ -11,7 +11,7 @@
 //! queries, per vertex in parallel; each vertex's value depends only on the mesh
 //! and the options, so the maps are the same whatever the thread count.
 
-pub mod access;
+pub(crate) mod access;
 pub mod directions;
 pub mod rain;
 
@@ -26,36 +26,36 @@ pub const MAP_NAMES: [&str; 3] = ["wetness", "deposit", "salt"];
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DepositSource {
     /// Unit vector from the stone toward the source.
-    pub direction: DVec3,
+    pub(crate) direction: DVec3,
     /// Half-angle of the cone the source fills, radians (π/2: a whole hemisphere).
-    pub half_angle: f64,
+    pub(crate) half_angle: f64,
     /// Relative weight among the sources.
-    pub weight: f64,
+    pub(crate) weight: f64,
 }
 
 /// What the maps are computed from. [`Options::for_mesh`] gives the defaults.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
     /// Unit direction the rain falls in (0, -1, 0 for a Y-up mesh in still air).
-    pub rain_dir: DVec3,
+    pub(crate) rain_dir: DVec3,
     /// Half-angle of the cone of rain directions around `rain_dir`, radians
     /// (default 15°: drops do not all fall parallel).
-    pub rain_spread: f64,
+    pub(crate) rain_spread: f64,
     /// Rays per vertex toward the rain and toward each deposit source (default 64).
-    pub rays: usize,
+    pub(crate) rays: usize,
     /// Deposit sources (default: the sky, the hemisphere above the up axis).
-    pub sources: Vec<DepositSource>,
+    pub(crate) sources: Vec<DepositSource>,
     /// Accessibility is the tangent-sphere radius divided by this, clamped to 1,
     /// meters (default a tenth of the bounding-box diagonal).
     pub max_radius: f64,
     /// How much accessibility keeps deposits away, in [0, 1] (default 0.8):
     /// `deposit = visibility × (1 - k · accessibility)`.
-    pub accessibility_weight: f64,
+    pub(crate) accessibility_weight: f64,
     /// Unit up vector (the mesh's up axis).
-    pub up: DVec3,
+    pub(crate) up: DVec3,
     /// Height over which rising damp fades by 1/e, meters (default 15 % of the
     /// mesh's height).
-    pub damp_height: f64,
+    pub(crate) damp_height: f64,
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]

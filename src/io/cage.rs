@@ -11,16 +11,16 @@ use std::path::Path;
 
 /// A named part of an output: vertices (meters) and quads.
 pub struct Part<'a> {
-    pub name: &'a str,
-    pub mesh: &'a QuadMesh,
+    pub(crate) name: &'a str,
+    pub(crate) mesh: &'a QuadMesh,
 }
 
 /// Points to mark in a written cage (USD only), such as the surface samples
 /// no slab covers: each a position (meters) and the area it stands for
 /// (square meters), drawn as a red disc of width √area.
 pub struct Marks<'a> {
-    pub name: &'a str,
-    pub points: &'a [(glam::DVec3, f64)],
+    pub(crate) name: &'a str,
+    pub(crate) points: &'a [(glam::DVec3, f64)],
 }
 
 /// Reads an all-quad mesh. The readers split each quad into two consecutive

@@ -8,17 +8,17 @@
 //! write faithfully with a [`MeshDataError`], and write the file with
 //! [`write_atomic`]; their file-level error is [`MeshWriteError`].
 
-pub mod cage;
-pub mod gltf;
+pub(crate) mod cage;
+pub(crate) mod gltf;
 pub mod gltf_write;
 pub mod obj;
 pub mod obj_write;
-pub mod ply;
+pub(crate) mod ply;
 pub mod ply_write;
-pub mod png;
+pub(crate) mod png;
 pub mod usd;
 pub mod usda;
-pub mod usdz;
+pub(crate) mod usdz;
 pub mod vdb;
 
 use crate::mesh::{Mesh, MeshFormat};
@@ -162,7 +162,7 @@ pub enum MeshWriteError {
 
 /// Encodes with `encode` and writes the bytes to `path` atomically, naming
 /// `path` in either error.
-pub(crate) fn encode_and_write(
+pub fn encode_and_write(
     path: &Path,
     encode: impl FnOnce() -> Result<Vec<u8>, MeshDataError>,
 ) -> Result<(), MeshWriteError> {

@@ -14,11 +14,11 @@ use std::collections::{BTreeMap, BTreeSet};
 /// optional per-vertex arrays (each of `positions.len()` values).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MeshPart {
-    pub positions: Vec<DVec3>,
-    pub triangles: Vec<[u32; 3]>,
-    pub normals: Option<Vec<Vec3>>,
-    pub colors: Option<Vec<Vec3>>,
-    pub attributes: BTreeMap<String, Vec<f32>>,
+    pub(crate) positions: Vec<DVec3>,
+    pub(crate) triangles: Vec<[u32; 3]>,
+    pub(crate) normals: Option<Vec<Vec3>>,
+    pub(crate) colors: Option<Vec<Vec3>>,
+    pub(crate) attributes: BTreeMap<String, Vec<f32>>,
 }
 
 /// The parts so far, concatenated.

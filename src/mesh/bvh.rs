@@ -41,12 +41,12 @@ impl TriangleSource for [[DVec3; 3]] {
 
 #[derive(Clone, Copy, Debug)]
 pub struct Node {
-    pub lo: DVec3,
-    pub hi: DVec3,
+    pub(crate) lo: DVec3,
+    pub(crate) hi: DVec3,
     /// Leaf: first triangle (into [`Bvh::triangles`]). Interior: right child.
-    pub index: u32,
+    pub(crate) index: u32,
     /// Leaf: number of triangles (> 0). Interior: 0.
-    pub count: u32,
+    pub(crate) count: u32,
 }
 
 impl Node {
@@ -65,19 +65,19 @@ impl Node {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClosestHit {
     pub distance: f64,
-    pub point: DVec3,
+    pub(crate) point: DVec3,
     /// Index of the triangle in the source.
     pub triangle: u32,
-    pub bary: [f64; 3],
-    pub feature: Feature,
+    pub(crate) bary: [f64; 3],
+    pub(crate) feature: Feature,
 }
 
 pub struct Bvh {
-    pub nodes: Vec<Node>,
+    pub(crate) nodes: Vec<Node>,
     /// Triangle corners in tree order.
-    pub triangles: Vec<[DVec3; 3]>,
+    pub(crate) triangles: Vec<[DVec3; 3]>,
     /// Source index of each entry of `triangles`.
-    pub ids: Vec<u32>,
+    pub(crate) ids: Vec<u32>,
 }
 
 impl Bvh {

@@ -9,9 +9,9 @@ use glam::DVec3;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClosestOnTriangle {
     pub point: DVec3,
-    pub bary: [f64; 3],
+    pub(crate) bary: [f64; 3],
     /// Which feature the point lies on: the face, an edge or a vertex.
-    pub feature: Feature,
+    pub(crate) feature: Feature,
 }
 
 /// The feature of a triangle a closest point lies on. Edges are numbered by

@@ -7,15 +7,15 @@
 //! and are counted.
 
 mod assembly;
-pub mod bvh;
+pub(crate) mod bvh;
 pub mod closest;
-pub mod exterior;
-pub mod ray;
+pub(crate) mod exterior;
+pub(crate) mod ray;
 mod topology;
 mod triangulate;
-pub mod winding;
+pub(crate) mod winding;
 
-pub use assembly::{Assembly, MeshPart};
+pub(crate) use assembly::{Assembly, MeshPart};
 pub use bvh::{Bvh, ClosestHit, TriangleSource};
 pub use ray::RayHit;
 pub use triangulate::{fan_triangles, newell_normal, strip_triangles, triangulate_polygon};
@@ -118,7 +118,7 @@ impl MeshFormat {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Provenance {
     /// The file the mesh was read from (or a label such as `<embedded demo>`).
-    pub source: PathBuf,
+    pub(crate) source: PathBuf,
     pub format: MeshFormat,
     /// Up axis of the source. OBJ, PLY and glTF have no such metadata: glTF is
     /// Y-up by specification, OBJ and PLY are taken as Y-up by convention.

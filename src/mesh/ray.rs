@@ -14,9 +14,9 @@ pub struct RayHit {
     /// Ray parameter of the hit.
     pub t: f64,
     /// Index of the triangle in the source.
-    pub triangle: u32,
+    pub(crate) triangle: u32,
     /// Barycentric coordinates of the hit on the triangle's corners.
-    pub bary: [f64; 3],
+    pub(crate) bary: [f64; 3],
 }
 
 /// The hit of a ray with triangle (a, b, c) as (t, u, v), the point being

@@ -13,11 +13,11 @@ use serde::Serialize;
 /// Figures reported by `stoneweather inspect`.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct TopologyStats {
-    pub unreferenced_vertices: usize,
+    pub(crate) unreferenced_vertices: usize,
     pub boundary_edges: usize,
-    pub non_manifold_edges: usize,
+    pub(crate) non_manifold_edges: usize,
     pub components: usize,
-    pub degenerate_triangles: usize,
+    pub(crate) degenerate_triangles: usize,
     pub watertight: bool,
 }
 
@@ -27,10 +27,10 @@ pub struct TopologyStats {
 /// runs from the low vertex to the high one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Side {
-    pub key: u64,
-    pub face: u32,
-    pub side: u8,
-    pub forward: bool,
+    pub(crate) key: u64,
+    pub(crate) face: u32,
+    pub(crate) side: u8,
+    pub(crate) forward: bool,
 }
 
 impl Side {

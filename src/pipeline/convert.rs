@@ -8,8 +8,8 @@ use std::path::Path;
 /// What was converted.
 #[derive(Clone, Debug)]
 pub struct ConvertSummary {
-    pub grids: usize,
-    pub active_voxels: u64,
+    pub(crate) grids: usize,
+    pub(crate) active_voxels: u64,
 }
 
 impl std::fmt::Display for ConvertSummary {

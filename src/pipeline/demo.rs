@@ -10,7 +10,7 @@
 //! (`report.json` and the weathered asset: `weathered.vdb`, `.usda`,
 //! `.glb`, `.obj`, `.ply`, see [`crate::pipeline::weather`]). The cage written is the one the weather
 //! job prepared and runs on, built once ([`crate::pipeline::weather::prepare`],
-//! then [`crate::pipeline::weather::run_prepared`]). Each later stage appends itself here, so
+//! then `crate::pipeline::weather::run_prepared`). Each later stage appends itself here, so
 //! `stoneweather demo` always runs the full pipeline.
 
 use crate::io::{self, ReadError};
@@ -31,8 +31,8 @@ pub const DEMO_EPOCHS: u32 = 4;
 #[derive(Debug)]
 pub struct DemoSummary {
     pub out: PathBuf,
-    pub report: MeshReport,
-    pub files: Vec<PathBuf>,
+    pub(crate) report: MeshReport,
+    pub(crate) files: Vec<PathBuf>,
 }
 
 impl fmt::Display for DemoSummary {

@@ -44,13 +44,13 @@ pub enum ExposureJobError {
 /// What was written.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
-    pub output: PathBuf,
-    pub vertices: usize,
+    pub(crate) output: PathBuf,
+    pub(crate) vertices: usize,
     /// Map name and where it came from: "computed" or "mesh".
-    pub maps: Vec<(String, &'static str)>,
-    pub mean_wetness: f64,
-    pub mean_deposit: f64,
-    pub mean_salt: f64,
+    pub(crate) maps: Vec<(String, &'static str)>,
+    pub(crate) mean_wetness: f64,
+    pub(crate) mean_deposit: f64,
+    pub(crate) mean_salt: f64,
 }
 
 impl std::fmt::Display for Summary {

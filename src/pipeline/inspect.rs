@@ -9,25 +9,25 @@ use std::fmt;
 /// `inspect --json` (schemas/inspect-mesh.schema.json).
 #[derive(Clone, Debug, Serialize)]
 pub struct MeshReport {
-    pub format: &'static str,
-    pub vertices: usize,
-    pub unreferenced_vertices: usize,
-    pub triangles: usize,
-    pub polygons: usize,
-    pub bbox_min: [f64; 3],
-    pub bbox_max: [f64; 3],
-    pub boundary_edges: usize,
-    pub non_manifold_edges: usize,
-    pub components: usize,
-    pub degenerate_triangles: usize,
-    pub watertight: bool,
-    pub meters_per_unit: f64,
-    pub up_axis: &'static str,
+    pub(crate) format: &'static str,
+    pub(crate) vertices: usize,
+    pub(crate) unreferenced_vertices: usize,
+    pub(crate) triangles: usize,
+    pub(crate) polygons: usize,
+    pub(crate) bbox_min: [f64; 3],
+    pub(crate) bbox_max: [f64; 3],
+    pub(crate) boundary_edges: usize,
+    pub(crate) non_manifold_edges: usize,
+    pub(crate) components: usize,
+    pub(crate) degenerate_triangles: usize,
+    pub(crate) watertight: bool,
+    pub(crate) meters_per_unit: f64,
+    pub(crate) up_axis: &'static str,
     /// Optional per-vertex data present: "normals", "colors" and attribute names.
-    pub vertex_data: Vec<String>,
+    pub(crate) vertex_data: Vec<String>,
     /// USD only: the Mesh prims read, in stage order.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub prims: Option<Vec<crate::io::usd::PrimSummary>>,
+    pub(crate) prims: Option<Vec<crate::io::usd::PrimSummary>>,
 }
 
 impl MeshReport {

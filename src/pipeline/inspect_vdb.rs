@@ -7,34 +7,34 @@ use std::fmt;
 /// The figures of one grid. Field names are the JSON keys of `inspect --json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct GridReport {
-    pub name: String,
+    pub(crate) name: String,
     /// OpenVDB value type: `float` or `vec3s`.
     #[serde(rename = "type")]
-    pub value_type: &'static str,
+    pub(crate) value_type: &'static str,
     /// `level set`, `fog volume`, `staggered` or `unknown`.
-    pub class: &'static str,
+    pub(crate) class: &'static str,
     /// World units per voxel.
-    pub voxel_size: f64,
+    pub(crate) voxel_size: f64,
     /// Active voxels, active tiles counted by the voxels they cover.
-    pub active_voxels: u64,
+    pub(crate) active_voxels: u64,
     /// Inclusive index-space bounds of the active voxels (null when empty).
-    pub bbox_min: Option<[i32; 3]>,
-    pub bbox_max: Option<[i32; 3]>,
+    pub(crate) bbox_min: Option<[i32; 3]>,
+    pub(crate) bbox_max: Option<[i32; 3]>,
     /// Minimum and maximum active value: a number for float grids, a list of
     /// three per-component figures for vec3s grids; null when empty.
-    pub min: serde_json::Value,
-    pub max: serde_json::Value,
+    pub(crate) min: serde_json::Value,
+    pub(crate) max: serde_json::Value,
     /// Stored as 16-bit halves.
-    pub half: bool,
+    pub(crate) half: bool,
     /// As OpenVDB names it: `none`, `zip`, `blosc`, `active values`,
     /// `zip + active values` or `blosc + active values`.
-    pub compression: String,
+    pub(crate) compression: String,
 }
 
 /// The report of a whole file.
 #[derive(Clone, Debug, Serialize)]
 pub struct VdbReport {
-    pub grids: Vec<GridReport>,
+    pub(crate) grids: Vec<GridReport>,
 }
 
 impl VdbReport {

@@ -1,6 +1,6 @@
 //! The weathered asset a job hands to other tools: world-space grids
-//! ([`crate::volume::world`]) resampled from the simulation
-//! ([`crate::sim::fields`]), the weathered surface ([`crate::surface`]) with
+//! (`crate::volume::world`) resampled from the simulation
+//! (`crate::sim::fields`), the weathered surface ([`crate::surface`]) with
 //! its attributes, and the files they go to.
 
 use crate::mesh::Bvh;
@@ -73,8 +73,8 @@ impl Output {
 /// A file written, as `report.json` lists it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Written {
-    pub path: PathBuf,
-    pub bytes: u64,
+    pub(crate) path: PathBuf,
+    pub(crate) bytes: u64,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -117,9 +117,9 @@ pub fn slab_depth(grids: &SlabGrids) -> f64 {
 /// The weathered stone in world space and its surface.
 pub struct Weathered {
     pub world: WorldGrids,
-    pub surface: Mesh,
+    pub(crate) surface: Mesh,
     /// What `target_triangles` did to the surface.
-    pub decimation: Option<Decimation>,
+    pub(crate) decimation: Option<Decimation>,
 }
 
 /// What resampling needs of the input, made once per job: the input's

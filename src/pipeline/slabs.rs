@@ -43,12 +43,12 @@ pub struct Job {
     /// Also fill every slab's grid with density from the signed distance.
     pub density: bool,
     /// Rounds of relaxation of the automatic cage's inner ends
-    /// ([`crate::slab::cage::inner`]; 0 for none; `None`, the default, for
+    /// (`crate::slab::cage::inner`; 0 for none; `None`, the default, for
     /// [`crate::slab::cage::Relaxation::Auto`]).
     pub relax_columns: Option<u32>,
     /// Build the automatic cage again with twice the slabs until it covers
     /// at least this fraction of the surface facing air
-    /// ([`crate::slab::cage::covering`]), no cage over `max_slabs` (nor
+    /// (`crate::slab::cage::covering`), no cage over `max_slabs` (nor
     /// over [`MAX_VOXELS`] voxels at `resolution`).
     pub coverage: Option<f64>,
     pub max_slabs: u32,
@@ -79,63 +79,63 @@ pub enum SlabsJobError {
 /// The measures of a cage, as `--json` prints them.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Metrics {
-    pub slab_count: usize,
+    pub(crate) slab_count: usize,
     /// Voxels in all slab grids.
-    pub voxels: u64,
+    pub(crate) voxels: u64,
     /// Smallest scaled Jacobian det J / (|J_u||J_v||J_w|) over all voxel
     /// centres (1 for a box, ≤ 0 inverted).
-    pub min_jacobian: f64,
+    pub(crate) min_jacobian: f64,
     /// Largest ratio of the longest to the shortest voxel edge (slab centres).
-    pub max_aspect: f64,
+    pub(crate) max_aspect: f64,
     /// Fraction of the input surface area that bounds the solid, faces the
     /// outside air, and lies inside slabs.
-    pub surface_coverage: f64,
+    pub(crate) surface_coverage: f64,
     /// Fraction of the input surface area buried inside (or floating outside)
     /// the solid, which no skin of slabs around it can reach: left out of
     /// `surface_coverage`.
-    pub buried_area: f64,
+    pub(crate) buried_area: f64,
     /// Fraction of the input surface area that bounds the solid but faces a
     /// sealed pocket of air (the voids between stacked parts), which no
     /// weather reaches: left out of `surface_coverage`.
-    pub sealed_area: f64,
+    pub(crate) sealed_area: f64,
     /// Pairs of slabs that overlap (checked at up to 8³ points per slab).
-    pub overlaps: usize,
+    pub(crate) overlaps: usize,
     /// Surface samples (four per input triangle, more on triangles over
     /// 4e-5 of the area: each at most 1e-5) that must be covered and lie in
     /// no slab; a .usda cage marks them as the `Points` prim `/Cage/uncovered`.
-    pub uncovered_points: usize,
+    pub(crate) uncovered_points: usize,
 }
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
-    pub output: PathBuf,
+    pub(crate) output: PathBuf,
     #[serde(flatten)]
-    pub metrics: Metrics,
-    pub resolution: [u32; 3],
-    pub repair_rounds: u32,
+    pub(crate) metrics: Metrics,
+    pub(crate) resolution: [u32; 3],
+    pub(crate) repair_rounds: u32,
     /// Rounds of relaxation of the inner ends in the cage kept (what
     /// `--relax-columns` asked for, or what [`Relaxation::Auto`] chose; 0 for
     /// an artist's cage, which ignores it).
-    pub relax_columns: u32,
+    pub(crate) relax_columns: u32,
     /// Height of the automatic cage's shell above the surface, meters: for
     /// a coarse cage 0.75, 0.6 or 0.5 of a net cell, whichever covered the
     /// most; for a fine cage the margin, or 0.75 cell under it where that
     /// covered more. `null` for an artist's cage.
-    pub shell_level: Option<f64>,
+    pub(crate) shell_level: Option<f64>,
     /// Slabs the repair could not make valid (no thickness left) and left
     /// out of the cage; 0 on every shared mesh at the default settings.
-    pub removed_slabs: u32,
+    pub(crate) removed_slabs: u32,
     /// With `--coverage`: every cage built on the way to the goal, in
     /// order (slabs, surface_coverage); the cage written is the first that
     /// reached it, or the one that covered the most.
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub coverage_tries: Vec<Try>,
+    pub(crate) coverage_tries: Vec<Try>,
     /// With `--density`: mean voxel density and voxels the surface crosses.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub mean_density: Option<f64>,
+    pub(crate) mean_density: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub surface_voxels: Option<u64>,
-    pub seconds: f64,
+    pub(crate) surface_voxels: Option<u64>,
+    pub(crate) seconds: f64,
 }
 
 impl fmt::Display for Summary {
@@ -200,7 +200,7 @@ pub fn warn_uncovered(input: &std::path::Path, covered: f64) {
 }
 
 /// Warns as [`warn_uncovered`] does, or, where a coverage `goal` was asked
-/// for ([`crate::slab::cage::covering`], the cages in `tries`), only where
+/// for (`crate::slab::cage::covering`, the cages in `tries`), only where
 /// the cage kept falls short of it, saying how far the tries went.
 pub fn warn_short(input: &std::path::Path, covered: f64, goal: Option<f64>, tries: &[Try]) {
     match goal {

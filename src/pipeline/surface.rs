@@ -111,22 +111,22 @@ pub enum SurfaceJobError {
 /// What `surface` made.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
-    pub output: PathBuf,
-    pub grid: String,
-    pub class: &'static str,
-    pub iso: f64,
-    pub voxel_size: f64,
-    pub vertices: usize,
-    pub triangles: usize,
+    pub(crate) output: PathBuf,
+    pub(crate) grid: String,
+    pub(crate) class: &'static str,
+    pub(crate) iso: f64,
+    pub(crate) voxel_size: f64,
+    pub(crate) vertices: usize,
+    pub(crate) triangles: usize,
     /// Triangles before `target_triangles` decimated, and its error (m).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub decimated_from: Option<usize>,
+    pub(crate) decimated_from: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub decimation_error: Option<f64>,
+    pub(crate) decimation_error: Option<f64>,
     /// The grids sampled onto the vertices.
-    pub attributes: Vec<String>,
-    pub colors: Option<String>,
-    pub bytes: u64,
+    pub(crate) attributes: Vec<String>,
+    pub(crate) colors: Option<String>,
+    pub(crate) bytes: u64,
 }
 
 impl std::fmt::Display for Summary {

@@ -53,15 +53,15 @@ pub enum VoxelizeJobError {
 /// What was written, as `--json` prints it.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
-    pub output: PathBuf,
-    pub grid: String,
-    pub class: &'static str,
-    pub voxel_size: f64,
-    pub half_width: f64,
-    pub active_voxels: u64,
-    pub interior_tiles: usize,
-    pub voxels_signed_by_winding_number: u64,
-    pub seconds: f64,
+    pub(crate) output: PathBuf,
+    pub(crate) grid: String,
+    pub(crate) class: &'static str,
+    pub(crate) voxel_size: f64,
+    pub(crate) half_width: f64,
+    pub(crate) active_voxels: u64,
+    pub(crate) interior_tiles: usize,
+    pub(crate) voxels_signed_by_winding_number: u64,
+    pub(crate) seconds: f64,
 }
 
 impl fmt::Display for Summary {

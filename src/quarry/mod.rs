@@ -3,7 +3,7 @@
 //! and the renderer sample the same stone at any resolution.
 //!
 //! A [`Stone`] is built from a [`StoneSpec`] (a stone file, see
-//! `fixtures/stones/` and [`spec`]) and a seed. [`Stone::sample`] returns, at a
+//! `fixtures/stones/` and `spec`) and a seed. [`Stone::sample`] returns, at a
 //! point in meters of the stone's own frame, the phase found there (a grain type, a
 //! vein, a bed) and with it:
 //!
@@ -22,12 +22,12 @@
 //! values at the same point, on any thread.
 
 pub mod optics;
-pub mod pattern;
+pub(crate) mod pattern;
 pub mod slice;
-pub mod spec;
+pub(crate) mod spec;
 mod spec_check;
 
-pub use spec_check::SpecProblem;
+pub(crate) use spec_check::SpecProblem;
 
 pub use spec::{
     LimestoneSpec, MarbleSpec, MineralSpec, PatternSpec, PhaseSpec, SandstoneSpec, StoneSpec,
@@ -64,20 +64,20 @@ pub type Mineral = MineralSpec;
 #[derive(Clone, Debug)]
 pub struct Phase {
     pub name: String,
-    pub share: f64,
-    pub porosity: f64,
+    pub(crate) share: f64,
+    pub(crate) porosity: f64,
     /// m².
-    pub permeability: f64,
+    pub(crate) permeability: f64,
     /// Solid volume fractions, in the order of [`Stone::minerals`].
-    pub fractions: Vec<f64>,
+    pub(crate) fractions: Vec<f64>,
     /// Dry bulk density, kg/m³.
-    pub density: f64,
+    pub(crate) density: f64,
     /// Reduced scattering, per mm, linear RGB.
-    pub scattering: [f64; 3],
+    pub(crate) scattering: [f64; 3],
     /// Absorption, per mm, linear RGB.
-    pub absorption: [f64; 3],
+    pub(crate) absorption: [f64; 3],
     /// Diffuse reflectance (linear RGB) of the phase's optics.
-    pub color: [f64; 3],
+    pub(crate) color: [f64; 3],
 }
 
 /// A stone ready to sample.
@@ -85,8 +85,8 @@ pub struct Phase {
 pub struct Stone {
     pub name: String,
     pub seed: u64,
-    pub ior: f64,
-    pub minerals: Vec<Mineral>,
+    pub(crate) ior: f64,
+    pub(crate) minerals: Vec<Mineral>,
     pub phases: Vec<Phase>,
     cumulative: Vec<f64>,
     pattern: pattern::Pattern,
@@ -102,7 +102,7 @@ pub struct StoneSample<'a> {
     pub minerals: &'a [Mineral],
     pub porosity: f64,
     /// m².
-    pub permeability: f64,
+    pub(crate) permeability: f64,
     /// Dry bulk density, kg/m³.
     pub density: f64,
     /// Reduced scattering coefficient σs', per mm, linear RGB.

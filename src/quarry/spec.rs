@@ -32,13 +32,13 @@ pub const PRESETS: [(&str, &str); 4] = [
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct StoneSpec {
-    pub name: String,
+    pub(crate) name: String,
     #[serde(default)]
-    pub description: String,
+    pub(crate) description: String,
     /// Index of refraction of the stone, for the renderer (Jensen et al. 2001 use
     /// 1.5 for marble). Default 1.5.
     #[serde(default = "default_ior")]
-    pub ior: f64,
+    pub(crate) ior: f64,
     pub pattern: PatternSpec,
     pub minerals: Vec<MineralSpec>,
     pub phases: Vec<PhaseSpec>,
@@ -54,18 +54,18 @@ fn default_ior() -> f64 {
 pub struct MineralSpec {
     pub name: String,
     /// Grain density, kg/m³.
-    pub density: f64,
+    pub(crate) density: f64,
     /// Dissolution rate constant k of dC/dt = k(m - C) (Dorsey et al. 1999,
     /// section 4.3.3), mol m⁻² s⁻¹.
-    pub solubility: f64,
+    pub(crate) solubility: f64,
     /// Saturation level m: equilibrium solubility in water, kg per m³ of water.
-    pub saturation: f64,
+    pub(crate) saturation: f64,
     /// Diffusivity D of the dissolved mineral in water, m²/s.
-    pub diffusivity: f64,
+    pub(crate) diffusivity: f64,
     /// Reduced scattering coefficient σs' per linear RGB channel, per mm.
-    pub scattering: [f64; 3],
+    pub(crate) scattering: [f64; 3],
     /// Absorption coefficient σa per linear RGB channel, per mm.
-    pub absorption: [f64; 3],
+    pub(crate) absorption: [f64; 3],
 }
 
 /// A phase: a kind of region of the stone (a grain type, the vein, a bed).
@@ -84,7 +84,7 @@ pub struct PhaseSpec {
 }
 
 /// The procedural pattern, one per kind of stone (Dorsey et al. 1999, section 4.2).
-/// The equations are in [`crate::quarry::pattern`]; every length is in meters of
+/// The equations are in `crate::quarry::pattern`; every length is in meters of
 /// the stone's frame.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "lowercase")]
@@ -120,7 +120,7 @@ fn default_warp() -> f64 {
     0.3
 }
 
-/// Marble veins (see [`crate::quarry::pattern`] for the equation).
+/// Marble veins (see `crate::quarry::pattern` for the equation).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MarbleSpec {
@@ -128,20 +128,20 @@ pub struct MarbleSpec {
     pub normal: [f64; 3],
     /// m between the level sets that may carry a vein; many carry only a faint
     /// one, so the visible veins are farther apart and irregularly spaced.
-    pub spacing: f64,
+    pub(crate) spacing: f64,
     /// Displacement of the vein sheets by turbulence, in spacings.
     pub turbulence: f64,
     /// Size of the largest turbulence octave, m.
-    pub turbulence_scale: f64,
+    pub(crate) turbulence_scale: f64,
     /// Octaves of the turbulence sum (1 to 12, default 5).
     #[serde(default = "default_octaves")]
-    pub octaves: u32,
+    pub(crate) octaves: u32,
     /// Domain warp, in turbulence scales (default 0.5).
     #[serde(default = "default_marble_warp")]
     pub warp: f64,
     /// Mean half-width of a vein, in spacings (default 0.08).
     #[serde(default = "default_vein_width")]
-    pub vein_width: f64,
+    pub(crate) vein_width: f64,
     /// Strength of the thin secondary veinlets, 0 to 1 (default 0.6).
     #[serde(default = "default_veinlets")]
     pub veinlets: f64,
@@ -166,7 +166,7 @@ fn default_cloud() -> f64 {
     0.3
 }
 
-/// Sandstone beds (see [`crate::quarry::pattern`]).
+/// Sandstone beds (see `crate::quarry::pattern`).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SandstoneSpec {
@@ -179,10 +179,10 @@ pub struct SandstoneSpec {
     pub thickness_cv: f64,
     /// Amplitude of the undulation of the bedding planes, m (default 0.01).
     #[serde(default = "default_undulation")]
-    pub undulation: f64,
+    pub(crate) undulation: f64,
     /// Size of the largest undulation octave, m (default 0.8).
     #[serde(default = "default_undulation_scale")]
-    pub undulation_scale: f64,
+    pub(crate) undulation_scale: f64,
     /// Spacing of the laminae inside a bed, m (default 0.006).
     #[serde(default = "default_lamina")]
     pub lamina: f64,
@@ -192,10 +192,10 @@ pub struct SandstoneSpec {
     /// Largest dip of the cross-bed foresets against the bedding, degrees
     /// (default 25).
     #[serde(default = "default_foreset_dip")]
-    pub foreset_dip: f64,
+    pub(crate) foreset_dip: f64,
     /// Sand grain size for the speckle, m (default 0.0005).
     #[serde(default = "default_sand_grain")]
-    pub grain: f64,
+    pub(crate) grain: f64,
     /// Largest change of the bed value from the base to the top of a bed (graded
     /// bedding, fining or coarsening up), 0 to 1 (default 0.1).
     #[serde(default = "default_grading")]
@@ -236,24 +236,24 @@ fn default_sand_grain() -> f64 {
     0.0005
 }
 
-/// Limestone seams and fossils (see [`crate::quarry::pattern`]).
+/// Limestone seams and fossils (see `crate::quarry::pattern`).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct LimestoneSpec {
     /// Mean normal of the seams (need not be unit length).
     pub normal: [f64; 3],
     /// Mean m between seams.
-    pub spacing: f64,
+    pub(crate) spacing: f64,
     /// Coefficient of variation of the log-normal seam spacing (default 0.6).
     #[serde(default = "default_thickness_cv")]
-    pub spacing_cv: f64,
+    pub(crate) spacing_cv: f64,
     /// Tooth height of the seams, m.
-    pub seam_amplitude: f64,
+    pub(crate) seam_amplitude: f64,
     /// Tooth width, m.
-    pub seam_scale: f64,
+    pub(crate) seam_scale: f64,
     /// Mean outer radius of the fossil shells, m (default 0.008; 0 for none).
     #[serde(default = "default_fossil_size")]
-    pub fossil_size: f64,
+    pub(crate) fossil_size: f64,
     /// Share of the fossil cells that hold a shell, 0 to 1 (default 0.3).
     #[serde(default = "default_fossils")]
     pub fossils: f64,

@@ -109,16 +109,16 @@ pub type Change = (u32, Zone, Zone);
 #[derive(Clone, Debug, Default)]
 pub struct Active {
     /// Words per slab.
-    pub words: usize,
+    pub(crate) words: usize,
     per: usize,
     /// W ∪ F.
-    pub visit: Vec<u64>,
+    pub(crate) visit: Vec<u64>,
     /// Voxels whose time-averaged water may be non-zero.
-    pub ever: Vec<u64>,
+    pub(crate) ever: Vec<u64>,
     /// Zone of every voxel (as [`State::zones`] would give).
-    pub zones: Vec<Zone>,
+    pub(crate) zones: Vec<Zone>,
     /// Exposure mask of every voxel ([`exposed_mask`] of the density).
-    pub masks: Vec<u8>,
+    pub(crate) masks: Vec<u8>,
     /// Wet link neighbours of every voxel.
     nwet: Vec<u16>,
     /// Pairs (b, a) with b = axis neighbour of a but a not an axis neighbour
@@ -127,24 +127,24 @@ pub struct Active {
     reverse_extra: Vec<(u32, u32)>,
     /// Voxels eroded to air in the last step: their pressure is set to 0 at
     /// the start of the next, as for every air voxel.
-    pub to_zero: Vec<u32>,
+    pub(crate) to_zero: Vec<u32>,
     /// Moist voxels.
-    pub moist: usize,
+    pub(crate) moist: usize,
     /// The species transport moves ([`mobile_species`]).
-    pub mobile: Vec<usize>,
+    pub(crate) mobile: Vec<usize>,
     /// Every voxel and species is visited (the sweep a step would be
     /// without these sets; for the checks that the sets change nothing).
-    pub sweep: bool,
+    pub(crate) sweep: bool,
     /// In a dry season: the moist voxels and their visited neighbours, the
     /// only ones whose pressure or load a sub-step can change (every other
     /// pressure is 0). Rebuilt by [`Active::mark_busy`].
-    pub busy: Vec<u64>,
+    pub(crate) busy: Vec<u64>,
     /// Per voxel: the front's advance per sub-step when every wet neighbour
     /// has p = 0 (gravity alone), or NaN when not known; kept until a
     /// neighbour turns wet or dry ([`super::front::advance`]).
-    pub still_advance: Vec<f64>,
+    pub(crate) still_advance: Vec<f64>,
     /// Per slab: the front's fixed link factors ([`super::front::LinkFactors`]).
-    pub front_factors: Vec<super::front::LinkFactors>,
+    pub(crate) front_factors: Vec<super::front::LinkFactors>,
 }
 
 /// The species whose dissolved pool may be non-zero: those that dissolve

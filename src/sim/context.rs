@@ -9,12 +9,12 @@ use super::state::{Medium, Zone};
 /// The borrowed context every kernel of a step reads.
 #[derive(Clone, Copy, Debug)]
 pub struct StepContext<'a> {
-    pub lat: &'a Lattice,
-    pub med: &'a Medium,
+    pub(crate) lat: &'a Lattice,
+    pub(crate) med: &'a Medium,
     /// The zone of every voxel, in lattice order.
-    pub zones: &'a [Zone],
+    pub(crate) zones: &'a [Zone],
     /// The voxels the kernel walks ([`Visit::All`]: every one).
-    pub visit: Visit<'a>,
+    pub(crate) visit: Visit<'a>,
 }
 
 impl<'a> StepContext<'a> {

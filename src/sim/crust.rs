@@ -23,7 +23,7 @@
 use super::context::StepContext;
 use super::environment::YEAR;
 use super::lattice::Lattice;
-use super::state::{exposed_mask, State, Zone, CARBON, SALT};
+use super::state::{State, Zone, CARBON, SALT};
 use rayon::prelude::*;
 
 /// Salt brought at salt = 1, kg m⁻² yr⁻¹.
@@ -33,13 +33,8 @@ pub const SOOT_FLUX: f64 = 0.005;
 /// Carbon washed off at wetness 1 in a wet season, fraction per year.
 pub const WASH_RATE: f64 = 2.0;
 
-/// Exposed area of a surface voxel, m²: the voxel's face areas towards air.
-pub fn exposed_area(lat: &Lattice, density: &[f64], a: usize) -> f64 {
-    area_of_mask(lat, exposed_mask(lat, density, a), a)
-}
-
-/// [`exposed_area`] from the voxel's exposure mask `m`
-/// ([`super::state::exposed_mask`]).
+/// Exposed area of a surface voxel, m²: the areas of its faces towards air,
+/// those of the exposure mask `m` ([`super::state::exposed_mask`]).
 #[inline]
 pub fn area_of_mask(lat: &Lattice, m: u8, a: usize) -> f64 {
     let e = lat.edge[a];

@@ -90,54 +90,54 @@ impl Environment {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Climate {
     /// Calibrated recession rate of a fully exposed face, m/s.
-    pub recession: f64,
+    pub(crate) recession: f64,
     /// Pollution level in [0, 1] (SO₂ and soot).
-    pub pollution: f64,
+    pub(crate) pollution: f64,
     /// Rain amount: surface pressure at wetness 1 in a wet season, in units
     /// of the reference capillary pressure.
-    pub rain: f64,
+    pub(crate) rain: f64,
     /// Wet/dry cycles per year.
-    pub cycles_per_year: u32,
+    pub(crate) cycles_per_year: u32,
 }
 
 /// Every constant of the simulation. [`Params::new`] gives the defaults.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Params {
-    pub environment: Environment,
-    pub climate: Climate,
+    pub(crate) environment: Environment,
+    pub(crate) climate: Climate,
     /// Scales the erosion, deposit and dissolution rates for art direction;
     /// 1 is the calibrated value.
-    pub intensity: f64,
+    pub(crate) intensity: f64,
     /// Steps per wet/dry cycle (default 8).
-    pub steps_per_cycle: u32,
+    pub(crate) steps_per_cycle: u32,
     /// Fraction of each step during which water moves (default 0.05).
-    pub active_fraction: f64,
+    pub(crate) active_fraction: f64,
     /// Most explicit sub-steps per step (default 4); faster processes are
     /// capped at the rate these resolve (see [`super::moisture`]).
-    pub max_substeps: u32,
+    pub(crate) max_substeps: u32,
     /// Reference capillary pressure p_ref, Pa (default 1e4, about 1 m of
     /// water head): p = 1 is p_ref.
-    pub reference_pressure: f64,
+    pub(crate) reference_pressure: f64,
     /// Dynamic viscosity of water η, Pa s (1.0e-3 at 20 °C).
-    pub viscosity: f64,
+    pub(crate) viscosity: f64,
     /// Density of water ρ, kg/m³.
-    pub water_density: f64,
+    pub(crate) water_density: f64,
     /// Gravity g, m/s².
-    pub gravity: f64,
+    pub(crate) gravity: f64,
     /// Lumped conversion of the stone file's dissolution rate constant k
     /// (mol m⁻² s⁻¹) into the rate of dC/dt = k(m − C), 1/s per unit k:
     /// reactive surface per volume of pore water times molar mass over the
     /// saturation scale (default 1e4).
-    pub rate_scale: f64,
+    pub(crate) rate_scale: f64,
     /// Erosion: density removed from the voxel of an event (default 0.5).
-    pub event_core: f64,
+    pub(crate) event_core: f64,
     /// Erosion: density removed from each axis neighbour of an event, the
     /// zone of influence (default 0.05).
-    pub event_halo: f64,
+    pub(crate) event_halo: f64,
     /// Erosion on or off (off for the conservation checks).
     pub erosion: bool,
     /// Pressure below which moist voxels dry out in dry seasons (default 0.01).
-    pub dry_threshold: f64,
+    pub(crate) dry_threshold: f64,
 }
 
 impl Params {

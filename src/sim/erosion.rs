@@ -27,7 +27,7 @@
 use super::context::StepContext;
 use super::environment::{Params, YEAR};
 use super::lattice::{Lattice, NONE};
-use super::state::{exposed_mask, Medium, State, Zone};
+use super::state::{Medium, State, Zone};
 use rayon::prelude::*;
 
 /// Uniform in [0, 1) from (seed, voxel, step): SplitMix64 of their mix.
@@ -38,36 +38,13 @@ pub fn uniform(seed: u64, voxel: u64, step: u64) -> f64 {
     (crate::hash::mix64(z) >> 11) as f64 / (1u64 << 53) as f64
 }
 
-/// The decay weight Ω of a stone voxel.
-pub fn weight(lat: &Lattice, med: &Medium, params: &Params, state: &State, a: usize) -> f64 {
-    weight_with_mask(
-        lat,
-        med,
-        params,
-        state,
-        a,
-        exposed_mask(lat, &state.density, a),
-    )
-}
-
-/// [`weight`] with the voxel's exposure mask `mask` of the current density.
-pub fn weight_with_mask(
-    lat: &Lattice,
-    med: &Medium,
-    params: &Params,
-    state: &State,
-    a: usize,
-    mask: u8,
-) -> f64 {
-    weight_from(lat, med, water_reference(params), state, a, mask)
-}
-
 /// The water level at which Ω's water factor is 1: rain × mean season.
 fn water_reference(params: &Params) -> f64 {
     (params.climate.rain * params.season_mean()).max(1e-9)
 }
 
-/// [`weight_with_mask`] with its [`water_reference`] computed once.
+/// The decay weight Ω of a stone voxel with exposure mask `mask`, against
+/// the water level `reference` ([`water_reference`]).
 fn weight_from(
     lat: &Lattice,
     med: &Medium,

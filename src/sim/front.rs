@@ -36,9 +36,9 @@ use rayon::prelude::*;
 /// changes a voxel's wetness sets its neighbours' entries to NaN
 /// ([`super::active::Active::apply`]).
 pub struct Still<'a> {
-    pub busy_bits: &'a [u64],
-    pub words: usize,
-    pub cache: &'a mut [f64],
+    pub(crate) busy_bits: &'a [u64],
+    pub(crate) words: usize,
+    pub(crate) cache: &'a mut [f64],
 }
 
 /// The fixed factors of the front's speed across the links of the dry
@@ -189,10 +189,4 @@ pub fn advance(
         })
         .collect();
     parts.concat()
-}
-
-/// Front depth along a set of voxels: the number of moist voxels (for tests
-/// and reports).
-pub fn moist_count(zones: &[Zone]) -> usize {
-    zones.iter().filter(|&&z| z == Zone::Moist).count()
 }

@@ -63,21 +63,21 @@ pub struct Lattice {
     /// Voxel edge lengths along u, v, w, meters.
     pub edge: Vec<[f64; 3]>,
     /// Axis neighbours +u, -u, +v, -v, +w, -w (global index or [`NONE`]).
-    pub axis: Vec<[u32; 6]>,
+    pub(crate) axis: Vec<[u32; 6]>,
     /// CSR: links of voxel a are `link_start[a]..link_start[a + 1]`.
-    pub link_start: Vec<u32>,
+    pub(crate) link_start: Vec<u32>,
     pub link_to: Vec<u32>,
     /// Symmetric conductance G_ab, meters.
-    pub link_g: Vec<f64>,
+    pub(crate) link_g: Vec<f64>,
     /// Distance between the two centres, meters.
-    pub link_len: Vec<f64>,
+    pub(crate) link_len: Vec<f64>,
     /// Lattice index of each voxel by grid position, `slab × per_slab +`
     /// [`SlabGrids::linear`]; empty when the two are the same (see
     /// [`Lattice::skin_first`]). A voxel stays in its slab's run either way.
-    pub order: Vec<u32>,
+    pub(crate) order: Vec<u32>,
     /// The inverse of `order`: grid position (`slab × per_slab +`
     /// [`SlabGrids::linear`]) of each lattice voxel; empty with `order`.
-    pub grid: Vec<u32>,
+    pub(crate) grid: Vec<u32>,
 }
 
 impl Lattice {

@@ -3,20 +3,20 @@
 //!
 //! One model per module:
 //!
-//! * [`environment`]: presets (rural, urban, industrial), seasons, time step,
+//! * `environment`: presets (rural, urban, industrial), seasons, time step,
 //!   every constant, the calibration to Meierding (1993);
-//! * [`lattice`]: voxels, volumes, the symmetric 13-point links and the halo
+//! * `lattice`: voxels, volumes, the symmetric 13-point links and the halo
 //!   across slabs;
-//! * [`state`]: fields (Table 1) and per-voxel material and exposure;
-//! * [`moisture`]: dp/dt = κ∇·(φ∇p) (stable sign), Dirichlet surface and front;
-//! * [`front`]: Darcy's law moves the moist/dry front;
-//! * [`dissolution`]: dC/dt = k(m − C) (the sign the text means);
+//! * `state`: fields (Table 1) and per-voxel material and exposure;
+//! * `moisture`: dp/dt = κ∇·(φ∇p) (stable sign), Dirichlet surface and front;
+//! * `front`: Darcy's law moves the moist/dry front;
+//! * `dissolution`: dC/dt = k(m − C) (the sign the text means);
 //! * [`transport`]: convection-diffusion of the dissolved load;
-//! * [`crust`]: recrystallization at the surface, salts, soot;
-//! * [`iron`]: mobile iron and yellowing;
-//! * [`erosion`]: decay index and erosion events;
+//! * `crust`: recrystallization at the surface, salts, soot;
+//! * `iron`: mobile iron and yellowing;
+//! * `erosion`: decay index and erosion events;
 //! * [`checkpoint`]: saving and resuming the state;
-//! * [`active`]: the voxels a step visits (the wet skin and its front).
+//! * `active`: the voxels a step visits (the wet skin and its front).
 //!
 //! A step ([`Simulation::step`]) runs, in order: the surface pressure of the
 //! season; `n` sub-steps of moisture and transport (one fused pass over the
@@ -26,25 +26,25 @@
 //! parallel with rayon, each voxel reading the previous values of its
 //! neighbours and sums taken slab by slab in order, so the result is the
 //! same to the bit whatever the thread count. Each stage visits only the
-//! voxels where something can change ([`active`]: the wet skin and its
+//! voxels where something can change (`active`: the wet skin and its
 //! front), in the order a sweep over every voxel would take, which gives
 //! the same bytes as that sweep at a fraction of its cost.
 
-pub mod active;
+pub(crate) mod active;
 pub mod checkpoint;
 pub mod context;
-pub mod crust;
-pub mod dissolution;
-pub mod environment;
-pub mod erosion;
-pub mod fields;
-pub mod front;
-pub mod iron;
-pub mod lattice;
-pub mod moisture;
+pub(crate) mod crust;
+pub(crate) mod dissolution;
+pub(crate) mod environment;
+pub(crate) mod erosion;
+pub(crate) mod fields;
+pub(crate) mod front;
+pub(crate) mod iron;
+pub(crate) mod lattice;
+pub(crate) mod moisture;
 #[doc(hidden)]
 pub mod reference;
-pub mod state;
+pub(crate) mod state;
 mod step;
 pub mod transport;
 
@@ -80,13 +80,13 @@ pub enum Wetting {
 /// Totals of one species, kg.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Totals {
-    pub name: String,
-    pub solid: f64,
-    pub dissolved: f64,
-    pub crust: f64,
-    pub removed: f64,
+    pub(crate) name: String,
+    pub(crate) solid: f64,
+    pub(crate) dissolved: f64,
+    pub(crate) crust: f64,
+    pub(crate) removed: f64,
     /// Brought in minus washed off (external species).
-    pub external: f64,
+    pub(crate) external: f64,
 }
 
 impl Totals {
@@ -101,15 +101,15 @@ pub struct Simulation {
     pub lattice: Lattice,
     pub medium: Medium,
     pub params: Params,
-    pub seed: u64,
-    pub wetting: Wetting,
+    pub(crate) seed: u64,
+    pub(crate) wetting: Wetting,
     pub state: State,
     /// Totals at the start.
-    pub initial: Vec<Totals>,
+    pub(crate) initial: Vec<Totals>,
     /// max_a Σ_b G_ab φ_ab / V_a, 1/m².
-    pub max_rate: f64,
+    pub(crate) max_rate: f64,
     /// κ of the moisture equation before capping, m²/s.
-    pub kappa: f64,
+    pub(crate) kappa: f64,
     /// Buffers a step reuses (no state: a step overwrites them first).
     scratch: Scratch,
 }
@@ -225,7 +225,7 @@ impl Simulation {
 
     /// Runs `steps` steps.
     ///
-    /// The visit sets ([`active`]) are built from the state first, so a run
+    /// The visit sets (`active`) are built from the state first, so a run
     /// sees whatever was changed from outside since the last one (a
     /// resumed checkpoint, a test that edits a field). Each step then visits
     /// only the wet voxels and the front (and, for the decay index, the

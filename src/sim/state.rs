@@ -40,15 +40,15 @@ pub enum Zone {
 pub struct Species {
     pub name: String,
     /// kg/m³ of the solid.
-    pub density: f64,
+    pub(crate) density: f64,
     /// Rate of dC/dt = k(m − C), 1/s (already converted and scaled).
-    pub rate: f64,
+    pub(crate) rate: f64,
     /// Saturation level m, kg per m³ of water.
-    pub saturation: f64,
+    pub(crate) saturation: f64,
     /// Diffusivity in water, m²/s.
-    pub diffusivity: f64,
+    pub(crate) diffusivity: f64,
     /// Whether it comes from outside (salt, carbon).
-    pub external: bool,
+    pub(crate) external: bool,
 }
 
 /// Fixed per-voxel properties.
@@ -57,9 +57,9 @@ pub struct Medium {
     pub species: Vec<Species>,
     pub porosity: Vec<f64>,
     /// m².
-    pub permeability: Vec<f64>,
+    pub(crate) permeability: Vec<f64>,
     /// Quarry phase index.
-    pub phase: Vec<u16>,
+    pub(crate) phase: Vec<u16>,
     /// Exposure maps per voxel, carried down each slab column from the
     /// surface voxel so that erosion finds them where it uncovers stone.
     pub wetness: Vec<f64>,
@@ -72,25 +72,25 @@ pub struct Medium {
     /// ([`super::moisture::mean_porosity`]), computed once for
     /// [`super::transport::coupled_substep`]; whoever changes `porosity`
     /// calls [`Medium::refresh_link_phi`].
-    pub link_phi: Vec<f64>,
+    pub(crate) link_phi: Vec<f64>,
     /// Storage coefficient: the stone's volume-mean porosity.
-    pub storage: f64,
+    pub(crate) storage: f64,
     /// Volume-mean permeability, m².
-    pub mean_permeability: f64,
+    pub(crate) mean_permeability: f64,
     /// Unit up vector.
-    pub up: DVec3,
+    pub(crate) up: DVec3,
 }
 
 /// The evolving fields.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
-    pub step: u64,
-    pub density: Vec<f64>,
+    pub(crate) step: u64,
+    pub(crate) density: Vec<f64>,
     pub pressure: Vec<f64>,
     /// 1 where the water front has reached (moist or surface), 0 dry.
-    pub wet: Vec<u8>,
+    pub(crate) wet: Vec<u8>,
     /// Progress of the front into a dry voxel, in [0, 1).
-    pub front: Vec<f64>,
+    pub(crate) front: Vec<f64>,
     /// `[voxel × species]`, kg.
     pub solid: Vec<f64>,
     pub dissolved: Vec<f64>,
@@ -98,30 +98,30 @@ pub struct State {
     /// Exponential time average of p (time constant one year).
     pub mean_water: Vec<f64>,
     /// Decay index d: accumulated decay weight, years of full exposure.
-    pub decay: Vec<f64>,
+    pub(crate) decay: Vec<f64>,
     /// Erosion events owed (the hazard integrated since the last event).
-    pub owed: Vec<f64>,
+    pub(crate) owed: Vec<f64>,
     /// Per species: kg removed by erosion, kg brought in (external), kg
     /// washed off (external).
-    pub removed: Vec<f64>,
-    pub brought: Vec<f64>,
-    pub washed: Vec<f64>,
+    pub(crate) removed: Vec<f64>,
+    pub(crate) brought: Vec<f64>,
+    pub(crate) washed: Vec<f64>,
     /// Stone volume removed, m³.
     pub eroded_volume: f64,
-    pub water: WaterBalance,
+    pub(crate) water: WaterBalance,
 }
 
 /// Water volumes (m³) through the boundaries since the start.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WaterBalance {
     /// From surface voxels into the stone.
-    pub inflow: f64,
+    pub(crate) inflow: f64,
     /// From the stone out through surface voxels (evaporation).
-    pub evaporation: f64,
+    pub(crate) evaporation: f64,
     /// Taken up by the dry stone at the front.
-    pub front_uptake: f64,
+    pub(crate) front_uptake: f64,
     /// Left in voxels that dried out (evaporated in place).
-    pub dried: f64,
+    pub(crate) dried: f64,
 }
 
 /// What the simulation starts from.
@@ -269,7 +269,7 @@ impl Medium {
         }
     }
 
-    /// Recomputes [`Medium::link_phi`] from `porosity` (after changing it).
+    /// Recomputes `Medium::link_phi` from `porosity` (after changing it).
     pub fn refresh_link_phi(&mut self, lat: &Lattice) {
         self.link_phi = link_porosities(lat, &self.porosity);
     }
@@ -331,7 +331,7 @@ impl State {
     }
 
     /// [`State::zones`] into `out`, from the exposure masks of every voxel
-    /// ([`exposed_masks`] of the current density): the same zones, without
+    /// (`exposed_masks` of the current density): the same zones, without
     /// reading the neighbours again.
     pub fn zones_from(&self, masks: &[u8], out: &mut Vec<Zone>) {
         out.resize(masks.len(), Zone::Air);

@@ -6,7 +6,7 @@ use crate::slab::{grid::SlabGrids, Slab};
 use glam::DVec3;
 
 /// m × m slabs over [0, size]² × [0, depth] (z up), t × t × n voxels each.
-pub fn plate_grids(m: usize, size: f64, depth: f64, t: u32, n: u32) -> SlabGrids {
+pub(crate) fn plate_grids(m: usize, size: f64, depth: f64, t: u32, n: u32) -> SlabGrids {
     let mut slabs = Vec::new();
     let mut quads = Vec::new();
     let id = |a: usize, b: usize| (a * (m + 1) + b) as u32;
@@ -29,20 +29,20 @@ pub fn plate_grids(m: usize, size: f64, depth: f64, t: u32, n: u32) -> SlabGrids
 
 /// A plate of stone whose top face is at z = `top`, with the maps given as
 /// functions of (x, y) at the surface voxels.
-pub struct Plate {
-    pub grids: SlabGrids,
-    pub density: Vec<Vec<f32>>,
-    pub wetness: Vec<Vec<f32>>,
-    pub deposit: Vec<Vec<f32>>,
-    pub salt: Vec<Vec<f32>>,
-    pub stone: Stone,
+pub(crate) struct Plate {
+    pub(crate) grids: SlabGrids,
+    pub(crate) density: Vec<Vec<f32>>,
+    pub(crate) wetness: Vec<Vec<f32>>,
+    pub(crate) deposit: Vec<Vec<f32>>,
+    pub(crate) salt: Vec<Vec<f32>>,
+    pub(crate) stone: Stone,
 }
 
 impl Plate {
     /// A plate of `stone`, m × m slabs of t × t × n voxels, its top at
     /// z = `top`, and the maps `(wetness, deposit, salt)` as functions of the
     /// surface voxels' centres.
-    pub fn new(
+    pub(crate) fn new(
         stone: &str,
         (m, t, n): (usize, u32, u32),
         top: f64,
@@ -85,12 +85,12 @@ impl Plate {
         }
     }
 
-    pub fn simulation(&self, params: Params, seed: u64) -> Simulation {
+    pub(crate) fn simulation(&self, params: Params, seed: u64) -> Simulation {
         self.simulation_on(Lattice::new(&self.grids), params, seed)
     }
 
     /// [`Plate::simulation`] on a given lattice of the plate's grids.
-    pub fn simulation_on(&self, lattice: Lattice, params: Params, seed: u64) -> Simulation {
+    pub(crate) fn simulation_on(&self, lattice: Lattice, params: Params, seed: u64) -> Simulation {
         let inputs = Inputs {
             density: &self.density,
             wetness: Some(&self.wetness),

@@ -5,18 +5,18 @@
 //!
 //! C_i in kg per m³ of water, D_i the diffusivity (m²/s), v the water
 //! velocity from the pressure gradient. Finite volumes on the symmetric
-//! 13-point links ([`super::lattice`]): the pools are dissolved masses M_i
+//! 13-point links (`super::lattice`): the pools are dissolved masses M_i
 //! (kg) with C_i = M_i / W, W the voxel's water volume, and across each link
 //!
 //!   F_ab = q_ab C_up + dt G_ab φ_ab D_i s min(p_a, p_b) (C_a − C_b)   (kg)
 //!
 //! with q_ab the water the moisture step moved from a to b
-//! ([`super::moisture::water_flux`], so v is exactly the water's velocity),
+//! (`super::moisture::water_flux`, so v is exactly the water's velocity),
 //! C_up the concentration upwind, and diffusion through the water-filled
 //! fraction of the pores. F_ba = −F_ab to the bit, so the dissolved mass is
 //! conserved to round-off. Water that runs into dry stone at the front
 //! leaves its load there (it recrystallizes into the dry voxel's solid).
-//! Within the sub-step bound of [`super::moisture`] no voxel loses more than
+//! Within the sub-step bound of `super::moisture` no voxel loses more than
 //! it holds.
 
 use super::active::prefetch;
@@ -99,16 +99,16 @@ fn concentrations(
 /// voxels (about 40 % of those a wet step visits) are skipped. Each link's
 /// water flux q_ab is computed once and serves both equations; `conc` is
 /// scratch space for the concentrations (kept between calls so that the
-/// step loop does not allocate). φ_ab comes from [`Medium::link_phi`], which
+/// step loop does not allocate). φ_ab comes from `Medium::link_phi`, which
 /// must match `med.porosity` (see [`Medium::refresh_link_phi`]).
 ///
 /// Only the voxels of `visit` are updated, and only their entries of `next`
-/// are written: with [`Visit::All`](super::active::Visit::All) `next` is the whole new pressure; with
-/// the step's visit set ([`super::active`]: the wet voxels and the front,
+/// are written: with `Visit::All` `next` is the whole new pressure; with
+/// the step's visit set (`super::active`: the wet voxels and the front,
 /// the only ones a sub-step changes) the caller copies those entries back.
 /// Only the species `mobile` are transported: the others must have no
 /// dissolved mass anywhere (to the bit: +0), which transport keeps
-/// ([`super::active::mobile_species`] finds them).
+/// (`super::active::mobile_species` finds them).
 pub fn coupled_substep(
     cx: StepContext,
     sub: Substep,

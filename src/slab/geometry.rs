@@ -34,7 +34,7 @@ pub const NEWTON_HALVINGS: u32 = 10;
 /// w = bit 2), positions in meters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Slab {
-    pub corners: [DVec3; 8],
+    pub(crate) corners: [DVec3; 8],
 }
 
 /// The result of [`Slab::inverse`]: local coordinates and the world-space

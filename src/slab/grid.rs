@@ -15,7 +15,7 @@
 //! both are extruded from the same shared vertices. Edge neighbours (across a
 //! cage vertex) are reached through two face steps; where the two routes
 //! disagree (a vertex where other than four quads meet) the voxel is reported
-//! missing and the 13-point fit ([`super::laplacian`]) drops that point.
+//! missing and the 13-point fit (`super::laplacian`) drops that point.
 
 use super::geometry::Slab;
 use super::laplacian::{stencil_at, Stencil};
@@ -27,11 +27,11 @@ use std::collections::BTreeMap;
 pub struct SlabGrids {
     pub slabs: Vec<Slab>,
     /// Voxels along u and v.
-    pub tangential: u32,
+    pub(crate) tangential: u32,
     /// Voxels along w.
-    pub normal: u32,
+    pub(crate) normal: u32,
     /// Per slab and side: the slab across it and that slab's side.
-    pub neighbours: Vec<[Option<(u32, u8)>; 4]>,
+    pub(crate) neighbours: Vec<[Option<(u32, u8)>; 4]>,
 }
 
 /// A voxel: slab and (i, j, k) in its grid.

@@ -57,8 +57,8 @@ pub const POINTS: usize = 13;
 /// A fitted stencil: lattice offsets (index space) and weights (1/m²).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Stencil {
-    pub offsets: [[i32; 3]; POINTS],
-    pub weights: [f64; POINTS],
+    pub(crate) offsets: [[i32; 3]; POINTS],
+    pub(crate) weights: [f64; POINTS],
 }
 
 impl Stencil {
@@ -282,6 +282,7 @@ fn solve(a: &mut [f64], b: &mut [f64], x: &mut [f64]) -> Option<()> {
 
 /// Central-difference gradient at lattice index `at`, 1/m times the field's
 /// unit. `None` where an axis has neither neighbour or the lattice is singular.
+#[cfg(test)]
 pub fn gradient(
     position: impl Fn([i32; 3]) -> Option<DVec3>,
     value: impl Fn([i32; 3]) -> Option<f64>,

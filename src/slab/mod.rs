@@ -6,19 +6,19 @@
 //! * [`cage`]: automatic and artist's cages, extruded and repaired.
 //! * [`grid`]: per-slab voxel grids, adjacency across sides and vertices, halo lookup.
 //! * [`index`]: finding slabs by point; coverage, inversion and overlap measures.
-//! * [`laplacian`]: the 13-point Laplacian on the distorted lattice, and the gradient.
+//! * `laplacian`: the 13-point Laplacian on the distorted lattice, and the gradient.
 
 pub mod cage;
 pub mod density;
 pub mod geometry;
 pub mod grid;
 pub mod index;
-pub mod laplacian;
+pub(crate) mod laplacian;
 
 pub use geometry::{Inverse, Slab};
 
 /// The median of `values` (the upper one of an even count), 0 when empty.
-pub(crate) fn median(mut values: Vec<f64>) -> f64 {
+pub fn median(mut values: Vec<f64>) -> f64 {
     if values.is_empty() {
         return 0.0;
     }

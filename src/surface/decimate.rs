@@ -30,11 +30,11 @@ pub const MAX_TRIES: usize = 6;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Decimation {
     /// Triangles before and after.
-    pub before: usize,
-    pub after: usize,
+    pub(crate) before: usize,
+    pub(crate) after: usize,
     /// meshoptimizer's geometric error of the result, m (its relative
     /// error times the mesh's extent).
-    pub error: f64,
+    pub(crate) error: f64,
 }
 
 impl Decimation {

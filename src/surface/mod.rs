@@ -1,12 +1,12 @@
 //! The weathered surface: the zero set of the `surface` level set as a
 //! triangle mesh ([`extract()`]: marching tetrahedra, closed and manifold by
 //! construction), with smooth normals and per-vertex attributes sampled from
-//! the stone's fields ([`crate::volume::world::StoneFields`]): linear albedo as
+//! the stone's fields (`crate::volume::world::StoneFields`): linear albedo as
 //! the mesh colour, and one attribute per field (each mineral, salt, carbon,
 //! moisture, decay, crust).
 
 pub mod decimate;
-pub mod extract;
+pub(crate) mod extract;
 
 pub use decimate::{decimate, Decimation};
 pub use extract::{extract, Extracted};

@@ -52,9 +52,9 @@ pub enum GridData {
 /// `vector_type`): its name, OpenVDB type name and payload bytes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ExtraMetadata {
-    pub name: String,
-    pub type_name: String,
-    pub bytes: Vec<u8>,
+    pub(crate) name: String,
+    pub(crate) type_name: String,
+    pub(crate) bytes: Vec<u8>,
 }
 
 /// A grid: name, class, transform and tree.

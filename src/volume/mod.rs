@@ -11,20 +11,20 @@
 //! Coordinates are integer index space (`[i32; 3]`); a [`Transform`] maps them
 //! to world space (metres unless the caller says otherwise). Pure: no file IO.
 
-pub mod build;
-pub mod grid;
+pub(crate) mod build;
+pub(crate) mod grid;
 pub mod sample;
-pub mod stats;
-pub mod transform;
-pub mod tree;
-pub mod value;
-pub mod world;
+pub(crate) mod stats;
+pub(crate) mod transform;
+pub(crate) mod tree;
+pub(crate) mod value;
+pub(crate) mod world;
 
 pub use grid::{Grid, GridClass, GridData};
-pub use stats::Stats;
+pub(crate) use stats::Stats;
 pub use transform::Transform;
 pub use tree::{Internal, Leaf, Lower, RootEntry, Tree, Upper};
-pub use value::VoxelValue;
+pub(crate) use value::VoxelValue;
 
 /// An index-space coordinate (i, j, k).
 pub type Coord = [i32; 3];

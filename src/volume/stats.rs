@@ -15,9 +15,9 @@ pub struct Stats {
     /// Per-component minimum of active values (1 or 3 numbers; empty when
     /// there are none). For Vec3 grids these are component-wise, so the
     /// minimum need not be any one voxel's value.
-    pub min: Vec<f32>,
+    pub(crate) min: Vec<f32>,
     /// Per-component maximum, as `min`.
-    pub max: Vec<f32>,
+    pub(crate) max: Vec<f32>,
 }
 
 impl Stats {

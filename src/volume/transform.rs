@@ -11,9 +11,9 @@ use serde::Serialize;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Transform {
     /// Edge length of a voxel; must be finite and positive.
-    pub voxel_size: f64,
+    pub(crate) voxel_size: f64,
     /// World position of index (0, 0, 0).
-    pub translation: [f64; 3],
+    pub(crate) translation: [f64; 3],
 }
 
 impl Default for Transform {

@@ -73,10 +73,10 @@ pub fn cell_origin(origin: Coord, n: usize, log2: u32, child_log2: u32) -> Coord
 /// An 8³ leaf: 512 values and an active mask of 8 words.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Leaf<T> {
-    pub origin: Coord,
-    pub value_mask: [u64; 8],
+    pub(crate) origin: Coord,
+    pub(crate) value_mask: [u64; 8],
     /// 512 values, index `(x << 6) | (y << 3) | z`.
-    pub values: Vec<T>,
+    pub(crate) values: Vec<T>,
 }
 
 impl<T: VoxelValue> Leaf<T> {
@@ -159,12 +159,12 @@ impl<T: VoxelValue> Node<T> for Leaf<T> {
 /// `value_mask` is on).
 #[derive(Clone, Debug)]
 pub struct Internal<C, T, const LOG2: u32> {
-    pub origin: Coord,
-    pub child_mask: Vec<u64>,
-    pub value_mask: Vec<u64>,
+    pub(crate) origin: Coord,
+    pub(crate) child_mask: Vec<u64>,
+    pub(crate) value_mask: Vec<u64>,
     /// Tile values, one per slot; meaningless where a child is.
-    pub tiles: Vec<T>,
-    pub children: Vec<Option<Box<C>>>,
+    pub(crate) tiles: Vec<T>,
+    pub(crate) children: Vec<Option<Box<C>>>,
 }
 
 /// A 16³ internal node of leaves (128 voxels a side).
@@ -290,8 +290,8 @@ pub enum RootEntry<T> {
 /// OpenVDB's `RootNode` map is.
 #[derive(Clone, Debug)]
 pub struct Tree<T> {
-    pub background: T,
-    pub root: BTreeMap<Coord, RootEntry<T>>,
+    pub(crate) background: T,
+    pub(crate) root: BTreeMap<Coord, RootEntry<T>>,
 }
 
 /// The root key (4096-aligned origin) of the upper node holding `ijk`.

@@ -41,8 +41,8 @@ pub const SURFACE_HALF_WIDTH: f64 = 3.0;
 /// A scalar field's name and the class its grid is written with.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FieldInfo {
-    pub name: String,
-    pub class: GridClass,
+    pub(crate) name: String,
+    pub(crate) class: GridClass,
 }
 
 /// What a [`StoneFields`] source says about one world point.
@@ -50,11 +50,11 @@ pub struct FieldInfo {
 pub struct FieldSample {
     /// The erosion cut `c(p)` (world units; positive where the stone is
     /// gone), `None` where nothing eroded.
-    pub cut: Option<f64>,
+    pub(crate) cut: Option<f64>,
     /// One value per field of [`StoneFields::fields`].
-    pub values: Vec<f32>,
+    pub(crate) values: Vec<f32>,
     /// Linear RGB albedo.
-    pub albedo: [f32; 3],
+    pub(crate) albedo: [f32; 3],
 }
 
 /// The weathered stone as fields over world space (metres).
@@ -70,12 +70,12 @@ pub trait StoneFields: Sync {
 #[derive(Clone, Debug)]
 pub struct WorldGrids {
     pub voxel_size: f64,
-    pub density: Grid,
-    pub surface: Grid,
+    pub(crate) density: Grid,
+    pub(crate) surface: Grid,
     /// One per [`StoneFields::fields`], same order.
-    pub fields: Vec<Grid>,
+    pub(crate) fields: Vec<Grid>,
     /// `Cd`, the linear albedo.
-    pub albedo: Grid,
+    pub(crate) albedo: Grid,
 }
 
 impl WorldGrids {

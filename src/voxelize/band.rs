@@ -89,16 +89,16 @@ pub fn signed_band(bins: &[(IVec3, Vec<u32>)], ctx: &Band) -> (Vec<Leaf>, SignSt
 /// What every leaf of the band is computed from.
 pub struct Band<'a> {
     /// The mesh's triangles, in index space, and their vertex indices.
-    pub tris: &'a [[DVec3; 3]],
-    pub indices: &'a [[u32; 3]],
+    pub(crate) tris: &'a [[DVec3; 3]],
+    pub(crate) indices: &'a [[u32; 3]],
     /// Half-width of the band, voxels.
-    pub w: f64,
+    pub(crate) w: f64,
     /// Voxel edge, m.
-    pub voxel_size: f64,
-    pub normals: &'a PseudoNormals,
-    pub winding: &'a WindingNumber<'a>,
+    pub(crate) voxel_size: f64,
+    pub(crate) normals: &'a PseudoNormals,
+    pub(crate) winding: &'a WindingNumber<'a>,
     /// Where the pseudo-normal sign may be wrong.
-    pub sign_check: &'a SignCheck,
+    pub(crate) sign_check: &'a SignCheck,
 }
 
 /// The narrow-band leaf at `key` (leaf coordinates) from the triangles

@@ -8,11 +8,11 @@ use crate::mesh::sorted_sides;
 /// oriented manifold edge, or `None` on a boundary, non-manifold or
 /// inconsistently oriented edge.
 pub struct Edges {
-    pub across: Vec<[Option<u32>; 3]>,
+    pub(crate) across: Vec<[Option<u32>; 3]>,
     /// Edges used by exactly one triangle, as (low, high) vertex index.
-    pub boundary: Vec<(u32, u32)>,
+    pub(crate) boundary: Vec<(u32, u32)>,
     /// Some edge is used by three or more triangles, or twice in one direction.
-    pub defective: bool,
+    pub(crate) defective: bool,
 }
 
 impl Edges {

@@ -8,7 +8,7 @@
 //!   half-width. Work is binned by 8³ leaf and run in parallel per leaf, in a
 //!   fixed order, so results are bit-identical whatever the thread count.
 //! * Sign: the generalized winding number w (Jacobson et al. 2013; fast
-//!   evaluation after Barill et al. 2018, [`crate::mesh::winding`]) decides:
+//!   evaluation after Barill et al. 2018, `crate::mesh::winding`) decides:
 //!   inside where w > 0.5. To avoid one winding query per voxel, each voxel
 //!   first takes the local sign of the angle-weighted pseudo-normal of its
 //!   closest feature (Bærentzen and Aanæs 2005), then every leaf checks that
@@ -30,7 +30,7 @@ mod edges;
 mod pseudo_normal;
 mod sign_check;
 
-pub use band::{Leaf, LEAF_DIM, LEAF_VOXELS};
+pub(crate) use band::{Leaf, LEAF_DIM, LEAF_VOXELS};
 
 use crate::mesh::{Bvh, Mesh, WindingNumber};
 use crate::volume::{Grid, GridClass, GridData, Transform};
@@ -85,11 +85,11 @@ pub enum VoxelizeError {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SignStats {
     /// Voxels signed by the pseudo-normal, confirmed by their leaf's check.
-    pub by_pseudo_normal: u64,
+    pub(crate) by_pseudo_normal: u64,
     /// Voxels signed by a winding-number query of their own.
-    pub by_winding_number: u64,
+    pub(crate) by_winding_number: u64,
     /// Leaves whose pseudo-normal check failed.
-    pub leaves_rechecked: u64,
+    pub(crate) leaves_rechecked: u64,
 }
 
 /// A narrow-band (optionally filled) signed distance field in 8³ leaves,
@@ -97,14 +97,14 @@ pub struct SignStats {
 #[derive(Clone, Debug, PartialEq)]
 pub struct LevelSet {
     pub voxel_size: f64,
-    pub half_width: f64,
+    pub(crate) half_width: f64,
     /// Value of inactive voxels outside: half_width · voxel_size.
-    pub background: f32,
-    pub leaves: Vec<Leaf>,
+    pub(crate) background: f32,
+    pub(crate) leaves: Vec<Leaf>,
     /// Origins of the 8³ blocks wholly inside the mesh and beyond the band:
     /// inactive tiles of value -background in the grid (empty when the
     /// interior is filled, since those blocks are then leaves).
-    pub interior_tiles: Vec<[i32; 3]>,
+    pub(crate) interior_tiles: Vec<[i32; 3]>,
     pub sign: SignStats,
 }
 

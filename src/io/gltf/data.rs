@@ -121,8 +121,8 @@ fn percent_decode(s: &str) -> Option<String> {
 /// for every glTF component type). Normalized integers are mapped to
 /// [0, 1] or [-1, 1] as section 3.11 of the specification says.
 pub struct Values {
-    pub dims: usize,
-    pub data: Vec<f64>,
+    pub(crate) dims: usize,
+    pub(crate) data: Vec<f64>,
 }
 
 impl Values {

@@ -75,17 +75,17 @@ pub enum Kind {
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Property {
-    pub name: String,
-    pub kind: Kind,
+    pub(crate) name: String,
+    pub(crate) kind: Kind,
 }
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Element {
-    pub name: String,
-    pub count: u64,
-    pub properties: Vec<Property>,
+    pub(crate) name: String,
+    pub(crate) count: u64,
+    pub(crate) properties: Vec<Property>,
     /// 1-based line of the `element` statement, for errors.
-    pub line: usize,
+    pub(crate) line: usize,
 }
 
 impl Element {
@@ -113,12 +113,12 @@ impl Element {
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Header {
-    pub encoding: Encoding,
-    pub elements: Vec<Element>,
+    pub(crate) encoding: Encoding,
+    pub(crate) elements: Vec<Element>,
     /// Byte offset of the first byte after the `end_header` line.
-    pub data_start: usize,
+    pub(crate) data_start: usize,
     /// Number of lines the header takes, `end_header` included.
-    pub lines: usize,
+    pub(crate) lines: usize,
 }
 
 /// Parses the header at the start of `bytes`.

@@ -7,9 +7,9 @@ use std::collections::BTreeMap;
 
 /// The face structure primvars are mapped over.
 pub struct Topo<'a> {
-    pub np: usize,
-    pub faces: &'a [(usize, usize)],
-    pub indices: &'a [i64],
+    pub(crate) np: usize,
+    pub(crate) faces: &'a [(usize, usize)],
+    pub(crate) indices: &'a [i64],
 }
 
 /// Checks that a primvar has `width` floats per element, element size 1 and

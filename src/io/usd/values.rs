@@ -15,8 +15,8 @@ use std::path::Path;
 
 /// The file and prim being read, to build errors that name both.
 pub struct Ctx<'a> {
-    pub file: &'a Path,
-    pub prim: String,
+    pub(crate) file: &'a Path,
+    pub(crate) prim: String,
 }
 
 impl Ctx<'_> {
@@ -180,12 +180,12 @@ pub enum Interpolation {
 /// A primvar resolved to one run of `width` floats per element, with
 /// `:indices` already applied.
 pub struct Primvar {
-    pub interpolation: Interpolation,
+    pub(crate) interpolation: Interpolation,
     /// Floats per element: 1 for `float[]`, 3 for `color3f[]`, ...
-    pub width: usize,
+    pub(crate) width: usize,
     /// The `elementSize` metadata (values per mesh element), fallback 1.
-    pub element_size: i64,
-    pub values: Vec<f32>,
+    pub(crate) element_size: i64,
+    pub(crate) values: Vec<f32>,
 }
 
 impl Primvar {

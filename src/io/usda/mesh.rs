@@ -85,6 +85,7 @@ pub fn stage(
 }
 
 /// The .usda text of [`stage`].
+#[cfg(test)]
 pub fn encode_mesh(
     mesh: &Mesh,
     primvars: &[(&str, &[f32])],

@@ -8,13 +8,13 @@
 //! numbers, values whose type differs from their attribute's, duplicate
 //! names, a `defaultPrim` that is no root prim. The same stage always gives
 //! the same bytes: everything is written in the order it was given, and
-//! numbers in a fixed shortest form ([`text`]).
+//! numbers in a fixed shortest form (`text`).
 //!
 //! Reading USD is `super::usd`'s job (through the `openusd` crate); this
 //! module only writes.
 
-pub mod mesh;
-pub mod text;
+pub(crate) mod mesh;
+pub(crate) mod text;
 pub mod weathered;
 mod write;
 
@@ -76,8 +76,8 @@ pub struct Stage {
     pub doc: Option<String>,
     /// The name of the root prim that referencing the file brings in.
     pub default_prim: Option<String>,
-    pub up_axis: UpAxis,
-    pub meters_per_unit: f64,
+    pub(crate) up_axis: UpAxis,
+    pub(crate) meters_per_unit: f64,
     pub start_time_code: Option<f64>,
     pub end_time_code: Option<f64>,
     pub time_codes_per_second: Option<f64>,
@@ -132,14 +132,14 @@ pub struct Prim {
     pub specifier: Specifier,
     /// The schema type (`Xform`, `Mesh`, `Material`, ...); `None` for a
     /// typeless prim.
-    pub type_name: Option<String>,
-    pub name: String,
+    pub(crate) type_name: Option<String>,
+    pub(crate) name: String,
     /// Applied API schemas, written `prepend apiSchemas = ["..."]`.
-    pub api_schemas: Vec<String>,
+    pub(crate) api_schemas: Vec<String>,
     /// The model kind (`component`, `group`, `assembly`, ...).
-    pub kind: Option<String>,
-    pub properties: Vec<Property>,
-    pub children: Vec<Prim>,
+    pub(crate) kind: Option<String>,
+    pub(crate) properties: Vec<Property>,
+    pub(crate) children: Vec<Prim>,
 }
 
 impl Prim {
@@ -208,18 +208,18 @@ impl Property {
 /// metadata such as `interpolation` or `elementSize`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Attribute {
-    pub value_type: ValueType,
-    pub name: String,
-    pub uniform: bool,
-    pub custom: bool,
-    pub default: Option<Value>,
+    pub(crate) value_type: ValueType,
+    pub(crate) name: String,
+    pub(crate) uniform: bool,
+    pub(crate) custom: bool,
+    pub(crate) default: Option<Value>,
     /// (time code, value), written in the order given.
-    pub time_samples: Vec<(f64, Value)>,
+    pub(crate) time_samples: Vec<(f64, Value)>,
     /// Paths of the properties this attribute is connected to
     /// (`/Looks/Stone/Surface.outputs:surface`).
-    pub connections: Vec<String>,
+    pub(crate) connections: Vec<String>,
     /// Metadata entries (`interpolation = "vertex"`, `elementSize = 2`).
-    pub metadata: Vec<(String, Value)>,
+    pub(crate) metadata: Vec<(String, Value)>,
 }
 
 impl Attribute {

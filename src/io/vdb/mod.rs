@@ -7,8 +7,8 @@
 //! in `../shared/reference/openvdb-file-format-notes.md` and each is checked
 //! against OpenVDB 10.0.1 in `tests/vdb_openvdb.rs`.
 
-pub mod codec;
-pub mod read;
+pub(crate) mod codec;
+pub(crate) mod read;
 pub mod write;
 
 pub use codec::Codec;

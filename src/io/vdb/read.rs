@@ -22,9 +22,9 @@ use std::path::Path;
 pub struct ReadGrid {
     pub grid: Grid,
     /// Values were stored as 16-bit halves.
-    pub half: bool,
+    pub(crate) half: bool,
     /// The grid's compression flags (`COMPRESS_*`).
-    pub compression: u32,
+    pub(crate) compression: u32,
 }
 
 /// Reads every grid of a `.vdb` file.

@@ -10,10 +10,10 @@ use std::path::{Path, PathBuf};
 
 /// An earlier state of a job with epochs: its time, surface and `.vdb`.
 pub struct Epoch {
-    pub years: f64,
-    pub surface: Mesh,
+    pub(crate) years: f64,
+    pub(crate) surface: Mesh,
     /// The file name of its grids beside the stage, where written.
-    pub vdb: Option<String>,
+    pub(crate) vdb: Option<String>,
 }
 
 /// `weathered.NNNN.vdb`, the grids of epoch `k`.

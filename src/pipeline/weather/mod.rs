@@ -15,7 +15,7 @@
 //!   the mesh), `mean_recession_mm` (eroded volume over that area) and the
 //!   `outputs` (schema: `schemas/weather-report.schema.json`);
 //! * the weathered asset ([`crate::pipeline::outputs`], chosen by `outputs`):
-//!   `DIR/weathered.vdb` (the world grids of [`crate::volume::world`]),
+//!   `DIR/weathered.vdb` (the world grids of `crate::volume::world`),
 //!   `weathered.usda` (mesh, material and volume), `weathered.glb`, `.obj`
 //!   and `.ply` (the weathered surface with its attributes);
 //! * with `checkpoint`, `DIR/checkpoint.swck` ([`crate::sim::checkpoint`]);
@@ -28,8 +28,8 @@ mod run;
 
 pub use assets::{epoch_vdb, weathered_stage, write_assets, Epoch};
 pub use prepare::{prepare, Prepared};
-pub use report::Report;
-pub use run::run_prepared;
+pub(crate) use report::Report;
+pub(crate) use run::run_prepared;
 
 use crate::io::vdb::VdbError;
 use crate::io::{read_mesh, ReadError};
@@ -87,7 +87,7 @@ pub struct Job {
     pub seed: u64,
     pub slabs: u32,
     /// Grow the cage from `slabs` until it covers at least this fraction of
-    /// the surface facing air ([`crate::slab::cage::covering`]; up to
+    /// the surface facing air (`crate::slab::cage::covering`; up to
     /// [`DEFAULT_MAX_SLABS`](crate::slab::cage::covering::DEFAULT_MAX_SLABS) slabs and [`MAX_VOXELS`] voxels).
     pub coverage: Option<f64>,
     /// Voxels per slab along u and v, and along w.

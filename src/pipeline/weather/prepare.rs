@@ -19,13 +19,13 @@ use std::time::Instant;
 pub struct Prepared {
     pub grids: SlabGrids,
     pub sim: Simulation,
-    pub stone: String,
-    /// The cage's [`cage::Cage::covered`].
+    pub(crate) stone: String,
+    /// The cage's `cage::Cage::covered`.
     pub cage_coverage: f64,
-    /// With `coverage`: the cages tried ([`crate::slab::cage::covering`]).
+    /// With `coverage`: the cages tried (`crate::slab::cage::covering`).
     pub coverage_tries: Vec<Try>,
     /// The cage the grids were made from (the demo writes it out).
-    pub cage: cage::Cage,
+    pub(crate) cage: cage::Cage,
     pub stages: BTreeMap<&'static str, f64>,
 }
 

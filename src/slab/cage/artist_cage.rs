@@ -17,7 +17,7 @@ pub fn artist(mesh: &Mesh, quads: QuadMesh, options: &CageOptions) -> Result<Cag
 }
 
 /// [`artist`], repairing by the `samples` of `mesh` made already
-/// ([`CoverSamples::new`]).
+/// (`CoverSamples::new`).
 pub fn artist_with(
     mesh: &Mesh,
     quads: QuadMesh,

@@ -19,7 +19,7 @@ pub fn automatic(mesh: &Mesh, options: &CageOptions) -> Result<Cage, CageError> 
 }
 
 /// [`automatic`], choosing between candidates by the `samples` of `mesh`
-/// made already ([`CoverSamples::new`]).
+/// made already (`CoverSamples::new`).
 pub fn automatic_with(
     mesh: &Mesh,
     options: &CageOptions,

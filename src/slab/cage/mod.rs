@@ -50,7 +50,7 @@
 //!    t = ℓ), and it goes on by the depth d, limited by the local thickness
 //!    (the medial axis, marched by closest points, or 0.45 of the distance to
 //!    the next wall; `inner_limit`). Its inner end may then be relaxed
-//!    along the level set it ends on ([`inner::relax`]), and the column
+//!    along the level set it ends on (`inner::relax`), and the column
 //!    becomes the segment from the shell vertex to the relaxed end: columns
 //!    bend apart where they converge. By default ([`Relaxation::Auto`]) a
 //!    coarse cage (about 300 slabs) is built through steps 4 to 6
@@ -70,7 +70,7 @@
 //! 5. Coverage ([`repair::raise_for_coverage`], up to [`COVERAGE_ROUNDS`]
 //!    rounds on four samples per triangle, then up to
 //!    [`FINER_COVERAGE_ROUNDS`] on the measure's finer samples of large
-//!    triangles, [`CoverSamples`]): surface samples outside every slab raise the extents of the
+//!    triangles, `CoverSamples`): surface samples outside every slab raise the extents of the
 //!    nearest quad's vertices past them, up to the column's reach (3 d or
 //!    15 % of the diagonal, whichever is more, either way); a raise that
 //!    would invert a slab or make two overlap is taken back (overlaps are
@@ -127,7 +127,7 @@
 //! "What the cage does not reach").
 //! `stoneweather slabs --json` reports the covered fraction, and a .usda
 //! cage marks the uncovered samples (`/Cage/uncovered`). Where the count
-//! matters less than the coverage, [`covering`] builds the cage again with
+//! matters less than the coverage, `covering` builds the cage again with
 //! more slabs until it covers a goal (`--coverage`; docs/cage.md, section
 //! "Coverage-driven slab count").
 //!
@@ -137,23 +137,23 @@
 
 mod artist_cage;
 mod automatic_cage;
-pub mod covering;
+pub(crate) mod covering;
 mod extrude;
-pub mod inner;
+pub(crate) mod inner;
 pub mod nets;
-pub mod options;
+pub(crate) mod options;
 pub mod repair;
-pub mod samples;
+pub(crate) mod samples;
 pub mod shell;
 pub mod tuning;
 
 pub use artist_cage::{artist, artist_with};
 pub use automatic_cage::{automatic, automatic_with};
-pub use nets::QuadMesh;
+pub(crate) use nets::QuadMesh;
 pub use options::{
     CageOptions, Length, Relaxation, Target, DEFAULT_DEPTH, DEFAULT_MARGIN, DEFAULT_SLABS,
 };
-pub use samples::CoverSamples;
+pub(crate) use samples::CoverSamples;
 pub use tuning::*;
 
 use super::geometry::Slab;
@@ -200,19 +200,19 @@ pub struct Cage {
     pub repair_rounds: u32,
     /// The automatic cage's shell level above the surface, meters (`None`
     /// for an artist's cage).
-    pub shell_level: Option<f64>,
+    pub(crate) shell_level: Option<f64>,
     /// Where the slabs are (their surface quads' centres) that the repair
     /// could not make valid (no thickness left, their quads not facing
     /// their columns) and left out ([`repair::remove_slabs`]).
-    pub removed: Vec<DVec3>,
+    pub(crate) removed: Vec<DVec3>,
     /// Rounds of relaxation of the inner ends in the cage kept (0 for an
     /// artist's cage).
-    pub relax_columns: u32,
+    pub(crate) relax_columns: u32,
     /// The fraction of the area of the surface facing air that lies inside
     /// the slabs, on the samples `stoneweather slabs` measures it on (its
     /// `surface_coverage`: four per triangle, more on large ones;
     /// [`CoverSamples`]): what the automatic cage is chosen by.
-    pub covered: f64,
+    pub(crate) covered: f64,
 }
 
 impl Cage {

@@ -244,7 +244,7 @@ pub(crate) mod tests_support {
 
     /// The six faces of a box as quads of its corners (corner i has x at hi
     /// when bit 0 is set, y with bit 1, z with bit 2), wound outwards.
-    pub const BOX_FACES: [[usize; 4]; 6] = [
+    pub(crate) const BOX_FACES: [[usize; 4]; 6] = [
         [0, 2, 3, 1],
         [4, 5, 7, 6],
         [0, 1, 5, 4],
@@ -254,7 +254,7 @@ pub(crate) mod tests_support {
     ];
 
     /// An axis-aligned box as 12 outward triangles.
-    pub fn box_tris(lo: DVec3, hi: DVec3) -> Vec<[DVec3; 3]> {
+    pub(crate) fn box_tris(lo: DVec3, hi: DVec3) -> Vec<[DVec3; 3]> {
         let c = |i: usize| {
             DVec3::new(
                 if i & 1 == 1 { hi.x } else { lo.x },

@@ -55,18 +55,18 @@ pub struct CageOptions {
     /// inversion is checked at the points of [`super::repair::halves`], and the
     /// finished cage on [`super::FINAL_CHECK`]³).
     pub check_resolution: u32,
-    /// Relaxation of the automatic cage's inner ends ([`super::inner::relax`];
+    /// Relaxation of the automatic cage's inner ends (`super::inner::relax`;
     /// default [`Relaxation::Auto`]).
     pub inner_relaxation: Relaxation,
 }
 
-/// How the automatic cage's inner column ends are relaxed ([`super::inner::relax`]).
+/// How the automatic cage's inner column ends are relaxed (`super::inner::relax`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Relaxation {
     /// Where the shells stand above the margin (about 300 slabs: 0.75, 0.6
     /// and 0.5 cell), the cage is built on each with each count of
     /// [`super::AUTO_ROUNDS`] (0, unrelaxed, first), and the one that covers the
-    /// most of the measure's samples ([`super::CoverSamples`]) is kept (a tie keeps the earlier). A
+    /// most of the measure's samples (`super::CoverSamples`) is kept (a tie keeps the earlier). A
     /// fine cage, built on up to four shells, is not relaxed: there
     /// relaxation loses.
     Auto,

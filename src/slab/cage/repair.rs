@@ -145,7 +145,7 @@ pub fn make_valid(
 
 /// Takes the slabs `remove` (indices into the quads, ascending) out of the
 /// cage, and with them the vertices no other slab uses; the rest keep their
-/// order. Their quads' centres are added to [`Cage::removed`]. For what [`make_valid`] could not repair: a slab of no thickness
+/// order. Their quads' centres are added to `Cage::removed`. For what [`make_valid`] could not repair: a slab of no thickness
 /// covers no surface, and a simulation cannot step on it.
 pub fn remove_slabs(cage: &mut Cage, remove: &[usize]) {
     if remove.is_empty() {

@@ -52,7 +52,7 @@ pub const COVERAGE_ROUNDS: u32 = 24;
 
 /// Most rounds of raising extents towards the measure's samples that lie
 /// outside every slab, after the [`COVERAGE_ROUNDS`] driven by four samples
-/// per triangle, where large triangles are sampled finer ([`CoverSamples`](super::CoverSamples)).
+/// per triangle, where large triangles are sampled finer (`CoverSamples`).
 /// A trade of coverage for time: each round costs about as much as one of
 /// [`COVERAGE_ROUNDS`], and past eight only some meshes gain (the tuning
 /// record: docs/cage.md, section "Raises towards the finer samples").

@@ -1,10 +1,10 @@
 //! A uniform grid over the slabs' bounding boxes, to find the slabs that may
 //! contain a point ([`SlabIndex`]); the surface samples a cage is measured
-//! on and its coverage ([`samples`]); its quality: inversion and overlaps
-//! ([`quality`]).
+//! on and its coverage (`samples`); its quality: inversion and overlaps
+//! (`quality`).
 
-pub mod quality;
-pub mod samples;
+pub(crate) mod quality;
+pub(crate) mod samples;
 
 pub use quality::*;
 pub use samples::*;

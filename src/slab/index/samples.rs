@@ -84,7 +84,7 @@ pub struct Exposed {
     /// Area of sheets buried inside (or floating outside) the solid.
     pub buried: f64,
     /// Area that bounds the solid but faces a sealed pocket of air
-    /// ([`crate::mesh::exterior`]): the voids between stacked parts.
+    /// (`crate::mesh::exterior`): the voids between stacked parts.
     pub sealed: f64,
 }
 

@@ -100,11 +100,11 @@ fn cage_with(
     assert_eq!(m["removed_slabs"].as_u64(), Some(0));
     matches_the_schema(dir.path(), &m);
     let count = m["slab_count"].as_u64().unwrap();
-    // The net is sized to the request within the 10 % the cage aims for, or
-    // the nearest of its six tries.
+    // The net is sized to the request within the 10 % the cage aims for
+    // (284 to 327 slabs on the shared meshes).
     assert!(
-        count as f64 > 0.5 * slabs as f64 && (count as f64) < 2.0 * slabs as f64,
-        "{count}"
+        (count as f64 - slabs as f64).abs() <= 0.1 * slabs as f64,
+        "{count} slabs for {slabs}"
     );
     assert_eq!(m["voxels"].as_u64().unwrap(), count * 64);
     let cov = m["surface_coverage"].as_f64().unwrap();

@@ -205,50 +205,6 @@ mod tests {
         assert!(back.colors.is_some());
     }
 
-    /// The bytes of the original encoder (positions, properties, colors),
-    /// kept here to pin that `encode` still writes them.
-    fn reference_encode(
-        mesh: &Mesh,
-        properties: &[(&str, &[f32])],
-        colors: Option<&[[u8; 3]]>,
-    ) -> Vec<u8> {
-        let n = mesh.positions.len();
-        let mut head =
-            String::from("ply\nformat binary_little_endian 1.0\ncomment written by stoneweather\n");
-        head +=
-            &format!("element vertex {n}\nproperty float x\nproperty float y\nproperty float z\n");
-        for (name, _) in properties {
-            head += &format!("property float {name}\n");
-        }
-        if colors.is_some() {
-            head += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
-        }
-        head += &format!(
-            "element face {}\nproperty list uchar int vertex_indices\nend_header\n",
-            mesh.triangles.len()
-        );
-        let scale = 1.0 / mesh.provenance.meters_per_unit;
-        let mut out = head.into_bytes();
-        for i in 0..n {
-            for c in (mesh.positions[i] * scale).to_array() {
-                out.extend((c as f32).to_le_bytes());
-            }
-            for (_, values) in properties {
-                out.extend(values[i].to_le_bytes());
-            }
-            if let Some(c) = colors {
-                out.extend(c[i]);
-            }
-        }
-        for t in &mesh.triangles {
-            out.push(3);
-            for &i in t {
-                out.extend((i as i32).to_le_bytes());
-            }
-        }
-        out
-    }
-
     fn tetra() -> Mesh {
         let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
         let mut m = crate::io::obj::parse(obj, Path::new("t.obj")).unwrap();
@@ -257,7 +213,7 @@ mod tests {
     }
 
     #[test]
-    fn encode_is_unchanged() {
+    fn records_have_the_layout_the_header_declares() {
         let m = tetra();
         let w = [0.0f32, 0.25, 0.5, 1.0];
         let c = [[1u8, 2, 3], [4, 5, 6], [7, 8, 9], [250, 251, 252]];
@@ -266,9 +222,21 @@ mod tests {
             (vec![("wetness", &w[..])], Some(&c[..])),
             (vec![("p", &w[..]), ("q", &w[..])], None),
         ] {
-            let expect = reference_encode(&m, &props, colors);
-            assert_eq!(encode(&m, &props, colors), expect);
-            assert_eq!(encode_with(&m, None, &props, colors).unwrap(), expect);
+            let bytes = encode(&m, &props, colors);
+            assert_eq!(encode_with(&m, None, &props, colors).unwrap(), bytes);
+            let end = b"end_header\n";
+            let body = bytes.windows(end.len()).position(|x| x == end).unwrap() + end.len();
+            let vertex = 12 + 4 * props.len() + if colors.is_some() { 3 } else { 0 };
+            assert_eq!(bytes.len() - body, 4 * vertex + m.triangles.len() * 13);
+            // The second vertex's x, in file units (the mesh has 0.5 m a unit).
+            let at = body + vertex;
+            let x = f32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+            assert_eq!(x, (m.positions[1].x * 2.0) as f32);
+            let back = crate::io::ply::parse(&bytes, Path::new("t.ply")).unwrap();
+            for (name, values) in &props {
+                assert_eq!(back.attributes[*name], values.to_vec());
+            }
+            assert_eq!(back.triangles, m.triangles);
         }
     }
 

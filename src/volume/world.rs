@@ -248,24 +248,7 @@ mod tests {
     }
 
     fn cube() -> Mesh {
-        let v = (0..8)
-            .map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64) - 0.5)
-            .collect();
-        let t = vec![
-            [0, 2, 3],
-            [0, 3, 1],
-            [4, 5, 7],
-            [4, 7, 6],
-            [0, 1, 5],
-            [0, 5, 4],
-            [2, 6, 7],
-            [2, 7, 3],
-            [0, 4, 6],
-            [0, 6, 2],
-            [1, 3, 7],
-            [1, 7, 5],
-        ];
-        Mesh::from_triangles(v, t)
+        crate::slab::cage::nets::tests_support::box_mesh(DVec3::splat(-0.5), DVec3::splat(0.5))
     }
 
     #[test]

@@ -139,31 +139,7 @@ mod tests {
 
     /// A closed box, 1 × 1 × 0.1 m (a plate): 12 triangles.
     fn plate() -> Mesh {
-        let (x, y, z) = (1.0, 1.0, 0.1);
-        let p: Vec<DVec3> = (0..8)
-            .map(|i| {
-                DVec3::new(
-                    if i & 1 == 1 { x } else { 0.0 },
-                    if i & 2 == 2 { y } else { 0.0 },
-                    if i & 4 == 4 { z } else { 0.0 },
-                )
-            })
-            .collect();
-        let t = [
-            [0, 2, 3],
-            [0, 3, 1],
-            [4, 5, 7],
-            [4, 7, 6],
-            [0, 1, 5],
-            [0, 5, 4],
-            [2, 6, 7],
-            [2, 7, 3],
-            [0, 4, 6],
-            [0, 6, 2],
-            [1, 3, 7],
-            [1, 7, 5],
-        ];
-        Mesh::from_triangles(p, t.to_vec())
+        super::super::nets::tests_support::box_mesh(DVec3::ZERO, DVec3::new(1.0, 1.0, 0.1))
     }
 
     #[test]

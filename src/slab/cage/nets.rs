@@ -253,19 +253,33 @@ pub(crate) mod tests_support {
         [1, 3, 7, 5],
     ];
 
+    /// Corner `i` of an axis-aligned box (see [`BOX_FACES`]).
+    fn corner(lo: DVec3, hi: DVec3, i: usize) -> DVec3 {
+        DVec3::new(
+            if i & 1 == 1 { hi.x } else { lo.x },
+            if i & 2 == 2 { hi.y } else { lo.y },
+            if i & 4 == 4 { hi.z } else { lo.z },
+        )
+    }
+
     /// An axis-aligned box as 12 outward triangles.
     pub(crate) fn box_tris(lo: DVec3, hi: DVec3) -> Vec<[DVec3; 3]> {
-        let c = |i: usize| {
-            DVec3::new(
-                if i & 1 == 1 { hi.x } else { lo.x },
-                if i & 2 == 2 { hi.y } else { lo.y },
-                if i & 4 == 4 { hi.z } else { lo.z },
-            )
-        };
+        let c = |i: usize| corner(lo, hi, i);
         BOX_FACES
             .iter()
             .flat_map(|f| [[c(f[0]), c(f[1]), c(f[2])], [c(f[0]), c(f[2]), c(f[3])]])
             .collect()
+    }
+
+    /// An axis-aligned box as a closed mesh of 8 corners and 12 outward
+    /// triangles.
+    pub(crate) fn box_mesh(lo: DVec3, hi: DVec3) -> crate::mesh::Mesh {
+        let positions = (0..8).map(|i| corner(lo, hi, i)).collect();
+        let triangles = BOX_FACES
+            .iter()
+            .flat_map(|f| [[f[0], f[1], f[2]], [f[0], f[2], f[3]]].map(|t| t.map(|i| i as u32)))
+            .collect();
+        crate::mesh::Mesh::from_triangles(positions, triangles)
     }
 }
 

@@ -23,15 +23,10 @@ pub fn cap_directions(axis: DVec3, half_angle: f64, n: usize) -> Vec<DVec3> {
 /// Area-weighted vertex normals from the triangles' cross products (the file's
 /// normals are not trusted for orientation). Zero for unreferenced vertices.
 pub fn vertex_normals(mesh: &Mesh) -> Vec<DVec3> {
-    let mut n = vec![DVec3::ZERO; mesh.positions.len()];
-    for t in &mesh.triangles {
-        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
-        let f = (b - a).cross(c - a);
-        for &i in t {
-            n[i as usize] += f;
-        }
-    }
-    n.into_iter().map(|v| v.normalize_or_zero()).collect()
+    crate::mesh::area_weighted_sums(&mesh.positions, &mesh.triangles)
+        .into_iter()
+        .map(|v| v.normalize_or_zero())
+        .collect()
 }
 
 #[cfg(test)]

@@ -127,16 +127,10 @@ pub struct Provenance {
     pub meters_per_unit: f64,
 }
 
-/// Area-weighted vertex normals of `triangles` over `positions`, unit
-/// length: the normalized sum of the cross products of each vertex's
-/// triangles; `fallback` for a vertex with no area around it (or that no
-/// triangle uses). Triangles with an index out of range are skipped.
-pub fn vertex_normals(
-    positions: &[DVec3],
-    triangles: &[[u32; 3]],
-    fallback: glam::Vec3,
-) -> Vec<glam::Vec3> {
-    use rayon::prelude::*;
+/// Per vertex, the sum of the cross products (twice the area times the unit
+/// normal) of the triangles around it, in triangle order. Triangles with an
+/// index out of range are skipped.
+pub fn area_weighted_sums(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
     let n = positions.len();
     let mut acc = vec![DVec3::ZERO; n];
     for t in triangles {
@@ -149,7 +143,20 @@ pub fn vertex_normals(
             acc[i as usize] += f;
         }
     }
-    acc.par_iter()
+    acc
+}
+
+/// Area-weighted vertex normals of `triangles` over `positions`, unit
+/// length: the normalized [`area_weighted_sums`]; `fallback` for a vertex
+/// with no area around it (or that no triangle uses).
+pub fn vertex_normals(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    fallback: glam::Vec3,
+) -> Vec<glam::Vec3> {
+    use rayon::prelude::*;
+    area_weighted_sums(positions, triangles)
+        .par_iter()
         .map(|v| {
             let l = v.length();
             if l > 0.0 && l.is_finite() {

@@ -264,6 +264,14 @@ struct WeatherArgs {
     /// Scales the rates for art direction; 1 is the calibrated value.
     #[arg(long, default_value_t = weather_defaults::INTENSITY)]
     intensity: f64,
+    /// PROCESS=GAIN,...: scales single processes on top of --intensity
+    /// (erosion, dissolution, iron, salt, soot; 0 to 1000, 0 off).
+    #[arg(long)]
+    gain: Option<String>,
+    /// Take wetness, deposit and salt from the mesh's vertex attributes or
+    /// primvars where it has them (each in [0, 1]).
+    #[arg(long)]
+    use_mesh_maps: bool,
     /// Also write DIR/checkpoint.swck, the state at the end.
     #[arg(long)]
     checkpoint: bool,
@@ -540,6 +548,8 @@ impl WeatherArgs {
             resolution,
             normal_resolution,
             intensity,
+            gain,
+            use_mesh_maps,
             checkpoint,
             resume,
             voxel_size,
@@ -561,6 +571,13 @@ impl WeatherArgs {
         job.coverage = coverage;
         job.resolution = [resolution, normal_resolution.unwrap_or(resolution)];
         job.intensity = intensity;
+        job.gains = match gain {
+            Some(g) => {
+                stoneweather::sim::Gains::parse(&g).map_err(|e| anyhow::anyhow!("--gain {e}"))?
+            }
+            None => stoneweather::sim::Gains::default(),
+        };
+        job.use_mesh_maps = use_mesh_maps;
         job.checkpoint = checkpoint;
         job.resume = resume;
         job.voxel_size = voxel_size;

@@ -581,7 +581,7 @@ fn location(e: &ReadError) -> Location {
         ReadError::Malformed { location, .. } | ReadError::Unsupported { location, .. } => {
             location.clone()
         }
-        ReadError::Io { .. } => Location::File,
+        ReadError::Io { .. } | ReadError::InvalidMesh { .. } => Location::File,
     }
 }
 

@@ -328,3 +328,102 @@ fn a_coverage_goal_grows_the_cage_the_job_weathers_on() {
         .to_string();
     assert!(e.contains("--coverage 0"), "{e}");
 }
+
+/// The paper's protected top (section 6.2: "achieved by modulating the
+/// input wetness map"): the column's wetness painted to 0 above 2.2 m and
+/// given through `use_mesh_maps` leaves the top all but uneroded, while the
+/// same mesh with its maps computed erodes there; below, the two runs agree.
+#[test]
+fn a_wetness_map_painted_dry_protects_the_top_of_the_column() {
+    let label = Path::new("<embedded demo>/column.obj");
+    let mesh = stoneweather::io::obj::parse(stoneweather::pipeline::demo::DEMO_OBJ, label).unwrap();
+    let mut j = job("marble", Environment::Industrial, 60, 5);
+    j.intensity = 200.0;
+    let (maps, _) =
+        stoneweather::pipeline::exposure::maps_for(&mesh, None, j.rays, false, label).unwrap();
+    let cut = 2.2;
+    let painted_wetness: Vec<f32> = mesh
+        .positions
+        .iter()
+        .zip(&maps.wetness)
+        .map(|(p, &w)| if p.y > cut { 0.0 } else { w })
+        .collect();
+    let mut painted = mesh.clone();
+    painted.attributes.insert("wetness".into(), painted_wetness);
+    let run = |use_mesh_maps: bool| {
+        let mut j = j.clone();
+        j.use_mesh_maps = use_mesh_maps;
+        let mut p = prepared(&painted, &j);
+        assert_eq!(
+            p.map_sources,
+            if use_mesh_maps {
+                ["mesh", "computed", "computed"]
+            } else {
+                ["computed"; 3]
+            }
+        );
+        p.sim.run(p.sim.steps_for(10.0));
+        (
+            eroded_where(&p, |c| c.y > cut + 0.05),
+            eroded_where(&p, |c| c.y < cut - 0.3),
+        )
+    };
+    let (top_painted, below_painted) = run(true);
+    let (top_computed, below_computed) = run(false);
+    eprintln!(
+        "eroded top: painted {top_painted:.3e} m³, computed {top_computed:.3e} m³; \
+         below: {below_painted:.3e} and {below_computed:.3e} m³"
+    );
+    assert!(top_computed > 0.0, "{top_computed}");
+    assert!(
+        top_painted < 0.05 * top_computed,
+        "{top_painted} {top_computed}"
+    );
+    assert!(
+        (below_painted - below_computed).abs() < 0.2 * below_computed,
+        "{below_painted} {below_computed}"
+    );
+}
+
+/// A gain scales its own process and no other: salt at gain 2 doubles the
+/// salt the exposure map brings into the stone and leaves the soot alone;
+/// erosion at gain 0 removes nothing where the default erodes.
+#[test]
+fn a_gain_scales_its_own_process_alone() {
+    let mut j = job("limestone", Environment::Industrial, 24, 6);
+    j.intensity = 20.0;
+    let crusts = |gains: &str| {
+        let mut j = j.clone();
+        j.gains = stoneweather::sim::Gains::parse(gains).unwrap();
+        let mut p = prepared(&tombstone(), &j);
+        p.sim.params.erosion = false;
+        p.sim.run(p.sim.steps_for(5.0));
+        let totals = p.sim.totals();
+        let all = |name: &str| {
+            let i = p.sim.medium.species.iter().position(|s| s.name == name);
+            totals[i.unwrap()].all()
+        };
+        (all("salt"), all("carbon"))
+    };
+    let (salt1, carbon1) = crusts("");
+    let (salt2, carbon2) = crusts("salt=2");
+    eprintln!("salt {salt1:.3e} -> {salt2:.3e} kg, carbon {carbon1:.3e} -> {carbon2:.3e} kg");
+    assert!(
+        salt1 > 0.0 && (salt2 / salt1 - 2.0).abs() < 0.01,
+        "{salt1} {salt2}"
+    );
+    assert!(
+        carbon1 > 0.0 && (carbon2 / carbon1 - 1.0).abs() < 0.01,
+        "{carbon1} {carbon2}"
+    );
+    let eroded = |gains: &str| {
+        let mut j = j.clone();
+        j.gains = stoneweather::sim::Gains::parse(gains).unwrap();
+        let mut p = prepared(&tombstone(), &j);
+        p.sim.run(p.sim.steps_for(10.0));
+        eroded_where(&p, |_| true)
+    };
+    let (on, off) = (eroded(""), eroded("erosion=0"));
+    eprintln!("eroded: default {on:.3e} m³, erosion=0 {off:.3e} m³");
+    assert!(on > 0.0 && off == 0.0, "{on} {off}");
+}

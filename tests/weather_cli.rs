@@ -175,7 +175,7 @@ fn bad_input_gets_one_clear_message() {
     let dir = tempfile::tempdir().unwrap();
     let mesh = mesh_file(dir.path());
     let out = dir.path().join("out");
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 7] = [
         (&["--years=-1", "--resolution", "4"], "--years"),
         (&["--intensity=-1", "--resolution", "4"], "--intensity"),
         (
@@ -187,6 +187,8 @@ fn bad_input_gets_one_clear_message() {
             "rain direction",
         ),
         (&["--resolution", "1"], "--resolution"),
+        (&["--gain", "rust=2"], "\"rust\" is not a process"),
+        (&["--gain", "erosion=-1"], "--gain erosion=-1"),
     ];
     let bare = |mesh: &Path, args: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_stoneweather"))

@@ -73,6 +73,14 @@ pub enum ReadError {
         location: Location,
         message: String,
     },
+    /// The mesh the file describes breaks an invariant of [`Mesh`] (the
+    /// reader found no problem in the format itself).
+    #[error("{}: file: {source}", path.display())]
+    InvalidMesh {
+        path: PathBuf,
+        #[source]
+        source: crate::mesh::InvalidMesh,
+    },
     /// A well-formed file using something we do not read.
     #[error("{}: {location}: unsupported: {message}", path.display())]
     Unsupported {
@@ -230,7 +238,10 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, ReadError> {
 pub fn check(mesh: Mesh, path: &Path) -> Result<Mesh, ReadError> {
     match mesh.validate() {
         Ok(()) => Ok(mesh),
-        Err(e) => Err(ReadError::malformed(path, Location::File, e.to_string())),
+        Err(source) => Err(ReadError::InvalidMesh {
+            path: path.to_path_buf(),
+            source,
+        }),
     }
 }
 

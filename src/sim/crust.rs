@@ -77,13 +77,14 @@ pub fn evaporate(cx: StepContext, state: &mut State) {
 }
 
 /// Salt and soot from the environment on the surface voxels of `visit` for
-/// `dt` seconds at season `season`; `masks` are the exposure masks of the
-/// current density ([`super::state::exposed_masks`]).
+/// `dt` seconds at season `season`, scaled by `salt_scale` and `soot_scale`
+/// (the intensity times each one's gain); `masks` are the exposure masks of
+/// the current density ([`super::state::exposed_masks`]).
 pub fn deposit(
     cx: StepContext,
     masks: &[u8],
     pollution: f64,
-    intensity: f64,
+    [salt_scale, soot_scale]: [f64; 2],
     season: f64,
     dt: f64,
     state: &mut State,
@@ -107,12 +108,12 @@ pub fn deposit(
                     return;
                 }
                 let area = area_of_mask(lat, masks[a], a);
-                let ms = SALT_FLUX * med.salt[a] * intensity * years * area;
+                let ms = SALT_FLUX * med.salt[a] * salt_scale * years * area;
                 if ms > 0.0 {
                     dis[l * ns + salt] += ms;
                     t[0] += ms;
                 }
-                let mc = SOOT_FLUX * med.deposit[a] * pollution * intensity * years * area;
+                let mc = SOOT_FLUX * med.deposit[a] * pollution * soot_scale * years * area;
                 cr[l * ns + carbon] += mc;
                 t[1] += mc;
                 let wash = (1.0 - (-WASH_RATE * med.wetness[a] * season * years).exp())

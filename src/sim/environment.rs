@@ -37,6 +37,7 @@
 //! bound ([`super::moisture`]); dissolution is integrated exactly over the
 //! same time; decay, erosion and deposits run over the whole step.
 
+use super::gains::{GainError, Gains};
 use serde::Serialize;
 
 /// Seconds in a (Julian) year.
@@ -108,6 +109,8 @@ pub struct Params {
     /// Scales the erosion, deposit and dissolution rates for art direction;
     /// 1 is the calibrated value.
     pub(crate) intensity: f64,
+    /// Per-process gains on top of the intensity (default 1 each).
+    pub(crate) gains: Gains,
     /// Steps per wet/dry cycle (default 8).
     pub(crate) steps_per_cycle: u32,
     /// Fraction of each step during which water moves (default 0.05).
@@ -146,6 +149,7 @@ impl Params {
             environment,
             climate: environment.climate(),
             intensity: 1.0,
+            gains: Gains::default(),
             steps_per_cycle: 8,
             active_fraction: 0.05,
             max_substeps: 4,
@@ -199,6 +203,7 @@ impl Params {
         if !(self.active_fraction > 0.0 && self.active_fraction <= 1.0) {
             return Err(ParamsError::ActiveFraction(self.active_fraction));
         }
+        self.gains.check()?;
         Ok(())
     }
 }
@@ -215,6 +220,8 @@ pub enum ParamsError {
     },
     #[error("active fraction {0} must be in (0, 1]")]
     ActiveFraction(f64),
+    #[error(transparent)]
+    Gain(#[from] GainError),
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@
 //!   rain reaches fully), porosity (porous beds weather faster) and salts
 //!   (crystallization pressure). The decay index grows as dd/dt = Ω / year.
 //! * Hazard: a surface voxel gets erosion events at the rate
-//!   λ_a = intensity × R × Ω_a × Σ_faces 1 / (δ h_f), summed over its faces
+//!   λ_a = intensity × gain × R × Ω_a × Σ_faces 1 / (δ h_f), summed over its faces
 //!   toward air, h_f the voxel's edge across that face, δ = core + 5 × halo the
 //!   density one event removes, R the environment's calibrated recession rate
 //!   ([`super::environment`]). In expectation a face recedes at intensity × R
@@ -133,7 +133,8 @@ pub fn erode(
 ) -> Vec<u32> {
     let (lat, med, zones, visit) = cx.parts();
     let delta = params.event_core + 5.0 * params.event_halo;
-    let rate = params.intensity * params.climate.recession / delta.max(1e-12);
+    let rate =
+        params.intensity * params.gains.erosion * params.climate.recession / delta.max(1e-12);
     let step = state.step;
     let per = lat.per_slab;
     // Phase 1: hazard and events per surface voxel.

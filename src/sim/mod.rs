@@ -39,6 +39,7 @@ pub(crate) mod environment;
 pub(crate) mod erosion;
 pub(crate) mod fields;
 pub(crate) mod front;
+pub(crate) mod gains;
 pub(crate) mod iron;
 pub(crate) mod lattice;
 pub(crate) mod moisture;
@@ -49,6 +50,7 @@ mod step;
 pub mod transport;
 
 pub use environment::{Environment, Params, ParamsError, YEAR};
+pub use gains::{GainError, Gains};
 pub use lattice::Lattice;
 pub use state::{Inputs, Medium, State, Zone};
 
@@ -155,7 +157,10 @@ impl Simulation {
             &lattice,
             inputs,
             params.rate_scale,
-            params.intensity,
+            [
+                params.intensity * params.gains.dissolution,
+                params.intensity * params.gains.iron,
+            ],
             params.climate.pollution,
         );
         let state = State::new(&lattice, &medium, inputs.stone);

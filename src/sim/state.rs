@@ -180,11 +180,14 @@ fn link_porosities(lat: &Lattice, porosity: &[f64]) -> Vec<f64> {
 
 impl Medium {
     /// Samples the stone at every voxel centre and the maps at the surface.
+    /// The minerals dissolve at their rate × `rate_scale` × `dissolution`,
+    /// iron is released at its rate × `iron` (each the intensity times the
+    /// process's gain).
     pub fn new(
         lat: &Lattice,
         inputs: &Inputs,
         rate_scale: f64,
-        intensity: f64,
+        [dissolution, iron]: [f64; 2],
         pollution: f64,
     ) -> Medium {
         let stone = inputs.stone;
@@ -196,7 +199,7 @@ impl Medium {
                 Species {
                     name: m.name.clone(),
                     density: m.density,
-                    rate: m.solubility * rate_scale * intensity,
+                    rate: m.solubility * rate_scale * dissolution,
                     saturation: m.saturation
                         * if carbonate {
                             1.0 + 4.0 * pollution
@@ -208,7 +211,7 @@ impl Medium {
                 }
             })
             .collect();
-        super::iron::adjust(&mut species, intensity);
+        super::iron::adjust(&mut species, iron);
         species.push(Species {
             name: EXTERNAL[SALT].into(),
             density: 2170.0,

@@ -282,7 +282,10 @@ fn chemistry(f: &Fixed, sets: &mut Active, st: &mut State) {
         cx,
         &sets.masks,
         params.climate.pollution,
-        params.intensity,
+        [
+            params.intensity * params.gains.salt,
+            params.intensity * params.gains.soot,
+        ],
         season,
         dt,
         st,

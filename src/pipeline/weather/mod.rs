@@ -1,7 +1,7 @@
 //! `stoneweather weather`: the main job, from a mesh to weathered slabs.
 //!
 //! Stages: read the mesh; exposure maps (wetness, deposit, salt per vertex,
-//! [`crate::exposure`]); the automatic cage and its slab grids; density from
+//! [`crate::exposure`], or the mesh's own with `use_mesh_maps`); the automatic cage and its slab grids; density from
 //! the signed distance and the maps at the surface voxels; the simulation
 //! ([`crate::sim`]) over the years asked; the fields resampled to world
 //! space. Writes, each atomically:
@@ -13,7 +13,9 @@
 //!   by erosion, against the initial total plus what the environment brought
 //!   and washed off), `eroded_volume` (m³), `surface_area` (m², the area of
 //!   the mesh), `mean_recession_mm` (eroded volume over that area) and the
-//!   `outputs` (schema: `schemas/weather-report.schema.json`);
+//!   `outputs`; with `gains` other than 1, the `gains`, and with
+//!   `use_mesh_maps` on a mesh that carries maps, where each map came from
+//!   as `maps` (schema: `schemas/weather-report.schema.json`);
 //! * the weathered asset ([`crate::pipeline::outputs`], chosen by `outputs`):
 //!   `DIR/weathered.vdb` (the world grids of `crate::volume::world`),
 //!   `weathered.usda` (mesh, material and volume), `weathered.glb`, `.obj`
@@ -37,6 +39,7 @@ use crate::mesh::Mesh;
 use crate::pipeline::exposure::ExposureJobError;
 use crate::pipeline::outputs::{Output, OutputError};
 use crate::pipeline::quarry::QuarryJobError;
+use crate::sim::Gains;
 use crate::sim::{Environment, SimError};
 use crate::slab::cage::{self, CageError};
 use glam::DVec3;
@@ -93,8 +96,14 @@ pub struct Job {
     /// Voxels per slab along u and v, and along w.
     pub resolution: [u32; 2],
     pub intensity: f64,
+    /// Per-process gains on top of the intensity.
+    pub gains: Gains,
     /// Rays per vertex for the exposure maps.
     pub rays: usize,
+    /// Take wetness, deposit and salt from the mesh's vertex attributes
+    /// (PLY properties, USD primvars, glTF `_NAME` attributes) where it has
+    /// them, as `stoneweather exposure --use-mesh-maps` does.
+    pub use_mesh_maps: bool,
     /// Write `DIR/checkpoint.swck` at the end.
     pub checkpoint: bool,
     /// Resume from this checkpoint.
@@ -129,6 +138,8 @@ impl Job {
             coverage: None,
             resolution: [defaults::RESOLUTION; 2],
             intensity: defaults::INTENSITY,
+            gains: Gains::default(),
+            use_mesh_maps: false,
             rays: defaults::RAYS,
             checkpoint: false,
             resume: None,
@@ -215,6 +226,9 @@ pub enum OptionError {
     /// Options that do not go together, or one that needs another.
     #[error("{0}")]
     Conflict(&'static str),
+    /// A `--gain` out of its range.
+    #[error("--gain {0}")]
+    Gain(#[source] crate::sim::GainError),
     /// The cage and resolution ask for more voxels than a run may hold.
     #[error("--slabs {slabs} at --resolution {resolution}: {voxels} voxels, more than {max}")]
     TooManyVoxels {
@@ -302,6 +316,9 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
             "0".into(),
             "at least 1 triangle".into(),
         );
+    }
+    if let Err(e) = job.gains.check() {
+        return Err(OptionError::Gain(e).into());
     }
     if !(1..=4096).contains(&job.rays) {
         return range("rays", job.rays.to_string(), "1 to 4096".into());

@@ -27,6 +27,9 @@ pub struct Prepared {
     /// The cage the grids were made from (the demo writes it out).
     pub(crate) cage: cage::Cage,
     pub stages: BTreeMap<&'static str, f64>,
+    /// Where wetness, deposit and salt came from: `computed`, or `mesh`
+    /// with `use_mesh_maps`.
+    pub map_sources: [&'static str; 3],
 }
 
 /// Builds the exposure maps, cage, grids, density and simulation of `job`
@@ -37,13 +40,14 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     let stone = Stone::new(&spec, job.seed);
     let mut params = Params::new(job.environment);
     params.intensity = job.intensity;
+    params.gains = job.gains;
     let mut stages = BTreeMap::new();
     let mut clock = Instant::now();
     let mut lap = |name: &'static str, stages: &mut BTreeMap<&'static str, f64>| {
         stages.insert(name, clock.elapsed().as_secs_f64());
         clock = Instant::now();
     };
-    let (maps, _) = maps_for(mesh, job.rain_dir, job.rays, false, label)?;
+    let (maps, map_sources) = maps_for(mesh, job.rain_dir, job.rays, job.use_mesh_maps, label)?;
     let mut with_maps = mesh.clone();
     for (name, values) in maps.named() {
         with_maps
@@ -126,5 +130,6 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         coverage_tries,
         cage,
         stages,
+        map_sources,
     })
 }

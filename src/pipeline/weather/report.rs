@@ -13,6 +13,13 @@ pub struct Report {
     pub(crate) stone: String,
     pub(crate) environment: Environment,
     pub(crate) intensity: f64,
+    /// With `--gain`: every process's gain.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) gains: Option<crate::sim::Gains>,
+    /// With `--use-mesh-maps` and a mesh that carries some: where each map
+    /// came from (`mesh` or `computed`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) maps: Option<BTreeMap<&'static str, &'static str>>,
     pub(crate) years: f64,
     pub steps: u64,
     pub(crate) seed: u64,

@@ -30,6 +30,7 @@ pub fn run_prepared(
         coverage_tries,
         cage: _,
         mut stages,
+        map_sources,
     } = prepared;
     let total = sim.steps_for(job.years);
     resume_from(&mut sim, job, resume, total)?;
@@ -78,6 +79,13 @@ pub fn run_prepared(
         stone,
         environment: job.environment,
         intensity: job.intensity,
+        gains: (job.gains != crate::sim::Gains::default()).then_some(job.gains),
+        maps: map_sources.iter().any(|&s| s != "computed").then(|| {
+            crate::exposure::MAP_NAMES
+                .into_iter()
+                .zip(map_sources)
+                .collect()
+        }),
         years: job.years,
         steps: total,
         seed: job.seed,

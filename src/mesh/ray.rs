@@ -142,22 +142,11 @@ impl Bvh {
                 }
             } else {
                 let (l, r) = (ni + 1, node.index);
-                let tl = enter_box(
-                    self.nodes[l as usize].lo,
-                    self.nodes[l as usize].hi,
-                    origin,
-                    inv_dir,
-                    t_min,
-                    limit,
-                );
-                let tr = enter_box(
-                    self.nodes[r as usize].lo,
-                    self.nodes[r as usize].hi,
-                    origin,
-                    inv_dir,
-                    t_min,
-                    limit,
-                );
+                let enter = |n: u32| {
+                    let node = &self.nodes[n as usize];
+                    enter_box(node.lo, node.hi, origin, inv_dir, t_min, limit)
+                };
+                let (tl, tr) = (enter(l), enter(r));
                 // Visit the nearer child first: push it last.
                 match (tl, tr) {
                     (Some(a), Some(b)) if a <= b => {

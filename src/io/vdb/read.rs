@@ -86,6 +86,19 @@ impl<'a> Cursor<'a> {
         let s = self.take(4, what)?;
         Ok(u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
     }
+    /// A `u32` count of `items`, each at least `min_bytes` long, refused
+    /// (at the count) where the bytes left cannot hold them.
+    fn count(&mut self, what: &str, items: &str, min_bytes: usize) -> R<usize> {
+        let count = self.u32(what)? as usize;
+        if count > self.left() / min_bytes {
+            self.at -= 4;
+            return self.fail(format!(
+                "{count} {items} cannot fit in the {} bytes left",
+                self.left()
+            ));
+        }
+        Ok(count)
+    }
     fn i32(&mut self, what: &str) -> R<i32> {
         Ok(self.u32(what)? as i32)
     }
@@ -163,15 +176,8 @@ fn decode_inner(bytes: &[u8], grid_name: &mut Option<String>) -> R<Vec<ReadGrid>
     }
     c.take(36, "the UUID")?;
     skip_metadata(&mut c)?;
-    let count = c.u32("the grid count")? as usize;
     // A descriptor holds at least three strings and three offsets.
-    if count > c.left() / 36 {
-        c.at -= 4;
-        return c.fail(format!(
-            "{count} grids cannot fit in the {} bytes left",
-            c.left()
-        ));
-    }
+    let count = c.count("the grid count", "grids", 36)?;
     let mut grids = Vec::with_capacity(count);
     for _ in 0..count {
         *grid_name = None;
@@ -225,14 +231,7 @@ fn skip_metadata(c: &mut Cursor) -> R<()> {
 
 /// Metadata entries: name, type name, payload.
 fn read_metadata(c: &mut Cursor) -> R<Vec<ExtraMetadata>> {
-    let count = c.u32("the metadata count")? as usize;
-    if count > c.left() / 12 {
-        c.at -= 4;
-        return c.fail(format!(
-            "{count} metadata entries cannot fit in the {} bytes left",
-            c.left()
-        ));
-    }
+    let count = c.count("the metadata count", "metadata entries", 12)?;
     let mut out = Vec::with_capacity(count);
     for _ in 0..count {
         let name = c.string("a metadata name")?;

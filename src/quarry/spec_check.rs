@@ -136,7 +136,10 @@ impl StoneSpec {
         Ok(())
     }
 
-    /// The pattern's parameters, each in its range.
+    /// The pattern's parameters, each in its range: lengths from
+    /// [`MIN_LENGTH`] to [`MAX_LENGTH`] m, amplitudes up to [`MAX_AMPLITUDE`],
+    /// so that every noise input stays far inside what f64 and the noise
+    /// crate represent.
     fn check_pattern(&self) -> Result<(), SpecProblem> {
         let normal = |n: [f64; 3]| {
             let len = glam::DVec3::from(n).length();
@@ -146,8 +149,9 @@ impl StoneSpec {
                 Err(SpecProblem::NoDirection(n))
             }
         };
-        let positive = |what: &str, v: f64| positive(format!("pattern.{what}"), v);
-        let nonneg = |what: &str, v: f64| finite_nonneg(format!("pattern.{what}"), v);
+        let len = |what: &str, v: f64| length(format!("pattern.{what}"), v, false);
+        let amplitude =
+            |what: &str, v: f64| in_range(format!("pattern.{what}"), v, 0.0, MAX_AMPLITUDE);
         let unit = |what: &str, v: f64, hi: f64| in_range(format!("pattern.{what}"), v, 0.0, hi);
         match &self.pattern {
             PatternSpec::Granite {
@@ -155,28 +159,29 @@ impl StoneSpec {
                 warp,
                 size_spread,
             } => {
-                positive("grain", *grain)?;
-                nonneg("warp", *warp)?;
+                len("grain", *grain)?;
+                amplitude("warp", *warp)?;
                 unit("size_spread", *size_spread, 4.0)?;
             }
             PatternSpec::Marble(m) => {
                 normal(m.normal)?;
-                positive("spacing", m.spacing)?;
-                positive("turbulence_scale", m.turbulence_scale)?;
-                positive("vein_width", m.vein_width)?;
-                nonneg("turbulence", m.turbulence)?;
-                nonneg("warp", m.warp)?;
+                len("spacing", m.spacing)?;
+                len("turbulence_scale", m.turbulence_scale)?;
+                positive("pattern.vein_width".into(), m.vein_width)?;
+                amplitude("vein_width", m.vein_width)?;
+                amplitude("turbulence", m.turbulence)?;
+                amplitude("warp", m.warp)?;
                 unit("veinlets", m.veinlets, 1.0)?;
                 unit("cloud", m.cloud, 1.0)?;
                 in_range("pattern.octaves", f64::from(m.octaves), 1.0, 12.0)?;
             }
             PatternSpec::Sandstone(s) => {
                 normal(s.normal)?;
-                positive("spacing", s.spacing)?;
-                positive("undulation_scale", s.undulation_scale)?;
-                positive("lamina", s.lamina)?;
-                positive("grain", s.grain)?;
-                nonneg("undulation", s.undulation)?;
+                len("spacing", s.spacing)?;
+                len("undulation_scale", s.undulation_scale)?;
+                len("lamina", s.lamina)?;
+                len("grain", s.grain)?;
+                length("pattern.undulation".into(), s.undulation, true)?;
                 unit("thickness_cv", s.thickness_cv, 3.0)?;
                 unit("cross_bedded", s.cross_bedded, 1.0)?;
                 unit("foreset_dip", s.foreset_dip, 60.0)?;
@@ -185,15 +190,42 @@ impl StoneSpec {
             }
             PatternSpec::Limestone(l) => {
                 normal(l.normal)?;
-                positive("spacing", l.spacing)?;
-                positive("seam_scale", l.seam_scale)?;
-                nonneg("seam_amplitude", l.seam_amplitude)?;
+                len("spacing", l.spacing)?;
+                len("seam_scale", l.seam_scale)?;
+                length("pattern.seam_amplitude".into(), l.seam_amplitude, true)?;
                 unit("spacing_cv", l.spacing_cv, 3.0)?;
-                nonneg("fossil_size", l.fossil_size)?;
+                length("pattern.fossil_size".into(), l.fossil_size, true)?;
                 unit("fossils", l.fossils, 1.0)?;
             }
         }
         Ok(())
+    }
+}
+
+/// The shortest length a pattern takes, m: a micrometre, far below any
+/// grain a render resolves.
+pub const MIN_LENGTH: f64 = 1e-6;
+/// The longest length a pattern takes, m.
+pub const MAX_LENGTH: f64 = 1e3;
+/// The largest dimensionless amplitude (warps, turbulence, widths in
+/// spacings).
+pub const MAX_AMPLITUDE: f64 = 1e3;
+
+/// Ok where `v` is a length from [`MIN_LENGTH`] to [`MAX_LENGTH`] m (or 0,
+/// where `zero_ok`).
+fn length(field: String, v: f64, zero_ok: bool) -> Result<(), SpecProblem> {
+    if (zero_ok && v == 0.0) || (v.is_finite() && (MIN_LENGTH..=MAX_LENGTH).contains(&v)) {
+        Ok(())
+    } else {
+        Err(SpecProblem::Range {
+            field,
+            value: v,
+            expected: if zero_ok {
+                "0 or 1e-6 to 1000 (m)".into()
+            } else {
+                "1e-6 to 1000 (m)".into()
+            },
+        })
     }
 }
 
@@ -233,5 +265,109 @@ fn finite_nonneg(field: String, v: f64) -> Result<(), SpecProblem> {
             value: v,
             expected: "a finite value >= 0".into(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Stone, StoneSpec, PRESETS};
+    use glam::DVec3;
+    use proptest::prelude::*;
+
+    /// The `name = number` lines of a preset's `[pattern]` table.
+    fn pattern_numbers(text: &str) -> Vec<String> {
+        text.lines()
+            .skip_while(|l| !l.starts_with("[pattern]"))
+            .skip(1)
+            .take_while(|l| !l.starts_with('['))
+            .filter_map(|l| {
+                let (name, value) = l.split_once('=')?;
+                let value = value.split('#').next()?.trim();
+                value.parse::<f64>().ok().map(|_| name.trim().to_string())
+            })
+            .collect()
+    }
+
+    /// `text` with the value of every `field = ...` line replaced.
+    fn with_value(text: &str, field: &str, value: &str) -> String {
+        text.lines()
+            .map(|l| {
+                if l.split('=').next().map(str::trim) == Some(field) {
+                    format!("{field} = {value}")
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
+    /// `v` as TOML writes a float.
+    fn toml_float(v: f64) -> String {
+        if v.is_nan() {
+            "nan".into()
+        } else if v.is_infinite() {
+            if v > 0.0 { "inf" } else { "-inf" }.into()
+        } else {
+            format!("{v:e}")
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+        /// Any number in any pattern field of any preset is refused with a
+        /// message or makes a stone that samples without a panic, near the
+        /// origin and a million metres from it.
+        #[test]
+        fn no_pattern_number_panics(
+            preset in 0..4usize,
+            field in 0..12usize,
+            v in prop_oneof![
+                prop::num::f64::ANY,
+                Just(super::MIN_LENGTH),
+                Just(super::MAX_LENGTH),
+                Just(super::MAX_AMPLITUDE),
+                super::MIN_LENGTH..super::MAX_LENGTH,
+            ],
+        ) {
+            let (name, text) = PRESETS[preset];
+            let fields = pattern_numbers(text);
+            let field = &fields[field % fields.len()];
+            let edited = with_value(text, field, &toml_float(v));
+            match StoneSpec::from_toml(&edited, name) {
+                Err(e) => prop_assert!(e.to_string().starts_with(name), "{e}"),
+                Ok(spec) => {
+                    let stone = Stone::new(&spec, 7);
+                    for p in [DVec3::ZERO, DVec3::new(0.37, 1.2, -0.5), DVec3::new(1e6, -1e6, 3e5)] {
+                        let s = stone.sample(p);
+                        prop_assert!(s.porosity.is_finite(), "{field} = {v}: {p}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn extreme_pattern_numbers_are_refused_by_name() {
+        for (preset, field, value) in [
+            ("granite", "grain", "1e-30"),
+            ("granite", "grain", "1e300"),
+            ("marble", "turbulence", "1e300"),
+            ("marble", "warp", "1e18"),
+            ("marble", "spacing", "1e-19"),
+            ("sandstone", "lamina", "1e-30"),
+            ("sandstone", "spacing", "1e-30"),
+            ("limestone", "seam_scale", "1e-30"),
+            ("limestone", "fossil_size", "1e-30"),
+        ] {
+            let text = PRESETS.iter().find(|(n, _)| *n == preset).unwrap().1;
+            let edited = with_value(text, field, value);
+            let err = StoneSpec::from_toml(&edited, "s.toml").expect_err(field);
+            let msg = err.to_string();
+            assert!(
+                msg.contains(&format!("pattern.{field} is")) && msg.starts_with("s.toml"),
+                "{msg}"
+            );
+        }
     }
 }

@@ -96,7 +96,11 @@ pub(super) fn nearest_in(seed: u64, q: DVec3, r: i64, spread: f64) -> (f64, [i64
                 if gx * gx + gy * gy + gz * gz - spread >= best.0 {
                     continue;
                 }
-                let c = [bx + dx, by + dy, bz + dz];
+                let c = [
+                    bx.wrapping_add(dx),
+                    by.wrapping_add(dy),
+                    bz.wrapping_add(dz),
+                ];
                 let d2 = power(seed, q, c, spread);
                 if d2 < best.0 {
                     best = (d2, c);

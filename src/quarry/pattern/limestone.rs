@@ -93,7 +93,11 @@ impl Seams {
         for dz in -1..=1 {
             for dy in -1..=1 {
                 for dx in -1..=1 {
-                    let c = [base.x as i64 + dx, base.y as i64 + dy, base.z as i64 + dz];
+                    let c = [
+                        (base.x as i64).wrapping_add(dx),
+                        (base.y as i64).wrapping_add(dy),
+                        (base.z as i64).wrapping_add(dz),
+                    ];
                     let h = |salt| unit(hash_cell(n.seed, c, FOSSIL ^ salt));
                     if h(0) >= self.fossils {
                         continue;

@@ -8,6 +8,9 @@ use crate::hash::mix64;
 use glam::DVec3;
 use noise::{NoiseFn, Perlin};
 
+/// 2^52: from here on every f64 is an integer.
+pub(super) const NOISE_REACH: f64 = 4_503_599_627_370_496.0;
+
 /// Perlin noise seeded for one stone, with the seed the hashes use.
 #[derive(Clone, Debug)]
 pub(super) struct Noise {
@@ -24,7 +27,14 @@ impl Noise {
         }
     }
 
+    /// N(q). Beyond [`NOISE_REACH`] an f64 has no fraction left, so the
+    /// gradient noise there is its value at the lattice points, 0; inputs
+    /// beyond it, or not finite, give 0 (the noise crate would panic
+    /// converting them to integers).
     pub(super) fn noise(&self, q: DVec3) -> f64 {
+        if !(q.is_finite() && q.abs().max_element() < NOISE_REACH) {
+            return 0.0;
+        }
         self.perlin.get(q.to_array())
     }
 

@@ -9,7 +9,7 @@ use super::spec::{PatternSpec, StoneSpec};
 pub enum SpecProblem {
     /// A value out of its range. `field` names it as the file does
     /// (`ior`, `mineral "calcite": density`, `pattern.grain`).
-    #[error("{field} is {value}, expected {expected}")]
+    #[error("{field} is {shown}, expected {expected}", shown = short(*value))]
     Range {
         field: String,
         value: f64,
@@ -226,6 +226,16 @@ fn length(field: String, v: f64, zero_ok: bool) -> Result<(), SpecProblem> {
                 "1e-6 to 1000 (m)".into()
             },
         })
+    }
+}
+
+/// `v` as a message shows it: in exponent form when it is very large or
+/// very small, so that no number runs to hundreds of digits.
+fn short(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 

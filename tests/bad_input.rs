@@ -142,3 +142,45 @@ fn usd_problems() {
         &["broken.usdc"],
     );
 }
+
+/// An output that is the input, under its own name or through a link, is
+/// refused before any work, with one line, and the input keeps its bytes;
+/// `weather` refuses a folder whose outputs would replace its input mesh.
+#[test]
+fn an_output_that_is_the_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("tp.obj");
+    let text = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+    std::fs::write(&mesh, text).unwrap();
+    let alias = dir.path().join("alias.vdb");
+    std::os::unix::fs::symlink(&mesh, &alias).unwrap();
+    let weather_dir = dir.path().join("w");
+    std::fs::create_dir(&weather_dir).unwrap();
+    let again = weather_dir.join("weathered.obj");
+    std::fs::write(&again, text).unwrap();
+    let cases: [Vec<&dyn AsRef<std::ffi::OsStr>>; 4] = [
+        vec![&"voxelize", &mesh, &"-o", &mesh],
+        vec![&"voxelize", &mesh, &"-o", &alias],
+        vec![&"slabs", &mesh, &"-o", &mesh],
+        vec![&"weather", &again, &"-o", &weather_dir, &"--slabs", &"8"],
+    ];
+    for args in cases {
+        let out = stoneweather(&args);
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("is the input") && !err.contains("panicked"),
+            "{err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    assert_eq!(std::fs::read(&mesh).unwrap(), text);
+    assert_eq!(std::fs::read(&again).unwrap(), text);
+    assert!(!weather_dir.join("report.json").exists());
+    // A file where weather's output folder should be, refused at once.
+    let out = stoneweather(&[&"weather", &mesh, &"-o", &again, &"--slabs", &"8"]);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("not a folder"), "{err}");
+    assert_eq!(std::fs::read(&again).unwrap(), text);
+}

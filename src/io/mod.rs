@@ -13,6 +13,7 @@ pub(crate) mod gltf;
 pub mod gltf_write;
 pub mod obj;
 pub mod obj_write;
+pub mod output_path;
 pub(crate) mod ply;
 pub mod ply_write;
 pub(crate) mod png;
@@ -254,8 +255,12 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>, ReadError> {
 /// rename, so that a failure never leaves a partial output file behind. (No
 /// fsync: the rename is atomic against a failing or killed process, which is
 /// what a batch pipeline meets; it is not a guarantee against power loss.)
+/// A symbolic link is written through to its target; a path holding
+/// anything but a regular file is refused ([`output_path::target`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
+    let target = output_path::target(path)?;
+    let path = target.as_path();
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())

@@ -83,6 +83,8 @@ pub struct Job {
 #[derive(Debug, thiserror::Error)]
 pub enum SurfaceJobError {
     #[error(transparent)]
+    InputAsOutput(#[from] crate::io::output_path::InputAsOutput),
+    #[error(transparent)]
     Vdb(#[from] VdbError),
     #[error("{}: {message}", path.display())]
     Grid { path: PathBuf, message: String },
@@ -223,6 +225,7 @@ pub fn run(job: &Job) -> Result<Summary, SurfaceJobError> {
     if job.target_triangles == Some(0) {
         return Err(SurfaceJobError::Target);
     }
+    crate::io::output_path::refuse_input(&job.input, &job.output)?;
     let grids: Vec<Grid> = read_vdb(&job.input)?.into_iter().map(|g| g.grid).collect();
     let grid = choose(&grids, job.grid.as_deref(), &job.input)?;
     let fog = grid.class == GridClass::FogVolume;

@@ -158,6 +158,8 @@ pub enum WeatherJobError {
     #[error(transparent)]
     Read(#[from] ReadError),
     #[error(transparent)]
+    InputAsOutput(#[from] crate::io::output_path::InputAsOutput),
+    #[error(transparent)]
     Stone(#[from] QuarryJobError),
     #[error(transparent)]
     Exposure(#[from] ExposureJobError),
@@ -335,9 +337,22 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
     Ok(())
 }
 
+/// The files of `DIR` a job may replace: the outputs, `report.json` and
+/// the checkpoint.
+fn written_names(job: &Job) -> impl Iterator<Item = &'static str> + '_ {
+    job.outputs.iter().map(|o| o.file_name()).chain([
+        "report.json",
+        "checkpoint.swck",
+        "weathered.usdz",
+    ])
+}
+
 /// Reads the mesh and runs the job.
 pub fn run(job: &Job) -> Result<Report, WeatherJobError> {
     check(job)?;
+    for name in written_names(job) {
+        crate::io::output_path::refuse_input(&job.input, &job.output.join(name))?;
+    }
     let start = Instant::now();
     let mesh = read_mesh(&job.input)?;
     let read = start.elapsed().as_secs_f64();
@@ -350,6 +365,16 @@ pub fn run(job: &Job) -> Result<Report, WeatherJobError> {
 /// report).
 pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJobError> {
     check(job)?;
+    // -o is a folder: a file there is refused before any work.
+    if std::fs::metadata(&job.output).is_ok_and(|m| !m.is_dir()) {
+        return Err(WeatherJobError::Write {
+            path: job.output.clone(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "not a folder: -o names the folder the job writes into",
+            ),
+        });
+    }
     // The checkpoint is read first: a missing one fails before the setup.
     let resume = match &job.resume {
         Some(path) => Some(

@@ -1,0 +1,166 @@
+//! Where an output really goes, and what it must not replace.
+//!
+//! An output written through a temporary file and a rename would replace
+//! whatever stood at its path. So a symbolic link is followed to its target,
+//! which is written (atomically, beside the target) while the link stays; a
+//! path that holds something other than a regular file (a device, a pipe, a
+//! socket, a folder) is refused; and [`same_file`] lets a job refuse an
+//! output that is one of its inputs, by device and inode rather than by
+//! name.
+
+use std::io::{Error, ErrorKind};
+use std::path::{Path, PathBuf};
+
+/// The most links followed, as Linux's `ELOOP` limit.
+const MAX_LINKS: usize = 40;
+
+/// The file an output at `path` replaces: `path` with its symbolic links
+/// followed. Refuses a path that holds anything but a regular file, and a
+/// loop of links.
+pub fn target(path: &Path) -> std::io::Result<PathBuf> {
+    let mut p = path.to_path_buf();
+    for _ in 0..MAX_LINKS {
+        let meta = match std::fs::symlink_metadata(&p) {
+            Ok(m) => m,
+            Err(e) if e.kind() == ErrorKind::NotFound => return Ok(p),
+            Err(e) => return Err(e),
+        };
+        let kind = meta.file_type();
+        if kind.is_symlink() {
+            let to = std::fs::read_link(&p)?;
+            p = match p.parent() {
+                Some(dir) if to.is_relative() => dir.join(to),
+                _ => to,
+            };
+            continue;
+        }
+        if kind.is_file() {
+            return Ok(p);
+        }
+        let what = if kind.is_dir() {
+            "a folder"
+        } else {
+            "a device, pipe or socket"
+        };
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            format!(
+                "{} is {what}, not a file: refusing to replace it",
+                p.display()
+            ),
+        ));
+    }
+    Err(Error::new(
+        ErrorKind::InvalidInput,
+        format!(
+            "more than {MAX_LINKS} symbolic links from {}",
+            path.display()
+        ),
+    ))
+}
+
+/// An output that is one of the job's inputs.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: is the input {}; refusing to overwrite it (choose another output)", output.display(), input.display())]
+pub struct InputAsOutput {
+    pub output: PathBuf,
+    pub input: PathBuf,
+}
+
+/// Refuses `output` where it is the file `input` (by [`same_file`]).
+pub fn refuse_input(input: &Path, output: &Path) -> Result<(), InputAsOutput> {
+    if same_file(input, output) {
+        return Err(InputAsOutput {
+            output: output.to_path_buf(),
+            input: input.to_path_buf(),
+        });
+    }
+    Ok(())
+}
+
+/// Whether `a` and `b` are the same existing file (same device and inode,
+/// whatever the names and links).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::write_atomic;
+
+    #[test]
+    fn a_link_is_written_through_and_stays_a_link() {
+        let dir = tempfile::tempdir().unwrap();
+        let real = dir.path().join("real.bin");
+        std::fs::write(&real, b"old").unwrap();
+        let link = dir.path().join("link.bin");
+        std::os::unix::fs::symlink("real.bin", &link).unwrap();
+        write_atomic(&link, b"new").unwrap();
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(std::fs::read(&real).unwrap(), b"new");
+        // A dangling link makes its target.
+        let dangling = dir.path().join("dangling.bin");
+        std::os::unix::fs::symlink("made.bin", &dangling).unwrap();
+        write_atomic(&dangling, b"made").unwrap();
+        assert_eq!(std::fs::read(dir.path().join("made.bin")).unwrap(), b"made");
+        // No temporary file is left beside either.
+        let names: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(names.iter().all(|n| !n.contains("partial")), "{names:?}");
+    }
+
+    #[test]
+    fn a_folder_a_pipe_and_a_link_loop_are_refused_untouched() {
+        let dir = tempfile::tempdir().unwrap();
+        let folder = dir.path().join("folder");
+        std::fs::create_dir(&folder).unwrap();
+        let err = write_atomic(&folder, b"x").unwrap_err();
+        assert!(err.to_string().contains("a folder"), "{err}");
+        assert!(folder.is_dir());
+        let fifo = dir.path().join("fifo");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap();
+        assert!(made.success());
+        let err = write_atomic(&fifo, b"x").unwrap_err();
+        assert!(err.to_string().contains("device, pipe or socket"), "{err}");
+        use std::os::unix::fs::FileTypeExt;
+        assert!(std::fs::symlink_metadata(&fifo)
+            .unwrap()
+            .file_type()
+            .is_fifo());
+        let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+        std::os::unix::fs::symlink("b", &a).unwrap();
+        std::os::unix::fs::symlink("a", &b).unwrap();
+        let err = write_atomic(&a, b"x").unwrap_err();
+        assert!(err.to_string().contains("symbolic links"), "{err}");
+    }
+
+    #[test]
+    fn the_same_file_under_two_names_is_the_same_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let real = dir.path().join("mesh.obj");
+        std::fs::write(&real, b"v 0 0 0\n").unwrap();
+        let link = dir.path().join("alias.obj");
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        let hard = dir.path().join("hard.obj");
+        std::fs::hard_link(&real, &hard).unwrap();
+        let other = dir.path().join("other.obj");
+        std::fs::write(&other, b"v 0 0 0\n").unwrap();
+        assert!(same_file(&real, &link) && same_file(&real, &hard));
+        assert!(same_file(&real, &dir.path().join("./mesh.obj")));
+        assert!(!same_file(&real, &other));
+        assert!(!same_file(&real, &dir.path().join("missing.obj")));
+    }
+}

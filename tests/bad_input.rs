@@ -184,3 +184,21 @@ fn an_output_that_is_the_input_is_refused() {
     assert!(err.contains("not a folder"), "{err}");
     assert_eq!(std::fs::read(&again).unwrap(), text);
 }
+
+/// A glTF buffer that points outside the file's folder (`..`, an absolute
+/// path) is refused naming the buffer; nothing outside is read.
+#[test]
+fn gltf_buffers_stay_in_the_asset_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let asset = dir.path().join("asset");
+    std::fs::create_dir(&asset).unwrap();
+    std::fs::write(dir.path().join("secret.bin"), [0u8; 36]).unwrap();
+    for uri in ["../secret.bin", "/etc/hostname"] {
+        let json = format!(
+            r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"uri":"{uri}","byteLength":36}}],"meshes":[]}}"#
+        );
+        let err = refused(&asset, "escape.gltf", json.as_bytes());
+        expect(&err, &[uri, "buffer 0"]);
+        assert!(err.contains("outside") || err.contains("absolute"), "{err}");
+    }
+}

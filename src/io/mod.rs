@@ -13,7 +13,7 @@ pub(crate) mod gltf;
 pub mod gltf_write;
 pub mod obj;
 pub mod obj_write;
-pub mod output_path;
+pub mod paths;
 pub(crate) mod ply;
 pub mod ply_write;
 pub(crate) mod png;
@@ -256,10 +256,10 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>, ReadError> {
 /// fsync: the rename is atomic against a failing or killed process, which is
 /// what a batch pipeline meets; it is not a guarantee against power loss.)
 /// A symbolic link is written through to its target; a path holding
-/// anything but a regular file is refused ([`output_path::target`]).
+/// anything but a regular file is refused ([`paths::target`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
-    let target = output_path::target(path)?;
+    let target = paths::target(path)?;
     let path = target.as_path();
     let dir = path
         .parent()

@@ -62,7 +62,7 @@ pub fn load_buffers(
 }
 
 /// Reads a buffer URI: a base64 `data:` URI or a relative file path
-/// (percent-encoded, RFC 3986).
+/// (percent-encoded, RFC 3986) that stays inside the glTF file's folder.
 fn read_uri(uri: &str, path: &Path, label: &str) -> Result<Vec<u8>, ReadError> {
     let at = || Location::Element(label.to_string());
     if let Some(rest) = uri.strip_prefix("data:") {
@@ -90,7 +90,9 @@ fn read_uri(uri: &str, path: &Path, label: &str) -> Result<Vec<u8>, ReadError> {
     }
     let relative = percent_decode(uri)
         .ok_or_else(|| ReadError::malformed(path, at(), "the URI has a bad percent escape"))?;
-    let file = path.parent().unwrap_or(Path::new("")).join(relative);
+    let folder = path.parent().unwrap_or(Path::new(""));
+    let file = crate::io::paths::inside(folder, Path::new(&relative))
+        .map_err(|message| ReadError::malformed(path, at(), message))?;
     std::fs::read(&file).map_err(|e| {
         ReadError::malformed(
             path,

@@ -158,7 +158,7 @@ pub enum WeatherJobError {
     #[error(transparent)]
     Read(#[from] ReadError),
     #[error(transparent)]
-    InputAsOutput(#[from] crate::io::output_path::InputAsOutput),
+    InputAsOutput(#[from] crate::io::paths::InputAsOutput),
     #[error(transparent)]
     Stone(#[from] QuarryJobError),
     #[error(transparent)]
@@ -351,7 +351,7 @@ fn written_names(job: &Job) -> impl Iterator<Item = &'static str> + '_ {
 pub fn run(job: &Job) -> Result<Report, WeatherJobError> {
     check(job)?;
     for name in written_names(job) {
-        crate::io::output_path::refuse_input(&job.input, &job.output.join(name))?;
+        crate::io::paths::refuse_input(&job.input, &job.output.join(name))?;
     }
     let start = Instant::now();
     let mesh = read_mesh(&job.input)?;

@@ -1,4 +1,5 @@
-//! Where an output really goes, and what it must not replace.
+//! Where an output really goes and what it must not replace, and where an
+//! asset's references may point.
 //!
 //! An output written through a temporary file and a rename would replace
 //! whatever stood at its path. So a symbolic link is followed to its target,
@@ -78,6 +79,38 @@ pub fn refuse_input(input: &Path, output: &Path) -> Result<(), InputAsOutput> {
     Ok(())
 }
 
+/// The file `relative` names from `folder`, where it lies inside the folder
+/// once links and `..` are resolved: an asset's references may not reach
+/// the rest of the machine (`/etc/passwd`, `../../secret`). The message
+/// says why not.
+pub fn inside(folder: &Path, relative: &Path) -> Result<PathBuf, String> {
+    if relative.is_absolute() {
+        return Err(format!(
+            "{} is an absolute path; an asset's files must lie in its folder",
+            relative.display()
+        ));
+    }
+    let base = if folder.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        folder
+    };
+    let joined = base.join(relative);
+    let (Ok(root), Ok(file)) = (base.canonicalize(), joined.canonicalize()) else {
+        // Missing: the read that follows says so, naming the file.
+        return Ok(joined);
+    };
+    if file.starts_with(&root) {
+        Ok(file)
+    } else {
+        Err(format!(
+            "{} lies outside the asset's folder {}",
+            relative.display(),
+            root.display()
+        ))
+    }
+}
+
 /// Whether `a` and `b` are the same existing file (same device and inode,
 /// whatever the names and links).
 pub fn same_file(a: &Path, b: &Path) -> bool {
@@ -145,6 +178,27 @@ mod tests {
         std::os::unix::fs::symlink("a", &b).unwrap();
         let err = write_atomic(&a, b"x").unwrap_err();
         assert!(err.to_string().contains("symbolic links"), "{err}");
+    }
+
+    #[test]
+    fn references_stay_in_the_asset_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let asset = dir.path().join("asset");
+        std::fs::create_dir_all(asset.join("sub")).unwrap();
+        std::fs::write(asset.join("sub/data.bin"), b"1").unwrap();
+        std::fs::write(dir.path().join("secret.bin"), b"2").unwrap();
+        std::os::unix::fs::symlink("../secret.bin", asset.join("link.bin")).unwrap();
+        let ok = inside(&asset, Path::new("sub/../sub/data.bin")).unwrap();
+        assert_eq!(std::fs::read(ok).unwrap(), b"1");
+        for bad in [
+            "../secret.bin",
+            "sub/../../secret.bin",
+            "link.bin",
+            "/etc/hostname",
+        ] {
+            let err = inside(&asset, Path::new(bad)).unwrap_err();
+            assert!(err.contains(bad), "{bad}: {err}");
+        }
     }
 
     #[test]

@@ -23,8 +23,9 @@ static ALLOC: stoneweather::alloc::HugePages = stoneweather::alloc::HugePages;
 #[derive(Parser, Debug)]
 #[command(name = "stoneweather", version, about, long_about = None)]
 struct Cli {
-    /// Log detail: error, warn, info, debug or trace (or RUST_LOG).
-    #[arg(long, global = true, default_value = "warn")]
+    /// Log detail (or RUST_LOG).
+    #[arg(long, global = true, default_value = "warn",
+          value_parser = ["off", "error", "warn", "info", "debug", "trace"])]
     log: String,
     #[command(subcommand)]
     command: Command,

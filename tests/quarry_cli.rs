@@ -93,6 +93,23 @@ fn a_user_stone_file_works_and_a_bad_one_is_named() {
     assert_eq!(r.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&r.stderr).contains("[0, 1]"));
     assert!(!out.exists());
+    // A grain the pattern cannot represent, and an output that is not PNG.
+    let tiny = dir.path().join("tiny.toml");
+    std::fs::write(&tiny, text.replace("grain = 0.008", "grain = 1e-30")).unwrap();
+    let r = stoneweather(&[&"quarry", &"--stone", &tiny, &"-o", &out]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("tiny.toml")
+            && err.contains("pattern.grain is 1e-30")
+            && !err.contains("panicked"),
+        "{err}"
+    );
+    let obj = dir.path().join("slice.obj");
+    let r = stoneweather(&[&"quarry", &"--stone", &"granite", &"-o", &obj]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("expected a .png output"));
+    assert!(!out.exists() && !obj.exists());
 }
 
 /// OpenImageIO's `iinfo` reads every preset's slice as a 512 × 512 8-bit RGB

@@ -482,6 +482,19 @@ fn bad_input_fails_with_one_message_and_no_output() {
         &"-3%",
     ]);
     assert_eq!(r.status.code(), Some(2), "clap refuses the value");
+    // A depth beyond the middle of any mesh.
+    let r = stoneweather(&[
+        &"slabs",
+        &shared_mesh("teapot.obj"),
+        &"-o",
+        &out,
+        &"--depth",
+        &"500%",
+    ]);
+    assert_eq!(r.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(e.contains("depth 500% of the diagonal: at most 50%"), "{e}");
+    assert!(!out.exists());
     let stl = dir.path().join("cage.stl");
     let r = stoneweather(&[
         &"slabs",

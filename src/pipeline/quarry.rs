@@ -37,6 +37,8 @@ pub enum QuarryJobError {
     Slice { given: String, message: String },
     #[error("--size {0}: expected 1 to 8192 pixels")]
     Size(u32),
+    #[error("{}: the slice is written as PNG: expected a .png output", .0.display())]
+    Extension(PathBuf),
     #[error("{}: cannot write: {error}", path.display())]
     Write {
         path: PathBuf,
@@ -91,6 +93,13 @@ pub fn run(job: &Job) -> Result<String, QuarryJobError> {
     let (axis, value) = parse_slice(&job.slice)?;
     if !(1..=8192).contains(&job.size) {
         return Err(QuarryJobError::Size(job.size));
+    }
+    let png = job
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !png {
+        return Err(QuarryJobError::Extension(job.output.clone()));
     }
     let spec = load_stone(&job.stone)?;
     let stone = Stone::new(&spec, job.seed);

@@ -173,6 +173,8 @@ pub enum CageError {
     Count(u32),
     #[error("{what} {value} must be a positive finite length")]
     Length { what: &'static str, value: f64 },
+    #[error("{what} {percent}% of the diagonal: at most {}%", 100.0 * MAX_FRACTION)]
+    Fraction { what: &'static str, percent: f64 },
     #[error("slab size {size} m is too small for this mesh (over {MAX_SLABS} slabs)")]
     TooFine { size: f64 },
     #[error("coverage goal {0} must be a fraction above 0 and at most 1")]
@@ -241,12 +243,21 @@ fn check_length(what: &'static str, l: Length) -> Result<(), CageError> {
     let value = match l {
         Length::Meters(v) | Length::Fraction(v) => v,
     };
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(CageError::Length { what, value })
+    if !(value.is_finite() && value > 0.0) {
+        return Err(CageError::Length { what, value });
     }
+    if matches!(l, Length::Fraction(f) if f > MAX_FRACTION) {
+        return Err(CageError::Fraction {
+            what,
+            percent: 100.0 * value,
+        });
+    }
+    Ok(())
 }
+
+/// The largest depth or margin as a fraction of the bounding-box diagonal:
+/// half of it reaches the middle of any mesh.
+pub const MAX_FRACTION: f64 = 0.5;
 
 /// Surface area and bounding-box diagonal.
 fn measure(mesh: &Mesh) -> Result<(f64, DVec3, DVec3), CageError> {
@@ -288,5 +299,10 @@ mod tests {
         assert_eq!(Length::Fraction(0.5).meters(4.0), 2.0);
         assert!(check_length("depth", Length::Meters(-1.0)).is_err());
         assert!(check_length("depth", Length::Fraction(f64::NAN)).is_err());
+        assert!(matches!(
+            check_length("depth", Length::Fraction(5.0)),
+            Err(CageError::Fraction { .. })
+        ));
+        assert!(check_length("depth", Length::Fraction(0.5)).is_ok());
     }
 }

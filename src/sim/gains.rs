@@ -84,7 +84,7 @@ impl Gains {
         Ok(gains)
     }
 
-    /// Every gain finite and in 0 to [`MAX_GAIN`].
+    /// Every gain finite and in 0 to `MAX_GAIN` (1000).
     pub fn check(&self) -> Result<(), GainError> {
         for (name, value) in self.named() {
             if !(value.is_finite() && (0.0..=MAX_GAIN).contains(&value)) {
@@ -97,7 +97,7 @@ impl Gains {
         Ok(())
     }
 
-    /// The gains in [`PROCESSES`] order, with their names.
+    /// The gains in `PROCESSES` order, with their names.
     pub fn named(&self) -> [(&'static str, f64); 5] {
         [
             ("erosion", self.erosion),

@@ -34,12 +34,13 @@
 //!   [`slab::cage::repair`], [`slab::cage::tuning`]), the slab map
 //!   ([`slab::Slab`]), grids ([`slab::grid::SlabGrids`]), density
 //!   ([`slab::density`]) and the coverage index ([`slab::index`]).
-//! - [`quarry`]: stone files ([`quarry::StoneSpec`]) and the stone they
-//!   make ([`quarry::Stone`]), its optics and slices.
+//! - [`quarry`]: stone files ([`quarry::StoneSpec`], refused with a
+//!   [`quarry::SpecProblem`]) and the stone they make ([`quarry::Stone`]),
+//!   its optics and slices.
 //! - [`exposure`]: the wetness, deposit and salt maps
 //!   ([`exposure::compute`]).
 //! - [`sim`]: the weathering [`sim::Simulation`] with its
-//!   [`sim::Params`] and [`sim::Environment`], checkpoints
+//!   [`sim::Params`], [`sim::Environment`] and [`sim::Gains`], checkpoints
 //!   ([`sim::checkpoint`]), and for tests and benchmarks the kernels'
 //!   [`sim::context::StepContext`] and [`sim::transport::coupled_substep`].
 //! - [`surface`]: the weathered surface ([`surface::extract`],

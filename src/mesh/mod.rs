@@ -118,7 +118,7 @@ impl MeshFormat {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Provenance {
     /// The file the mesh was read from (or a label such as `<embedded demo>`).
-    pub(crate) source: PathBuf,
+    pub source: PathBuf,
     pub format: MeshFormat,
     /// Up axis of the source. OBJ, PLY and glTF have no such metadata: glTF is
     /// Y-up by specification, OBJ and PLY are taken as Y-up by convention.

@@ -13,11 +13,11 @@ use serde::Serialize;
 /// Figures reported by `stoneweather inspect`.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct TopologyStats {
-    pub(crate) unreferenced_vertices: usize,
+    pub unreferenced_vertices: usize,
     pub boundary_edges: usize,
-    pub(crate) non_manifold_edges: usize,
+    pub non_manifold_edges: usize,
     pub components: usize,
-    pub(crate) degenerate_triangles: usize,
+    pub degenerate_triangles: usize,
     pub watertight: bool,
 }
 

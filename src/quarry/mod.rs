@@ -27,7 +27,7 @@ pub mod slice;
 pub(crate) mod spec;
 mod spec_check;
 
-pub(crate) use spec_check::SpecProblem;
+pub use spec_check::SpecProblem;
 
 pub use spec::{
     LimestoneSpec, MarbleSpec, MineralSpec, PatternSpec, PhaseSpec, SandstoneSpec, StoneSpec,

@@ -21,10 +21,10 @@ pub(crate) mod value;
 pub(crate) mod world;
 
 pub use grid::{Grid, GridClass, GridData};
-pub(crate) use stats::Stats;
+pub use stats::Stats;
 pub use transform::Transform;
 pub use tree::{Internal, Leaf, Lower, RootEntry, Tree, Upper};
-pub(crate) use value::VoxelValue;
+pub use value::VoxelValue;
 
 /// An index-space coordinate (i, j, k).
 pub type Coord = [i32; 3];

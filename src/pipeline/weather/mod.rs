@@ -30,7 +30,7 @@ mod run;
 
 pub use assets::{epoch_vdb, weathered_stage, write_assets, Epoch};
 pub use prepare::{prepare, Prepared};
-pub(crate) use report::Report;
+pub use report::Report;
 pub(crate) use run::run_prepared;
 
 use crate::io::vdb::VdbError;

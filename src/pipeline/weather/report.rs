@@ -9,52 +9,52 @@ use std::path::PathBuf;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
-    pub(crate) input: PathBuf,
-    pub(crate) stone: String,
-    pub(crate) environment: Environment,
-    pub(crate) intensity: f64,
+    pub input: PathBuf,
+    pub stone: String,
+    pub environment: Environment,
+    pub intensity: f64,
     /// With `--gain`: every process's gain.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub(crate) gains: Option<crate::sim::Gains>,
+    pub gains: Option<crate::sim::Gains>,
     /// With `--use-mesh-maps` and a mesh that carries some: where each map
     /// came from (`mesh` or `computed`).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub(crate) maps: Option<BTreeMap<&'static str, &'static str>>,
-    pub(crate) years: f64,
+    pub maps: Option<BTreeMap<&'static str, &'static str>>,
+    pub years: f64,
     pub steps: u64,
-    pub(crate) seed: u64,
-    pub(crate) slabs: usize,
-    /// The cage's [`crate::slab::cage::Cage::covered`]: the fraction of the surface
+    pub seed: u64,
+    pub slabs: usize,
+    /// The cage's `Cage::covered`: the fraction of the surface
     /// facing air inside the slabs, on the samples `stoneweather slabs`
     /// measures its `surface_coverage` on.
-    pub(crate) cage_coverage: f64,
+    pub cage_coverage: f64,
     /// With `coverage`: every cage built on the way to the goal (slabs,
     /// surface_coverage), the one kept the first that reached it or the one
     /// that covered the most.
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub(crate) coverage_tries: Vec<Try>,
+    pub coverage_tries: Vec<Try>,
     pub voxels: u64,
-    pub(crate) resolution: [u32; 3],
-    pub(crate) stage_seconds: BTreeMap<&'static str, f64>,
+    pub resolution: [u32; 3],
+    pub stage_seconds: BTreeMap<&'static str, f64>,
     pub mass_balance: BTreeMap<String, f64>,
-    pub(crate) eroded_volume: f64,
-    pub(crate) surface_area: f64,
-    pub(crate) mean_recession_mm: f64,
+    pub eroded_volume: f64,
+    pub surface_area: f64,
+    pub mean_recession_mm: f64,
     /// Voxel edge of the world grids and the surface, m.
-    pub(crate) voxel_size: f64,
+    pub voxel_size: f64,
     /// Vertices and triangles of the weathered surface.
-    pub(crate) surface_vertices: usize,
-    pub(crate) surface_triangles: usize,
+    pub surface_vertices: usize,
+    pub surface_triangles: usize,
     /// With `target_triangles`: the triangles before, and the decimation's
     /// geometric error (m).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub(crate) decimated_from: Option<usize>,
+    pub decimated_from: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub(crate) decimation_error: Option<f64>,
+    pub decimation_error: Option<f64>,
     /// With `epochs`: the years of each state written.
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub(crate) epoch_years: Vec<f64>,
-    pub(crate) outputs: Vec<Written>,
+    pub epoch_years: Vec<f64>,
+    pub outputs: Vec<Written>,
 }
 
 impl std::fmt::Display for Report {

@@ -67,3 +67,4 @@ pub mod slab;
 pub mod surface;
 pub mod volume;
 pub mod voxelize;
+pub mod render;

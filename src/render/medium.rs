@@ -1,0 +1,135 @@
+//! The participating medium inside the stone: scattering σs and absorption σa,
+//! per metre and per linear RGB channel, at any point.
+//!
+//! The stone medium samples the quarry itself at the point (grains, veins and
+//! beds at full resolution, not the slab voxels; section 5.2 of Dorsey et al.
+//! 1999). The stone files give reduced scattering σs' and absorption σa per mm
+//! (Jensen et al. 2001's measured marble is the marble preset's matrix);
+//! with the phase function's mean cosine ḡ the scattering coefficient is
+//! `σs = 1000 · σs' / (1 - ḡ)` per metre, so that the reduced coefficient, which
+//! sets the stone's diffuse colour, is the measured one.
+//!
+//! The majorant `σ̄` per channel bounds `σt = σs + σa` everywhere in the
+//! medium; delta tracking needs it. For the stone it is the largest σt of the
+//! stone's phases.
+
+use super::phase::TwoLobe;
+use crate::quarry::Stone;
+use glam::DVec3;
+
+/// Scattering and absorption at a point, per metre.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coefficients {
+    pub sigma_s: [f64; 3],
+    pub sigma_a: [f64; 3],
+}
+
+/// The medium inside the boundary.
+#[derive(Clone, Debug)]
+pub enum Medium {
+    /// The same coefficients everywhere.
+    Homogeneous(Coefficients),
+    /// The quarry's stone, sampled at each point.
+    Stone(StoneMedium),
+}
+
+/// The quarry's stone as a medium: the coefficients of each of its phases,
+/// looked up by the phase at a point.
+#[derive(Clone, Debug)]
+pub struct StoneMedium {
+    stone: Stone,
+    phases: Vec<Coefficients>,
+    majorant: [f64; 3],
+}
+
+impl StoneMedium {
+    /// The stone's phases with the phase function `phase`.
+    pub fn new(stone: Stone, phase: &TwoLobe) -> StoneMedium {
+        let reduce = 1.0 - phase.mean_cosine();
+        let phases: Vec<Coefficients> = stone
+            .phases
+            .iter()
+            .map(|ph| Coefficients {
+                sigma_s: ph.scattering.map(|s| 1000.0 * s / reduce),
+                sigma_a: ph.absorption.map(|a| 1000.0 * a),
+            })
+            .collect();
+        let mut majorant = [0.0; 3];
+        for c in &phases {
+            for k in 0..3 {
+                majorant[k] = f64::max(majorant[k], c.sigma_s[k] + c.sigma_a[k]);
+            }
+        }
+        StoneMedium {
+            stone,
+            phases,
+            majorant,
+        }
+    }
+}
+
+impl Medium {
+    /// The coefficients at `p` (metres, world frame).
+    pub fn at(&self, p: DVec3) -> Coefficients {
+        match self {
+            Medium::Homogeneous(c) => *c,
+            Medium::Stone(s) => s.phases[s.stone.phase_at(p)],
+        }
+    }
+
+    /// A bound on σt per channel over the whole medium.
+    pub fn majorant(&self) -> [f64; 3] {
+        match self {
+            Medium::Homogeneous(c) => [0, 1, 2].map(|k| c.sigma_s[k] + c.sigma_a[k]),
+            Medium::Stone(s) => s.majorant,
+        }
+    }
+
+    /// The diffuse colour of the medium at `p` (the albedo AOV): the stone's
+    /// total diffuse reflectance, or the single-scattering albedo of a
+    /// homogeneous medium.
+    pub fn color(&self, p: DVec3) -> [f64; 3] {
+        match self {
+            Medium::Homogeneous(c) => [0, 1, 2].map(|k| {
+                let t = c.sigma_s[k] + c.sigma_a[k];
+                if t > 0.0 {
+                    c.sigma_s[k] / t
+                } else {
+                    0.0
+                }
+            }),
+            Medium::Stone(s) => s.stone.phases[s.stone.phase_at(p)].color,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::quarry::StoneSpec;
+
+    #[test]
+    fn stone_medium_keeps_the_measured_reduced_scattering() {
+        let stone = Stone::new(&StoneSpec::preset("marble").unwrap(), 1);
+        let phase = TwoLobe::STONE;
+        let m = Medium::Stone(StoneMedium::new(stone.clone(), &phase));
+        let mut seen_matrix = false;
+        for i in 0..200 {
+            let p = DVec3::new(i as f64 * 0.013, 0.2, -0.1 * i as f64);
+            let c = m.at(p);
+            let ph = &stone.phases[stone.phase_at(p)];
+            for k in 0..3 {
+                let reduced = c.sigma_s[k] * (1.0 - phase.mean_cosine()) / 1000.0;
+                assert!((reduced - ph.scattering[k]).abs() < 1e-12);
+                assert!(c.sigma_s[k] + c.sigma_a[k] <= m.majorant()[k]);
+            }
+            seen_matrix |= ph.name == "matrix";
+            if ph.name == "matrix" {
+                for (k, want) in [2.1, 4.1, 7.1].into_iter().enumerate() {
+                    assert!((c.sigma_a[k] - want).abs() < 1e-12);
+                }
+            }
+        }
+        assert!(seen_matrix);
+    }
+}

@@ -1,0 +1,150 @@
+//! The reference renderer: Monte Carlo subsurface scattering through the
+//! stone as a participating medium (section 5 of Dorsey et al. 1999).
+//!
+//! A scene is the stone's surface as a dielectric [`boundary`], the
+//! [`medium`] inside it (the quarry's stone, sampled at full resolution), the
+//! stone's two-lobed [`phase`] function, [`light`]s and an environment, seen
+//! by a pinhole [`camera`]. The [`integrator`] traces paths through it; the
+//! [`film`] keeps each pixel's mean and variance and the AOVs (albedo, normal,
+//! depth, direct and indirect light).
+//!
+//! The module is pure and deterministic: a pixel's samples draw from streams
+//! keyed by the seed and the pixel, so an image is the same whatever the
+//! number of threads. Files are read and written by `io::exr` and
+//! `pipeline::render`.
+
+pub mod boundary;
+pub mod camera;
+pub mod film;
+pub mod integrator;
+pub mod light;
+pub mod medium;
+pub mod phase;
+pub mod rng;
+#[cfg(test)]
+pub(crate) mod stats;
+#[cfg(test)]
+mod tests;
+
+pub use boundary::Boundary;
+pub use camera::Camera;
+pub use film::Frame;
+pub use integrator::Tracking;
+pub use light::{Environment, Light};
+pub use medium::{Coefficients, Medium, StoneMedium};
+pub use phase::TwoLobe;
+
+use crate::mesh::{Bvh, Mesh};
+use glam::DVec3;
+use rayon::prelude::*;
+use rng::Rng;
+
+/// Everything a path can meet.
+pub struct Scene {
+    bvh: Bvh,
+    /// Triangle corners in the mesh's order (the BVH's hit indices).
+    triangles: Vec<[DVec3; 3]>,
+    /// Offset along a ray below which its own start surface is ignored (m).
+    epsilon: f64,
+    pub boundary: Boundary,
+    pub medium: Medium,
+    majorant: [f64; 3],
+    pub phase: TwoLobe,
+    pub lights: Vec<Light>,
+    pub environment: Environment,
+    pub tracking: Tracking,
+}
+
+impl Scene {
+    /// The stone's surface `mesh` (metres) holding `medium`.
+    pub fn new(
+        mesh: &Mesh,
+        boundary: Boundary,
+        medium: Medium,
+        phase: TwoLobe,
+        lights: Vec<Light>,
+        environment: Environment,
+    ) -> Scene {
+        let triangles: Vec<[DVec3; 3]> = mesh
+            .triangles
+            .iter()
+            .map(|t| t.map(|v| mesh.positions[v as usize]))
+            .collect();
+        let size = mesh
+            .bounds()
+            .map_or(1.0, |(lo, hi)| (hi - lo).abs().max_element().max(1e-9));
+        let majorant = medium.majorant();
+        Scene {
+            bvh: Bvh::new(triangles.as_slice()),
+            triangles,
+            epsilon: size * 1e-7,
+            boundary,
+            medium,
+            majorant,
+            phase,
+            lights,
+            environment,
+            tracking: Tracking::Delta,
+        }
+    }
+}
+
+/// The image and its sampling.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    pub width: usize,
+    pub height: usize,
+    /// Samples per pixel; each traces one path per colour channel.
+    pub spp: usize,
+    pub seed: u64,
+}
+
+/// Renders `scene` through `camera`.
+pub fn render(scene: &Scene, camera: &Camera, settings: &Settings) -> Frame {
+    let Settings {
+        width,
+        height,
+        spp,
+        seed,
+    } = *settings;
+    let rows: Vec<Vec<film::Pixel>> = (0..height)
+        .into_par_iter()
+        .map(|y| {
+            (0..width)
+                .map(|x| render_pixel(scene, camera, settings, x, y, seed, spp))
+                .collect()
+        })
+        .collect();
+    Frame::from_pixels(width, height, spp, rows.into_iter().flatten().collect())
+}
+
+fn render_pixel(
+    scene: &Scene,
+    camera: &Camera,
+    settings: &Settings,
+    x: usize,
+    y: usize,
+    seed: u64,
+    spp: usize,
+) -> film::Pixel {
+    let mut px = film::Pixel::default();
+    let pixel = (y * settings.width + x) as u64;
+    for s in 0..spp {
+        let mut rng = Rng::new(seed, pixel * spp as u64 + s as u64);
+        let [jx, jy] = rng.next2();
+        let u = (x as f64 + jx) / settings.width as f64;
+        let v = (y as f64 + jy) / settings.height as f64;
+        let d = camera.ray(u, v);
+        let hit = scene.first_hit(camera.eye, d);
+        let mut radiance = [integrator::PathRadiance::default(); 3];
+        for (c, r) in radiance.iter_mut().enumerate() {
+            *r = scene.trace(camera.eye, d, c, &mut rng);
+        }
+        px.add(&radiance, hit.map(|h| film::Surface {
+            albedo: scene.medium.color(h.point),
+            normal: h.normal,
+            depth: camera.depth(h.point),
+        }));
+    }
+    px
+}

@@ -1,0 +1,239 @@
+//! Scene-level tests of the renderer with known answers: furnaces, a pure
+//! absorber against its transmittance, the lights' on/off switch, and
+//! thread-count independence.
+
+use super::stats::normal_two_sided_p;
+use super::*;
+use crate::mesh::Mesh;
+
+/// A closed UV sphere of radius `r` at the origin, outward-facing.
+pub(crate) fn sphere(r: f64, rings: usize, segments: usize) -> Mesh {
+    let mut pos = vec![DVec3::new(0.0, r, 0.0)];
+    for i in 1..rings {
+        let th = std::f64::consts::PI * i as f64 / rings as f64;
+        for j in 0..segments {
+            let ph = 2.0 * std::f64::consts::PI * j as f64 / segments as f64;
+            pos.push(DVec3::new(th.sin() * ph.cos(), th.cos(), -th.sin() * ph.sin()) * r);
+        }
+    }
+    pos.push(DVec3::new(0.0, -r, 0.0));
+    let bottom = (pos.len() - 1) as u32;
+    let ring = |i: usize, j: usize| (1 + (i - 1) * segments + j % segments) as u32;
+    let mut tris = Vec::new();
+    for j in 0..segments {
+        tris.push([0, ring(1, j), ring(1, j + 1)]);
+        tris.push([ring(rings - 1, j), bottom, ring(rings - 1, j + 1)]);
+    }
+    for i in 1..rings - 1 {
+        for j in 0..segments {
+            let (a, b, c, d) = (ring(i, j), ring(i, j + 1), ring(i + 1, j), ring(i + 1, j + 1));
+            tris.push([a, c, b]);
+            tris.push([b, c, d]);
+        }
+    }
+    Mesh::from_triangles(pos, tris)
+}
+
+fn homogeneous(sigma_s: f64, sigma_a: f64) -> Medium {
+    Medium::Homogeneous(Coefficients {
+        sigma_s: [sigma_s; 3],
+        sigma_a: [sigma_a; 3],
+    })
+}
+
+fn camera() -> Camera {
+    Camera::look_at(DVec3::new(0.0, 0.0, 3.0), DVec3::ZERO, DVec3::Y, 24.0, 1.0).unwrap()
+}
+
+const SMALL: Settings = Settings {
+    width: 8,
+    height: 8,
+    spp: 8,
+    seed: 1,
+};
+
+/// Every pixel's z-score against `expected` (per pixel and channel), with
+/// variance of the pixel's mean the larger of `var` and the render's own
+/// sample variance; the two-sided p-value of the worst pixel after a
+/// Bonferroni correction over all of them.
+fn worst_p(frame: &Frame, expected: impl Fn(usize) -> f64, var: impl Fn(usize) -> f64) -> f64 {
+    let n = (frame.beauty.len() * 3) as f64;
+    let mut worst: f64 = 1.0;
+    for i in 0..frame.beauty.len() {
+        for c in 0..3 {
+            let diff = frame.beauty[i][c] as f64 - expected(i);
+            let var = var(i).max(frame.variance[i][c] as f64);
+            let p = if var > 0.0 {
+                normal_two_sided_p(diff / var.sqrt())
+            } else if diff.abs() < 1e-6 {
+                1.0
+            } else {
+                0.0
+            };
+            worst = worst.min((p * n).min(1.0));
+        }
+    }
+    worst
+}
+
+/// A white furnace: a non-absorbing medium under a uniform white environment
+/// gives back exactly the environment, whether the boundary is index-matched
+/// or refracts; absorption makes it darker.
+#[test]
+fn furnace_gives_back_the_environment() {
+    let mesh = sphere(0.5, 12, 24);
+    for eta in [1.0, 1.5] {
+        for tracking in [Tracking::Delta, Tracking::March] {
+            let mut scene = Scene::new(
+                &mesh,
+                Boundary { eta, roughness: 1.0 },
+                homogeneous(40.0, 0.0),
+                TwoLobe::STONE,
+                vec![],
+                Environment::Constant([1.0; 3]),
+            );
+            scene.tracking = tracking;
+            let f = render(&scene, &camera(), &SMALL);
+            assert!(f.beauty.iter().any(|p| p[3] == 1.0), "the sphere is in view");
+            let p = worst_p(&f, |_| 1.0, |_| 0.0);
+            assert!(p > 1e-3, "η {eta} {tracking:?}: worst pixel p = {p}");
+            // Absorption switched on: the stone's pixels fall below 1.
+            scene.medium = homogeneous(40.0, 2.0);
+            let g = render(&scene, &camera(), &SMALL);
+            let stone: Vec<usize> = (0..g.beauty.len()).filter(|&i| g.beauty[i][3] == 1.0).collect();
+            let n = stone.len() as f64;
+            let mean = stone.iter().map(|&i| g.beauty[i][0] as f64).sum::<f64>() / n;
+            let var = stone.iter().map(|&i| g.variance[i][0] as f64).sum::<f64>() / (n * n);
+            assert!((1.0 - mean) / var.sqrt() > 5.0, "η {eta}: mean {mean} ± {}", var.sqrt());
+        }
+    }
+}
+
+/// A pure absorber with an index-matched boundary transmits `exp(-σa L)` of
+/// the white environment along a chord of length L. The expected pixel is
+/// that integrated over the pixel by quadrature, with the chord from the
+/// scene's own intersections.
+#[test]
+fn pure_absorber_transmits_beer_lambert() {
+    let mesh = sphere(0.5, 16, 32);
+    let sigma_a = 3.0;
+    for tracking in [Tracking::Delta, Tracking::March] {
+        let mut scene = Scene::new(
+            &mesh,
+            Boundary::MATCHED,
+            homogeneous(0.0, sigma_a),
+            TwoLobe::ISOTROPIC,
+            vec![],
+            Environment::Constant([1.0; 3]),
+        );
+        scene.tracking = tracking;
+        let cam = camera();
+        let settings = Settings {
+            spp: 1024,
+            ..SMALL
+        };
+        let f = render(&scene, &cam, &settings);
+        let q = 24;
+        let expected: Vec<(f64, f64)> = (0..f.beauty.len())
+            .map(|i| {
+                let (x, y) = (i % f.width, i / f.width);
+                let vals: Vec<f64> = (0..q * q)
+                    .map(|s| {
+                        let u = (x as f64 + ((s % q) as f64 + 0.5) / q as f64) / f.width as f64;
+                        let v = (y as f64 + ((s / q) as f64 + 0.5) / q as f64) / f.height as f64;
+                        let d = cam.ray(u, v);
+                        let Some(a) = scene.bvh.closest_hit(cam.eye, d, 1e-9, f64::INFINITY) else {
+                            return 1.0;
+                        };
+                        let from = cam.eye + d * a.t;
+                        let b = scene.bvh.closest_hit(from, d, 1e-7, f64::INFINITY).map_or(0.0, |b| b.t);
+                        (-sigma_a * b).exp()
+                    })
+                    .collect();
+                let mean = vals.iter().sum::<f64>() / vals.len() as f64;
+                let var = vals.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / vals.len() as f64;
+                // The quadrature's own error, taken as that of a random mean.
+                (mean, var / vals.len() as f64)
+            })
+            .collect();
+        // Each sample returns 1 (transmitted) or 0, so the variance of a pixel's
+        // mean is μ(1 - μ)/spp for its expected value μ; the sample variance is
+        // zero whenever all of a pixel's few samples agree.
+        let spp = settings.spp as f64;
+        let p = worst_p(
+            &f,
+            |i| expected[i].0,
+            |i| expected[i].0 * (1.0 - expected[i].0) / spp + expected[i].1,
+        );
+        assert!(p > 1e-3, "{tracking:?}: worst pixel p = {p}");
+        // And the whole image, where a few per cent off would show.
+        let (mut diff, mut var) = (0.0, 0.0);
+        for (i, e) in expected.iter().enumerate() {
+            diff += (0..3).map(|c| f.beauty[i][c] as f64 - e.0).sum::<f64>();
+            var += 3.0 * (e.0 * (1.0 - e.0) / spp + e.1);
+        }
+        let z = diff / var.sqrt();
+        assert!(z.abs() < 3.3, "{tracking:?}: image z = {z}");
+        // The chord matters: the centre is darker than the rim.
+        assert!(expected[27].0 < 0.3 && f.beauty[27][0] < 0.3, "{:?}", f.beauty[27]);
+    }
+}
+
+/// Light from a point light reaches the camera only through the medium's
+/// scattering: no light, no image; no scattering, no image.
+#[test]
+fn point_light_is_seen_through_scattering() {
+    let mesh = sphere(0.5, 12, 24);
+    let light = Light::Point {
+        position: DVec3::new(1.0, 2.0, 2.0),
+        intensity: [5.0; 3],
+    };
+    let make = |medium: Medium, lights: Vec<Light>| {
+        Scene::new(
+            &mesh,
+            Boundary { eta: 1.5, roughness: 1.0 },
+            medium,
+            TwoLobe::STONE,
+            lights,
+            Environment::Constant([0.0; 3]),
+        )
+    };
+    let lit = render(&make(homogeneous(20.0, 0.5), vec![light.clone()]), &camera(), &SMALL);
+    assert!(lit.mean()[0] > 0.01, "{:?}", lit.mean());
+    let total: f64 = lit.direct.iter().map(|p| p[0] as f64).sum();
+    let indirect: f64 = lit.indirect.iter().map(|p| p[0] as f64).sum();
+    assert!(total > 0.0 && indirect > 0.0, "{total} {indirect}");
+    let dark = render(&make(homogeneous(20.0, 0.5), vec![]), &camera(), &SMALL);
+    assert_eq!(dark.mean(), [0.0; 3]);
+    let clear = render(&make(homogeneous(0.0, 0.5), vec![light]), &camera(), &SMALL);
+    assert_eq!(clear.mean(), [0.0; 3]);
+}
+
+/// The same seed gives the same pixels on one thread and on several; another
+/// seed gives other pixels.
+#[test]
+fn frame_does_not_depend_on_threads() {
+    let mesh = sphere(0.5, 8, 16);
+    let scene = Scene::new(
+        &mesh,
+        Boundary { eta: 1.5, roughness: 1.0 },
+        homogeneous(30.0, 1.0),
+        TwoLobe::STONE,
+        vec![Light::Sun {
+            direction: DVec3::new(0.3, 1.0, 0.5).normalize(),
+            irradiance: [2.0; 3],
+            half_angle: 0.01,
+        }],
+        Environment::Constant([0.2, 0.3, 0.4]),
+    );
+    let run = |threads: usize, seed: u64| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| render(&scene, &camera(), &Settings { seed, ..SMALL }))
+    };
+    let one = run(1, 4);
+    assert_eq!(one, run(3, 4));
+    assert_ne!(one, run(3, 5));
+}

@@ -45,6 +45,11 @@
 //!   [`sim::context::StepContext`] and [`sim::transport::coupled_substep`].
 //! - [`surface`]: the weathered surface ([`surface::extract`],
 //!   [`surface::surface_of`], [`surface::decimate()`]).
+//! - [`render`]: the reference renderer ([`render::Scene`],
+//!   [`render::render()`], [`render::Frame`]) and its models
+//!   ([`render::phase`], [`render::boundary`], [`render::medium`],
+//!   [`render::light`], [`render::camera`], [`render::integrator`]);
+//!   frames are written by [`io::exr`].
 //! - [`alloc`]: the huge-page allocator switch.
 
 // `!(x > 0.0)` is how lengths, counts and goals from input are checked: it
@@ -62,9 +67,9 @@ pub mod io;
 pub mod mesh;
 pub mod pipeline;
 pub mod quarry;
+pub mod render;
 pub mod sim;
 pub mod slab;
 pub mod surface;
 pub mod volume;
 pub mod voxelize;
-pub mod render;

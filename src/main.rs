@@ -4,6 +4,8 @@
 // No function over 120 lines (clippy.toml).
 #![warn(clippy::too_many_lines)]
 
+mod cli;
+
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -63,6 +65,11 @@ enum Command {
     /// `density` or the first fog volume; every other float grid becomes a
     /// per-vertex attribute and `Cd` the colours.
     Surface(SurfaceArgs),
+    /// Render a reference frame of the stone (Dorsey et al. 1999, section 5):
+    /// Monte Carlo subsurface scattering through a Fresnel boundary, written
+    /// as a multi-layer EXR (beauty, direct, indirect, albedo, normal, depth,
+    /// variance) with a PNG preview beside it.
+    Render(cli::render::RenderArgs),
     /// Run the whole pipeline, as far as it exists, on an embedded default mesh.
     Demo(DemoArgs),
 }
@@ -363,6 +370,7 @@ fn run(command: Command) -> Result<()> {
         Command::Exposure(args) => args.run(),
         Command::Weather(args) => args.run(),
         Command::Surface(args) => args.run(),
+        Command::Render(args) => args.run(),
         Command::Demo(args) => args.run(),
     }
 }
@@ -624,7 +632,10 @@ impl DemoArgs {
 }
 
 /// Prints `summary` as pretty JSON with `json`, else as its text.
-fn print_summary<T: serde::Serialize + std::fmt::Display>(summary: &T, json: bool) -> Result<()> {
+pub(crate) fn print_summary<T: serde::Serialize + std::fmt::Display>(
+    summary: &T,
+    json: bool,
+) -> Result<()> {
     if json {
         println!("{}", serde_json::to_string_pretty(summary)?);
     } else {

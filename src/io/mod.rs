@@ -9,6 +9,7 @@
 //! [`write_atomic`]; their file-level error is [`MeshWriteError`].
 
 pub(crate) mod cage;
+pub mod exr;
 pub(crate) mod gltf;
 pub mod gltf_write;
 pub mod obj;

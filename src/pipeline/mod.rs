@@ -8,6 +8,7 @@ pub mod inspect;
 pub mod inspect_vdb;
 pub mod outputs;
 pub mod quarry;
+pub mod render;
 pub mod slabs;
 pub mod surface;
 pub mod voxelize;

@@ -148,8 +148,14 @@ mod tests {
     /// Roughness lowers reflection, most at normal incidence.
     #[test]
     fn roughness_exponent_lowers_reflection() {
-        let smooth = Boundary { eta: 1.5, roughness: 1.0 };
-        let rough = Boundary { eta: 1.5, roughness: 2.0 };
+        let smooth = Boundary {
+            eta: 1.5,
+            roughness: 1.0,
+        };
+        let rough = Boundary {
+            eta: 1.5,
+            roughness: 2.0,
+        };
         let n = DVec3::Z;
         let normal = -DVec3::Z;
         let grazing = DVec3::new(0.99, 0.0, -(1.0f64 - 0.99 * 0.99).sqrt());
@@ -160,7 +166,9 @@ mod tests {
         let g1 = rough.reflectance(grazing, n, true);
         assert!(g1 / g0 > r1 / r0);
         // Transmission picks the refracted side; reflection keeps the side.
-        assert!(matches!(smooth.cross(normal, n, true, 0.5), Crossing::Transmitted(t) if t.z < 0.0));
+        assert!(
+            matches!(smooth.cross(normal, n, true, 0.5), Crossing::Transmitted(t) if t.z < 0.0)
+        );
         assert!(matches!(smooth.cross(normal, n, true, 0.01), Crossing::Reflected(r) if r.z > 0.0));
     }
 }

@@ -50,7 +50,9 @@ impl Camera {
         if !(fov_deg > 0.0 && fov_deg < 180.0) {
             return Err(CameraError::Fov(fov_deg));
         }
-        let forward = (target - eye).try_normalize().ok_or(CameraError::NoDirection)?;
+        let forward = (target - eye)
+            .try_normalize()
+            .ok_or(CameraError::NoDirection)?;
         let right = forward.cross(up).try_normalize().ok_or(CameraError::Up)?;
         let up = right.cross(forward);
         Ok(Camera {
@@ -70,11 +72,17 @@ impl Camera {
         let center = (lo + hi) / 2.0;
         let radius = ((hi - lo).length() / 2.0).max(1e-6);
         // The file's up axis, and "front" taken as +Z for Y-up and -Y for Z-up.
-        let front = if up.z.abs() > 0.5 { -DVec3::Y } else { DVec3::Z };
+        let front = if up.z.abs() > 0.5 {
+            -DVec3::Y
+        } else {
+            DVec3::Z
+        };
         let side = front.cross(up);
         let dir = (front * 1.0 + side * 0.55 + up * 0.45).normalize();
         let fov: f64 = 30.0;
-        let half = (fov.to_radians() / 2.0).tan().min((fov.to_radians() / 2.0).tan() * aspect);
+        let half = (fov.to_radians() / 2.0)
+            .tan()
+            .min((fov.to_radians() / 2.0).tan() * aspect);
         let distance = radius * 1.08 / half.atan().sin();
         // The inputs are finite and the direction not parallel to up.
         Camera::look_at(center + dir * distance, center, up, fov, aspect).unwrap_or(Camera {
@@ -92,6 +100,12 @@ impl Camera {
         let x = (2.0 * u - 1.0) * self.tan_half * self.aspect;
         let y = (1.0 - 2.0 * v) * self.tan_half;
         (self.forward + self.right * x + self.up * y).normalize()
+    }
+
+    /// The camera's unit axes in the world: right, up, and back (from the
+    /// target toward the eye).
+    pub fn frame(&self) -> (DVec3, DVec3, DVec3) {
+        (self.right, self.up, -self.forward)
     }
 
     /// Distance along the view axis (the depth AOV) of a point.

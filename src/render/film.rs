@@ -60,6 +60,8 @@ pub struct Frame {
     pub width: usize,
     pub height: usize,
     pub spp: usize,
+    /// The seed the samples were drawn with.
+    pub seed: u64,
     /// RGB and alpha (coverage).
     pub beauty: Vec<[f32; 4]>,
     /// Variance of each pixel's mean, per channel.
@@ -74,13 +76,21 @@ pub struct Frame {
 }
 
 impl Frame {
-    /// The frame of `pixels` (row-major) of `spp` samples each.
-    pub fn from_pixels(width: usize, height: usize, spp: usize, pixels: Vec<Pixel>) -> Frame {
+    /// The frame of `pixels` (row-major) of `spp` samples each, drawn with
+    /// `seed`.
+    pub fn from_pixels(
+        width: usize,
+        height: usize,
+        spp: usize,
+        seed: u64,
+        pixels: Vec<Pixel>,
+    ) -> Frame {
         let n = spp.max(1) as f64;
         let mut f = Frame {
             width,
             height,
             spp,
+            seed,
             beauty: Vec::with_capacity(pixels.len()),
             variance: Vec::with_capacity(pixels.len()),
             direct: Vec::with_capacity(pixels.len()),
@@ -155,7 +165,7 @@ mod tests {
             });
             p.add(&[r; 3], surf);
         }
-        let f = Frame::from_pixels(1, 1, 4, vec![p]);
+        let f = Frame::from_pixels(1, 1, 4, 0, vec![p]);
         assert_eq!(f.beauty[0], [3.0, 3.0, 3.0, 0.5]);
         // Sample variance 14/3, of the mean 14/12.
         assert!((f.variance[0][0] - 14.0 / 12.0).abs() < 1e-6);

@@ -12,13 +12,27 @@
 //! multiplied by the single-scattering albedo σs/σt, a shadow ray is sent to
 //! each light, and the phase function picks the next direction.
 //!
-//! Shadow rays go straight to the light: their transmittance is estimated by
-//! ratio tracking (Novák et al. 2014) in delta-tracking mode, by marching
-//! otherwise, and multiplied by the boundary's transmitted fraction `1 - F^k`
-//! where they cross it. With an index-matched boundary that is exact; with a
-//! refracting one it is the paper's approximation (a straight ray stands in for
-//! the refracted one, which a point light would only reach through a caustic).
-//! The environment is reached by paths that leave the scene.
+//! Direct light reaches a collision through the boundary. With an
+//! index-matched boundary the shadow ray goes straight to the light, its
+//! transmittance estimated by ratio tracking (Novák et al. 2014) in
+//! delta-tracking mode, by marching otherwise. With a refracting boundary a
+//! straight ray would miss the light that refracts in (and be totally
+//! reflected beyond the critical angle), so the light is found along its
+//! refracted path, the boundary taken as locally flat (the single-scattering
+//! term of Hanrahan and Krueger 1993 and of Jensen et al. 2001): the straight
+//! ray toward the light finds the surface and its normal, the light refracted
+//! there (travelling along `wt` inside) is followed back from the collision to
+//! the point `x` where it enters, and from `x` a straight ray to the light
+//! checks what shadows it outside. The beam delivers
+//! `E · (1 - F^k) · cos θ_i / cos θ_t` (its irradiance outside, less the
+//! reflected part, concentrated by the narrower beam inside), attenuated from
+//! `x` to the collision. On a plane this is exact.
+//!
+//! Radiance crossing into the stone is divided by η² and multiplied by η²
+//! leaving it (the radiance of a beam scales with the square of the index;
+//! pbrt-v4's dielectric BTDF in radiance mode); a camera path's weight carries
+//! the factor, so that light brought in by a refracted shadow ray, which
+//! crosses the boundary once, is counted right.
 //!
 //! `direct` collects light that scattered at most once in the medium (the
 //! environment seen through the boundary, single scattering); `indirect` the
@@ -63,7 +77,7 @@ pub struct FirstHit {
     pub normal: DVec3,
 }
 
-enum Flight {
+pub(super) enum Flight {
     /// A real collision at distance t with the coefficients there.
     Collision(f64, Coefficients),
     /// No collision before the segment's end.
@@ -72,7 +86,7 @@ enum Flight {
 
 impl Scene {
     /// The unit geometric normal of triangle `i`.
-    fn normal(&self, i: u32) -> DVec3 {
+    pub(super) fn normal(&self, i: u32) -> DVec3 {
         let [a, b, c] = self.triangles[i as usize];
         (b - a).cross(c - a).normalize_or(DVec3::Z)
     }
@@ -94,6 +108,8 @@ impl Scene {
         let mut beta = 1.0;
         let mut scatterings = 0usize;
         let mut surface_events = 0usize;
+        // The last boundary point met and its normal toward the path's side.
+        let mut surface = (o, DVec3::ZERO);
         while scatterings < MAX_COLLISIONS && surface_events < MAX_SURFACE_EVENTS {
             let hit = self.bvh.closest_hit(o, d, self.epsilon, f64::INFINITY);
             let t_hit = hit.map_or(f64::INFINITY, |h| h.t);
@@ -108,6 +124,16 @@ impl Scene {
                         out.direct += light;
                     } else {
                         out.indirect += light;
+                    }
+                    if let Some(map) = self.photons.as_ref().filter(|_| scatterings >= self.gather)
+                    {
+                        // The map holds the rest of the light arriving here:
+                        // σt ∫ p L dω', of which the path, its weight already
+                        // multiplied by σs/σt, takes ∫ p L dω'.
+                        let depth = (p - surface.0).dot(surface.1);
+                        let density = map.collision_density(self, p, d, c, depth);
+                        out.indirect += beta * density / sigma_t;
+                        break;
                     }
                     if beta < 0.25 {
                         if rng.next() >= beta * 4.0 {
@@ -135,10 +161,14 @@ impl Scene {
                 Crossing::Reflected(r) => d = r,
                 Crossing::Transmitted(t) => {
                     d = t;
+                    let eta2 = self.boundary.eta * self.boundary.eta;
+                    beta *= if inside { eta2 } else { 1.0 / eta2 };
                     inside = !inside;
                 }
             }
             o = p;
+            // Oriented toward the side the path goes on into.
+            surface = (p, if n.dot(d) > 0.0 { n } else { -n });
             surface_events += 1;
         }
         out
@@ -149,27 +179,108 @@ impl Scene {
     fn direct_light(&self, p: DVec3, d: DVec3, c: usize, rng: &mut Rng) -> f64 {
         let mut sum = 0.0;
         for light in &self.lights {
-            let Some(s) = light.sample(p, rng.next2()) else {
+            let u = rng.next2();
+            let Some(s) = light.sample(p, u) else {
                 continue;
             };
-            // Light travels along s.wi reversed, then scatters toward -d:
-            // the angle between the directions of travel is that of -wi and -d.
-            let f = self.phase.eval(s.wi.dot(d));
-            if f <= 0.0 || s.weight[c] <= 0.0 {
+            if s.weight[c] <= 0.0 {
                 continue;
             }
-            sum += s.weight[c] * f * self.shadow(p, s.wi, s.distance, c, rng);
+            if self.boundary.eta == 1.0 {
+                // Light travels along s.wi reversed, then scatters toward -d:
+                // the angle between the directions of travel is that of -wi
+                // and -d.
+                let f = self.phase.eval(s.wi.dot(d));
+                if f > 0.0 {
+                    sum += s.weight[c] * f * self.shadow(p, s.wi, s.distance, true, c, rng);
+                }
+            } else {
+                sum += self.refracted_light(p, d, light, s.wi, u, c, rng);
+            }
         }
         sum
     }
 
-    /// Transmittance from `p` inside the medium to a light at `distance` along
-    /// `wi`, through every boundary on the way.
-    fn shadow(&self, p: DVec3, wi: DVec3, distance: f64, c: usize, rng: &mut Rng) -> f64 {
+    /// The light of `light` refracted into the stone and scattered at `p`
+    /// into `-d` (see the module doc); `wi` is the straight direction toward
+    /// the light and `u` the numbers that sampled it.
+    #[allow(clippy::too_many_arguments)]
+    fn refracted_light(
+        &self,
+        p: DVec3,
+        d: DVec3,
+        light: &super::Light,
+        wi: DVec3,
+        u: [f64; 2],
+        c: usize,
+        rng: &mut Rng,
+    ) -> f64 {
+        let eta = self.boundary.eta;
+        // The surface toward the light, and the refracted beam there.
+        let Some(h1) = self.bvh.closest_hit(p, wi, self.epsilon, f64::INFINITY) else {
+            return 0.0;
+        };
+        let n1 = self.outward(h1.triangle, wi);
+        let depth = h1.t * n1.dot(wi);
+        if self.minorant[c] * depth > 30.0 {
+            return 0.0;
+        }
+        let Some(wt1) = super::boundary::refract(-wi, n1, eta) else {
+            return 0.0;
+        };
+        // Back along the beam to where it enters.
+        let Some(h2) = self.bvh.closest_hit(p, -wt1, self.epsilon, f64::INFINITY) else {
+            return 0.0;
+        };
+        let x = p - wt1 * h2.t;
+        let n = self.outward(h2.triangle, -wt1);
+        let Some(s) = light.sample(x, u) else {
+            return 0.0;
+        };
+        let cos_i = n.dot(s.wi);
+        if !(cos_i > 0.0) || s.weight[c] <= 0.0 {
+            return 0.0;
+        }
+        let Some(wt) = super::boundary::refract(-s.wi, n, eta) else {
+            return 0.0;
+        };
+        let cos_t = -wt.dot(n);
+        let f = self.phase.eval(-wt.dot(d));
+        if !(f > 0.0 && cos_t > 0.0) {
+            return 0.0;
+        }
+        let beam = s.weight[c] * (1.0 - self.boundary.reflectance(s.wi, n, true)) * cos_i / cos_t;
+        let inside = self.transmittance(p, -wt1, h2.t, c, rng);
+        if inside <= 0.0 {
+            return 0.0;
+        }
+        beam * f * inside * self.shadow(x, s.wi, s.distance, false, c, rng)
+    }
+
+    /// The normal of triangle `i` on the side `w` leaves through.
+    fn outward(&self, i: u32, w: DVec3) -> DVec3 {
+        let n = self.normal(i);
+        if n.dot(w) >= 0.0 {
+            n
+        } else {
+            -n
+        }
+    }
+
+    /// Transmittance from `p` (inside the medium or not) to a light at
+    /// `distance` along `wi`, through every boundary on the way.
+    fn shadow(
+        &self,
+        p: DVec3,
+        wi: DVec3,
+        distance: f64,
+        mut inside: bool,
+        c: usize,
+        rng: &mut Rng,
+    ) -> f64 {
         let mut tr = 1.0;
         let mut o = p;
         let mut left = distance;
-        let mut inside = true;
         for _ in 0..MAX_SURFACE_EVENTS {
             let hit = self.bvh.closest_hit(o, wi, self.epsilon, left);
             let seg = hit.map_or(left, |h| h.t);
@@ -179,7 +290,10 @@ impl Scene {
             let Some(h) = hit else {
                 return tr;
             };
-            tr *= 1.0 - self.boundary.reflectance(wi, self.normal(h.triangle), !inside);
+            tr *= 1.0
+                - self
+                    .boundary
+                    .reflectance(wi, self.normal(h.triangle), !inside);
             if tr <= 0.0 {
                 return 0.0;
             }
@@ -191,7 +305,7 @@ impl Scene {
     }
 
     /// Finds the first real collision along `o + t d` for t < `t_max`.
-    fn fly(&self, o: DVec3, d: DVec3, t_max: f64, c: usize, rng: &mut Rng) -> Flight {
+    pub(super) fn fly(&self, o: DVec3, d: DVec3, t_max: f64, c: usize, rng: &mut Rng) -> Flight {
         let maj = self.majorant[c];
         if !(maj > 0.0) {
             return Flight::Through;

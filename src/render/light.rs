@@ -19,7 +19,10 @@ use std::f64::consts::PI;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Light {
     /// A point at `position` (m) with radiant intensity `intensity` (W/sr).
-    Point { position: DVec3, intensity: [f64; 3] },
+    Point {
+        position: DVec3,
+        intensity: [f64; 3],
+    },
     /// The sun in direction `direction` (unit, from the scene toward the sun)
     /// with irradiance `irradiance` (W/m²) and angular radius `half_angle`
     /// (radians; 0 makes it a directional light).
@@ -46,7 +49,10 @@ impl Light {
     /// A direction toward the light from `p`, from two uniform numbers.
     pub fn sample(&self, p: DVec3, u: [f64; 2]) -> Option<LightSample> {
         match *self {
-            Light::Point { position, intensity } => {
+            Light::Point {
+                position,
+                intensity,
+            } => {
                 let d = position - p;
                 let r2 = d.length_squared();
                 if !(r2 > 0.0) {

@@ -40,6 +40,7 @@ pub struct StoneMedium {
     stone: Stone,
     phases: Vec<Coefficients>,
     majorant: [f64; 3],
+    minorant: [f64; 3],
 }
 
 impl StoneMedium {
@@ -55,15 +56,18 @@ impl StoneMedium {
             })
             .collect();
         let mut majorant = [0.0; 3];
+        let mut minorant = [f64::INFINITY; 3];
         for c in &phases {
             for k in 0..3 {
                 majorant[k] = f64::max(majorant[k], c.sigma_s[k] + c.sigma_a[k]);
+                minorant[k] = f64::min(minorant[k], c.sigma_s[k] + c.sigma_a[k]);
             }
         }
         StoneMedium {
             stone,
             phases,
             majorant,
+            minorant,
         }
     }
 }
@@ -82,6 +86,14 @@ impl Medium {
         match self {
             Medium::Homogeneous(c) => [0, 1, 2].map(|k| c.sigma_s[k] + c.sigma_a[k]),
             Medium::Stone(s) => s.majorant,
+        }
+    }
+
+    /// A lower bound on σt per channel over the whole medium.
+    pub fn minorant(&self) -> [f64; 3] {
+        match self {
+            Medium::Homogeneous(c) => [0, 1, 2].map(|k| c.sigma_s[k] + c.sigma_a[k]),
+            Medium::Stone(s) => s.minorant,
         }
     }
 
@@ -122,6 +134,7 @@ mod tests {
                 let reduced = c.sigma_s[k] * (1.0 - phase.mean_cosine()) / 1000.0;
                 assert!((reduced - ph.scattering[k]).abs() < 1e-12);
                 assert!(c.sigma_s[k] + c.sigma_a[k] <= m.majorant()[k]);
+                assert!(c.sigma_s[k] + c.sigma_a[k] >= m.minorant()[k]);
             }
             seen_matrix |= ph.name == "matrix";
             if ph.name == "matrix" {

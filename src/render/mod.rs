@@ -20,6 +20,7 @@ pub mod integrator;
 pub mod light;
 pub mod medium;
 pub mod phase;
+pub mod photon;
 pub mod rng;
 #[cfg(test)]
 pub(crate) mod stats;
@@ -49,10 +50,19 @@ pub struct Scene {
     pub boundary: Boundary,
     pub medium: Medium,
     majorant: [f64; 3],
+    minorant: [f64; 3],
     pub phase: TwoLobe,
     pub lights: Vec<Light>,
     pub environment: Environment,
     pub tracking: Tracking,
+    /// The volume photon map; without one, paths random-walk to the end.
+    pub photons: Option<photon::PhotonMap>,
+    /// With a photon map: the collisions a camera path makes (gathering
+    /// direct light at each) before it looks the rest up in the map.
+    pub gather: usize,
+    /// The bounding sphere of the surface, m.
+    center: DVec3,
+    radius: f64,
 }
 
 impl Scene {
@@ -70,10 +80,10 @@ impl Scene {
             .iter()
             .map(|t| t.map(|v| mesh.positions[v as usize]))
             .collect();
-        let size = mesh
-            .bounds()
-            .map_or(1.0, |(lo, hi)| (hi - lo).abs().max_element().max(1e-9));
+        let (lo, hi) = mesh.bounds().unwrap_or((DVec3::ZERO, DVec3::ZERO));
+        let size = (hi - lo).abs().max_element().max(1e-9);
         let majorant = medium.majorant();
+        let minorant = medium.minorant();
         Scene {
             bvh: Bvh::new(triangles.as_slice()),
             triangles,
@@ -81,10 +91,15 @@ impl Scene {
             boundary,
             medium,
             majorant,
+            minorant,
             phase,
             lights,
             environment,
             tracking: Tracking::Delta,
+            photons: None,
+            gather: photon::GATHER,
+            center: (lo + hi) / 2.0,
+            radius: ((hi - lo).length() / 2.0).max(1e-9),
         }
     }
 }
@@ -115,7 +130,13 @@ pub fn render(scene: &Scene, camera: &Camera, settings: &Settings) -> Frame {
                 .collect()
         })
         .collect();
-    Frame::from_pixels(width, height, spp, rows.into_iter().flatten().collect())
+    Frame::from_pixels(
+        width,
+        height,
+        spp,
+        seed,
+        rows.into_iter().flatten().collect(),
+    )
 }
 
 fn render_pixel(
@@ -140,11 +161,14 @@ fn render_pixel(
         for (c, r) in radiance.iter_mut().enumerate() {
             *r = scene.trace(camera.eye, d, c, &mut rng);
         }
-        px.add(&radiance, hit.map(|h| film::Surface {
-            albedo: scene.medium.color(h.point),
-            normal: h.normal,
-            depth: camera.depth(h.point),
-        }));
+        px.add(
+            &radiance,
+            hit.map(|h| film::Surface {
+                albedo: scene.medium.color(h.point),
+                normal: h.normal,
+                depth: camera.depth(h.point),
+            }),
+        );
     }
     px
 }

@@ -93,8 +93,7 @@ impl TwoLobe {
 
     /// The mean cosine ḡ of the mixture; σs = σs' / (1 - ḡ).
     pub fn mean_cosine(&self) -> f64 {
-        self.weight * self.forward.mean_cosine()
-            + (1.0 - self.weight) * self.backward.mean_cosine()
+        self.weight * self.forward.mean_cosine() + (1.0 - self.weight) * self.backward.mean_cosine()
     }
 
     /// A new direction of travel after scattering light travelling along `d`

@@ -4,6 +4,7 @@
 
 use super::stats::normal_two_sided_p;
 use super::*;
+use super::{boundary, photon};
 use crate::mesh::Mesh;
 
 /// A closed UV sphere of radius `r` at the origin, outward-facing.
@@ -26,7 +27,12 @@ pub(crate) fn sphere(r: f64, rings: usize, segments: usize) -> Mesh {
     }
     for i in 1..rings - 1 {
         for j in 0..segments {
-            let (a, b, c, d) = (ring(i, j), ring(i, j + 1), ring(i + 1, j), ring(i + 1, j + 1));
+            let (a, b, c, d) = (
+                ring(i, j),
+                ring(i, j + 1),
+                ring(i + 1, j),
+                ring(i + 1, j + 1),
+            );
             tris.push([a, c, b]);
             tris.push([b, c, d]);
         }
@@ -86,7 +92,10 @@ fn furnace_gives_back_the_environment() {
         for tracking in [Tracking::Delta, Tracking::March] {
             let mut scene = Scene::new(
                 &mesh,
-                Boundary { eta, roughness: 1.0 },
+                Boundary {
+                    eta,
+                    roughness: 1.0,
+                },
                 homogeneous(40.0, 0.0),
                 TwoLobe::STONE,
                 vec![],
@@ -94,17 +103,26 @@ fn furnace_gives_back_the_environment() {
             );
             scene.tracking = tracking;
             let f = render(&scene, &camera(), &SMALL);
-            assert!(f.beauty.iter().any(|p| p[3] == 1.0), "the sphere is in view");
+            assert!(
+                f.beauty.iter().any(|p| p[3] == 1.0),
+                "the sphere is in view"
+            );
             let p = worst_p(&f, |_| 1.0, |_| 0.0);
             assert!(p > 1e-3, "η {eta} {tracking:?}: worst pixel p = {p}");
             // Absorption switched on: the stone's pixels fall below 1.
             scene.medium = homogeneous(40.0, 2.0);
             let g = render(&scene, &camera(), &SMALL);
-            let stone: Vec<usize> = (0..g.beauty.len()).filter(|&i| g.beauty[i][3] == 1.0).collect();
+            let stone: Vec<usize> = (0..g.beauty.len())
+                .filter(|&i| g.beauty[i][3] == 1.0)
+                .collect();
             let n = stone.len() as f64;
             let mean = stone.iter().map(|&i| g.beauty[i][0] as f64).sum::<f64>() / n;
             let var = stone.iter().map(|&i| g.variance[i][0] as f64).sum::<f64>() / (n * n);
-            assert!((1.0 - mean) / var.sqrt() > 5.0, "η {eta}: mean {mean} ± {}", var.sqrt());
+            assert!(
+                (1.0 - mean) / var.sqrt() > 5.0,
+                "η {eta}: mean {mean} ± {}",
+                var.sqrt()
+            );
         }
     }
 }
@@ -128,10 +146,7 @@ fn pure_absorber_transmits_beer_lambert() {
         );
         scene.tracking = tracking;
         let cam = camera();
-        let settings = Settings {
-            spp: 1024,
-            ..SMALL
-        };
+        let settings = Settings { spp: 1024, ..SMALL };
         let f = render(&scene, &cam, &settings);
         let q = 24;
         let expected: Vec<(f64, f64)> = (0..f.beauty.len())
@@ -146,7 +161,10 @@ fn pure_absorber_transmits_beer_lambert() {
                             return 1.0;
                         };
                         let from = cam.eye + d * a.t;
-                        let b = scene.bvh.closest_hit(from, d, 1e-7, f64::INFINITY).map_or(0.0, |b| b.t);
+                        let b = scene
+                            .bvh
+                            .closest_hit(from, d, 1e-7, f64::INFINITY)
+                            .map_or(0.0, |b| b.t);
                         (-sigma_a * b).exp()
                     })
                     .collect();
@@ -175,7 +193,11 @@ fn pure_absorber_transmits_beer_lambert() {
         let z = diff / var.sqrt();
         assert!(z.abs() < 3.3, "{tracking:?}: image z = {z}");
         // The chord matters: the centre is darker than the rim.
-        assert!(expected[27].0 < 0.3 && f.beauty[27][0] < 0.3, "{:?}", f.beauty[27]);
+        assert!(
+            expected[27].0 < 0.3 && f.beauty[27][0] < 0.3,
+            "{:?}",
+            f.beauty[27]
+        );
     }
 }
 
@@ -191,14 +213,21 @@ fn point_light_is_seen_through_scattering() {
     let make = |medium: Medium, lights: Vec<Light>| {
         Scene::new(
             &mesh,
-            Boundary { eta: 1.5, roughness: 1.0 },
+            Boundary {
+                eta: 1.5,
+                roughness: 1.0,
+            },
             medium,
             TwoLobe::STONE,
             lights,
             Environment::Constant([0.0; 3]),
         )
     };
-    let lit = render(&make(homogeneous(20.0, 0.5), vec![light.clone()]), &camera(), &SMALL);
+    let lit = render(
+        &make(homogeneous(20.0, 0.5), vec![light.clone()]),
+        &camera(),
+        &SMALL,
+    );
     assert!(lit.mean()[0] > 0.01, "{:?}", lit.mean());
     let total: f64 = lit.direct.iter().map(|p| p[0] as f64).sum();
     let indirect: f64 = lit.indirect.iter().map(|p| p[0] as f64).sum();
@@ -216,7 +245,10 @@ fn frame_does_not_depend_on_threads() {
     let mesh = sphere(0.5, 8, 16);
     let scene = Scene::new(
         &mesh,
-        Boundary { eta: 1.5, roughness: 1.0 },
+        Boundary {
+            eta: 1.5,
+            roughness: 1.0,
+        },
         homogeneous(30.0, 1.0),
         TwoLobe::STONE,
         vec![Light::Sun {
@@ -236,4 +268,139 @@ fn frame_does_not_depend_on_threads() {
     let one = run(1, 4);
     assert_eq!(one, run(3, 4));
     assert_ne!(one, run(3, 5));
+}
+
+/// A closed, outward-facing box from `lo` to `hi`.
+pub(crate) fn cuboid(lo: DVec3, hi: DVec3) -> Mesh {
+    let pos: Vec<DVec3> = (0..8)
+        .map(|i| {
+            DVec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            )
+        })
+        .collect();
+    let quads = [
+        [0, 2, 3, 1], // -z
+        [4, 5, 7, 6], // +z
+        [0, 4, 6, 2], // -x
+        [1, 3, 7, 5], // +x
+        [0, 1, 5, 4], // -y
+        [2, 6, 7, 3], // +y
+    ];
+    let tris = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
+    Mesh::from_triangles(pos, tris)
+}
+
+/// Single scattering in a half-space below a refracting boundary, lit by a
+/// sun beyond the critical angle of a straight ray out of the stone
+/// (Hanrahan and Krueger 1993):
+/// `L1 = E (1 - F_i)(1 - F_o)/η² · σs/σt · p · cos θ_i / (cos θ_i' + cos θ_o')`,
+/// with the primes the refracted angles inside. The `direct` AOV holds
+/// exactly the light scattered once. A straight shadow ray would be totally
+/// reflected and give nothing.
+#[test]
+fn refracted_sun_gives_single_scattering_of_a_half_space() {
+    let mesh = cuboid(DVec3::new(-2.0, -1.0, -2.0), DVec3::new(2.0, 0.0, 2.0));
+    let (sigma_s, sigma_a, eta) = (60.0, 40.0, 1.5);
+    let theta_i: f64 = 60f64.to_radians();
+    let sun = DVec3::new(-theta_i.sin(), theta_i.cos(), 0.0);
+    let e = 2.0;
+    let scene = Scene::new(
+        &mesh,
+        Boundary {
+            eta,
+            roughness: 1.0,
+        },
+        homogeneous(sigma_s, sigma_a),
+        TwoLobe::STONE,
+        vec![Light::Sun {
+            direction: sun,
+            irradiance: [e; 3],
+            half_angle: 0.0,
+        }],
+        Environment::Constant([0.0; 3]),
+    );
+    let theta_o: f64 = 30f64.to_radians();
+    let eye = DVec3::new(theta_o.sin(), theta_o.cos(), 0.0) * 3.0;
+    let cam = Camera::look_at(eye, DVec3::ZERO, DVec3::Y, 2.0, 1.0).unwrap();
+    let settings = Settings {
+        width: 8,
+        height: 8,
+        spp: 256,
+        seed: 2,
+    };
+    let f = render(&scene, &cam, &settings);
+    let n = DVec3::Y;
+    let fresnel = |c: f64| boundary::fresnel_dielectric(c, eta);
+    let wt = boundary::refract(-sun, n, eta).unwrap();
+    let diffs: Vec<f64> = (0..64)
+        .map(|i| {
+            let (x, y) = (i % 8, i / 8);
+            let d = cam.ray((x as f64 + 0.5) / 8.0, (y as f64 + 0.5) / 8.0);
+            let d_in = boundary::refract(d, n, eta).unwrap();
+            let p = TwoLobe::STONE.eval(-wt.dot(d_in));
+            let l1 = e * (1.0 - fresnel(sun.y)) * (1.0 - fresnel(-d.y)) / (eta * eta) * sigma_s
+                / (sigma_s + sigma_a)
+                * p
+                * sun.y
+                / (-wt.y - d_in.y);
+            (f.direct[i][1] as f64 - l1) / l1
+        })
+        .collect();
+    let mean = diffs.iter().sum::<f64>() / 64.0;
+    let sd = (diffs.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 63.0).sqrt();
+    let z = mean / (sd / 8.0);
+    assert!(
+        z.abs() < 4.0 && mean.abs() < 0.03,
+        "relative error {mean} ± {}",
+        sd / 8.0
+    );
+}
+
+/// The photon map's estimate approaches the path-traced one on a sphere of
+/// homogeneous medium in a dielectric under a constant environment, as
+/// photons grow.
+#[test]
+fn photon_map_converges_to_path_tracing() {
+    let mesh = sphere(0.5, 16, 32);
+    let mut scene = Scene::new(
+        &mesh,
+        Boundary {
+            eta: 1.5,
+            roughness: 1.0,
+        },
+        homogeneous(8.0, 1.0),
+        TwoLobe::STONE,
+        vec![],
+        Environment::Constant([1.0; 3]),
+    );
+    let settings = Settings {
+        width: 8,
+        height: 8,
+        spp: 2048,
+        seed: 3,
+    };
+    let reference = render(&scene, &camera(), &settings);
+    let stone: Vec<usize> = (0..64).filter(|&i| reference.beauty[i][3] == 1.0).collect();
+    let mean =
+        |f: &Frame| stone.iter().map(|&i| f.beauty[i][1] as f64).sum::<f64>() / stone.len() as f64;
+    let want = mean(&reference);
+    let mut errors = Vec::new();
+    for photons in [1_000, 10_000, 300_000] {
+        scene.photons = Some(photon::PhotonMap::build(&scene, photons, 5));
+        let f = render(&scene, &camera(), &settings);
+        errors.push((mean(&f) - want) / want);
+    }
+    // The bias shrinks with the gathering radius; what is left at 300 000 is
+    // the photons' own noise and the two renders' (each about 0.4 %).
+    assert!(errors[0].abs() > 0.02, "{errors:?}");
+    assert!(
+        errors[2].abs() < errors[0].abs() / 2.0 && errors[2].abs() < 0.02,
+        "{errors:?}"
+    );
 }

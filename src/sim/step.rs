@@ -156,7 +156,12 @@ fn moisture_pass(
     // they are few, as on marble, not in a soaked sandstone.)
     let dry = season == 0.0
         && !sets.sweep
-        && sets.moist * 8 < sets.visit.iter().map(|w| w.count_ones() as usize).sum();
+        && sets.moist * 8
+            < sets
+                .visit
+                .iter()
+                .map(|w| w.count_ones() as usize)
+                .sum::<usize>();
     if dry {
         sets.mark_busy(lat);
     }

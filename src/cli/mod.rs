@@ -1,0 +1,3 @@
+//! Subcommands whose arguments live beside `main.rs`.
+
+pub mod render;

@@ -1,0 +1,416 @@
+//! `stoneweather render INPUT -o FRAME.exr`: a reference frame of the stone
+//! by Monte Carlo subsurface scattering ([`crate::render`]), written as a
+//! multi-layer EXR ([`crate::io::exr`]) with an sRGB PNG preview beside it
+//! (the same path with `.png`).
+//!
+//! INPUT is a mesh file (OBJ, PLY, glTF, USD), rendered as the quarry's fresh
+//! stone, or a `weather` output folder, whose weathered surface
+//! (`weathered.ply`, else `.obj` or `.glb`) is rendered in the job's stone
+//! with the job's seed. Positions are converted to metres by the file's
+//! `metersPerUnit`, so the stone's grains and its translucency come out at
+//! their real size.
+//!
+//! The default view frames the asset from the front right (see
+//! [`crate::render::Camera::framing`]); the default light is a sun from
+//! above the camera's left with a dim blue sky ([`defaults`]).
+
+use crate::io::exr::{read_lat_long, ExrError};
+use crate::io::ReadError;
+use crate::mesh::{Mesh, UpAxis};
+use crate::pipeline::quarry::{load_stone, QuarryJobError};
+use crate::quarry::Stone;
+use crate::render::camera::CameraError;
+use crate::render::photon::PhotonMap;
+use crate::render::{
+    render, Boundary, Camera, Environment, Frame, Light, Medium, Scene, StoneMedium, Tracking,
+    TwoLobe,
+};
+use glam::DVec3;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The defaults of `stoneweather render`.
+pub mod defaults {
+    /// Image size, pixels.
+    pub const WIDTH: usize = 320;
+    pub const HEIGHT: usize = 240;
+    /// Samples per pixel.
+    pub const SPP: usize = 16;
+    /// Photons stored in the volume photon map (0: pure path tracing).
+    pub const PHOTONS: usize = 200_000;
+    /// The most photons stored.
+    pub const MAX_PHOTONS: usize = 50_000_000;
+    pub const SEED: u64 = 1;
+    /// The stone of a mesh input.
+    pub const STONE: &str = "marble";
+    /// The paper's roughness exponent k (1: a polished surface).
+    pub const ROUGHNESS: f64 = 1.0;
+    /// The sun's irradiance, W/m², its angular radius (degrees) and its
+    /// direction in the camera's frame (right, up, back toward the camera).
+    pub const SUN_IRRADIANCE: f64 = 3.0;
+    pub const SUN_HALF_ANGLE_DEG: f64 = 0.265;
+    pub const SUN_IN_VIEW: [f64; 3] = [-0.5, 0.8, 0.45];
+    /// The sky's constant radiance, W/(m²·sr).
+    pub const SKY: [f64; 3] = [0.10, 0.12, 0.16];
+    /// The largest image side, pixels, and samples per pixel.
+    pub const MAX_SIDE: usize = 16_384;
+    pub const MAX_SPP: usize = 1 << 20;
+}
+
+/// A camera given on the command line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraSpec {
+    /// Metres, in the scene's frame.
+    pub eye: DVec3,
+    pub target: DVec3,
+    pub up: DVec3,
+    /// Vertical field of view, degrees.
+    pub fov: f64,
+}
+
+/// The light around the scene.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EnvironmentSpec {
+    Constant([f64; 3]),
+    /// A lat-long EXR, pole on the scene's up axis.
+    File(PathBuf),
+}
+
+#[derive(Clone, Debug)]
+pub struct Job {
+    pub input: PathBuf,
+    pub output: PathBuf,
+    pub width: usize,
+    pub height: usize,
+    pub spp: usize,
+    pub seed: u64,
+    /// Photons stored in the photon map; 0 renders by path tracing alone.
+    pub photons: usize,
+    /// The default frames the asset.
+    pub camera: Option<CameraSpec>,
+    /// Empty: the default sun.
+    pub lights: Vec<Light>,
+    pub environment: EnvironmentSpec,
+    /// Preset or stone file for a mesh input (a weather folder's own stone
+    /// wins).
+    pub stone: String,
+    pub roughness: f64,
+    pub tracking: Tracking,
+    /// Stops of exposure for the PNG preview.
+    pub exposure: f64,
+}
+
+impl Job {
+    /// A job with the defaults.
+    pub fn new(input: PathBuf, output: PathBuf) -> Job {
+        Job {
+            input,
+            output,
+            width: defaults::WIDTH,
+            height: defaults::HEIGHT,
+            spp: defaults::SPP,
+            seed: defaults::SEED,
+            photons: defaults::PHOTONS,
+            camera: None,
+            lights: Vec::new(),
+            environment: EnvironmentSpec::Constant(defaults::SKY),
+            stone: defaults::STONE.into(),
+            roughness: defaults::ROUGHNESS,
+            tracking: Tracking::Delta,
+            exposure: 0.0,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderJobError {
+    #[error("{}: the frame must be written as .exr", .0.display())]
+    Extension(PathBuf),
+    #[error(transparent)]
+    InputAsOutput(#[from] crate::io::paths::InputAsOutput),
+    #[error("{name} {value}: expected {min} to {max}")]
+    Range {
+        name: &'static str,
+        value: usize,
+        min: usize,
+        max: usize,
+    },
+    #[error("--roughness {0}: expected a number from 1 to 1000 (the paper's exponent k)")]
+    Roughness(f64),
+    #[error("--exposure {0}: expected a finite number of stops")]
+    Exposure(f64),
+    #[error("{}: holds no weathered surface (weathered.ply, .obj or .glb)", .0.display())]
+    NoSurface(PathBuf),
+    #[error("{}: {message}", path.display())]
+    Report { path: PathBuf, message: String },
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    #[error(transparent)]
+    Stone(#[from] QuarryJobError),
+    #[error("--camera: {0}")]
+    Camera(#[from] CameraError),
+    #[error("{}: the mesh has no triangles to render", .0.display())]
+    Empty(PathBuf),
+    #[error(transparent)]
+    Exr(#[from] ExrError),
+    #[error("{}: cannot write the preview: {source}", path.display())]
+    Preview {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// What `render` made.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub output: PathBuf,
+    pub preview: PathBuf,
+    pub width: usize,
+    pub height: usize,
+    pub spp: usize,
+    /// Photons stored, and emitted to store them.
+    pub photons: usize,
+    pub photons_emitted: usize,
+    pub stone: String,
+    pub triangles: usize,
+    /// The beauty's mean per channel.
+    pub mean: [f64; 3],
+    /// The mean over pixels of each pixel's standard error, per channel.
+    pub standard_error: [f64; 3],
+    pub seconds: f64,
+}
+
+impl std::fmt::Display for Summary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "{}: {} x {} pixels, {} samples per pixel, {} ({} triangles), {:.1} s",
+            self.output.display(),
+            self.width,
+            self.height,
+            self.spp,
+            self.stone,
+            self.triangles,
+            self.seconds
+        )?;
+        if self.photons > 0 {
+            writeln!(
+                f,
+                "  photon map: {} photons stored of {} emitted",
+                self.photons, self.photons_emitted
+            )?;
+        }
+        let m = self.mean;
+        let e = self.standard_error;
+        writeln!(
+            f,
+            "  mean radiance {:.4} {:.4} {:.4}, mean standard error {:.4} {:.4} {:.4}",
+            m[0], m[1], m[2], e[0], e[1], e[2]
+        )?;
+        write!(f, "  preview {}", self.preview.display())
+    }
+}
+
+/// Renders `job` and writes the frame and its preview.
+pub fn run(job: &Job) -> Result<Summary, RenderJobError> {
+    check(job)?;
+    let started = Instant::now();
+    let preview = job.output.with_extension("png");
+    let (mesh, stone_name, seed) = load_input(job)?;
+    if mesh.triangles.is_empty() {
+        return Err(RenderJobError::Empty(job.input.clone()));
+    }
+    let spec = load_stone(&stone_name)?;
+    let stone = Stone::new(&spec, seed);
+    let aspect = job.width as f64 / job.height as f64;
+    let up = match mesh.provenance.up_axis {
+        UpAxis::Z => DVec3::Z,
+        _ => DVec3::Y,
+    };
+    let (lo, hi) = mesh
+        .bounds()
+        .ok_or_else(|| RenderJobError::Empty(job.input.clone()))?;
+    let camera = match job.camera {
+        Some(c) => Camera::look_at(c.eye, c.target, c.up, c.fov, aspect)?,
+        None => Camera::framing(lo, hi, up, aspect),
+    };
+    let lights = if job.lights.is_empty() {
+        vec![default_sun(&camera)]
+    } else {
+        job.lights.clone()
+    };
+    let environment = match &job.environment {
+        EnvironmentSpec::Constant(c) => Environment::Constant(*c),
+        EnvironmentSpec::File(path) => {
+            let env = read_lat_long(path)?;
+            let front = if up.z.abs() > 0.5 {
+                -DVec3::Y
+            } else {
+                DVec3::Z
+            };
+            Environment::LatLong {
+                width: env.width,
+                height: env.height,
+                texels: env.texels,
+                up,
+                front,
+            }
+        }
+    };
+    let phase = TwoLobe::STONE;
+    let boundary = Boundary {
+        eta: stone.ior,
+        roughness: job.roughness,
+    };
+    let medium = Medium::Stone(StoneMedium::new(stone, &phase));
+    let mut scene = Scene::new(&mesh, boundary, medium, phase, lights, environment);
+    scene.tracking = job.tracking;
+    if job.photons > 0 {
+        scene.photons = Some(PhotonMap::build(&scene, job.photons, job.seed));
+    }
+    let (photons, photons_emitted) = scene.photons.as_ref().map_or((0, 0), |m| {
+        (m.len(), m.channels.iter().map(|c| c.emitted).sum())
+    });
+    let settings = crate::render::Settings {
+        width: job.width,
+        height: job.height,
+        spp: job.spp,
+        seed: job.seed,
+    };
+    let frame = render(&scene, &camera, &settings);
+    write_frame(job, &frame, &preview)?;
+    let n = frame.variance.len().max(1) as f64;
+    let standard_error = [0, 1, 2].map(|c| {
+        frame
+            .variance
+            .iter()
+            .map(|v| f64::from(v[c]).sqrt())
+            .sum::<f64>()
+            / n
+    });
+    Ok(Summary {
+        output: job.output.clone(),
+        preview,
+        width: job.width,
+        height: job.height,
+        spp: job.spp,
+        photons,
+        photons_emitted,
+        stone: spec.name,
+        triangles: mesh.triangles.len(),
+        mean: frame.mean(),
+        standard_error,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Refuses what the job cannot do before any work.
+fn check(job: &Job) -> Result<(), RenderJobError> {
+    let exr = job
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    if !exr {
+        return Err(RenderJobError::Extension(job.output.clone()));
+    }
+    crate::io::paths::refuse_input(&job.input, &job.output)?;
+    for (name, value, min, max) in [
+        ("--width", job.width, 1, defaults::MAX_SIDE),
+        ("--height", job.height, 1, defaults::MAX_SIDE),
+        ("--spp", job.spp, 1, defaults::MAX_SPP),
+        ("--photons", job.photons, 0, defaults::MAX_PHOTONS),
+    ] {
+        if !(min..=max).contains(&value) {
+            return Err(RenderJobError::Range {
+                name,
+                value,
+                min,
+                max,
+            });
+        }
+    }
+    if !(job.roughness >= 1.0 && job.roughness <= 1000.0) {
+        return Err(RenderJobError::Roughness(job.roughness));
+    }
+    if !job.exposure.is_finite() {
+        return Err(RenderJobError::Exposure(job.exposure));
+    }
+    Ok(())
+}
+
+/// The mesh in metres, the stone's name and the seed of its pattern.
+fn load_input(job: &Job) -> Result<(Mesh, String, u64), RenderJobError> {
+    let (mut mesh, stone, seed) = if job.input.is_dir() {
+        let (path, stone, seed) = weather_folder(&job.input)?;
+        (crate::io::read_mesh(&path)?, stone, seed)
+    } else {
+        (
+            crate::io::read_mesh(&job.input)?,
+            job.stone.clone(),
+            job.seed,
+        )
+    };
+    let scale = mesh.provenance.meters_per_unit;
+    if scale != 1.0 && scale.is_finite() && scale > 0.0 {
+        for p in &mut mesh.positions {
+            *p *= scale;
+        }
+    }
+    Ok((mesh, stone, seed))
+}
+
+/// The weathered surface of a `weather` folder, and the job's stone and seed
+/// from its report.
+fn weather_folder(dir: &Path) -> Result<(PathBuf, String, u64), RenderJobError> {
+    let report_path = dir.join("report.json");
+    let bad = |message: String| RenderJobError::Report {
+        path: report_path.clone(),
+        message,
+    };
+    let text = std::fs::read_to_string(&report_path)
+        .map_err(|e| bad(format!("cannot read the weather report: {e}")))?;
+    let report: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
+    let stone = report["stone"]
+        .as_str()
+        .ok_or_else(|| bad("\"stone\": expected the stone's name".into()))?
+        .to_string();
+    let seed = report["seed"]
+        .as_u64()
+        .ok_or_else(|| bad("\"seed\": expected a whole number".into()))?;
+    let surface = ["weathered.ply", "weathered.obj", "weathered.glb"]
+        .iter()
+        .map(|name| dir.join(name))
+        .find(|p| p.is_file())
+        .ok_or_else(|| RenderJobError::NoSurface(dir.to_path_buf()))?;
+    Ok((surface, stone, seed))
+}
+
+/// The default sun: from above the camera's left, a little behind it.
+fn default_sun(camera: &Camera) -> Light {
+    let [r, u, b] = defaults::SUN_IN_VIEW;
+    let (right, up, back) = camera.frame();
+    Light::Sun {
+        direction: (right * r + up * u + back * b).normalize(),
+        irradiance: [defaults::SUN_IRRADIANCE; 3],
+        half_angle: defaults::SUN_HALF_ANGLE_DEG.to_radians(),
+    }
+}
+
+/// Writes the EXR, then the preview; a failed preview removes the EXR, so
+/// that a job leaves both or neither.
+fn write_frame(job: &Job, frame: &Frame, preview: &Path) -> Result<(), RenderJobError> {
+    crate::io::exr::write(&job.output, frame)?;
+    let rgb = frame.preview_srgb8(job.exposure);
+    let png = crate::io::png::write_rgb8(preview, &rgb, frame.width as u32, frame.height as u32);
+    if let Err(source) = png {
+        let _ = std::fs::remove_file(&job.output);
+        return Err(RenderJobError::Preview {
+            path: preview.to_path_buf(),
+            source,
+        });
+    }
+    Ok(())
+}

@@ -6,9 +6,9 @@
 //! INPUT is a mesh file (OBJ, PLY, glTF, USD), rendered as the quarry's fresh
 //! stone, or a `weather` output folder, whose weathered surface
 //! (`weathered.ply`, else `.obj` or `.glb`) is rendered in the job's stone
-//! with the job's seed. Positions are converted to metres by the file's
-//! `metersPerUnit`, so the stone's grains and its translucency come out at
-//! their real size.
+//! with the job's seed. Positions are in metres (the readers apply a USD
+//! stage's `metersPerUnit`), so the stone's grains and its translucency come
+//! out at their real size.
 //!
 //! The default view frames the asset from the front right (see
 //! [`crate::render::Camera::framing`]); the default light is a sun from
@@ -340,25 +340,19 @@ fn check(job: &Job) -> Result<(), RenderJobError> {
     Ok(())
 }
 
-/// The mesh in metres, the stone's name and the seed of its pattern.
+/// The mesh (in metres, as every reader gives it), the stone's name and the
+/// seed of its pattern.
 fn load_input(job: &Job) -> Result<(Mesh, String, u64), RenderJobError> {
-    let (mut mesh, stone, seed) = if job.input.is_dir() {
+    if job.input.is_dir() {
         let (path, stone, seed) = weather_folder(&job.input)?;
-        (crate::io::read_mesh(&path)?, stone, seed)
+        Ok((crate::io::read_mesh(&path)?, stone, seed))
     } else {
-        (
+        Ok((
             crate::io::read_mesh(&job.input)?,
             job.stone.clone(),
             job.seed,
-        )
-    };
-    let scale = mesh.provenance.meters_per_unit;
-    if scale != 1.0 && scale.is_finite() && scale > 0.0 {
-        for p in &mut mesh.positions {
-            *p *= scale;
-        }
+        ))
     }
-    Ok((mesh, stone, seed))
 }
 
 /// The weathered surface of a `weather` folder, and the job's stone and seed

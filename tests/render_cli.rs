@@ -1,0 +1,218 @@
+//! `stoneweather render`: frames of a real mesh that OpenImageIO reads with
+//! every layer, a preview Pillow opens, the same bytes whatever the thread
+//! count, and refusals that leave nothing behind.
+
+mod common;
+
+use common::*;
+use std::path::Path;
+use std::process::Command;
+
+/// `oiiotool --stats` of `path`: the channel names and, per channel, the
+/// statistics named `Min`, `Max`, `NanCount`, `InfCount`.
+struct Stats {
+    channels: Vec<String>,
+    rows: std::collections::BTreeMap<String, Vec<f64>>,
+}
+
+fn oiio_stats(path: &Path) -> Stats {
+    let out = Command::new("oiiotool")
+        .arg("-v")
+        .arg("--info")
+        .arg("--stats")
+        .arg(path)
+        .output()
+        .expect("oiiotool runs (Debian openimageio-tools, scripts/install-test-tools.sh)");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "oiiotool: {text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let list = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("channel list:"))
+        .unwrap_or_else(|| panic!("no channel list in {text}"));
+    let channels = list
+        .split(',')
+        .map(|c| c.trim().split(' ').next().unwrap().to_string())
+        .collect();
+    let mut rows = std::collections::BTreeMap::new();
+    for line in text.lines() {
+        let Some(rest) = line.trim().strip_prefix("Stats ") else {
+            continue;
+        };
+        let Some((name, values)) = rest.split_once(':') else {
+            continue;
+        };
+        let nums: Vec<f64> = values
+            .split_whitespace()
+            .filter_map(|v| v.parse::<f64>().ok())
+            .collect();
+        rows.insert(name.to_string(), nums);
+    }
+    Stats { channels, rows }
+}
+
+fn render(mesh: &Path, out: &Path, threads: &str, extra: &[&str]) -> std::process::Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_stoneweather"));
+    cmd.env("RAYON_NUM_THREADS", threads)
+        .arg("render")
+        .arg(mesh)
+        .arg("-o")
+        .arg(out)
+        .args(extra);
+    // Small frames, unless the case sets the flag itself.
+    for pair in [
+        ["--width", "40"],
+        ["--height", "30"],
+        ["--spp", "2"],
+        ["--photons", "20000"],
+    ] {
+        if !extra.contains(&pair[0]) {
+            cmd.args(pair);
+        }
+    }
+    cmd.output().expect("the binary runs")
+}
+
+#[test]
+fn bunny_frame_has_every_layer_for_openimageio() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bunny.exr");
+    let bunny = shared_mesh("stanford-bunny.obj");
+    let r = render(&bunny, &out, "2", &["--json"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let summary = json(&String::from_utf8_lossy(&r.stdout));
+    assert!(summary["photons"].as_u64().unwrap() > 10_000, "{summary}");
+
+    let s = oiio_stats(&out);
+    let want = [
+        "R",
+        "G",
+        "B",
+        "A",
+        "albedo.R",
+        "albedo.G",
+        "albedo.B",
+        "depth.Z",
+        "direct.R",
+        "direct.G",
+        "direct.B",
+        "indirect.R",
+        "indirect.G",
+        "indirect.B",
+        "normal.X",
+        "normal.Y",
+        "normal.Z",
+        "variance.R",
+        "variance.G",
+        "variance.B",
+    ];
+    for w in want {
+        assert!(
+            s.channels.iter().any(|c| c == w),
+            "{w} not in {:?}",
+            s.channels
+        );
+    }
+    let n = s.channels.len();
+    for key in ["NanCount", "InfCount"] {
+        assert_eq!(s.rows[key], vec![0.0; n], "{key}");
+    }
+    let (min, max) = (&s.rows["Min"], &s.rows["Max"]);
+    for (i, c) in s.channels.iter().enumerate() {
+        if c.starts_with("normal.") {
+            assert!(
+                min[i] >= -1.0 && max[i] <= 1.0,
+                "{c}: {} .. {}",
+                min[i],
+                max[i]
+            );
+        } else {
+            assert!(min[i] >= 0.0, "{c} has a negative value {}", min[i]);
+        }
+    }
+    let idx = |name: &str| s.channels.iter().position(|c| c == name).unwrap();
+    // The bunny is in view, lit, and nearer than a metre.
+    assert_eq!(max[idx("A")], 1.0);
+    assert!(max[idx("R")] > 0.2 && max[idx("indirect.G")] > 0.05);
+    assert!(max[idx("depth.Z")] > 0.1 && max[idx("depth.Z")] < 2.0);
+
+    // The preview beside it opens in Pillow at the frame's size.
+    let png = dir.path().join("bunny.png");
+    let v = json(&run_python(
+        &tools_python(),
+        &script("png_bands.py"),
+        &[&png],
+    ));
+    assert_eq!(v["size"], serde_json::json!([40, 30]));
+    assert_eq!(v["format"], "PNG");
+}
+
+#[test]
+fn same_seed_gives_the_same_bytes_on_one_thread_or_two() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = shared_mesh("spot.obj");
+    let (a, b, c) = (
+        dir.path().join("a.exr"),
+        dir.path().join("b.exr"),
+        dir.path().join("c.exr"),
+    );
+    for (out, threads, seed) in [(&a, "1", "7"), (&b, "2", "7"), (&c, "2", "8")] {
+        let r = render(&mesh, out, threads, &["--seed", seed]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+    let read = |p: &Path| std::fs::read(p).unwrap();
+    assert_eq!(read(&a), read(&b));
+    assert_ne!(read(&a), read(&c));
+}
+
+#[test]
+fn refusals_name_the_problem_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let bunny = shared_mesh("stanford-bunny.obj");
+    let missing_env = dir.path().join("sky.exr");
+    let cases: [(&str, Vec<&str>, &str); 7] = [
+        ("frame.png", vec![], "must be written as .exr"),
+        ("frame.exr", vec!["--spp", "0"], "--spp 0: expected 1 to"),
+        (
+            "frame.exr",
+            vec!["--photons", "60000000"],
+            "--photons 60000000: expected 0 to",
+        ),
+        (
+            "frame.exr",
+            vec!["--roughness", "0.5"],
+            "--roughness 0.5: expected",
+        ),
+        (
+            "frame.exr",
+            vec!["--light", "lamp:1,2"],
+            "--light \"lamp:1,2\"",
+        ),
+        (
+            "frame.exr",
+            vec!["--camera", "0,0,1,0,0,0,0,1,0,200"],
+            "field of view 200",
+        ),
+        (
+            "frame.exr",
+            vec!["--env", missing_env.to_str().unwrap()],
+            "sky.exr",
+        ),
+    ];
+    for (name, extra, message) in cases {
+        let out = dir.path().join(name);
+        let r = render(&bunny, &out, "2", &extra);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{extra:?}: {err}");
+        assert!(err.contains(message), "{extra:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(
+            !out.exists() && !out.with_extension("png").exists(),
+            "{extra:?} wrote {name}"
+        );
+    }
+}

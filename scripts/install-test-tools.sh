@@ -5,7 +5,8 @@
 #     OpenImageIO tools, python3-venv, Blender 3.4 (headless glTF + .vdb import
 #     and Cycles render, tests/scripts/blender_check.py).
 #   - PyPI, in .tools/venv: trimesh, usd-core, libigl, pymeshlab (MeshLab's own
-#     readers), numpy (kept apart from
+#     readers), Mitsuba 3 (the reference renderer, scalar_rgb), OpenImageIO's
+#     Python module (reads our EXR frames), numpy (kept apart from
 #     Debian's numpy 1.24 that pyopenvdb needs; see ../shared/reference/validators.md).
 #   - npm, in .tools/node: gltf-validator.
 #   - rustup: clippy, for the house rules (scripts/house_check.sh).
@@ -39,9 +40,10 @@ venv="$tools/venv"
 if [ ! -x "$venv/bin/python" ]; then
   /usr/bin/python3 -m venv "$venv"
 fi
-if ! "$venv/bin/python" -c 'import trimesh, pxr, igl, numpy, PIL, jsonschema, pymeshlab' >/dev/null 2>&1; then
+if ! "$venv/bin/python" -c 'import trimesh, pxr, igl, numpy, PIL, jsonschema, pymeshlab, mitsuba, OpenImageIO' >/dev/null 2>&1; then
   "$venv/bin/pip" install -q --disable-pip-version-check \
-    'numpy>=1.26' 'trimesh>=4' 'usd-core' 'libigl' 'scipy' 'pillow' 'jsonschema' 'pymeshlab'
+    'numpy>=1.26' 'trimesh>=4' 'usd-core' 'libigl' 'scipy' 'pillow' 'jsonschema' 'pymeshlab' \
+    'mitsuba>=3.5' 'openimageio'
 fi
 
 node_dir="$tools/node"

@@ -22,6 +22,7 @@ pub struct RenderArgs {
     /// Samples per pixel.
     #[arg(long, default_value_t = defaults::SPP)]
     spp: usize,
+    /// The seed of the samples and photons.
     #[arg(long, default_value_t = defaults::SEED)]
     seed: u64,
     /// Photons stored in the volume photon map; 0 renders by path tracing
@@ -43,6 +44,9 @@ pub struct RenderArgs {
     /// Preset or stone file (.toml) for a mesh input.
     #[arg(long, default_value = defaults::STONE)]
     stone: String,
+    /// The seed of the stone's pattern for a mesh input (as `weather --seed`).
+    #[arg(long, default_value_t = stoneweather::pipeline::weather::defaults::SEED)]
+    stone_seed: u64,
     /// The paper's surface roughness exponent k (1: polished).
     #[arg(long, default_value_t = defaults::ROUGHNESS)]
     roughness: f64,
@@ -75,6 +79,7 @@ impl RenderArgs {
             job.environment = parse_env(&env)?;
         }
         job.stone = self.stone;
+        job.stone_seed = self.stone_seed;
         job.roughness = self.roughness;
         job.tracking = if self.tracking == "march" {
             Tracking::March

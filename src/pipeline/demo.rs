@@ -8,7 +8,9 @@
 //! deposit and salt maps (`maps.ply`), and weather it for twenty years of
 //! industrial air in marble at fifty times the calibrated rates
 //! (`report.json` and the weathered asset: `weathered.vdb`, `.usda`,
-//! `.glb`, `.obj`, `.ply`, see [`crate::pipeline::weather`]). The cage written is the one the weather
+//! `.glb`, `.obj`, `.ply`, see [`crate::pipeline::weather`]), and render the
+//! column before and after as stone (`before.exr`, `after.exr` and their PNG
+//! previews, [`crate::pipeline::render`]). The cage written is the one the weather
 //! job prepared and runs on, built once ([`crate::pipeline::weather::prepare`],
 //! then `crate::pipeline::weather::run_prepared`). Each later stage appends itself here, so
 //! `stoneweather demo` always runs the full pipeline.
@@ -26,6 +28,8 @@ pub const DEMO_OBJ: &[u8] = include_bytes!("../../fixtures/demo/column.obj");
 pub const DEMO_INTENSITY: f64 = 50.0;
 /// Equal spans of the demo's years written as epochs (0, 5, 10, 15, 20).
 pub const DEMO_EPOCHS: u32 = 4;
+/// The demo's frames: width, height, samples per pixel, photons.
+pub const DEMO_FRAME: [usize; 4] = [120, 240, 4, 40_000];
 
 /// What the demo did, for the person who ran it.
 #[derive(Debug)]
@@ -63,6 +67,8 @@ pub enum DemoError {
     Exposure(#[from] crate::pipeline::exposure::ExposureJobError),
     #[error(transparent)]
     Weather(#[from] crate::pipeline::weather::WeatherJobError),
+    #[error(transparent)]
+    Render(#[from] crate::pipeline::render::RenderJobError),
     #[error("{}: cannot write: {source}", path.display())]
     Write {
         path: PathBuf,
@@ -128,6 +134,19 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
     let mut files = vec![inspect_path, vdb_path, cage_path, maps_path];
     files.extend(weather.outputs.into_iter().map(|w| w.path));
     files.push(out.join("report.json"));
+    // The column before and after, rendered as stone from one view.
+    let [width, height, spp, photons] = DEMO_FRAME;
+    let mut frame = crate::pipeline::render::Job::new(label.to_path_buf(), out.join("before.exr"));
+    frame.width = width;
+    frame.height = height;
+    frame.spp = spp;
+    frame.photons = photons;
+    frame.camera = crate::pipeline::render::default_view(&mesh, width, height);
+    let before = crate::pipeline::render::render_mesh(&mesh, &job.stone, job.seed, &frame)?;
+    frame.input = out.to_path_buf();
+    frame.output = out.join("after.exr");
+    let after = crate::pipeline::render::run(&frame)?;
+    files.extend([before.output, before.preview, after.output, after.preview]);
     Ok(DemoSummary {
         out: out.to_path_buf(),
         report,
@@ -169,5 +188,24 @@ mod tests {
         assert!(report["eroded_volume"].as_f64().unwrap() > 0.0);
         let grids = crate::io::vdb::read_vdb(&dir.path().join("weathered.vdb")).unwrap();
         assert!(grids.iter().any(|g| g.grid.name == "density") && grids.len() >= 5);
+        // The frames before and after: the stone in view, and erosion changed it.
+        let read = |name: &str| {
+            let path = dir.path().join(name);
+            exr::prelude::read_first_rgba_layer_from_file(
+                &path,
+                |size, _| vec![[0f32; 4]; size.0 * size.1],
+                |px: &mut Vec<[f32; 4]>, pos, (r, g, b, a): (f32, f32, f32, f32)| {
+                    px[pos.1 * super::DEMO_FRAME[0] + pos.0] = [r, g, b, a];
+                },
+            )
+            .unwrap()
+            .layer_data
+            .channel_data
+            .pixels
+        };
+        let (before, after) = (read("before.exr"), read("after.exr"));
+        assert!(before.iter().filter(|p| p[3] == 1.0).count() > 1000);
+        assert_ne!(before, after);
+        assert!(dir.path().join("before.png").exists() && dir.path().join("after.png").exists());
     }
 }

@@ -95,6 +95,9 @@ pub struct Job {
     /// Preset or stone file for a mesh input (a weather folder's own stone
     /// wins).
     pub stone: String,
+    /// The seed of the stone's pattern for a mesh input (a weather folder's
+    /// own seed wins); `seed` is the samples'.
+    pub stone_seed: u64,
     pub roughness: f64,
     pub tracking: Tracking,
     /// Stops of exposure for the PNG preview.
@@ -116,6 +119,7 @@ impl Job {
             lights: Vec::new(),
             environment: EnvironmentSpec::Constant(defaults::SKY),
             stone: defaults::STONE.into(),
+            stone_seed: crate::pipeline::weather::defaults::SEED,
             roughness: defaults::ROUGHNESS,
             tracking: Tracking::Delta,
             exposure: 0.0,
@@ -216,13 +220,27 @@ impl std::fmt::Display for Summary {
 /// Renders `job` and writes the frame and its preview.
 pub fn run(job: &Job) -> Result<Summary, RenderJobError> {
     check(job)?;
+    let (mesh, stone_name, seed) = load_input(job)?;
+    render_mesh(&mesh, &stone_name, seed, job)
+}
+
+/// Renders `mesh` (metres) in the stone `stone_name` (preset or file) with
+/// the pattern seed `stone_seed`, as `job` says (its input only names the
+/// mesh in errors), and writes the frame and its preview.
+pub fn render_mesh(
+    mesh: &Mesh,
+    stone_name: &str,
+    stone_seed: u64,
+    job: &Job,
+) -> Result<Summary, RenderJobError> {
+    check(job)?;
     let started = Instant::now();
     let preview = job.output.with_extension("png");
-    let (mesh, stone_name, seed) = load_input(job)?;
+    let seed = stone_seed;
     if mesh.triangles.is_empty() {
         return Err(RenderJobError::Empty(job.input.clone()));
     }
-    let spec = load_stone(&stone_name)?;
+    let spec = load_stone(stone_name)?;
     let stone = Stone::new(&spec, seed);
     let aspect = job.width as f64 / job.height as f64;
     let up = match mesh.provenance.up_axis {
@@ -265,7 +283,7 @@ pub fn run(job: &Job) -> Result<Summary, RenderJobError> {
         roughness: job.roughness,
     };
     let medium = Medium::Stone(StoneMedium::new(stone, &phase));
-    let mut scene = Scene::new(&mesh, boundary, medium, phase, lights, environment);
+    let mut scene = Scene::new(mesh, boundary, medium, phase, lights, environment);
     scene.tracking = job.tracking;
     if job.photons > 0 {
         scene.photons = Some(PhotonMap::build(&scene, job.photons, job.seed));
@@ -303,6 +321,24 @@ pub fn run(job: &Job) -> Result<Summary, RenderJobError> {
         mean: frame.mean(),
         standard_error,
         seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The default view of `mesh` (see [`Camera::framing`]) as a camera to give
+/// a job, so that several frames (before and after weathering) share it.
+pub fn default_view(mesh: &Mesh, width: usize, height: usize) -> Option<CameraSpec> {
+    let (lo, hi) = mesh.bounds()?;
+    let up = match mesh.provenance.up_axis {
+        UpAxis::Z => DVec3::Z,
+        _ => DVec3::Y,
+    };
+    let camera = Camera::framing(lo, hi, up, width as f64 / height.max(1) as f64);
+    let (_, _, back) = camera.frame();
+    Some(CameraSpec {
+        eye: camera.eye,
+        target: camera.eye - back,
+        up,
+        fov: Camera::FRAMING_FOV,
     })
 }
 
@@ -350,7 +386,7 @@ fn load_input(job: &Job) -> Result<(Mesh, String, u64), RenderJobError> {
         Ok((
             crate::io::read_mesh(&job.input)?,
             job.stone.clone(),
-            job.seed,
+            job.stone_seed,
         ))
     }
 }

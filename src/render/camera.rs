@@ -65,6 +65,9 @@ impl Camera {
         })
     }
 
+    /// The vertical field of view of [`Camera::framing`], degrees.
+    pub const FRAMING_FOV: f64 = 30.0;
+
     /// The default view of an asset with bounds `[lo, hi]` and up axis `up`:
     /// from the front right, a little above, with a 30° vertical field of view
     /// and the bounding sphere filling the frame's shorter side.
@@ -79,7 +82,7 @@ impl Camera {
         };
         let side = front.cross(up);
         let dir = (front * 1.0 + side * 0.55 + up * 0.45).normalize();
-        let fov: f64 = 30.0;
+        let fov = Camera::FRAMING_FOV;
         let half = (fov.to_radians() / 2.0)
             .tan()
             .min((fov.to_radians() / 2.0).tan() * aspect);

@@ -29,7 +29,7 @@ pub const DEMO_INTENSITY: f64 = 50.0;
 /// Equal spans of the demo's years written as epochs (0, 5, 10, 15, 20).
 pub const DEMO_EPOCHS: u32 = 4;
 /// The demo's frames: width, height, samples per pixel, photons.
-pub const DEMO_FRAME: [usize; 4] = [120, 240, 4, 40_000];
+pub const DEMO_FRAME: [usize; 4] = [100, 200, 4, 0];
 
 /// What the demo did, for the person who ran it.
 #[derive(Debug)]

@@ -125,15 +125,17 @@ impl Scene {
                     } else {
                         out.indirect += light;
                     }
-                    if let Some(map) = self.photons.as_ref().filter(|_| scatterings >= self.gather)
-                    {
+                    let look = scatterings >= self.gather
+                        && (scatterings - self.gather) % self.gather.max(1) == 0;
+                    if let Some(map) = self.photons.as_ref().filter(|_| look) {
                         // The map holds the rest of the light arriving here:
                         // σt ∫ p L dω', of which the path, its weight already
                         // multiplied by σs/σt, takes ∫ p L dω'.
                         let depth = (p - surface.0).dot(surface.1);
-                        let density = map.collision_density(self, p, d, c, depth);
-                        out.indirect += beta * density / sigma_t;
-                        break;
+                        if let Some(density) = map.collision_density(self, p, d, c, depth) {
+                            out.indirect += beta * density / sigma_t;
+                            break;
+                        }
                     }
                     if beta < 0.25 {
                         if rng.next() >= beta * 4.0 {

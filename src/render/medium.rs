@@ -89,6 +89,34 @@ impl Medium {
         }
     }
 
+    /// The coefficients averaged over the medium: a stone's phases weighted
+    /// by their shares of its volume.
+    pub fn mean(&self) -> Coefficients {
+        match self {
+            Medium::Homogeneous(c) => *c,
+            Medium::Stone(s) => {
+                let total: f64 = s
+                    .stone
+                    .phases
+                    .iter()
+                    .map(|p| p.share)
+                    .sum::<f64>()
+                    .max(1e-300);
+                let mut m = Coefficients {
+                    sigma_s: [0.0; 3],
+                    sigma_a: [0.0; 3],
+                };
+                for (k, p) in s.phases.iter().zip(&s.stone.phases) {
+                    for c in 0..3 {
+                        m.sigma_s[c] += k.sigma_s[c] * p.share / total;
+                        m.sigma_a[c] += k.sigma_a[c] * p.share / total;
+                    }
+                }
+                m
+            }
+        }
+    }
+
     /// A lower bound on σt per channel over the whole medium.
     pub fn minorant(&self) -> [f64; 3] {
         match self {

@@ -13,13 +13,15 @@
 //!
 //! Photons are stored at every collision, before absorption is decided, so
 //! their flux per volume and solid angle is σt L: the density estimate over
-//! the k nearest photons within radius r (the k-th's distance, or the largest
-//! radius `max_radius` when fewer are found) is
+//! the k nearest photons, r the k-th's distance, is
 //!
 //! `σt ∫ p L dω' ≈ Σ p(d_p, -d) ΔΦ_p / (4/3 π r³)`,
 //!
-//! and a camera path at its first collision, its weight already multiplied by
-//! the albedo σs/σt, adds that divided by σt, then ends. Near the surface the
+//! and a camera path at a collision, its weight already multiplied by the
+//! albedo σs/σt, adds that divided by σt, then ends. Where the k nearest
+//! reach beyond [`DIFFUSION_RADII`] diffusion lengths the map is too sparse to
+//! resolve the light's fall with depth; the path walks on by path tracing and
+//! tries again later. Near the surface the
 //! sphere reaches out of the stone, where no photon can be; the volume is
 //! that of the sphere less the cap beyond the surface, taken flat at the
 //! collision's depth below the last boundary the path crossed (without it the
@@ -50,6 +52,11 @@ use std::num::NonZero;
 /// all meeting the same few (the blotches of a lookup at the first
 /// collision, whose spread is a mean free path, far less than the radius).
 pub const GATHER: usize = 32;
+/// The largest gathering radius in diffusion lengths `1/σtr`, with
+/// `σtr = √(3 σa (σa + σs (1 - ḡ)))` of the medium's mean coefficients: the
+/// fluence near a lit surface falls by e over a diffusion length, so a wider
+/// sphere would average light from depths that do not see it.
+pub const DIFFUSION_RADII: f64 = 2.0;
 /// Photons the density estimate gathers.
 pub const NEAREST: usize = 64;
 /// The stored collisions kept per photon path, on average.
@@ -84,8 +91,12 @@ pub struct ChannelMap {
 /// The volume photon map, per channel.
 pub struct PhotonMap {
     pub channels: [ChannelMap; 3],
-    /// The largest gathering radius, m.
-    pub max_radius: f64,
+    /// The largest gathering radius per channel, m.
+    pub max_radius: [f64; 3],
+    /// Whether a sparse neighbourhood sends the path on (the default), or is
+    /// estimated over the largest sphere all the same (the map alone, as the
+    /// convergence test measures it).
+    pub fallback: bool,
 }
 
 /// Where a photon comes from.
@@ -99,7 +110,18 @@ impl PhotonMap {
     /// Traces photons through `scene` until about `stored` are stored over
     /// the three channels, drawing from `seed`.
     pub fn build(scene: &Scene, stored: usize, seed: u64) -> PhotonMap {
-        let max_radius = scene.radius * 0.1;
+        let g = scene.phase.mean_cosine();
+        let max_radius = [0, 1, 2].map(|c| {
+            let k = scene.medium.mean();
+            let a = k.sigma_a[c];
+            let sigma_tr = (3.0 * a * (a + k.sigma_s[c] * (1.0 - g))).sqrt();
+            let diffusion = if sigma_tr > 0.0 {
+                DIFFUSION_RADII / sigma_tr
+            } else {
+                f64::INFINITY
+            };
+            (scene.radius * 0.1).min(diffusion)
+        });
         let channels = [0, 1, 2].map(|c| {
             let emitters = emitters(scene, c);
             let target = stored.div_ceil(3);
@@ -142,6 +164,7 @@ impl PhotonMap {
         PhotonMap {
             channels,
             max_radius,
+            fallback: true,
         }
     }
 
@@ -156,7 +179,9 @@ impl PhotonMap {
     }
 
     /// `σt ∫ p L dω'` at `x` toward `-d` in channel `c` (W/m³/sr), `x` at
-    /// `depth` below the surface: see the module doc.
+    /// `depth` below the surface: see the module doc. `None` where fewer than
+    /// [`NEAREST`] photons lie within the largest radius: the map is too
+    /// sparse here, and the path walks on.
     pub fn collision_density(
         &self,
         scene: &Scene,
@@ -164,25 +189,25 @@ impl PhotonMap {
         d: DVec3,
         c: usize,
         depth: f64,
-    ) -> f64 {
+    ) -> Option<f64> {
         let map = &self.channels[c];
         let Some(tree) = &map.tree else {
-            return 0.0;
+            // No photon at all: this channel's light is dark.
+            return map.photons.is_empty().then_some(0.0);
         };
-        let Some(k) = NonZero::new(NEAREST) else {
-            return 0.0;
-        };
+        let k = NonZero::new(NEAREST)?;
         let q = [x.x as f32, x.y as f32, x.z as f32];
-        let r2_max = (self.max_radius * self.max_radius) as f32;
+        let r2_max = (self.max_radius[c] * self.max_radius[c]) as f32;
         let found = tree
             .query(&q)
             .nearest_n::<SquaredEuclidean<f32>>(k)
             .within(r2_max)
             .execute();
-        if found.is_empty() {
-            return 0.0;
+        let sparse = found.len() < NEAREST;
+        if sparse && (self.fallback || found.is_empty()) {
+            return if self.fallback { None } else { Some(0.0) };
         }
-        let r2 = if found.len() < NEAREST {
+        let r2 = if sparse {
             f64::from(r2_max)
         } else {
             found
@@ -192,7 +217,7 @@ impl PhotonMap {
         };
         // Over the k nearest, the k-th on the sphere's edge is left out: the
         // mean of (k - 1)/V(r_k) is the density, that of k/V(r_k) is not.
-        let inner = if found.len() < NEAREST {
+        let inner = if sparse {
             &found[..]
         } else {
             &found[..found.len() - 1]
@@ -212,7 +237,7 @@ impl PhotonMap {
         // holds no photons.
         let h = depth.clamp(0.0, r);
         let cap = PI * (r - h) * (r - h) * (2.0 * r + h) / 3.0;
-        sum / (4.0 / 3.0 * PI * r * r * r - cap)
+        Some(sum / (4.0 / 3.0 * PI * r * r * r - cap))
     }
 }
 

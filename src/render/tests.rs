@@ -364,7 +364,8 @@ fn refracted_sun_gives_single_scattering_of_a_half_space() {
 
 /// The photon map's estimate approaches the path-traced one on a sphere of
 /// homogeneous medium in a dielectric under a constant environment, as
-/// photons grow.
+/// photons grow (the map alone: sparse neighbourhoods are estimated, not
+/// handed back to path tracing).
 #[test]
 fn photon_map_converges_to_path_tracing() {
     let mesh = sphere(0.5, 16, 32);
@@ -392,13 +393,23 @@ fn photon_map_converges_to_path_tracing() {
     let want = mean(&reference);
     let mut errors = Vec::new();
     for photons in [1_000, 10_000, 300_000] {
-        scene.photons = Some(photon::PhotonMap::build(&scene, photons, 5));
+        let mut map = photon::PhotonMap::build(&scene, photons, 5);
+        map.fallback = false;
+        scene.photons = Some(map);
+        // Looked up at the first collision, where every path still is.
+        scene.gather = 1;
         let f = render(&scene, &camera(), &settings);
         errors.push((mean(&f) - want) / want);
     }
     // The bias shrinks with the gathering radius; what is left at 300 000 is
     // the photons' own noise and the two renders' (each about 0.4 %).
     assert!(errors[0].abs() > 0.02, "{errors:?}");
+    // With the fallback, the sparse map's neighbourhoods go back to path
+    // tracing, and its bias goes with them.
+    scene.photons = Some(photon::PhotonMap::build(&scene, 1_000, 5));
+    let f = render(&scene, &camera(), &settings);
+    let sparse = (mean(&f) - want) / want;
+    assert!(sparse.abs() < 0.01, "{sparse} against {errors:?}");
     assert!(
         errors[2].abs() < errors[0].abs() / 2.0 && errors[2].abs() < 0.02,
         "{errors:?}"

@@ -2,7 +2,11 @@
 # The demo column before and after weathering, rendered by Blender headless
 # from the job's weathered.glb: docs/pictures/column-before.png (0 years) and
 # docs/pictures/column-after.png (the demo's 20 industrial years at
-# --intensity 50). Needs Debian's blender and a release build.
+# --intensity 50); and as our own renderer sees the stone, the demo's frames
+# (docs/pictures/column-render-before.png, -after.png, path traced, 100 x 200
+# at 4 samples) and the marble bunny (docs/pictures/bunny-render.png, 480 x
+# 360, 16 samples, a million photons). Needs Debian's blender and a release
+# build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=target/release/stoneweather
@@ -15,4 +19,9 @@ for which in before after; do
   blender -b --factory-startup --python-exit-code 1 --python scripts/blender_render.py -- \
     "$tmp/$which/weathered.glb" "$PWD/docs/pictures/column-$which.png" >/dev/null
 done
-echo "wrote docs/pictures/column-before.png docs/pictures/column-after.png"
+cp "$tmp/after/before.png" docs/pictures/column-render-before.png
+cp "$tmp/after/after.png" docs/pictures/column-render-after.png
+"$bin" render fixtures/meshes/stanford-bunny.obj -o "$tmp/bunny.exr" --width 480 --height 360 \
+  --spp 16 --photons 1000000 >/dev/null
+cp "$tmp/bunny.png" docs/pictures/bunny-render.png
+echo "wrote docs/pictures/column-{before,after}.png, column-render-{before,after}.png, bunny-render.png"

@@ -110,8 +110,10 @@ pub fn encode(frame: &Frame) -> std::result::Result<Vec<u8>, String> {
     }
     channels.push(channel("depth.Z", frame.depth.iter().copied(), true));
 
-    let mut attributes = LayerAttributes::default();
-    attributes.software_name = Some(Text::from("stoneweather"));
+    let mut attributes = LayerAttributes {
+        software_name: Some(Text::from("stoneweather")),
+        ..Default::default()
+    };
     attributes.other.insert(
         Text::from("stoneweather:spp"),
         AttributeValue::I32(i32::try_from(frame.spp).unwrap_or(i32::MAX)),

@@ -282,7 +282,7 @@ pub fn render_mesh(
         eta: stone.ior,
         roughness: job.roughness,
     };
-    let medium = Medium::Stone(StoneMedium::new(stone, &phase));
+    let medium = Medium::Stone(Box::new(StoneMedium::new(stone, &phase)));
     let mut scene = Scene::new(mesh, boundary, medium, phase, lights, environment);
     scene.tracking = job.tracking;
     if job.photons > 0 {

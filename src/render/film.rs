@@ -36,12 +36,12 @@ pub struct Pixel {
 impl Pixel {
     /// Adds one sample: the three channels' paths and the camera ray's surface.
     pub fn add(&mut self, radiance: &[PathRadiance; 3], surface: Option<Surface>) {
-        for c in 0..3 {
-            let l = radiance[c].direct + radiance[c].indirect;
+        for (c, r) in radiance.iter().enumerate() {
+            let l = r.direct + r.indirect;
             self.sum[c] += l;
             self.sum_sq[c] += l * l;
-            self.direct[c] += radiance[c].direct;
-            self.indirect[c] += radiance[c].indirect;
+            self.direct[c] += r.direct;
+            self.indirect[c] += r.indirect;
         }
         if let Some(s) = surface {
             self.hits += 1;

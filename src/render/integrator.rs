@@ -46,6 +46,10 @@ use glam::DVec3;
 
 /// Ray marching's step, in mean free paths of the majorant.
 pub const MARCH_STEP: f64 = 0.25;
+/// The optical depth beyond which a marched shadow ray is taken as dark
+/// (transmittance below 1e-17), so that it stops there instead of marching
+/// through the rest of the stone.
+const MAX_OPTICAL_DEPTH: f64 = 40.0;
 /// Boundary crossings and reflections a path may make before it is ended
 /// (total internal reflection can trap a path between parallel faces).
 const MAX_SURFACE_EVENTS: usize = 256;
@@ -126,7 +130,7 @@ impl Scene {
                         out.indirect += light;
                     }
                     let look = scatterings >= self.gather
-                        && (scatterings - self.gather) % self.gather.max(1) == 0;
+                        && (scatterings - self.gather).is_multiple_of(self.gather.max(1));
                     if let Some(map) = self.photons.as_ref().filter(|_| look) {
                         // The map holds the rest of the light arriving here:
                         // σt ∫ p L dω', of which the path, its weight already
@@ -138,12 +142,15 @@ impl Scene {
                         }
                     }
                     if beta < 0.25 {
-                        if rng.next() >= beta * 4.0 {
+                        if rng.uniform() >= beta * 4.0 {
                             break;
                         }
                         beta = 0.25;
                     }
-                    d = self.phase.sample(d, [rng.next(), rng.next(), rng.next()]).0;
+                    d = self
+                        .phase
+                        .sample(d, [rng.uniform(), rng.uniform(), rng.uniform()])
+                        .0;
                     o = p;
                     continue;
                 }
@@ -159,7 +166,7 @@ impl Scene {
             };
             let p = o + d * h.t;
             let n = self.normal(h.triangle);
-            match self.boundary.cross(d, n, !inside, rng.next()) {
+            match self.boundary.cross(d, n, !inside, rng.uniform()) {
                 Crossing::Reflected(r) => d = r,
                 Crossing::Transmitted(t) => {
                     d = t;
@@ -197,27 +204,29 @@ impl Scene {
                     sum += s.weight[c] * f * self.shadow(p, s.wi, s.distance, true, c, rng);
                 }
             } else {
-                sum += self.refracted_light(p, d, light, s.wi, u, c, rng);
+                sum += self.refracted_light(p, d, light, u, c, rng);
             }
         }
         sum
     }
 
     /// The light of `light` refracted into the stone and scattered at `p`
-    /// into `-d` (see the module doc); `wi` is the straight direction toward
-    /// the light and `u` the numbers that sampled it.
-    #[allow(clippy::too_many_arguments)]
+    /// into `-d` (see the module doc); `u` are the numbers that sample the
+    /// light.
     fn refracted_light(
         &self,
         p: DVec3,
         d: DVec3,
         light: &super::Light,
-        wi: DVec3,
         u: [f64; 2],
         c: usize,
         rng: &mut Rng,
     ) -> f64 {
         let eta = self.boundary.eta;
+        let Some(straight) = light.sample(p, u) else {
+            return 0.0;
+        };
+        let wi = straight.wi;
         // The surface toward the light, and the refracted beam there.
         let Some(h1) = self.bvh.closest_hit(p, wi, self.epsilon, f64::INFINITY) else {
             return 0.0;
@@ -316,18 +325,18 @@ impl Scene {
             Tracking::Delta => {
                 let mut t = 0.0;
                 loop {
-                    t -= (1.0 - rng.next()).ln() / maj;
+                    t -= (1.0 - rng.uniform()).ln() / maj;
                     if t >= t_max {
                         return Flight::Through;
                     }
                     let k = self.medium.at(o + d * t);
-                    if rng.next() * maj < k.sigma_s[c] + k.sigma_a[c] {
+                    if rng.uniform() * maj < k.sigma_s[c] + k.sigma_a[c] {
                         return Flight::Collision(t, k);
                     }
                 }
             }
             Tracking::March => {
-                let target = -(1.0 - rng.next()).ln();
+                let target = -(1.0 - rng.uniform()).ln();
                 let step = MARCH_STEP / maj;
                 let (mut t, mut tau) = (0.0, 0.0);
                 while t < t_max {
@@ -358,7 +367,7 @@ impl Scene {
             Tracking::Delta => {
                 let (mut t, mut tr) = (0.0, 1.0);
                 loop {
-                    t -= (1.0 - rng.next()).ln() / maj;
+                    t -= (1.0 - rng.uniform()).ln() / maj;
                     if t >= t_max {
                         return tr;
                     }
@@ -366,7 +375,7 @@ impl Scene {
                     tr *= 1.0 - (k.sigma_s[c] + k.sigma_a[c]) / maj;
                     if tr < 1e-3 {
                         // Russian roulette on a faint shadow ray.
-                        if rng.next() >= 0.5 {
+                        if rng.uniform() >= 0.5 {
                             return 0.0;
                         }
                         tr *= 2.0;
@@ -381,6 +390,9 @@ impl Scene {
                     let k = self.medium.at(o + d * (t + 0.5 * dt));
                     tau += (k.sigma_s[c] + k.sigma_a[c]) * dt;
                     t += dt;
+                    if tau > MAX_OPTICAL_DEPTH {
+                        return 0.0;
+                    }
                 }
                 (-tau).exp()
             }

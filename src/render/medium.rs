@@ -30,7 +30,7 @@ pub enum Medium {
     /// The same coefficients everywhere.
     Homogeneous(Coefficients),
     /// The quarry's stone, sampled at each point.
-    Stone(StoneMedium),
+    Stone(Box<StoneMedium>),
 }
 
 /// The quarry's stone as a medium: the coefficients of each of its phases,
@@ -152,7 +152,7 @@ mod tests {
     fn stone_medium_keeps_the_measured_reduced_scattering() {
         let stone = Stone::new(&StoneSpec::preset("marble").unwrap(), 1);
         let phase = TwoLobe::STONE;
-        let m = Medium::Stone(StoneMedium::new(stone.clone(), &phase));
+        let m = Medium::Stone(Box::new(StoneMedium::new(stone.clone(), &phase)));
         let mut seen_matrix = false;
         for i in 0..200 {
             let p = DVec3::new(i as f64 * 0.013, 0.2, -0.1 * i as f64);

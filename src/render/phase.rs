@@ -169,7 +169,7 @@ mod tests {
             let mut counts = vec![0.0; nc * np];
             let mut rng = Rng::new(7, 0);
             for _ in 0..n {
-                let (wi, pdf) = phase.sample(d, [rng.next(), rng.next(), rng.next()]);
+                let (wi, pdf) = phase.sample(d, [rng.uniform(), rng.uniform(), rng.uniform()]);
                 let c = wi.dot(d);
                 assert!((pdf - phase.eval(c)).abs() <= 1e-9 * pdf);
                 let phi = wi.dot(b).atan2(wi.dot(t)).rem_euclid(2.0 * PI);
@@ -208,7 +208,7 @@ mod tests {
         let mut counts = vec![0.0; nc];
         let mut rng = Rng::new(3, 0);
         for _ in 0..n {
-            let c = wrong.sample_cos(rng.next());
+            let c = wrong.sample_cos(rng.uniform());
             counts[(((c + 1.0) / 2.0 * nc as f64) as usize).min(nc - 1)] += 1.0;
         }
         let expected: Vec<f64> = (0..nc)

@@ -358,7 +358,7 @@ fn trace(
     scale: f64,
 ) -> Vec<Photon> {
     let mut rng = Rng::new(seed ^ SEED_SALT, (i as u64) * 3 + c as u64);
-    let pick = rng.next();
+    let pick = rng.uniform();
     let mut acc = 0.0;
     let mut chosen = emitters[emitters.len() - 1];
     for e in emitters {
@@ -384,7 +384,7 @@ fn trace(
             if let Flight::Collision(t, k) = scene.fly(o, d, t_hit, c, &mut rng) {
                 let p = o + d * t;
                 collisions += 1;
-                if (collisions >= 2 || from_env) && rng.next() < q {
+                if (collisions >= 2 || from_env) && rng.uniform() < q {
                     stored.push(Photon {
                         position: [p.x as f32, p.y as f32, p.z as f32],
                         direction: [d.x as f32, d.y as f32, d.z as f32],
@@ -392,12 +392,12 @@ fn trace(
                     });
                 }
                 let sigma_t = k.sigma_s[c] + k.sigma_a[c];
-                if rng.next() * sigma_t >= k.sigma_s[c] {
+                if rng.uniform() * sigma_t >= k.sigma_s[c] {
                     break;
                 }
                 d = scene
                     .phase
-                    .sample(d, [rng.next(), rng.next(), rng.next()])
+                    .sample(d, [rng.uniform(), rng.uniform(), rng.uniform()])
                     .0;
                 o = p;
                 continue;
@@ -408,7 +408,7 @@ fn trace(
         };
         o += d * h.t;
         let n = scene.normal(h.triangle);
-        match scene.boundary.cross(d, n, !inside, rng.next()) {
+        match scene.boundary.cross(d, n, !inside, rng.uniform()) {
             super::boundary::Crossing::Reflected(r) => d = r,
             super::boundary::Crossing::Transmitted(t) => {
                 d = t;
@@ -558,7 +558,7 @@ mod tree_tests {
             .map(|i| {
                 let mut r = Rng::new(1, i);
                 let [a, b] = r.next2();
-                [a as f32, b as f32, r.next() as f32]
+                [a as f32, b as f32, r.uniform() as f32]
             })
             .collect();
         let tree = ImmutableKdTree::new_from_slice(&points).unwrap();

@@ -26,13 +26,13 @@ impl Rng {
     }
 
     /// A uniform number in [0, 1), with 53 random bits.
-    pub fn next(&mut self) -> f64 {
+    pub fn uniform(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
     /// Two uniform numbers.
     pub fn next2(&mut self) -> [f64; 2] {
-        [self.next(), self.next()]
+        [self.uniform(), self.uniform()]
     }
 }
 
@@ -48,15 +48,15 @@ mod tests {
         for s in 0..64u64 {
             let mut r = Rng::new(1, s);
             for _ in 0..n / 64 {
-                let x = r.next();
+                let x = r.uniform();
                 assert!((0.0..1.0).contains(&x));
                 counts[(x * 64.0) as usize] += 1.0;
             }
         }
         assert!(chi_square_p(&counts, &vec![n as f64 / 64.0; 64]) > 1e-3);
-        let a: Vec<f64> = (0..8).map(|_| Rng::new(1, 2).next()).collect();
+        let a: Vec<f64> = (0..8).map(|_| Rng::new(1, 2).uniform()).collect();
         assert!(a.windows(2).all(|w| w[0] == w[1]));
-        assert_ne!(Rng::new(1, 2).next(), Rng::new(1, 3).next());
-        assert_ne!(Rng::new(1, 2).next(), Rng::new(2, 2).next());
+        assert_ne!(Rng::new(1, 2).uniform(), Rng::new(1, 3).uniform());
+        assert_ne!(Rng::new(1, 2).uniform(), Rng::new(2, 2).uniform());
     }
 }

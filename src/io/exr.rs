@@ -16,7 +16,8 @@
 //! The beauty is written unprefixed because that is the layer both tools
 //! show by default. Radiance beyond half's range (65504) makes that layer
 //! float instead of clipping it. The header names the software, the samples
-//! per pixel and the seed (`stoneweather:spp`, `stoneweather:seed`).
+//! per pixel (`stoneweather:spp`) and, in its comments, the seed. The same
+//! frame always gives the same bytes.
 
 use crate::render::Frame;
 use exr::prelude::*;
@@ -110,17 +111,18 @@ pub fn encode(frame: &Frame) -> std::result::Result<Vec<u8>, String> {
     }
     channels.push(channel("depth.Z", frame.depth.iter().copied(), true));
 
+    // One custom attribute only: the crate keeps them in a hash map, whose
+    // order (and so the header's bytes) would vary from run to run with two.
     let mut attributes = LayerAttributes {
         software_name: Some(Text::from("stoneweather")),
+        comments: Some(Text::from(
+            format!("seed {}, {} samples per pixel", frame.seed, frame.spp).as_str(),
+        )),
         ..Default::default()
     };
     attributes.other.insert(
         Text::from("stoneweather:spp"),
         AttributeValue::I32(i32::try_from(frame.spp).unwrap_or(i32::MAX)),
-    );
-    attributes.other.insert(
-        Text::from("stoneweather:seed"),
-        AttributeValue::Text(Text::from(frame.seed.to_string().as_str())),
     );
     let encoding = Encoding {
         compression: Compression::ZIP16,
@@ -129,8 +131,11 @@ pub fn encode(frame: &Frame) -> std::result::Result<Vec<u8>, String> {
     };
     let layer = Layer::new((w, h), attributes, encoding, AnyChannels::sort(channels));
     let mut bytes = std::io::Cursor::new(Vec::new());
+    // Compressed on this thread, so that nothing in the bytes can depend on
+    // the scheduling of threads (frames are small next to their rendering).
     Image::from_layer(layer)
         .write()
+        .non_parallel()
         .to_buffered(&mut bytes)
         .map_err(|e| e.to_string())?;
     Ok(bytes.into_inner())

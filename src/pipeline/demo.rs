@@ -142,7 +142,7 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
     frame.spp = spp;
     frame.photons = photons;
     frame.camera = crate::pipeline::render::default_view(&mesh, width, height);
-    let before = crate::pipeline::render::render_mesh(&mesh, &job.stone, job.seed, &frame)?;
+    let before = crate::pipeline::render::render_mesh(&mesh, &job.stone, job.seed, &[], &frame)?;
     frame.input = out.to_path_buf();
     frame.output = out.join("after.exr");
     let after = crate::pipeline::render::run(&frame)?;

@@ -23,8 +23,9 @@ use crate::render::camera::CameraError;
 use crate::render::photon::PhotonMap;
 use crate::render::{
     render, Boundary, Camera, Environment, Frame, Light, Medium, Scene, StoneMedium, Tracking,
-    TwoLobe,
+    TwoLobe, Weathering,
 };
+use crate::volume::Grid;
 use glam::DVec3;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -158,6 +159,8 @@ pub enum RenderJobError {
     Empty(PathBuf),
     #[error(transparent)]
     Exr(#[from] ExrError),
+    #[error(transparent)]
+    Grids(#[from] crate::io::vdb::VdbError),
     #[error("{}: cannot write the preview: {source}", path.display())]
     Preview {
         path: PathBuf,
@@ -220,33 +223,42 @@ impl std::fmt::Display for Summary {
 /// Renders `job` and writes the frame and its preview.
 pub fn run(job: &Job) -> Result<Summary, RenderJobError> {
     check(job)?;
-    let (mesh, stone_name, seed) = load_input(job)?;
-    render_mesh(&mesh, &stone_name, seed, job)
+    let (mesh, stone_name, seed, grids) = load_input(job)?;
+    render_checked(&mesh, &stone_name, seed, &grids, job)
 }
 
 /// Renders `mesh` (metres) in the stone `stone_name` (preset or file) with
-/// the pattern seed `stone_seed`, as `job` says (its input only names the
+/// the pattern seed `stone_seed`, changed by the weathering that the world
+/// `grids` of a `weather` run record (none: the fresh stone; see
+/// [`crate::render::weathering`]), as `job` says (its input only names the
 /// mesh in errors), and writes the frame and its preview.
 pub fn render_mesh(
     mesh: &Mesh,
     stone_name: &str,
     stone_seed: u64,
+    grids: &[Grid],
     job: &Job,
 ) -> Result<Summary, RenderJobError> {
     check(job)?;
+    render_checked(mesh, stone_name, stone_seed, grids, job)
+}
+
+fn render_checked(
+    mesh: &Mesh,
+    stone_name: &str,
+    stone_seed: u64,
+    grids: &[Grid],
+    job: &Job,
+) -> Result<Summary, RenderJobError> {
     let started = Instant::now();
     let preview = job.output.with_extension("png");
-    let seed = stone_seed;
     if mesh.triangles.is_empty() {
         return Err(RenderJobError::Empty(job.input.clone()));
     }
     let spec = load_stone(stone_name)?;
-    let stone = Stone::new(&spec, seed);
+    let stone = Stone::new(&spec, stone_seed);
     let aspect = job.width as f64 / job.height as f64;
-    let up = match mesh.provenance.up_axis {
-        UpAxis::Z => DVec3::Z,
-        _ => DVec3::Y,
-    };
+    let up = up_vector(mesh);
     let (lo, hi) = mesh
         .bounds()
         .ok_or_else(|| RenderJobError::Empty(job.input.clone()))?;
@@ -282,7 +294,12 @@ pub fn render_mesh(
         eta: stone.ior,
         roughness: job.roughness,
     };
-    let medium = Medium::Stone(Box::new(StoneMedium::new(stone, &phase)));
+    let weathering = Weathering::new(grids, &stone, &phase);
+    let mut stone_medium = StoneMedium::new(stone, &phase);
+    if !weathering.is_empty() {
+        stone_medium = stone_medium.weathered(weathering);
+    }
+    let medium = Medium::Stone(Box::new(stone_medium));
     let mut scene = Scene::new(mesh, boundary, medium, phase, lights, environment);
     scene.tracking = job.tracking;
     if job.photons > 0 {
@@ -328,10 +345,7 @@ pub fn render_mesh(
 /// a job, so that several frames (before and after weathering) share it.
 pub fn default_view(mesh: &Mesh, width: usize, height: usize) -> Option<CameraSpec> {
     let (lo, hi) = mesh.bounds()?;
-    let up = match mesh.provenance.up_axis {
-        UpAxis::Z => DVec3::Z,
-        _ => DVec3::Y,
-    };
+    let up = up_vector(mesh);
     let camera = Camera::framing(lo, hi, up, width as f64 / height.max(1) as f64);
     let (_, _, back) = camera.frame();
     Some(CameraSpec {
@@ -340,6 +354,14 @@ pub fn default_view(mesh: &Mesh, width: usize, height: usize) -> Option<CameraSp
         up,
         fov: Camera::FRAMING_FOV,
     })
+}
+
+/// The scene's up direction: the mesh's up axis.
+fn up_vector(mesh: &Mesh) -> DVec3 {
+    match mesh.provenance.up_axis {
+        UpAxis::Z => DVec3::Z,
+        _ => DVec3::Y,
+    }
 }
 
 /// Refuses what the job cannot do before any work.
@@ -376,17 +398,28 @@ fn check(job: &Job) -> Result<(), RenderJobError> {
     Ok(())
 }
 
-/// The mesh (in metres, as every reader gives it), the stone's name and the
-/// seed of its pattern.
-fn load_input(job: &Job) -> Result<(Mesh, String, u64), RenderJobError> {
+/// The mesh (in metres, as every reader gives it), the stone's name, the
+/// seed of its pattern and, for a weather folder, the world grids of its
+/// `weathered.vdb` (when it has one).
+fn load_input(job: &Job) -> Result<(Mesh, String, u64, Vec<Grid>), RenderJobError> {
     if job.input.is_dir() {
         let (path, stone, seed) = weather_folder(&job.input)?;
-        Ok((crate::io::read_mesh(&path)?, stone, seed))
+        let vdb = job.input.join("weathered.vdb");
+        let grids = if vdb.is_file() {
+            crate::io::vdb::read_vdb(&vdb)?
+                .into_iter()
+                .map(|g| g.grid)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Ok((crate::io::read_mesh(&path)?, stone, seed, grids))
     } else {
         Ok((
             crate::io::read_mesh(&job.input)?,
             job.stone.clone(),
             job.stone_seed,
+            Vec::new(),
         ))
     }
 }

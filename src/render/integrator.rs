@@ -316,9 +316,14 @@ impl Scene {
     }
 
     /// Finds the first real collision along `o + t d` for t < `t_max`.
+    ///
+    /// An unbounded flight (a path inside that finds no surface ahead, as
+    /// where a ray slips between two triangles of a closed mesh) goes
+    /// through: the path leaves the stone there instead of tracking through
+    /// empty space for ever.
     pub(super) fn fly(&self, o: DVec3, d: DVec3, t_max: f64, c: usize, rng: &mut Rng) -> Flight {
         let maj = self.majorant[c];
-        if !(maj > 0.0) {
+        if !(maj > 0.0) || !t_max.is_finite() {
             return Flight::Through;
         }
         match self.tracking {
@@ -358,6 +363,11 @@ impl Scene {
     fn transmittance(&self, o: DVec3, d: DVec3, t_max: f64, c: usize, rng: &mut Rng) -> f64 {
         if let super::Medium::Homogeneous(k) = &self.medium {
             return (-(k.sigma_s[c] + k.sigma_a[c]) * t_max).exp();
+        }
+        if !t_max.is_finite() {
+            // A shadow ray inside that finds no surface ahead slipped
+            // between triangles: no light is counted along it.
+            return 0.0;
         }
         let maj = self.majorant[c];
         if !(maj > 0.0) {

@@ -13,7 +13,9 @@
 //! medium; delta tracking needs it. For the stone it is the largest σt of the
 //! stone's phases.
 
+use super::grid_medium::GridMedium;
 use super::phase::TwoLobe;
+use super::weathering::Weathering;
 use crate::quarry::Stone;
 use glam::DVec3;
 
@@ -24,6 +26,14 @@ pub struct Coefficients {
     pub sigma_a: [f64; 3],
 }
 
+impl Coefficients {
+    /// Vacuum.
+    pub const ZERO: Coefficients = Coefficients {
+        sigma_s: [0.0; 3],
+        sigma_a: [0.0; 3],
+    };
+}
+
 /// The medium inside the boundary.
 #[derive(Clone, Debug)]
 pub enum Medium {
@@ -31,6 +41,8 @@ pub enum Medium {
     Homogeneous(Coefficients),
     /// The quarry's stone, sampled at each point.
     Stone(Box<StoneMedium>),
+    /// Coefficients on a dense voxel grid.
+    Grid(Box<GridMedium>),
 }
 
 /// The quarry's stone as a medium: the coefficients of each of its phases,
@@ -41,6 +53,8 @@ pub struct StoneMedium {
     phases: Vec<Coefficients>,
     majorant: [f64; 3],
     minorant: [f64; 3],
+    /// What weathering changed, from the world grids.
+    weathering: Option<Weathering>,
 }
 
 impl StoneMedium {
@@ -68,6 +82,31 @@ impl StoneMedium {
             phases,
             majorant,
             minorant,
+            weathering: None,
+        }
+    }
+
+    /// The stone as `weathering` changed it (see [`super::weathering`]).
+    pub fn weathered(mut self, weathering: Weathering) -> StoneMedium {
+        self.majorant = weathering.majorant(self.majorant);
+        self.minorant = weathering.minorant(self.minorant);
+        self.weathering = Some(weathering);
+        self
+    }
+
+    fn at(&self, p: DVec3) -> Coefficients {
+        let fresh = self.phases[self.stone.phase_at(p)];
+        match &self.weathering {
+            Some(w) => w.apply(p, fresh),
+            None => fresh,
+        }
+    }
+
+    fn color(&self, p: DVec3) -> [f64; 3] {
+        let fresh = self.stone.phases[self.stone.phase_at(p)].color;
+        match &self.weathering {
+            Some(w) => w.color(p, fresh),
+            None => fresh,
         }
     }
 }
@@ -77,7 +116,8 @@ impl Medium {
     pub fn at(&self, p: DVec3) -> Coefficients {
         match self {
             Medium::Homogeneous(c) => *c,
-            Medium::Stone(s) => s.phases[s.stone.phase_at(p)],
+            Medium::Stone(s) => s.at(p),
+            Medium::Grid(g) => g.at(p),
         }
     }
 
@@ -86,6 +126,7 @@ impl Medium {
         match self {
             Medium::Homogeneous(c) => [0, 1, 2].map(|k| c.sigma_s[k] + c.sigma_a[k]),
             Medium::Stone(s) => s.majorant,
+            Medium::Grid(g) => g.majorant(),
         }
     }
 
@@ -94,6 +135,7 @@ impl Medium {
     pub fn mean(&self) -> Coefficients {
         match self {
             Medium::Homogeneous(c) => *c,
+            Medium::Grid(g) => g.mean(),
             Medium::Stone(s) => {
                 let total: f64 = s
                     .stone
@@ -122,6 +164,7 @@ impl Medium {
         match self {
             Medium::Homogeneous(c) => [0, 1, 2].map(|k| c.sigma_s[k] + c.sigma_a[k]),
             Medium::Stone(s) => s.minorant,
+            Medium::Grid(g) => g.minorant(),
         }
     }
 
@@ -130,17 +173,23 @@ impl Medium {
     /// homogeneous medium.
     pub fn color(&self, p: DVec3) -> [f64; 3] {
         match self {
-            Medium::Homogeneous(c) => [0, 1, 2].map(|k| {
-                let t = c.sigma_s[k] + c.sigma_a[k];
-                if t > 0.0 {
-                    c.sigma_s[k] / t
-                } else {
-                    0.0
-                }
-            }),
-            Medium::Stone(s) => s.stone.phases[s.stone.phase_at(p)].color,
+            Medium::Homogeneous(c) => single_scattering_albedo(c),
+            Medium::Stone(s) => s.color(p),
+            Medium::Grid(g) => single_scattering_albedo(&g.at(p)),
         }
     }
+}
+
+/// σs / σt per channel (0 where σt is 0).
+fn single_scattering_albedo(c: &Coefficients) -> [f64; 3] {
+    [0, 1, 2].map(|k| {
+        let t = c.sigma_s[k] + c.sigma_a[k];
+        if t > 0.0 {
+            c.sigma_s[k] / t
+        } else {
+            0.0
+        }
+    })
 }
 
 #[cfg(test)]

@@ -16,6 +16,7 @@
 pub mod boundary;
 pub mod camera;
 pub mod film;
+pub mod grid_medium;
 pub mod integrator;
 pub mod light;
 pub mod medium;
@@ -26,14 +27,17 @@ pub mod rng;
 pub(crate) mod stats;
 #[cfg(test)]
 mod tests;
+pub mod weathering;
 
 pub use boundary::Boundary;
 pub use camera::Camera;
 pub use film::Frame;
+pub use grid_medium::GridMedium;
 pub use integrator::Tracking;
 pub use light::{Environment, Light};
 pub use medium::{Coefficients, Medium, StoneMedium};
 pub use phase::TwoLobe;
+pub use weathering::Weathering;
 
 use crate::mesh::{Bvh, Mesh};
 use glam::DVec3;

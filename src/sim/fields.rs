@@ -14,7 +14,10 @@
 //! * `moisture`: the time-averaged water pressure (units of p_ref);
 //! * `decay`: the decay index (section 4.3.4 of Dorsey et al. 1999);
 //! * `crust`: crust thickness in metres, `Σ_i c_ai / ρ_i` over the voxel's
-//!   face area `V_a / h_w` (h_w its edge along the slab normal).
+//!   face area `V_a / h_w` (h_w its edge along the slab normal);
+//! * `iron_stain`: volume fraction of the iron the water deposited in the
+//!   crust (iron oxyhydroxide, the yellowing), `Σ w_a c_a,Fe / (ρ_Fe V_a) /
+//!   Σ w_a ρ_a`, 0 in fresh stone and in stones without iron minerals.
 //!
 //! The erosion cut (see [`crate::volume::world`]) comes from the remaining
 //! share `R = Σ w_a ρ_a / Σ w_a ρ0_a` of the initial density:
@@ -45,6 +48,10 @@ use glam::DVec3;
 pub const SALT_OPTICS: ([f64; 3], [f64; 3]) = ([6.0; 3], [0.002, 0.002, 0.003]);
 /// Reduced scattering and absorption (per mm, linear RGB) of soot.
 pub const CARBON_OPTICS: ([f64; 3], [f64; 3]) = ([1.0; 3], [30.0; 3]);
+/// Reduced scattering and absorption (per mm, linear RGB) of iron
+/// oxyhydroxide stain where the stone file gives no `iron_oxide` (diffuse
+/// reflectance 0.3, 0.12, 0.04: yellow-brown goethite).
+pub const IRON_STAIN_OPTICS: ([f64; 3], [f64; 3]) = ([2.0; 3], [0.1785, 1.0401, 4.0601]);
 
 /// A simulation seen as world-space fields.
 pub struct SimFields<'a> {
@@ -56,6 +63,8 @@ pub struct SimFields<'a> {
     optics: Vec<([f64; 3], [f64; 3])>,
     /// Slab voxel size, m.
     slab_voxel: f64,
+    /// The species whose crust is iron stain.
+    iron: Option<usize>,
 }
 
 impl<'a> SimFields<'a> {
@@ -94,6 +103,10 @@ impl<'a> SimFields<'a> {
             stone,
             optics,
             slab_voxel,
+            iron: med
+                .species
+                .iter()
+                .position(|s| super::iron::IRON_MINERALS.contains(&s.name.as_str())),
         }
     }
 
@@ -140,7 +153,7 @@ impl<'a> SimFields<'a> {
         let base = c.map(|x| x.floor() as i32);
         let frac = [0, 1, 2].map(|d| c[d] - base[d] as f64);
         let (mut w_now, mut w_init) = (0.0, 0.0);
-        let mut acc = vec![0.0f64; ns + 3];
+        let mut acc = vec![0.0f64; ns + 4];
         for corner in 0..8 {
             let o = [corner & 1, (corner >> 1) & 1, corner >> 2];
             let mut w = 1.0;
@@ -173,6 +186,9 @@ impl<'a> SimFields<'a> {
             acc[ns] += w * rho * st.mean_water[a];
             acc[ns + 1] += w * rho * st.decay[a];
             acc[ns + 2] += w * rho * crust * lat.edge[a][2] / v;
+            if let Some(i) = self.iron {
+                acc[ns + 3] += w * st.crust[a * ns + i] / (med.species[i].density * v);
+            }
         }
         if w_init <= 1e-12 {
             return false;
@@ -216,12 +232,13 @@ impl StoneFields for SimFields<'_> {
             name: "crust".into(),
             class: GridClass::Unknown,
         });
+        out.push(fog("iron_stain"));
         out
     }
 
     fn sample(&self, p: DVec3, out: &mut FieldSample) {
         let ns = self.sim.medium.species_count();
-        out.values.resize(ns + 3, 0.0);
+        out.values.resize(ns + 4, 0.0);
         let hit = match self.index.locate(p) {
             Some((s, uvw)) => self.simulated(p, s, uvw, out),
             None => false,

@@ -5,17 +5,32 @@ compares it with our frame of the same scene.
 
 The scene: `mesh` (an OBJ both renderers load), `eye`, `target`, `up`, `fov`
 (vertical, degrees), `width`, `height`, `eta` (1 for an index-matched, null
-boundary), `sigma_s`, `sigma_a` (per unit length, RGB), an isotropic phase,
-`env` (constant RGB radiance), optionally `point` = {position, intensity}, and
-`spp`, `runs`: Mitsuba renders `runs` independent images of `spp` samples, so
-that each pixel's mean has a variance estimated from the runs.
+boundary), an isotropic phase, `env` (constant RGB radiance), optionally
+`point` = {position, intensity}, and `spp`, `runs`: Mitsuba renders `runs`
+independent images of `spp` samples, so that each pixel's mean has a variance
+estimated from the runs.
+
+The medium: `sigma_s`, `sigma_a` (per unit length, RGB) for a homogeneous one
+(with `per_channel`, rendered as three grey media, one per channel),
+or `grid` = {`dims` [nx, ny, nz], `lo`, `hi` (the box's corners), `sigma_t`
+and `albedo` (raw little-endian float32 files, x fastest: one value and
+three per cell), `scale`}: a heterogeneous medium of σt = scale · sigma_t and
+the albedo per cell, looked up in the nearest cell (`gridvolume`,
+`filter_type` nearest).
+
+With `units` = s, Mitsuba is given the scene in units 1/s of ours (lengths
+times s, coefficients over s, point intensities times s²): its rays leave a
+surface offset by about 1e-4 scene units, which in metres is a fifth of the
+mean free path in marble (0.46 mm) and loses light (a half-space of albedo
+0.5 reflects 0.090 instead of the exact 0.115); in millimetres it reflects
+0.115.
 
 Our frame is read with OpenImageIO's Python module: the beauty `R G B` and the
 variance of each pixel's mean `variance.R G B`, with the half float's
 rounding added. Prints JSON: both images'
-means per channel, their relative difference, and the Bonferroni-corrected
-p-value of the worst pixel's two-sided z-test (difference over the square root
-of both variances).
+means per channel with their standard errors, their relative difference, and
+the Bonferroni-corrected p-value of the worst pixel's two-sided z-test
+(difference over the square root of both variances).
 """
 import json
 import math
@@ -28,12 +43,22 @@ import mitsuba as mi
 mi.set_variant("scalar_rgb")
 
 spec = json.load(open(sys.argv[1]))
+UNITS = spec.get("units", 1.0)
 
 
-def scene_dict(seed):
-    sigma_t = [s + a for s, a in zip(spec["sigma_s"], spec["sigma_a"])]
+def homogeneous(channel=None):
+    sigma_t = [(s + a) / UNITS for s, a in zip(spec["sigma_s"], spec["sigma_a"])]
+    if channel is not None:
+        # One channel as a grey medium (see `per_channel`).
+        t = sigma_t[channel]
+        return {
+            "type": "homogeneous",
+            "sigma_t": t,
+            "albedo": spec["sigma_s"][channel] / UNITS / t if t > 0 else 0.0,
+            "phase": {"type": "isotropic"},
+        }
     scale = max(sigma_t)
-    medium = {
+    return {
         "type": "homogeneous",
         # RGB values are taken as reflectances in [0, 1]: σt is given relative
         # to its largest channel, times `scale`.
@@ -41,10 +66,36 @@ def scene_dict(seed):
         "scale": scale,
         "albedo": {
             "type": "rgb",
-            "value": [s / t if t > 0 else 0 for s, t in zip(spec["sigma_s"], sigma_t)],
+            "value": [s / UNITS / t if t > 0 else 0 for s, t in zip(spec["sigma_s"], sigma_t)],
         },
         "phase": {"type": "isotropic"},
     }
+
+
+def grid():
+    g = spec["grid"]
+    nx, ny, nz = g["dims"]
+    sigma_t = np.fromfile(g["sigma_t"], dtype="<f4").reshape(nz, ny, nx, 1)
+    albedo = np.fromfile(g["albedo"], dtype="<f4").reshape(nz, ny, nx, 3)
+    lo, hi = [x * UNITS for x in g["lo"]], [x * UNITS for x in g["hi"]]
+    to_world = mi.ScalarTransform4f().translate(lo).scale([h - l for l, h in zip(lo, hi)])
+    volume = lambda a: {
+        "type": "gridvolume",
+        "grid": mi.VolumeGrid(a),
+        "filter_type": "nearest",
+        "to_world": to_world,
+    }
+    return {
+        "type": "heterogeneous",
+        "sigma_t": volume(sigma_t),
+        "albedo": volume(albedo),
+        "scale": g["scale"] / UNITS,
+        "phase": {"type": "isotropic"},
+    }
+
+
+def scene_dict(seed, channel=None):
+    medium = grid() if "grid" in spec else homogeneous(channel)
     bsdf = (
         {"type": "null"}
         if spec["eta"] == 1.0
@@ -52,13 +103,21 @@ def scene_dict(seed):
     )
     d = {
         "type": "scene",
-        "integrator": {"type": "volpath", "max_depth": -1},
+        # Mitsuba's Russian roulette (from depth `rr_depth`, default 5) keeps a
+        # path with probability at most 0.95 and divides by it: in a medium
+        # of albedo near 1 a path of n collisions weighs 0.95^-n, so the
+        # estimate is unbiased but heavy-tailed and reads low at any
+        # practical sample count (a white furnace slab gives 0.84, not 1).
+        # Such scenes set a depth beyond their paths' length.
+        "integrator": {"type": "volpath", "max_depth": -1, "rr_depth": spec.get("rr_depth", 5)},
         "sensor": {
             "type": "perspective",
             "fov": spec["fov"],
             "fov_axis": "y",
             "to_world": mi.ScalarTransform4f().look_at(
-                origin=spec["eye"], target=spec["target"], up=spec["up"]
+                origin=[x * UNITS for x in spec["eye"]],
+                target=[x * UNITS for x in spec["target"]],
+                up=spec["up"],
             ),
             "film": {
                 "type": "hdrfilm",
@@ -74,6 +133,7 @@ def scene_dict(seed):
             "type": "obj",
             "filename": spec["mesh"],
             "face_normals": True,
+            "to_world": mi.ScalarTransform4f().scale(UNITS),
             "bsdf": bsdf,
             "interior": medium,
         },
@@ -81,16 +141,32 @@ def scene_dict(seed):
     if "point" in spec:
         d["lamp"] = {
             "type": "point",
-            "position": spec["point"]["position"],
-            "intensity": {"type": "rgb", "value": spec["point"]["intensity"]},
+            "position": [x * UNITS for x in spec["point"]["position"]],
+            "intensity": {
+                "type": "rgb",
+                "value": [i * UNITS**2 for i in spec["point"]["intensity"]],
+            },
         }
     return d
 
 
-runs = []
-for r in range(spec["runs"]):
-    scene = mi.load_dict(scene_dict(r))
-    runs.append(np.array(mi.render(scene, seed=r, spp=spec["spp"]), dtype=np.float64)[..., :3])
+def render(seed):
+    if not spec.get("per_channel"):
+        scene = mi.load_dict(scene_dict(seed))
+        return np.array(mi.render(scene, seed=seed, spp=spec["spp"]), dtype=np.float64)[..., :3]
+    # A chromatic medium of albedo near 1 makes Mitsuba's spectral MIS (one
+    # channel's σt samples the distance for all three) multiply per-channel
+    # ratios over hundreds of collisions; rendered one channel at a time as a
+    # grey medium, each channel is an ordinary estimate.
+    out = []
+    for c in range(3):
+        scene = mi.load_dict(scene_dict(seed, c))
+        img = np.array(mi.render(scene, seed=seed, spp=spec["spp"]), dtype=np.float64)
+        out.append(img[..., c])
+    return np.stack(out, axis=-1)
+
+
+runs = [render(r) for r in range(spec["runs"])]
 runs = np.stack(runs)
 mit_mean = runs.mean(axis=0)
 mit_var = runs.var(axis=0, ddof=1) / len(runs)
@@ -119,6 +195,8 @@ print(
         {
             "ours_mean": m_ours.tolist(),
             "mitsuba_mean": m_mit.tolist(),
+            "ours_se": (np.sqrt(our_var.reshape(-1, 3).sum(axis=0)) / (n // 3)).tolist(),
+            "mitsuba_se": (np.sqrt(mit_var.reshape(-1, 3).sum(axis=0)) / (n // 3)).tolist(),
             "relative": ((m_ours - m_mit) / m_mit).tolist(),
             "worst_z": worst_z,
             "worst_p": p_worst,

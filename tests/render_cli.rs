@@ -216,3 +216,68 @@ fn refusals_name_the_problem_and_write_nothing() {
         );
     }
 }
+
+#[test]
+fn bunny_weather_folder_renders_its_grids_for_openimageio() {
+    // A weather run's folder renders with its weathered surface and the
+    // products its grids hold; the same folder without the grids renders
+    // the fresh stone in the weathered shape: the soot and salt the
+    // simulation made are what darken the frame.
+    let dir = tempfile::tempdir().unwrap();
+    let weathered = dir.path().join("weathered");
+    stoneweather_ok(&[
+        "weather",
+        shared_mesh("stanford-bunny.obj").to_str().unwrap(),
+        "-o",
+        weathered.to_str().unwrap(),
+        "--slabs",
+        "60",
+        "--resolution",
+        "4",
+        "--environment",
+        "industrial",
+        "--intensity",
+        "50",
+        "--years",
+        "20",
+        "--outputs",
+        "vdb,ply",
+    ]);
+    let bare = dir.path().join("bare");
+    std::fs::create_dir(&bare).unwrap();
+    for f in ["report.json", "weathered.ply"] {
+        std::fs::copy(weathered.join(f), bare.join(f)).unwrap();
+    }
+    let (with, without) = (dir.path().join("with.exr"), dir.path().join("without.exr"));
+    for (input, out) in [(&weathered, &with), (&bare, &without)] {
+        let r = render(input, out, "2", &[]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+    let s = oiio_stats(&with);
+    assert_eq!(s.channels.len(), 20, "{:?}", s.channels);
+    let n = s.channels.len();
+    for key in ["NanCount", "InfCount"] {
+        assert_eq!(s.rows[key], vec![0.0; n], "{key}");
+    }
+    for (i, c) in s.channels.iter().enumerate() {
+        if !c.starts_with("normal.") {
+            assert!(s.rows["Min"][i] >= 0.0, "{c}: {}", s.rows["Min"][i]);
+        }
+    }
+    let fresh = oiio_stats(&without);
+    assert_eq!(fresh.channels, s.channels);
+    let avg = |st: &Stats, name: &str| {
+        st.rows["Avg"][st.channels.iter().position(|c| c == name).unwrap()]
+    };
+    // Same shape, same view: the coverage is the same.
+    assert!((avg(&s, "A") - avg(&fresh, "A")).abs() < 1e-6);
+    for (c, ratio) in [("albedo.G", 0.97), ("indirect.G", 0.9), ("G", 0.9)] {
+        eprintln!("{c}: {} weathered against {} fresh", avg(&s, c), avg(&fresh, c));
+        assert!(
+            avg(&s, c) < ratio * avg(&fresh, c),
+            "{c}: {} weathered against {} fresh",
+            avg(&s, c),
+            avg(&fresh, c)
+        );
+    }
+}

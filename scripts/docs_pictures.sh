@@ -5,8 +5,10 @@
 # --intensity 50); and as our own renderer sees the stone, the demo's frames
 # (docs/pictures/column-render-before.png, -after.png, path traced, 100 x 200
 # at 4 samples) and the marble bunny (docs/pictures/bunny-render.png, 480 x
-# 360, 16 samples, a million photons). Needs Debian's blender and a release
-# build.
+# 360, 16 samples, a million photons), fresh (bunny-render.png) and after 20
+# industrial years at --intensity 50, its folder rendered with its grids
+# (bunny-weathered-render.png: soot, salt, iron stain and decay in the
+# medium). Needs Debian's blender and a release build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=target/release/stoneweather
@@ -24,4 +26,9 @@ cp "$tmp/after/after.png" docs/pictures/column-render-after.png
 "$bin" render fixtures/meshes/stanford-bunny.obj -o "$tmp/bunny.exr" --width 480 --height 360 \
   --spp 16 --photons 1000000 >/dev/null
 cp "$tmp/bunny.png" docs/pictures/bunny-render.png
-echo "wrote docs/pictures/column-{before,after}.png, column-render-{before,after}.png, bunny-render.png"
+"$bin" weather fixtures/meshes/stanford-bunny.obj -o "$tmp/bunny-weathered" --slabs 60 \
+  --resolution 4 --environment industrial --intensity 50 --years 20 --outputs vdb,ply >/dev/null
+"$bin" render "$tmp/bunny-weathered" -o "$tmp/bunny-weathered.exr" --width 480 --height 360 \
+  --spp 16 --photons 1000000 >/dev/null
+cp "$tmp/bunny-weathered.png" docs/pictures/bunny-weathered-render.png
+echo "wrote docs/pictures/column-{before,after}.png, column-render-{before,after}.png, bunny-render.png, bunny-weathered-render.png"

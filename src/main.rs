@@ -6,7 +6,7 @@
 
 mod cli;
 
-use anyhow::Result;
+use anyhow::{bail, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -310,6 +310,21 @@ struct WeatherArgs {
     /// uncompressed and 64-byte aligned as USDZ requires.
     #[arg(long)]
     usdz: bool,
+    /// Also render the input as fresh stone and the weathered stone with its
+    /// grids from one view: DIR/before.exr, DIR/after.exr and their PNG
+    /// previews (`stoneweather render`'s defaults; needs a surface and vdb
+    /// in --outputs).
+    #[arg(long)]
+    render: bool,
+    /// Samples per pixel of the --render frames.
+    #[arg(long, default_value_t = stoneweather::pipeline::render::defaults::SPP, requires = "render")]
+    render_spp: usize,
+    /// Width of the --render frames, pixels.
+    #[arg(long, default_value_t = stoneweather::pipeline::render::defaults::WIDTH, requires = "render")]
+    render_width: usize,
+    /// Height of the --render frames, pixels.
+    #[arg(long, default_value_t = stoneweather::pipeline::render::defaults::HEIGHT, requires = "render")]
+    render_height: usize,
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
@@ -567,8 +582,31 @@ impl WeatherArgs {
             target_triangles,
             epochs,
             usdz,
+            render,
+            render_spp,
+            render_width,
+            render_height,
             json,
         } = self;
+        use stoneweather::pipeline::outputs::Output;
+        if render {
+            let surface = [Output::Ply, Output::Obj, Output::Glb]
+                .iter()
+                .any(|o| outputs.contains(o));
+            if !surface || !outputs.contains(&Output::Vdb) {
+                bail!("--render renders the weathered surface with its grids: --outputs must include vdb and one of ply, obj, glb");
+            }
+            use stoneweather::pipeline::render::defaults::{MAX_SIDE, MAX_SPP};
+            for (flag, value, max) in [
+                ("--render-spp", render_spp, MAX_SPP),
+                ("--render-width", render_width, MAX_SIDE),
+                ("--render-height", render_height, MAX_SIDE),
+            ] {
+                if !(1..=max).contains(&value) {
+                    bail!("{flag} {value}: expected 1 to {max}");
+                }
+            }
+        }
         let rain_dir = rain_dir.map(|s| parse_vec3(&s)).transpose()?;
         let mut job = stoneweather::pipeline::weather::Job::new(mesh, output);
         job.stone = stone;
@@ -596,6 +634,20 @@ impl WeatherArgs {
         job.epochs = epochs.unwrap_or(0);
         job.usdz = usdz;
         let report = stoneweather::pipeline::weather::run(&job)?;
+        if render {
+            use stoneweather::pipeline::render;
+            let mesh = stoneweather::io::read_mesh(&job.input)?;
+            let mut frame = render::Job::new(job.input.clone(), job.output.join("before.exr"));
+            frame.spp = render_spp;
+            frame.width = render_width;
+            frame.height = render_height;
+            let frames = render::before_after(&mesh, &job.input, &job.output, &frame)?;
+            if !json {
+                for f in &frames {
+                    eprintln!("{} and {}", f.output.display(), f.preview.display());
+                }
+            }
+        }
         print_summary(&report, json)
     }
 }

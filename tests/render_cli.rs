@@ -272,7 +272,11 @@ fn bunny_weather_folder_renders_its_grids_for_openimageio() {
     // Same shape, same view: the coverage is the same.
     assert!((avg(&s, "A") - avg(&fresh, "A")).abs() < 1e-6);
     for (c, ratio) in [("albedo.G", 0.97), ("indirect.G", 0.9), ("G", 0.9)] {
-        eprintln!("{c}: {} weathered against {} fresh", avg(&s, c), avg(&fresh, c));
+        eprintln!(
+            "{c}: {} weathered against {} fresh",
+            avg(&s, c),
+            avg(&fresh, c)
+        );
         assert!(
             avg(&s, c) < ratio * avg(&fresh, c),
             "{c}: {} weathered against {} fresh",

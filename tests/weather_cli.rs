@@ -227,3 +227,46 @@ fn zero_years_erode_nothing() {
     assert_eq!(report["steps"], 0);
     assert_eq!(report["eroded_volume"].as_f64(), Some(0.0));
 }
+
+#[test]
+fn render_writes_the_before_and_after_frames_or_is_refused_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = mesh_file(dir.path());
+    let out = dir.path().join("rendered");
+    let r = weather(
+        &mesh,
+        &out,
+        "2",
+        &[
+            "--years",
+            "4",
+            "--render",
+            "--render-spp",
+            "1",
+            "--render-width",
+            "40",
+            "--render-height",
+            "30",
+        ],
+    );
+    ok(&r);
+    for name in ["before.exr", "before.png", "after.exr", "after.png"] {
+        let bytes = std::fs::read(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(bytes.len() > 1000, "{name}: {} bytes", bytes.len());
+    }
+    // The frames differ: the after frame is the weathered stone.
+    assert_ne!(
+        std::fs::read(out.join("before.exr")).unwrap(),
+        std::fs::read(out.join("after.exr")).unwrap()
+    );
+    // Without the grids or a surface to render, refused before any work.
+    let bare = dir.path().join("bare");
+    let r = weather(&mesh, &bare, "2", &["--render", "--outputs", "usd"]);
+    assert_eq!(r.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("--render") && err.lines().count() == 1,
+        "{err}"
+    );
+    assert!(!bare.exists());
+}

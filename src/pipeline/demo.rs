@@ -141,11 +141,7 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
     frame.height = height;
     frame.spp = spp;
     frame.photons = photons;
-    frame.camera = crate::pipeline::render::default_view(&mesh, width, height);
-    let before = crate::pipeline::render::render_mesh(&mesh, &job.stone, job.seed, &[], &frame)?;
-    frame.input = out.to_path_buf();
-    frame.output = out.join("after.exr");
-    let after = crate::pipeline::render::run(&frame)?;
+    let [before, after] = crate::pipeline::render::before_after(&mesh, label, out, &frame)?;
     files.extend([before.output, before.preview, after.output, after.preview]);
     Ok(DemoSummary {
         out: out.to_path_buf(),

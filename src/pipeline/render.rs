@@ -341,6 +341,33 @@ fn render_checked(
     })
 }
 
+/// The before and after frames of a `weather` job: the input `mesh`
+/// (metres; `label` names it) as the folder's fresh stone and the folder
+/// `dir`'s weathered stone with its grids, from one view (the default view
+/// of the input unless `frame` sets a camera), written as `DIR/before.exr`
+/// and `DIR/after.exr` with their previews. `frame` gives the image, its
+/// sampling and its lights; the stone and its seed come from the folder's
+/// report.
+pub fn before_after(
+    mesh: &Mesh,
+    label: &Path,
+    dir: &Path,
+    frame: &Job,
+) -> Result<[Summary; 2], RenderJobError> {
+    let (_, stone, stone_seed) = weather_folder(dir)?;
+    let mut job = frame.clone();
+    job.input = label.to_path_buf();
+    job.output = dir.join("before.exr");
+    if job.camera.is_none() {
+        job.camera = default_view(mesh, job.width, job.height);
+    }
+    let before = render_mesh(mesh, &stone, stone_seed, &[], &job)?;
+    job.input = dir.to_path_buf();
+    job.output = dir.join("after.exr");
+    let after = run(&job)?;
+    Ok([before, after])
+}
+
 /// The default view of `mesh` (see [`Camera::framing`]) as a camera to give
 /// a job, so that several frames (before and after weathering) share it.
 pub fn default_view(mesh: &Mesh, width: usize, height: usize) -> Option<CameraSpec> {

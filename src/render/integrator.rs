@@ -166,14 +166,13 @@ impl Scene {
             };
             let p = o + d * h.t;
             let n = self.normal(h.triangle);
-            match self.boundary.cross(d, n, !inside, rng.uniform()) {
-                Crossing::Reflected(r) => d = r,
-                Crossing::Transmitted(t) => {
-                    d = t;
-                    let eta2 = self.boundary.eta * self.boundary.eta;
-                    beta *= if inside { eta2 } else { 1.0 / eta2 };
-                    inside = !inside;
-                }
+            let crossed;
+            (d, crossed) = self.meet_boundary(d, n, inside, rng.uniform());
+            if crossed {
+                // Radiance scales with η² across the boundary.
+                let eta2 = self.boundary.eta * self.boundary.eta;
+                beta *= if inside { eta2 } else { 1.0 / eta2 };
+                inside = !inside;
             }
             o = p;
             // Oriented toward the side the path goes on into.
@@ -266,6 +265,16 @@ impl Scene {
             return 0.0;
         }
         beam * f * inside * self.shadow(x, s.wi, s.distance, false, c, rng)
+    }
+
+    /// A path going along `d` meets the boundary of normal `n` from inside
+    /// the stone or not: its new direction, reflected or refracted by
+    /// Fresnel's odds (`u` uniform), and whether it crossed.
+    pub(super) fn meet_boundary(&self, d: DVec3, n: DVec3, inside: bool, u: f64) -> (DVec3, bool) {
+        match self.boundary.cross(d, n, !inside, u) {
+            Crossing::Reflected(r) => (r, false),
+            Crossing::Transmitted(t) => (t, true),
+        }
     }
 
     /// The normal of triangle `i` on the side `w` leaves through.

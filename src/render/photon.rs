@@ -408,13 +408,10 @@ fn trace(
         };
         o += d * h.t;
         let n = scene.normal(h.triangle);
-        match scene.boundary.cross(d, n, !inside, rng.uniform()) {
-            super::boundary::Crossing::Reflected(r) => d = r,
-            super::boundary::Crossing::Transmitted(t) => {
-                d = t;
-                inside = !inside;
-            }
-        }
+        let crossed;
+        (d, crossed) = scene.meet_boundary(d, n, inside, rng.uniform());
+        // Photons carry flux: no η² scaling.
+        inside ^= crossed;
     }
     stored
 }

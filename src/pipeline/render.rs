@@ -22,8 +22,8 @@ use crate::quarry::Stone;
 use crate::render::camera::CameraError;
 use crate::render::photon::PhotonMap;
 use crate::render::{
-    render, Boundary, Camera, Environment, Frame, Light, Medium, Scene, StoneMedium, Tracking,
-    TwoLobe, Weathering,
+    render_with_progress, Boundary, Camera, Environment, Frame, Light, Medium, Scene, StoneMedium,
+    Tracking, TwoLobe, Weathering,
 };
 use crate::volume::Grid;
 use glam::DVec3;
@@ -314,7 +314,9 @@ fn render_checked(
         spp: job.spp,
         seed: job.seed,
     };
-    let frame = render(&scene, &camera, &settings);
+    let bar = progress_bar(job.height as u64, &job.output);
+    let frame = render_with_progress(&scene, &camera, &settings, &|_| bar.inc(1));
+    bar.finish_and_clear();
     write_frame(job, &frame, &preview)?;
     let n = frame.variance.len().max(1) as f64;
     let standard_error = [0, 1, 2].map(|c| {
@@ -381,6 +383,19 @@ pub fn default_view(mesh: &Mesh, width: usize, height: usize) -> Option<CameraSp
         up,
         fov: Camera::FRAMING_FOV,
     })
+}
+
+/// A bar of the rows rendered, on stderr when it is a terminal (hidden
+/// otherwise, so logs and farm output stay clean).
+fn progress_bar(rows: u64, output: &Path) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(rows);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{msg} [{bar:40}] {pos}/{len} rows, {elapsed} (about {eta} left)",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(format!("rendering {}", output.display()));
+    bar
 }
 
 /// The scene's up direction: the mesh's up axis.

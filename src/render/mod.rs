@@ -120,6 +120,18 @@ pub struct Settings {
 
 /// Renders `scene` through `camera`.
 pub fn render(scene: &Scene, camera: &Camera, settings: &Settings) -> Frame {
+    render_with_progress(scene, camera, settings, &|_| {})
+}
+
+/// Renders `scene` through `camera`, calling `row_done(y)` as each row of
+/// pixels is finished (from any thread, in any order). The pixels do not
+/// depend on it.
+pub fn render_with_progress(
+    scene: &Scene,
+    camera: &Camera,
+    settings: &Settings,
+    row_done: &(dyn Fn(usize) + Sync),
+) -> Frame {
     let Settings {
         width,
         height,
@@ -129,9 +141,11 @@ pub fn render(scene: &Scene, camera: &Camera, settings: &Settings) -> Frame {
     let rows: Vec<Vec<film::Pixel>> = (0..height)
         .into_par_iter()
         .map(|y| {
-            (0..width)
+            let row = (0..width)
                 .map(|x| render_pixel(scene, camera, settings, x, y, seed, spp))
-                .collect()
+                .collect();
+            row_done(y);
+            row
         })
         .collect();
     Frame::from_pixels(

@@ -22,42 +22,12 @@ const SIGMA_S: [f64; 3] = [6.0, 8.0, 10.0];
 const SIGMA_A: [f64; 3] = [0.5, 1.0, 2.0];
 const SIZE: usize = 32;
 
-/// A UV sphere of radius `r` as OBJ text, outward-facing.
+/// A UV sphere of radius `r` as an OBJ file.
 fn sphere_obj(path: &Path, r: f64, rings: usize, segments: usize) {
-    let mut s = String::new();
-    s.push_str(&format!("v 0 {r} 0\n"));
-    for i in 1..rings {
-        let th = std::f64::consts::PI * i as f64 / rings as f64;
-        for j in 0..segments {
-            let ph = 2.0 * std::f64::consts::PI * j as f64 / segments as f64;
-            let (x, y, z) = (th.sin() * ph.cos(), th.cos(), -th.sin() * ph.sin());
-            s.push_str(&format!("v {} {} {}\n", x * r, y * r, z * r));
-        }
-    }
-    s.push_str(&format!("v 0 {} 0\n", -r));
-    let bottom = 2 + (rings - 1) * segments;
-    let ring = |i: usize, j: usize| 2 + (i - 1) * segments + j % segments;
-    for j in 0..segments {
-        s.push_str(&format!("f 1 {} {}\n", ring(1, j), ring(1, j + 1)));
-        s.push_str(&format!(
-            "f {} {} {}\n",
-            ring(rings - 1, j),
-            bottom,
-            ring(rings - 1, j + 1)
-        ));
-    }
-    for i in 1..rings - 1 {
-        for j in 0..segments {
-            let (a, b, c, d) = (
-                ring(i, j),
-                ring(i, j + 1),
-                ring(i + 1, j),
-                ring(i + 1, j + 1),
-            );
-            s.push_str(&format!("f {a} {c} {b}\nf {b} {c} {d}\n"));
-        }
-    }
-    std::fs::write(path, s).unwrap();
+    write_obj(
+        &stoneweather::mesh::shapes::uv_sphere(r, rings, segments),
+        path,
+    );
 }
 
 /// Where the camera looks from, and the image.

@@ -1,3 +1,4 @@
 //! Subcommands whose arguments live beside `main.rs`.
 
 pub mod render;
+pub mod weather;

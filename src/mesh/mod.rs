@@ -11,6 +11,7 @@ pub(crate) mod bvh;
 pub mod closest;
 pub(crate) mod exterior;
 pub(crate) mod ray;
+pub mod shapes;
 mod topology;
 mod triangulate;
 pub(crate) mod winding;

@@ -41,7 +41,7 @@ impl GridMedium {
         dims: [usize; 3],
         cells: Vec<Coefficients>,
     ) -> Result<GridMedium, GridMediumError> {
-        if !(voxel.is_finite() && voxel > 0.0) || !lo.is_finite() {
+        if !(voxel.is_finite() && voxel > 0.0 && lo.is_finite()) {
             return Err(GridMediumError::Voxel(voxel));
         }
         let count = dims

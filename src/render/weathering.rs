@@ -58,7 +58,7 @@ impl Field {
         let max = grid.stats().max.first().copied().unwrap_or(0.0) as f64;
         Some(Field {
             tree,
-            transform: grid.transform.clone(),
+            transform: grid.transform,
             max: if max.is_finite() { max } else { 0.0 },
         })
     }

@@ -173,7 +173,7 @@ fn refusals_name_the_problem_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let bunny = shared_mesh("stanford-bunny.obj");
     let missing_env = dir.path().join("sky.exr");
-    let cases: [(&str, Vec<&str>, &str); 7] = [
+    let cases: [(&str, Vec<&str>, &str); 8] = [
         ("frame.png", vec![], "must be written as .exr"),
         ("frame.exr", vec!["--spp", "0"], "--spp 0: expected 1 to"),
         (
@@ -200,6 +200,11 @@ fn refusals_name_the_problem_and_write_nothing() {
             "frame.exr",
             vec!["--env", missing_env.to_str().unwrap()],
             "sky.exr",
+        ),
+        (
+            "frame.exr",
+            vec!["--ground", "0.5,1.5,0.5"],
+            "--ground \"0.5,1.5,0.5\": expected an albedo from 0 to 1",
         ),
     ];
     for (name, extra, message) in cases {
@@ -284,4 +289,112 @@ fn bunny_weather_folder_renders_its_grids_for_openimageio() {
             avg(&fresh, c)
         );
     }
+}
+
+#[test]
+fn a_ground_plane_appears_under_the_stone() {
+    // Spot on a grey ground under the default sun and sky: the ground fills
+    // the lower part of the frame around the cow (alpha stays the stone's
+    // coverage), and without it those pixels are the sky.
+    let dir = tempfile::tempdir().unwrap();
+    let cow = shared_mesh("spot.obj");
+    let (with, without) = (dir.path().join("with.exr"), dir.path().join("without.exr"));
+    for (out, extra) in [(&with, vec!["--ground", "0.5"]), (&without, vec![])] {
+        let r = render(&cow, out, "2", &extra);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+    let (a, b) = (oiio_stats(&with), oiio_stats(&without));
+    let avg =
+        |s: &Stats, name: &str| s.rows["Avg"][s.channels.iter().position(|c| c == name).unwrap()];
+    assert!((avg(&a, "A") - avg(&b, "A")).abs() < 1e-6);
+    // The sky's green is 0.12; a grey ground lit by the sun is brighter.
+    assert!(
+        avg(&a, "G") > 1.5 * avg(&b, "G"),
+        "{} against {}",
+        avg(&a, "G"),
+        avg(&b, "G")
+    );
+}
+
+#[test]
+fn a_usd_stage_renders_through_its_camera() {
+    // A unit cube at the origin and a camera 5 m out on +x turned to look
+    // at it (rotateY 90° takes the camera's -Z to -X): through the stage's
+    // camera the centre pixel sees the cube's +x face 4.5 m away; the
+    // default view, from the front right, sees it from elsewhere.
+    let dir = tempfile::tempdir().unwrap();
+    let stage = dir.path().join("cube.usda");
+    std::fs::write(
+        &stage,
+        r#"#usda 1.0
+(
+    metersPerUnit = 1
+    upAxis = "Y"
+)
+
+def Mesh "Cube"
+{
+    int[] faceVertexCounts = [4, 4, 4, 4, 4, 4]
+    int[] faceVertexIndices = [0, 1, 3, 2, 4, 6, 7, 5, 0, 4, 5, 1, 2, 3, 7, 6, 0, 2, 6, 4, 1, 5, 7, 3]
+    point3f[] points = [(-0.5, -0.5, -0.5), (0.5, -0.5, -0.5), (-0.5, 0.5, -0.5), (0.5, 0.5, -0.5), (-0.5, -0.5, 0.5), (0.5, -0.5, 0.5), (-0.5, 0.5, 0.5), (0.5, 0.5, 0.5)]
+}
+
+def Camera "Side"
+{
+    float focalLength = 50
+    float verticalAperture = 15.2908
+    float horizontalAperture = 20.955
+    double3 xformOp:translate = (5, 0, 0)
+    float3 xformOp:rotateXYZ = (0, 90, 0)
+    uniform token[] xformOpOrder = ["xformOp:translate", "xformOp:rotateXYZ"]
+}
+"#,
+    )
+    .unwrap();
+    let centre = |path: &Path| {
+        json(&run_python(
+            &tools_python(),
+            &script("exr_pixel.py"),
+            &[&path, &"20", &"15"],
+        ))
+    };
+    let through = dir.path().join("through.exr");
+    let r = render(&stage, &through, "2", &["--photons", "0"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let px = centre(&through);
+    assert_eq!(px["A"], 1.0, "{px}");
+    let depth = px["depth.Z"].as_f64().unwrap();
+    assert!((depth - 4.5).abs() < 0.01, "{px}");
+    assert!(px["normal.X"].as_f64().unwrap() > 0.99, "{px}");
+    // Naming the camera gives the same frame; a wrong name is refused with
+    // the cameras the stage has.
+    let named = dir.path().join("named.exr");
+    let r = render(
+        &stage,
+        &named,
+        "2",
+        &["--photons", "0", "--camera-prim", "/Side"],
+    );
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(
+        std::fs::read(&through).unwrap(),
+        std::fs::read(&named).unwrap()
+    );
+    let wrong = dir.path().join("wrong.exr");
+    let r = render(&stage, &wrong, "2", &["--camera-prim", "/Front"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("no Camera prim /Front") && err.contains("/Side"),
+        "{err}"
+    );
+    assert!(!wrong.exists());
+    // The default view of a mesh without a camera looks from elsewhere.
+    let obj = dir.path().join("cube.obj");
+    write_obj(&stoneweather::io::read_mesh(&stage).unwrap(), &obj);
+    let framed = dir.path().join("framed.exr");
+    let r = render(&obj, &framed, "2", &["--photons", "0"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let px = centre(&framed);
+    assert!((px["depth.Z"].as_f64().unwrap() - 4.5).abs() > 0.1, "{px}");
 }

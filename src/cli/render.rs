@@ -30,9 +30,14 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = defaults::PHOTONS)]
     photons: usize,
     /// EYE_X,EYE_Y,EYE_Z,TARGET_X,TARGET_Y,TARGET_Z,UP_X,UP_Y,UP_Z,FOV in
-    /// metres and degrees (default: frames the asset).
+    /// metres and degrees (default: a USD stage's camera, else a view that
+    /// frames the asset).
     #[arg(long, allow_hyphen_values = true)]
     camera: Option<String>,
+    /// The Camera prim of a USD stage input to render through (default: the
+    /// stage's first camera, if it has one).
+    #[arg(long)]
+    camera_prim: Option<String>,
     /// A light, repeatable: `point:X,Y,Z,INTENSITY` (m, W/sr) or
     /// `sun:X,Y,Z,IRRADIANCE[,RADIUS_DEG]` (toward the sun, W/m²). Default: a
     /// sun above the camera's left.
@@ -50,6 +55,10 @@ pub struct RenderArgs {
     /// The paper's surface roughness exponent k (1: polished).
     #[arg(long, default_value_t = defaults::ROUGHNESS)]
     roughness: f64,
+    /// A diffuse ground under the asset, touching its lowest point: its
+    /// albedo, `A` or `R,G,B` from 0 to 1.
+    #[arg(long)]
+    ground: Option<String>,
     /// Distance sampling: delta (unbiased) or march (the paper's).
     #[arg(long, default_value = "delta", value_parser = ["delta", "march"])]
     tracking: String,
@@ -70,6 +79,7 @@ impl RenderArgs {
         job.seed = self.seed;
         job.photons = self.photons;
         job.camera = self.camera.as_deref().map(parse_camera).transpose()?;
+        job.camera_prim = self.camera_prim;
         job.lights = self
             .light
             .iter()
@@ -81,6 +91,7 @@ impl RenderArgs {
         job.stone = self.stone;
         job.stone_seed = self.stone_seed;
         job.roughness = self.roughness;
+        job.ground = self.ground.as_deref().map(parse_ground).transpose()?;
         job.tracking = if self.tracking == "march" {
             Tracking::March
         } else {
@@ -158,4 +169,17 @@ fn parse_env(s: &str) -> Result<EnvironmentSpec> {
         [r, g, b] if r >= 0.0 && g >= 0.0 && b >= 0.0 => Ok(EnvironmentSpec::Constant([r, g, b])),
         _ => bail!("--env {s:?}: expected R,G,B (radiance 0 or more) or a lat-long .exr file"),
     }
+}
+
+fn parse_ground(s: &str) -> Result<[f64; 3]> {
+    let v = numbers("--ground", s)?;
+    let rgb = match v[..] {
+        [a] => [a; 3],
+        [r, g, b] => [r, g, b],
+        _ => bail!("--ground {s:?}: expected an albedo A or R,G,B"),
+    };
+    if !rgb.iter().all(|x| (0.0..=1.0).contains(x)) {
+        bail!("--ground {s:?}: expected an albedo from 0 to 1 per channel");
+    }
+    Ok(rgb)
 }

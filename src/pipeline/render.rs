@@ -22,8 +22,8 @@ use crate::quarry::Stone;
 use crate::render::camera::CameraError;
 use crate::render::photon::PhotonMap;
 use crate::render::{
-    render_with_progress, Boundary, Camera, Environment, Frame, Light, Medium, Scene, StoneMedium,
-    Tracking, TwoLobe, Weathering,
+    render_with_progress, Boundary, Camera, Environment, Frame, Ground, Light, Medium, Scene,
+    StoneMedium, Tracking, TwoLobe, Weathering,
 };
 use crate::volume::Grid;
 use glam::DVec3;
@@ -88,8 +88,11 @@ pub struct Job {
     pub seed: u64,
     /// Photons stored in the photon map; 0 renders by path tracing alone.
     pub photons: usize,
-    /// The default frames the asset.
+    /// The default: a USD stage's camera, else a view that frames the
+    /// asset.
     pub camera: Option<CameraSpec>,
+    /// Which Camera prim of a USD stage input (default: its first).
+    pub camera_prim: Option<String>,
     /// Empty: the default sun.
     pub lights: Vec<Light>,
     pub environment: EnvironmentSpec,
@@ -100,6 +103,9 @@ pub struct Job {
     /// own seed wins); `seed` is the samples'.
     pub stone_seed: u64,
     pub roughness: f64,
+    /// A diffuse ground under the asset (its albedo), touching its lowest
+    /// point along the up axis; `None`: none.
+    pub ground: Option<[f64; 3]>,
     pub tracking: Tracking,
     /// Stops of exposure for the PNG preview.
     pub exposure: f64,
@@ -117,11 +123,13 @@ impl Job {
             seed: defaults::SEED,
             photons: defaults::PHOTONS,
             camera: None,
+            camera_prim: None,
             lights: Vec::new(),
             environment: EnvironmentSpec::Constant(defaults::SKY),
             stone: defaults::STONE.into(),
             stone_seed: crate::pipeline::weather::defaults::SEED,
             roughness: defaults::ROUGHNESS,
+            ground: None,
             tracking: Tracking::Delta,
             exposure: 0.0,
         }
@@ -141,6 +149,10 @@ pub enum RenderJobError {
         min: usize,
         max: usize,
     },
+    #[error("{0}")]
+    CameraPrim(String),
+    #[error("--ground {0:?}: expected an albedo from 0 to 1 per channel")]
+    Ground([f64; 3]),
     #[error("--roughness {0}: expected a number from 1 to 1000 (the paper's exponent k)")]
     Roughness(f64),
     #[error("--exposure {0}: expected a finite number of stops")]
@@ -223,8 +235,60 @@ impl std::fmt::Display for Summary {
 /// Renders `job` and writes the frame and its preview.
 pub fn run(job: &Job) -> Result<Summary, RenderJobError> {
     check(job)?;
-    let (mesh, stone_name, seed, grids) = load_input(job)?;
-    render_checked(&mesh, &stone_name, seed, &grids, job)
+    let mut job = job.clone();
+    if job.camera.is_none() {
+        job.camera = stage_camera(&job)?;
+    } else if job.camera_prim.is_some() {
+        return Err(RenderJobError::CameraPrim(
+            "--camera-prim with --camera: give one of them".into(),
+        ));
+    }
+    let (mesh, stone_name, seed, grids) = load_input(&job)?;
+    render_checked(&mesh, &stone_name, seed, &grids, &job)
+}
+
+/// The camera of a USD stage input: the prim `camera_prim` names, else the
+/// stage's first camera; `None` for other inputs and stages without one.
+fn stage_camera(job: &Job) -> Result<Option<CameraSpec>, RenderJobError> {
+    let usd = job.input.is_file()
+        && job
+            .input
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| {
+                ["usd", "usda", "usdc", "usdz"].contains(&e.to_ascii_lowercase().as_str())
+            });
+    if !usd {
+        return match &job.camera_prim {
+            Some(_) => Err(RenderJobError::CameraPrim(format!(
+                "--camera-prim: {} is not a USD stage",
+                job.input.display()
+            ))),
+            None => Ok(None),
+        };
+    }
+    let cameras = crate::io::usd::read_cameras(&job.input)?;
+    let chosen = match &job.camera_prim {
+        None => cameras.first(),
+        Some(want) => Some(cameras.iter().find(|c| &c.path == want).ok_or_else(|| {
+            let found: Vec<&str> = cameras.iter().map(|c| c.path.as_str()).collect();
+            RenderJobError::CameraPrim(format!(
+                "{}: no Camera prim {want}; the stage has {}",
+                job.input.display(),
+                if found.is_empty() {
+                    "none".to_string()
+                } else {
+                    found.join(", ")
+                }
+            ))
+        })?),
+    };
+    Ok(chosen.map(|c| CameraSpec {
+        eye: c.eye,
+        target: c.eye + c.forward,
+        up: c.up,
+        fov: c.vertical_fov_deg,
+    }))
 }
 
 /// Renders `mesh` (metres) in the stone `stone_name` (preset or file) with
@@ -302,6 +366,15 @@ fn render_checked(
     let medium = Medium::Stone(Box::new(stone_medium));
     let mut scene = Scene::new(mesh, boundary, medium, phase, lights, environment);
     scene.tracking = job.tracking;
+    scene.ground = job.ground.map(|albedo| Ground {
+        up,
+        height: mesh
+            .positions
+            .iter()
+            .map(|p| p.dot(up))
+            .fold(f64::INFINITY, f64::min),
+        albedo,
+    });
     if job.photons > 0 {
         scene.photons = Some(PhotonMap::build(&scene, job.photons, job.seed));
     }
@@ -433,6 +506,11 @@ fn check(job: &Job) -> Result<(), RenderJobError> {
     }
     if !(job.roughness >= 1.0 && job.roughness <= 1000.0) {
         return Err(RenderJobError::Roughness(job.roughness));
+    }
+    if let Some(g) = job.ground {
+        if !g.iter().all(|v| (0.0..=1.0).contains(v)) {
+            return Err(RenderJobError::Ground(g));
+        }
     }
     if !job.exposure.is_finite() {
         return Err(RenderJobError::Exposure(job.exposure));

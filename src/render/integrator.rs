@@ -111,6 +111,8 @@ impl Scene {
         let mut inside = false;
         let mut beta = 1.0;
         let mut scatterings = 0usize;
+        // Bounces off the ground.
+        let mut bounces = 0usize;
         let mut surface_events = 0usize;
         // The last boundary point met and its normal toward the path's side.
         let mut surface = (o, DVec3::ZERO);
@@ -124,7 +126,7 @@ impl Scene {
                     beta *= k.sigma_s[c] / sigma_t;
                     scatterings += 1;
                     let light = beta * self.direct_light(p, d, c, rng);
-                    if scatterings == 1 {
+                    if scatterings + bounces == 1 {
                         out.direct += light;
                     } else {
                         out.indirect += light;
@@ -155,9 +157,39 @@ impl Scene {
                     continue;
                 }
             }
+            if !inside {
+                if let Some(g) = &self.ground {
+                    if let Some((t_g, n)) = g.hit(o, d, self.epsilon).filter(|h| h.0 < t_hit) {
+                        if n.dot(g.up) < 0.0 {
+                            // Under the ground: nothing comes from there.
+                            break;
+                        }
+                        let p = o + d * t_g + n * self.epsilon;
+                        let rho = g.albedo[c];
+                        let light = beta * rho * self.ground_direct(p, n, c, rng);
+                        if scatterings + bounces == 0 {
+                            out.direct += light;
+                        } else {
+                            out.indirect += light;
+                        }
+                        bounces += 1;
+                        surface_events += 1;
+                        beta *= rho;
+                        if beta < 0.25 {
+                            if rng.uniform() >= beta * 4.0 {
+                                break;
+                            }
+                            beta = 0.25;
+                        }
+                        d = super::ground::Ground::bounce(n, rng.next2());
+                        o = p;
+                        continue;
+                    }
+                }
+            }
             let Some(h) = hit else {
                 let l = beta * self.environment.radiance(d)[c];
-                if scatterings <= 1 {
+                if scatterings + bounces <= 1 {
                     out.direct += l;
                 } else {
                     out.indirect += l;
@@ -180,6 +212,25 @@ impl Scene {
             surface_events += 1;
         }
         out
+    }
+
+    /// The irradiance from every light at ground point `p` of normal `n`,
+    /// over π: the ground's direct radiance per unit albedo. The stone
+    /// shadows it by straight shadow rays (Fresnel at each crossing and the
+    /// medium's transmittance; refraction's caustics are not followed).
+    fn ground_direct(&self, p: DVec3, n: DVec3, c: usize, rng: &mut Rng) -> f64 {
+        let mut sum = 0.0;
+        for light in &self.lights {
+            let Some(s) = light.sample(p, rng.next2()) else {
+                continue;
+            };
+            let cos = n.dot(s.wi);
+            if cos > 0.0 && s.weight[c] > 0.0 {
+                sum += s.weight[c] * cos / std::f64::consts::PI
+                    * self.shadow(p, s.wi, s.distance, false, c, rng);
+            }
+        }
+        sum
     }
 
     /// The light from every light scattered at `p` (inside the medium) into
@@ -298,6 +349,11 @@ impl Scene {
         c: usize,
         rng: &mut Rng,
     ) -> f64 {
+        if let Some(g) = &self.ground {
+            if g.hit(p, wi, self.epsilon).is_some_and(|h| h.0 < distance) {
+                return 0.0;
+            }
+        }
         let mut tr = 1.0;
         let mut o = p;
         let mut left = distance;

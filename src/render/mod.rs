@@ -17,6 +17,7 @@ pub mod boundary;
 pub mod camera;
 pub mod film;
 pub mod grid_medium;
+pub mod ground;
 pub mod integrator;
 pub mod light;
 pub mod medium;
@@ -33,6 +34,7 @@ pub use boundary::Boundary;
 pub use camera::Camera;
 pub use film::Frame;
 pub use grid_medium::GridMedium;
+pub use ground::Ground;
 pub use integrator::Tracking;
 pub use light::{Environment, Light};
 pub use medium::{Coefficients, Medium, StoneMedium};
@@ -64,6 +66,8 @@ pub struct Scene {
     /// With a photon map: the collisions a camera path makes (gathering
     /// direct light at each) before it looks the rest up in the map.
     pub gather: usize,
+    /// An optional diffuse ground plane.
+    pub ground: Option<Ground>,
     /// The bounding sphere of the surface, m.
     center: DVec3,
     radius: f64,
@@ -102,6 +106,7 @@ impl Scene {
             tracking: Tracking::Delta,
             photons: None,
             gather: photon::GATHER,
+            ground: None,
             center: (lo + hi) / 2.0,
             radius: ((hi - lo).length() / 2.0).max(1e-9),
         }

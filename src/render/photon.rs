@@ -334,7 +334,13 @@ fn emit(scene: &Scene, emitter: Emitter, c: usize, rng: &mut Rng) -> (DVec3, DVe
             let z = 1.0 - 2.0 * u;
             let s = (1.0 - z * z).max(0.0).sqrt();
             let toward = DVec3::new(s * (2.0 * PI * v).cos(), s * (2.0 * PI * v).sin(), z);
-            let l = scene.environment.radiance(toward)[c];
+            // The ground hides the sky below the horizon.
+            let below = scene.ground.is_some_and(|g| toward.dot(g.up) < 0.0);
+            let l = if below {
+                0.0
+            } else {
+                scene.environment.radiance(toward)[c]
+            };
             (
                 disc_origin(scene, toward, rng.next2()),
                 -toward,
@@ -377,6 +383,8 @@ fn trace(
     }
     let mut inside = false;
     let mut collisions = 0usize;
+    // Light off the ground is indirect from its first collision on.
+    let mut bounced = from_env;
     for _ in 0..MAX_EVENTS {
         let hit = scene.bvh.closest_hit(o, d, scene.epsilon, f64::INFINITY);
         let t_hit = hit.map_or(f64::INFINITY, |h| h.t);
@@ -384,7 +392,7 @@ fn trace(
             if let Flight::Collision(t, k) = scene.fly(o, d, t_hit, c, &mut rng) {
                 let p = o + d * t;
                 collisions += 1;
-                if (collisions >= 2 || from_env) && rng.uniform() < q {
+                if (collisions >= 2 || bounced) && rng.uniform() < q {
                     stored.push(Photon {
                         position: [p.x as f32, p.y as f32, p.z as f32],
                         direction: [d.x as f32, d.y as f32, d.z as f32],
@@ -401,6 +409,20 @@ fn trace(
                     .0;
                 o = p;
                 continue;
+            }
+        }
+        if !inside {
+            if let Some(g) = &scene.ground {
+                if let Some((t_g, n)) = g.hit(o, d, scene.epsilon).filter(|h| h.0 < t_hit) {
+                    // Reflected with probability ρ, keeping its power.
+                    if n.dot(g.up) < 0.0 || rng.uniform() >= g.albedo[c] {
+                        break;
+                    }
+                    o += d * t_g + n * scene.epsilon;
+                    d = super::ground::Ground::bounce(n, rng.next2());
+                    bounced = true;
+                    continue;
+                }
             }
         }
         let Some(h) = hit else {

@@ -386,3 +386,127 @@ fn photon_map_converges_to_path_tracing() {
         "{errors:?}"
     );
 }
+
+/// A camera looking straight down at the ground around (x, 0, 0) from 2 m.
+fn looking_down(x: f64) -> Camera {
+    Camera::look_at(
+        DVec3::new(x, 2.0, 0.0),
+        DVec3::new(x, 0.0, 0.0),
+        DVec3::Z,
+        10.0,
+        1.0,
+    )
+    .unwrap()
+}
+
+fn ground(albedo: f64) -> Option<super::Ground> {
+    Some(super::Ground {
+        up: DVec3::Y,
+        height: 0.0,
+        albedo: [albedo; 3],
+    })
+}
+
+/// The ground alone is Lambertian: under a uniform sky of radiance L it
+/// gives back ρL (one bounce, by the cosine-sampled direction), and under
+/// the sun of irradiance E at zenith angle θ it gives ρ E cos θ / π (by the
+/// shadow ray); without the ground both views show the black sky.
+#[test]
+fn the_ground_is_lambertian_under_sky_and_sun() {
+    // A small stone far off to the side, out of view.
+    let mesh = sphere(0.1, 8, 16);
+    let mut scene = Scene::new(
+        &mesh,
+        Boundary {
+            eta: 1.5,
+            roughness: 1.0,
+        },
+        homogeneous(40.0, 1.0),
+        TwoLobe::STONE,
+        vec![],
+        Environment::Constant([0.8; 3]),
+    );
+    scene.ground = ground(0.6);
+    let far = looking_down(30.0);
+    let f = render(&scene, &far, &SMALL);
+    let p = worst_p(&f, |_| 0.6 * 0.8, |_| 0.0);
+    assert!(p > 1e-3, "sky: worst pixel p = {p}");
+    let zenith = 50f64.to_radians();
+    scene.environment = Environment::Constant([0.0; 3]);
+    scene.lights = vec![Light::Sun {
+        direction: DVec3::new(zenith.sin(), zenith.cos(), 0.0),
+        irradiance: [2.0; 3],
+        half_angle: 0.0,
+    }];
+    let f = render(&scene, &far, &SMALL);
+    let want = 0.6 * 2.0 * zenith.cos() / std::f64::consts::PI;
+    for px in &f.beauty {
+        for &v in &px[..3] {
+            assert!((v as f64 - want).abs() < 1e-3 * want, "{v} against {want}");
+        }
+    }
+    scene.ground = None;
+    let f = render(&scene, &far, &SMALL);
+    assert!(f.beauty.iter().all(|px| px[..3] == [0.0; 3]));
+}
+
+/// A stone above the ground shadows it: under a sun at the zenith, the
+/// ground right below a dense sphere is far darker than open ground, and the
+/// shadow goes with the stone.
+#[test]
+fn the_stone_shadows_the_ground() {
+    let mesh = sphere(0.3, 12, 24);
+    let mut shifted = mesh.clone();
+    for p in &mut shifted.positions {
+        p.y += 0.5;
+    }
+    let sun = vec![Light::Sun {
+        direction: DVec3::Y,
+        irradiance: [1.0; 3],
+        half_angle: 0.0,
+    }];
+    let mut scene = Scene::new(
+        &shifted,
+        Boundary {
+            eta: 1.0,
+            roughness: 1.0,
+        },
+        homogeneous(1.0, 200.0),
+        TwoLobe::STONE,
+        sun.clone(),
+        Environment::Constant([0.0; 3]),
+    );
+    scene.ground = ground(0.5);
+    // The ground below the stone (whose bottom is 0.2 m up), seen from the
+    // side under it: the view covers |x| < 0.02, -0.14 < z < 0.1, inside
+    // the shadow's disc of 0.3 m.
+    let under =
+        Camera::look_at(DVec3::new(0.0, 0.15, 1.0), DVec3::ZERO, DVec3::Y, 2.0, 1.0).unwrap();
+    let open = 0.5 / std::f64::consts::PI;
+    let f = render(&scene, &under, &SMALL);
+    let mean = f.mean()[1];
+    assert!(
+        mean < 0.1 * open,
+        "shadow {mean} against open ground {open}"
+    );
+    // The same view with the stone moved away: open ground.
+    let mut away = mesh;
+    for p in &mut away.positions {
+        p.x += 5.0;
+        p.y += 0.5;
+    }
+    let mut scene = Scene::new(
+        &away,
+        Boundary {
+            eta: 1.0,
+            roughness: 1.0,
+        },
+        homogeneous(1.0, 200.0),
+        TwoLobe::STONE,
+        sun,
+        Environment::Constant([0.0; 3]),
+    );
+    scene.ground = ground(0.5);
+    let f = render(&scene, &under, &SMALL);
+    assert!((f.mean()[1] - open).abs() < 0.01 * open, "{:?}", f.mean());
+}

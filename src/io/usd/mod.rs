@@ -78,6 +78,7 @@
 //! `.usdz` package, and crate layers reached through sublayers, references or
 //! payloads; a corrupt count there can still abort the process.
 
+mod camera;
 mod primvars;
 mod usdc_precheck;
 mod values;
@@ -85,6 +86,7 @@ mod xform;
 
 use crate::io::{Location, ReadError};
 use crate::mesh::{triangulate_polygon, Assembly, Mesh, MeshFormat, MeshPart, Provenance, UpAxis};
+pub use camera::{read_cameras, StageCamera};
 use glam::{DMat3, DMat4, DVec3, Vec3};
 use openusd::sdf;
 use openusd::usd::{PrimPredicate, Stage};
@@ -127,6 +129,17 @@ pub fn read(path: &Path) -> Result<Mesh, ReadError> {
 /// Like [`read`], also returning one [`PrimSummary`] per Mesh prim, in
 /// traversal order. The mesh has passed [`Mesh::validate`].
 pub fn read_with_prims(path: &Path) -> Result<(Mesh, Vec<PrimSummary>), ReadError> {
+    let (mesh, prims) = guarded(path, |name, format| read_stage(path, name, format))?;
+    Ok((crate::io::check(mesh, path)?, prims))
+}
+
+/// Runs `read` on the stage at `path` (its name as UTF-8 and its encoding)
+/// after the crate-file prechecks, with a panic inside openusd turned into a
+/// [`ReadError`].
+fn guarded<T>(
+    path: &Path,
+    read: impl FnOnce(&str, MeshFormat) -> Result<T, ReadError>,
+) -> Result<T, ReadError> {
     let format = sniff(path)?;
     if format == MeshFormat::Usdc {
         usdc_precheck::check(&crate::io::read_bytes(path)?, path)?;
@@ -138,24 +151,23 @@ pub fn read_with_prims(path: &Path) -> Result<(Mesh, Vec<PrimSummary>), ReadErro
         if format == MeshFormat::Usdc {
             usdc_precheck::check_values(&crate::io::read_bytes(path)?, path)?;
         }
-        read_stage(path, name, format)
+        read(name, format)
     }));
-    let (mesh, prims) = match outcome {
-        Ok(result) => result?,
+    match outcome {
+        Ok(result) => result,
         Err(payload) => {
             let msg = payload
                 .downcast_ref::<String>()
                 .map(String::as_str)
                 .or_else(|| payload.downcast_ref::<&str>().copied())
                 .unwrap_or("(no message)");
-            return Err(ReadError::malformed(
+            Err(ReadError::malformed(
                 path,
                 Location::File,
                 format!("the USD library failed (panicked) reading this file: {msg}"),
-            ));
+            ))
         }
-    };
-    Ok((crate::io::check(mesh, path)?, prims))
+    }
 }
 
 /// The encoding of the file, from its first bytes: `PXR-USDC` (crate),
@@ -204,40 +216,7 @@ fn read_stage(
     format: MeshFormat,
 ) -> Result<(Mesh, Vec<PrimSummary>), ReadError> {
     let file_err = |msg: String| ReadError::malformed(path, Location::File, msg);
-    let stage =
-        Stage::open(name).map_err(|e| file_err(format!("cannot open the USD stage: {e:#}")))?;
-    for err in stage.composition_errors() {
-        tracing::warn!("{}: composition: {err}", path.display());
-    }
-    let meters_per_unit = match stage
-        .stage_metadata("metersPerUnit")
-        .map_err(|e| file_err(format!("cannot read metersPerUnit: {e:#}")))?
-    {
-        None => FALLBACK_METERS_PER_UNIT,
-        Some(v) => match values::scalar(&v) {
-            Some(m) if m.is_finite() && m > 0.0 => m,
-            _ => {
-                return Err(file_err(format!(
-                    "metersPerUnit is {v:?}, not a positive number"
-                )))
-            }
-        },
-    };
-    let up_axis = match stage
-        .stage_metadata("upAxis")
-        .map_err(|e| file_err(format!("cannot read upAxis: {e:#}")))?
-        .as_ref()
-        .map(|v| values::text(v).ok_or_else(|| format!("{v:?}")))
-    {
-        None => UpAxis::Y,
-        Some(Ok(t)) if t == "Y" => UpAxis::Y,
-        Some(Ok(t)) if t == "Z" => UpAxis::Z,
-        Some(Ok(t)) | Some(Err(t)) => {
-            return Err(file_err(format!(
-                "upAxis is {t:?}, expected \"Y\" or \"Z\""
-            )))
-        }
-    };
+    let (stage, meters_per_unit, up_axis) = open_stage(path, name)?;
 
     let mut paths = Vec::new();
     stage
@@ -280,6 +259,48 @@ fn read_stage(
         ));
     }
     Ok(merge(parts, path, format, up_axis, meters_per_unit))
+}
+
+/// The composed stage at `path` (named `name`), its `metersPerUnit` and
+/// its up axis.
+fn open_stage(path: &Path, name: &str) -> Result<(Stage, f64, UpAxis), ReadError> {
+    let file_err = |msg: String| ReadError::malformed(path, Location::File, msg);
+    let stage =
+        Stage::open(name).map_err(|e| file_err(format!("cannot open the USD stage: {e:#}")))?;
+    for err in stage.composition_errors() {
+        tracing::warn!("{}: composition: {err}", path.display());
+    }
+    let meters_per_unit = match stage
+        .stage_metadata("metersPerUnit")
+        .map_err(|e| file_err(format!("cannot read metersPerUnit: {e:#}")))?
+    {
+        None => FALLBACK_METERS_PER_UNIT,
+        Some(v) => match values::scalar(&v) {
+            Some(m) if m.is_finite() && m > 0.0 => m,
+            _ => {
+                return Err(file_err(format!(
+                    "metersPerUnit is {v:?}, not a positive number"
+                )))
+            }
+        },
+    };
+    let up_axis = match stage
+        .stage_metadata("upAxis")
+        .map_err(|e| file_err(format!("cannot read upAxis: {e:#}")))?
+        .as_ref()
+        .map(|v| values::text(v).ok_or_else(|| format!("{v:?}")))
+    {
+        None => UpAxis::Y,
+        Some(Ok(t)) if t == "Y" => UpAxis::Y,
+        Some(Ok(t)) if t == "Z" => UpAxis::Z,
+        Some(Ok(t)) | Some(Err(t)) => {
+            return Err(file_err(format!(
+                "upAxis is {t:?}, expected \"Y\" or \"Z\""
+            )))
+        }
+    };
+
+    Ok((stage, meters_per_unit, up_axis))
 }
 
 fn type_name_of(stage: &Stage, prim: &sdf::Path, ctx: &Ctx) -> Result<String, ReadError> {

@@ -250,14 +250,12 @@ pub fn run(job: &Job) -> Result<Summary, RenderJobError> {
 /// The camera of a USD stage input: the prim `camera_prim` names, else the
 /// stage's first camera; `None` for other inputs and stages without one.
 fn stage_camera(job: &Job) -> Result<Option<CameraSpec>, RenderJobError> {
+    use crate::mesh::MeshFormat;
     let usd = job.input.is_file()
-        && job
-            .input
-            .extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| {
-                ["usd", "usda", "usdc", "usdz"].contains(&e.to_ascii_lowercase().as_str())
-            });
+        && matches!(
+            crate::io::mesh_format_of(&job.input),
+            Ok(MeshFormat::Usda | MeshFormat::Usdc | MeshFormat::Usdz)
+        );
     if !usd {
         return match &job.camera_prim {
             Some(_) => Err(RenderJobError::CameraPrim(format!(

@@ -20,10 +20,9 @@ the albedo per cell, looked up in the nearest cell (`gridvolume`,
 
 With `units` = s, Mitsuba is given the scene in units 1/s of ours (lengths
 times s, coefficients over s, point intensities times s²): its rays leave a
-surface offset by about 1e-4 scene units, which in metres is a fifth of the
-mean free path in marble (0.46 mm) and loses light (a half-space of albedo
-0.5 reflects 0.090 instead of the exact 0.115); in millimetres it reflects
-0.115.
+surface offset by about 1e-4 scene units, which in metres is a sizeable part
+of marble's mean free path and loses light near the surface; in millimetres
+it does not (figures in docs/benchmarks.md).
 
 Our frame is read with OpenImageIO's Python module: the beauty `R G B` and the
 variance of each pixel's mean `variance.R G B`, with the half float's
@@ -107,7 +106,7 @@ def scene_dict(seed, channel=None):
         # path with probability at most 0.95 and divides by it: in a medium
         # of albedo near 1 a path of n collisions weighs 0.95^-n, so the
         # estimate is unbiased but heavy-tailed and reads low at any
-        # practical sample count (a white furnace slab gives 0.84, not 1).
+        # practical sample count (figures in docs/benchmarks.md).
         # Such scenes set a depth beyond their paths' length.
         "integrator": {"type": "volpath", "max_depth": -1, "rr_depth": spec.get("rr_depth", 5)},
         "sensor": {

@@ -62,6 +62,10 @@ pub struct RenderArgs {
     /// Distance sampling: delta (unbiased) or march (the paper's).
     #[arg(long, default_value = "delta", value_parser = ["delta", "march"])]
     tracking: String,
+    /// Delta tracking's majorant grid: cells along the asset's longest axis,
+    /// each with its own bound on the medium (1: one global bound).
+    #[arg(long, default_value_t = stoneweather::render::majorant::DEFAULT_CELLS)]
+    majorant_cells: usize,
     /// Stops of exposure for the PNG preview.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     exposure: f64,
@@ -97,6 +101,7 @@ impl RenderArgs {
         } else {
             Tracking::Delta
         };
+        job.majorant_cells = self.majorant_cells;
         job.exposure = self.exposure;
         let summary = stoneweather::pipeline::render::run(&job)?;
         crate::print_summary(&summary, self.json)

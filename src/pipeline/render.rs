@@ -107,6 +107,9 @@ pub struct Job {
     /// point along the up axis; `None`: none.
     pub ground: Option<[f64; 3]>,
     pub tracking: Tracking,
+    /// Delta tracking's majorant cells along the asset's longest axis (1:
+    /// one global majorant).
+    pub majorant_cells: usize,
     /// Stops of exposure for the PNG preview.
     pub exposure: f64,
 }
@@ -131,6 +134,7 @@ impl Job {
             roughness: defaults::ROUGHNESS,
             ground: None,
             tracking: Tracking::Delta,
+            majorant_cells: crate::render::majorant::DEFAULT_CELLS,
             exposure: 0.0,
         }
     }
@@ -364,6 +368,9 @@ fn render_checked(
     let medium = Medium::Stone(Box::new(stone_medium));
     let mut scene = Scene::new(mesh, boundary, medium, phase, lights, environment);
     scene.tracking = job.tracking;
+    if job.majorant_cells != crate::render::majorant::DEFAULT_CELLS {
+        scene.set_majorant_cells(job.majorant_cells);
+    }
     scene.ground = job.ground.map(|albedo| Ground {
         up,
         height: mesh
@@ -492,6 +499,7 @@ fn check(job: &Job) -> Result<(), RenderJobError> {
         ("--height", job.height, 1, defaults::MAX_SIDE),
         ("--spp", job.spp, 1, defaults::MAX_SPP),
         ("--photons", job.photons, 0, defaults::MAX_PHOTONS),
+        ("--majorant-cells", job.majorant_cells, 1, 256),
     ] {
         if !(min..=max).contains(&value) {
             return Err(RenderJobError::Range {

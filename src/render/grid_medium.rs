@@ -110,6 +110,33 @@ impl GridMedium {
         self.majorant
     }
 
+    /// The largest σt per channel over the cells that meet the box
+    /// `[lo, hi]` (0 where it meets none).
+    pub fn majorant_in(&self, lo: DVec3, hi: DVec3) -> [f64; 3] {
+        let mut range = [(0usize, 0usize); 3];
+        for d in 0..3 {
+            let a = ((lo[d] - self.lo[d]) / self.voxel).floor().max(0.0);
+            let b = ((hi[d] - self.lo[d]) / self.voxel).floor();
+            let b = b.min(self.dims[d] as f64 - 1.0);
+            if !(a <= b) {
+                return [0.0; 3];
+            }
+            range[d] = (a as usize, b as usize);
+        }
+        let mut m = [0.0f64; 3];
+        for k in range[2].0..=range[2].1 {
+            for j in range[1].0..=range[1].1 {
+                for i in range[0].0..=range[0].1 {
+                    let c = &self.cells[(k * self.dims[1] + j) * self.dims[0] + i];
+                    for ch in 0..3 {
+                        m[ch] = m[ch].max(c.sigma_s[ch] + c.sigma_a[ch]);
+                    }
+                }
+            }
+        }
+        m
+    }
+
     /// The smallest σt per channel.
     pub fn minorant(&self) -> [f64; 3] {
         self.minorant
@@ -158,6 +185,11 @@ mod tests {
         assert_eq!(g.at(lo - DVec3::new(0.0, 0.01, 0.0)), Coefficients::ZERO);
         assert_eq!(g.majorant(), [34.5; 3]);
         assert_eq!(g.minorant(), [0.0; 3]);
+        // The box over cells (0..=1, 0..=0, 0..=0) holds n = 0, 1: σt 1.5.
+        let m = g.majorant_in(lo + DVec3::splat(0.1), lo + DVec3::new(0.6, 0.2, 0.2));
+        assert_eq!(m, [1.5; 3]);
+        assert_eq!(g.majorant_in(lo, hi), g.majorant());
+        assert_eq!(g.majorant_in(hi + DVec3::ONE, hi + DVec3::splat(2.0)), [0.0; 3]);
         assert!((g.mean().sigma_s[0] - 11.5).abs() < 1e-12);
     }
 

@@ -5,7 +5,8 @@
 //! paths from the same camera point), so distance sampling uses that channel's
 //! σt exactly. In the medium the distance to the next real collision is drawn
 //! by delta tracking against the majorant σ̄ (Woodcock et al. 1965: tentative
-//! collisions at rate σ̄, accepted with probability σt/σ̄; unbiased), or by the
+//! collisions at rate σ̄, accepted with probability σt/σ̄; unbiased), the
+//! bound taken cell by cell from the majorant grid ([`super::majorant`]), or by the
 //! paper's ray marching (equation 3 of Dorsey et al. 1999: the optical depth
 //! summed in steps of `MARCH_STEP / σ̄` until it reaches -ln ξ; biased by the
 //! step where the medium varies within it). At a collision the path's weight is
@@ -393,17 +394,24 @@ impl Scene {
         }
         match self.tracking {
             Tracking::Delta => {
-                let mut t = 0.0;
-                loop {
-                    t -= (1.0 - rng.uniform()).ln() / maj;
-                    if t >= t_max {
-                        return Flight::Through;
+                for seg in self.majorants.segments(o, d, t_max) {
+                    let maj = seg.sigma[c];
+                    if !(maj > 0.0) {
+                        continue;
                     }
-                    let k = self.medium.at(o + d * t);
-                    if rng.uniform() * maj < k.sigma_s[c] + k.sigma_a[c] {
-                        return Flight::Collision(t, k);
+                    let mut t = seg.t0;
+                    loop {
+                        t -= (1.0 - rng.uniform()).ln() / maj;
+                        if t >= seg.t1 {
+                            break;
+                        }
+                        let k = self.medium.at(o + d * t);
+                        if rng.uniform() * maj < k.sigma_s[c] + k.sigma_a[c] {
+                            return Flight::Collision(t, k);
+                        }
                     }
                 }
+                Flight::Through
             }
             Tracking::March => {
                 let target = -(1.0 - rng.uniform()).ln();
@@ -440,22 +448,30 @@ impl Scene {
         }
         match self.tracking {
             Tracking::Delta => {
-                let (mut t, mut tr) = (0.0, 1.0);
-                loop {
-                    t -= (1.0 - rng.uniform()).ln() / maj;
-                    if t >= t_max {
-                        return tr;
+                let mut tr = 1.0;
+                for seg in self.majorants.segments(o, d, t_max) {
+                    let maj = seg.sigma[c];
+                    if !(maj > 0.0) {
+                        continue;
                     }
-                    let k = self.medium.at(o + d * t);
-                    tr *= 1.0 - (k.sigma_s[c] + k.sigma_a[c]) / maj;
-                    if tr < 1e-3 {
-                        // Russian roulette on a faint shadow ray.
-                        if rng.uniform() >= 0.5 {
-                            return 0.0;
+                    let mut t = seg.t0;
+                    loop {
+                        t -= (1.0 - rng.uniform()).ln() / maj;
+                        if t >= seg.t1 {
+                            break;
                         }
-                        tr *= 2.0;
+                        let k = self.medium.at(o + d * t);
+                        tr *= (1.0 - (k.sigma_s[c] + k.sigma_a[c]) / maj).max(0.0);
+                        if tr < 1e-3 {
+                            // Russian roulette on a faint shadow ray.
+                            if rng.uniform() >= 0.5 {
+                                return 0.0;
+                            }
+                            tr *= 2.0;
+                        }
                     }
                 }
+                tr
             }
             Tracking::March => {
                 let step = MARCH_STEP / maj;

@@ -53,6 +53,8 @@ pub struct StoneMedium {
     phases: Vec<Coefficients>,
     majorant: [f64; 3],
     minorant: [f64; 3],
+    /// The fresh stone's bound, before weathering.
+    fresh_majorant: [f64; 3],
     /// What weathering changed, from the world grids.
     weathering: Option<Weathering>,
 }
@@ -82,6 +84,7 @@ impl StoneMedium {
             phases,
             majorant,
             minorant,
+            fresh_majorant: majorant,
             weathering: None,
         }
     }
@@ -127,6 +130,19 @@ impl Medium {
             Medium::Homogeneous(c) => [0, 1, 2].map(|k| c.sigma_s[k] + c.sigma_a[k]),
             Medium::Stone(s) => s.majorant,
             Medium::Grid(g) => g.majorant(),
+        }
+    }
+
+    /// A bound on σt per channel over the box `[lo, hi]` (m), no larger
+    /// than [`Medium::majorant`]: the cells of the majorant grid.
+    pub fn majorant_in(&self, lo: DVec3, hi: DVec3) -> [f64; 3] {
+        match self {
+            Medium::Homogeneous(_) => self.majorant(),
+            Medium::Stone(s) => match &s.weathering {
+                Some(w) => w.majorant_in(lo, hi, s.fresh_majorant),
+                None => s.majorant,
+            },
+            Medium::Grid(g) => g.majorant_in(lo, hi),
         }
     }
 

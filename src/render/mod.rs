@@ -20,6 +20,7 @@ pub mod grid_medium;
 pub mod ground;
 pub mod integrator;
 pub mod light;
+pub mod majorant;
 pub mod medium;
 pub mod phase;
 pub mod photon;
@@ -57,6 +58,8 @@ pub struct Scene {
     pub medium: Medium,
     majorant: [f64; 3],
     minorant: [f64; 3],
+    /// Per-cell bounds on σt over the surface's box, for delta tracking.
+    majorants: majorant::MajorantGrid,
     pub phase: TwoLobe,
     pub lights: Vec<Light>,
     pub environment: Environment,
@@ -92,6 +95,7 @@ impl Scene {
         let size = (hi - lo).abs().max_element().max(1e-9);
         let majorant = medium.majorant();
         let minorant = medium.minorant();
+        let majorants = majorant_grid(&medium, lo, hi, majorant::DEFAULT_CELLS);
         Scene {
             bvh: Bvh::new(triangles.as_slice()),
             triangles,
@@ -100,6 +104,7 @@ impl Scene {
             medium,
             majorant,
             minorant,
+            majorants,
             phase,
             lights,
             environment,
@@ -111,6 +116,48 @@ impl Scene {
             radius: ((hi - lo).length() / 2.0).max(1e-9),
         }
     }
+}
+
+impl Scene {
+    /// Delta tracking with `cells` majorant cells along the surface box's
+    /// longest axis (1: one global majorant).
+    pub fn set_majorant_cells(&mut self, cells: usize) {
+        let (lo, hi) = self.bounds();
+        self.majorants = majorant_grid(&self.medium, lo, hi, cells);
+    }
+
+    /// The majorant grid's cells along x, y, z.
+    pub fn majorant_dims(&self) -> [usize; 3] {
+        self.majorants.dims()
+    }
+
+    /// The surface's bounding box, m.
+    fn bounds(&self) -> (DVec3, DVec3) {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for p in self.triangles.iter().flatten() {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        if lo.is_finite() && hi.is_finite() {
+            (lo, hi)
+        } else {
+            (DVec3::ZERO, DVec3::ZERO)
+        }
+    }
+}
+
+/// The majorant grid of `medium` over the box `[lo, hi]`, padded a little so
+/// that points on the surface fall inside it.
+fn majorant_grid(medium: &Medium, lo: DVec3, hi: DVec3, cells: usize) -> majorant::MajorantGrid {
+    let pad = DVec3::splat((hi - lo).max_element().max(1e-9) * 1e-6);
+    let global = medium.majorant();
+    if cells <= 1 {
+        return majorant::MajorantGrid::uniform(lo - pad, hi + pad, global);
+    }
+    majorant::MajorantGrid::new(lo - pad, hi + pad, cells, global, |a, b| {
+        medium.majorant_in(a, b)
+    })
 }
 
 /// The image and its sampling.

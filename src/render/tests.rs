@@ -4,6 +4,7 @@
 
 use super::stats::normal_two_sided_p;
 use super::*;
+use super::integrator::Flight;
 use super::{boundary, photon};
 use crate::mesh::Mesh;
 
@@ -509,4 +510,66 @@ fn the_stone_shadows_the_ground() {
     scene.ground = ground(0.5);
     let f = render(&scene, &under, &SMALL);
     assert!((f.mean()[1] - open).abs() < 0.01 * open, "{:?}", f.mean());
+}
+
+/// Delta tracking against the majorant grid is unbiased: through a grid
+/// medium whose σt varies 60-fold from cell to cell, the share of flights
+/// that pass a segment without a collision is its exact transmittance
+/// `exp(-τ)`, with the bound taken per cell or as one global majorant.
+#[test]
+fn majorant_grid_flights_pass_with_the_exact_transmittance() {
+    let dims = [8, 8, 8];
+    let cells: Vec<Coefficients> = (0..512)
+        .map(|n: usize| {
+            let t = 1.0 + ((n * 37) % 60) as f64;
+            Coefficients {
+                sigma_s: [0.7 * t; 3],
+                sigma_a: [0.3 * t; 3],
+            }
+        })
+        .collect();
+    let grid = GridMedium::new(DVec3::splat(-0.5), 0.125, dims, cells).unwrap();
+    let medium = Medium::Grid(Box::new(grid.clone()));
+    let mut scene = Scene::new(
+        &sphere(0.5, 16, 32),
+        Boundary::MATCHED,
+        medium,
+        TwoLobe::ISOTROPIC,
+        vec![],
+        Environment::Constant([1.0; 3]),
+    );
+    let mut rng = Rng::new(11, 0);
+    let rays: Vec<(DVec3, f64, f64)> = (0..12)
+        .map(|_| {
+            let z = 1.0 - 2.0 * rng.uniform();
+            let phi = std::f64::consts::TAU * rng.uniform();
+            let r = (1.0 - z * z).sqrt();
+            let d = DVec3::new(r * phi.cos(), r * phi.sin(), z);
+            // A short stretch, so that a fair share of flights get through.
+            let t_max = 0.02 + 0.06 * rng.uniform();
+            let steps = 20_000;
+            let tau: f64 = (0..steps)
+                .map(|i| {
+                    let k = grid.at(d * ((i as f64 + 0.5) / steps as f64 * t_max));
+                    (k.sigma_s[0] + k.sigma_a[0]) * t_max / steps as f64
+                })
+                .sum();
+            (d, t_max, (-tau).exp())
+        })
+        .collect();
+    for cells in [1, 32] {
+        scene.set_majorant_cells(cells);
+        let n = 4000;
+        let mut worst: f64 = 1.0;
+        for &(d, t_max, want) in &rays {
+            let through = (0..n)
+                .filter(|_| matches!(scene.fly(DVec3::ZERO, d, t_max, 0, &mut rng), Flight::Through))
+                .count() as f64
+                / n as f64;
+            let z = (through - want) / (want * (1.0 - want) / n as f64).sqrt();
+            worst = worst.min(normal_two_sided_p(z) * rays.len() as f64);
+        }
+        assert!(worst > 1e-3, "cells {cells}: worst p {worst}");
+    }
+    assert_eq!(scene.majorant_dims(), [32, 32, 32]);
 }

@@ -40,6 +40,9 @@ pub const CRACK_SCATTERING: f64 = 2.0;
 /// The decay index (years of full wetting) at which cracking saturates.
 pub const DECAY_FULL: f64 = 100.0;
 
+/// The most voxels scanned for one cell's bound (see `Field::max_in`).
+const MAX_SCAN: usize = 1 << 20;
+
 /// The names of the product grids, in the order of [`Weathering`]'s products.
 pub const PRODUCTS: [&str; 3] = ["salt", "carbon", "iron_stain"];
 
@@ -61,6 +64,48 @@ impl Field {
             transform: grid.transform,
             max: if max.is_finite() { max } else { 0.0 },
         })
+    }
+
+    /// The largest value the trilinear field takes in the box `[lo, hi]`
+    /// (world): the largest voxel among those whose blend reaches it, or the
+    /// field's active maximum where that box is too large to scan.
+    fn max_in(&self, lo: DVec3, hi: DVec3) -> f64 {
+        let a = self.transform.world_to_index(lo.to_array());
+        let b = self.transform.world_to_index(hi.to_array());
+        let mut range = [(0i64, 0i64); 3];
+        let mut count = 1.0f64;
+        for d in 0..3 {
+            let (x, y) = (a[d].min(b[d]).floor(), a[d].max(b[d]).floor() + 1.0);
+            if !(x.is_finite() && y.is_finite() && x.abs() < 1e9 && y.abs() < 1e9) {
+                return self.max.max(self.background());
+            }
+            range[d] = (x as i64, y as i64);
+            count *= y - x + 1.0;
+        }
+        if count > MAX_SCAN as f64 {
+            return self.max.max(self.background());
+        }
+        let mut m = f64::NEG_INFINITY;
+        for i in range[0].0..=range[0].1 {
+            for j in range[1].0..=range[1].1 {
+                for k in range[2].0..=range[2].1 {
+                    let v = self.tree.get([i as i32, j as i32, k as i32]) as f64;
+                    if v.is_finite() {
+                        m = m.max(v);
+                    }
+                }
+            }
+        }
+        m
+    }
+
+    fn background(&self) -> f64 {
+        let v = self.tree.background as f64;
+        if v.is_finite() {
+            v
+        } else {
+            0.0
+        }
     }
 
     fn at(&self, p: DVec3) -> f64 {
@@ -187,6 +232,37 @@ impl Weathering {
         })
     }
 
+    /// A bound on σt per channel over the box `[lo, hi]` (m), given the
+    /// fresh stone's bound `fresh`. With each product's largest fraction
+    /// `f̂ᵢ` there, `σt = (1 − Σ fᵢ) σt₀ + Σ fᵢ σtᵢ + σ_crack` is at most
+    /// `σ̄₀ + Σ f̂ᵢ · max(σtᵢ − σ̄₀, 0)` and at most the largest part, plus
+    /// the cracks at the box's largest decay.
+    pub fn majorant_in(&self, lo: DVec3, hi: DVec3, fresh: [f64; 3]) -> [f64; 3] {
+        let f: Vec<f64> = self
+            .products
+            .iter()
+            .map(|(field, _, _)| {
+                field
+                    .as_ref()
+                    .map_or(0.0, |g| g.max_in(lo, hi).clamp(0.0, 1.0))
+            })
+            .collect();
+        let crack = self.decay.as_ref().map_or(0.0, |d| {
+            self.crack * (d.max_in(lo, hi) / DECAY_FULL).clamp(0.0, 1.0)
+        });
+        [0, 1, 2].map(|c| {
+            let (mut mix, mut largest) = (fresh[c], fresh[c]);
+            for (x, (_, k, _)) in f.iter().zip(&self.products) {
+                let t = k.sigma_s[c] + k.sigma_a[c];
+                if *x > 0.0 {
+                    mix += x * (t - fresh[c]).max(0.0);
+                    largest = largest.max(t);
+                }
+            }
+            mix.min(largest) + crack
+        })
+    }
+
     /// A lower bound on σt per channel given the fresh stone's bound.
     pub fn minorant(&self, fresh: [f64; 3]) -> [f64; 3] {
         [0, 1, 2].map(|c| {
@@ -307,5 +383,52 @@ mod tests {
                 assert!(no_crack >= minor[c] * (1.0 - 1e-12));
             }
         }
+    }
+
+    #[test]
+    fn a_boxs_bound_holds_at_every_point_in_it_and_is_tighter_than_the_global_one() {
+        let stone = marble();
+        let phase = TwoLobe::STONE;
+        // Soot rising along x from 0 to 0.09, a little salt, some decay.
+        let mut carbon = grid("carbon", 0.0);
+        if let GridData::Float(t) = &mut carbon.data {
+            for i in 0..10 {
+                for j in 0..10 {
+                    for k in 0..10 {
+                        t.set([i, j, k], 0.01 * i as f32);
+                    }
+                }
+            }
+        }
+        let grids = [carbon, grid("salt", 0.05), grid("decay", 30.0)];
+        let w = Weathering::new(&grids, &stone, &phase);
+        let fresh = [4005.0, 5008.0, 6012.0];
+        let global = w.majorant(fresh);
+        let mut rng = crate::render::rng::Rng::new(3, 1);
+        let mut tighter = 0;
+        for _ in 0..300 {
+            let lo = DVec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 0.14
+                - DVec3::splat(0.02);
+            let hi = lo + DVec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 0.03;
+            let bound = w.majorant_in(lo, hi, fresh);
+            for c in 0..3 {
+                assert!(bound[c] <= global[c] * (1.0 + 1e-12));
+            }
+            tighter += usize::from(bound[0] < 0.5 * global[0]);
+            for _ in 0..20 {
+                let p = lo + (hi - lo) * DVec3::new(rng.uniform(), rng.uniform(), rng.uniform());
+                let k = w.apply(p, FRESH);
+                for c in 0..3 {
+                    let t = k.sigma_s[c] + k.sigma_a[c];
+                    assert!(t <= bound[c] * (1.0 + 1e-12), "{p} in {lo}..{hi}: {t} > {}", bound[c]);
+                }
+            }
+        }
+        // Soot's σt is far above the fresh stone's, so most boxes bound much
+        // lower than the one global majorant.
+        assert!(tighter > 150, "{tighter} of 300");
+        // Far from every grid: the fresh bound.
+        let far = w.majorant_in(DVec3::splat(1.0), DVec3::splat(1.1), fresh);
+        assert_eq!(far, fresh);
     }
 }

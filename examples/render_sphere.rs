@@ -39,6 +39,7 @@ fn main() {
         Boundary {
             eta: 1.5,
             roughness: 1.0,
+            alpha: 0.0,
         },
         Medium::Homogeneous(Coefficients {
             sigma_s: [6.0, 8.0, 10.0],

@@ -267,11 +267,16 @@ fn main() -> ExitCode {
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .init();
+    stoneweather::pipeline::interrupt::install();
     match run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("stoneweather: error: {}", message(&e));
-            ExitCode::FAILURE
+            if stoneweather::pipeline::interrupt::requested() {
+                ExitCode::from(stoneweather::pipeline::interrupt::EXIT_STATUS)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

@@ -173,7 +173,7 @@ fn refusals_name_the_problem_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let bunny = shared_mesh("stanford-bunny.obj");
     let missing_env = dir.path().join("sky.exr");
-    let cases: [(&str, Vec<&str>, &str); 8] = [
+    let cases: [(&str, Vec<&str>, &str); 10] = [
         ("frame.png", vec![], "must be written as .exr"),
         ("frame.exr", vec!["--spp", "0"], "--spp 0: expected 1 to"),
         (
@@ -205,6 +205,16 @@ fn refusals_name_the_problem_and_write_nothing() {
             "frame.exr",
             vec!["--ground", "0.5,1.5,0.5"],
             "--ground \"0.5,1.5,0.5\": expected an albedo from 0 to 1",
+        ),
+        (
+            "frame.exr",
+            vec!["--ggx-alpha", "1.5"],
+            "--ggx-alpha 1.5: expected a GGX roughness from 0",
+        ),
+        (
+            "frame.exr",
+            vec!["--majorant-cells", "0"],
+            "--majorant-cells 0: expected 1 to 256",
         ),
     ];
     for (name, extra, message) in cases {
@@ -397,4 +407,37 @@ def Camera "Side"
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let px = centre(&framed);
     assert!((px["depth.Z"].as_f64().unwrap() - 4.5).abs() > 0.1, "{px}");
+}
+
+/// Ctrl-C during a render stops it before anything is written: exit status
+/// 130, one line saying so, and no frame, preview or temporary file left.
+#[test]
+fn ctrl_c_leaves_no_partial_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("frame.exr");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_stoneweather"))
+        .env("RAYON_NUM_THREADS", "2")
+        .arg("render")
+        .arg(shared_mesh("stanford-bunny.obj"))
+        .arg("-o")
+        .arg(&out)
+        .args(["--width", "320", "--height", "240", "--spp", "256"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    std::thread::sleep(std::time::Duration::from_millis(2500));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the render ended before the signal"
+    );
+    let pid = child.id().to_string();
+    let kill = Command::new("kill").args(["-INT", &pid]).status().unwrap();
+    assert!(kill.success());
+    let r = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
 }

@@ -4,7 +4,8 @@
 //! by a point light; (c) a heterogeneous grid medium made from the world
 //! grids of one of our own `weather` runs; (d) a thick slab of Jensen et
 //! al.'s measured marble, whose total diffuse reflectance per channel must
-//! agree within 1 %. The images' means agree within 2 % per channel and no
+//! agree within 1 %; (e) the sphere of (a) behind a GGX microfacet boundary,
+//! lit by a point light and a dim sky. The images' means agree within 2 % per channel and no
 //! pixel differs beyond what both renders' variances allow (two-sided z-test,
 //! Bonferroni-corrected, at the 1e-3 level).
 
@@ -99,8 +100,14 @@ fn point_light(point: Option<([f64; 3], [f64; 3])>) -> Vec<Light> {
         .collect()
 }
 
-/// The sphere scenes (a) and (b).
-fn compare(eta: f64, env: [f64; 3], point: Option<([f64; 3], [f64; 3])>) -> serde_json::Value {
+/// The sphere scenes (a), (b) and (e): a boundary of index `eta` and GGX
+/// roughness `alpha`.
+fn compare(
+    eta: f64,
+    alpha: f64,
+    env: [f64; 3],
+    point: Option<([f64; 3], [f64; 3])>,
+) -> serde_json::Value {
     let dir = tempfile::tempdir().unwrap();
     let obj = dir.path().join("sphere.obj");
     sphere_obj(&obj, 0.5, 24, 48);
@@ -110,6 +117,7 @@ fn compare(eta: f64, env: [f64; 3], point: Option<([f64; 3], [f64; 3])>) -> serd
         Boundary {
             eta,
             roughness: 1.0,
+            alpha,
         },
         Medium::Homogeneous(Coefficients {
             sigma_s: SIGMA_S,
@@ -129,6 +137,7 @@ fn compare(eta: f64, env: [f64; 3], point: Option<([f64; 3], [f64; 3])>) -> serd
     };
     let mut spec = serde_json::json!({
         "sigma_s": SIGMA_S, "sigma_a": SIGMA_A, "env": env, "spp": 32, "runs": 32,
+        "alpha": alpha,
     });
     if let Some((p, i)) = point {
         spec["point"] = serde_json::json!({"position": p, "intensity": i});
@@ -146,14 +155,29 @@ fn assert_agrees(v: &serde_json::Value) {
 
 #[test]
 fn dielectric_sphere_under_a_constant_sky_matches_mitsuba() {
-    let v = compare(1.5, [0.8, 1.0, 1.2], None);
+    let v = compare(1.5, 0.0, [0.8, 1.0, 1.2], None);
     eprintln!("{v}");
     assert_agrees(&v);
 }
 
 #[test]
 fn point_lit_sphere_matches_mitsuba() {
-    let v = compare(1.0, [0.0; 3], Some(([0.0, 2.0, 2.0], [5.0, 5.0, 5.0])));
+    let v = compare(1.0, 0.0, [0.0; 3], Some(([0.0, 2.0, 2.0], [5.0, 5.0, 5.0])));
+    eprintln!("{v}");
+    assert_agrees(&v);
+}
+
+/// (e) The microfacet boundary: the dielectric sphere with GGX roughness 0.3
+/// under a dim sky and a point light, whose light reaches the medium only
+/// through the rough surface (and glints off it).
+#[test]
+fn rough_dielectric_sphere_matches_mitsuba() {
+    let v = compare(
+        1.5,
+        0.3,
+        [0.2, 0.25, 0.3],
+        Some(([0.0, 2.0, 2.0], [5.0, 5.0, 5.0])),
+    );
     eprintln!("{v}");
     assert_agrees(&v);
 }
@@ -258,6 +282,7 @@ fn heterogeneous_grid_from_a_weathered_volume_matches_mitsuba() {
         Boundary {
             eta: 1.0,
             roughness: 1.0,
+            alpha: 0.0,
         },
         Medium::Grid(Box::new(medium)),
         TwoLobe::ISOTROPIC,
@@ -310,6 +335,7 @@ fn measured_marble_slab_reflects_as_in_mitsuba() {
         Boundary {
             eta: 1.5,
             roughness: 1.0,
+            alpha: 0.0,
         },
         Medium::Homogeneous(Coefficients {
             sigma_s: per_m(MARBLE_SIGMA_S),

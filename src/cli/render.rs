@@ -55,6 +55,10 @@ pub struct RenderArgs {
     /// The paper's surface roughness exponent k (1: polished).
     #[arg(long, default_value_t = defaults::ROUGHNESS)]
     roughness: f64,
+    /// GGX roughness α of a microfacet surface, 0 (smooth, the default) to
+    /// 1: spreads the glints and the light let in.
+    #[arg(long, default_value_t = 0.0)]
+    ggx_alpha: f64,
     /// A diffuse ground under the asset, touching its lowest point: its
     /// albedo, `A` or `R,G,B` from 0 to 1.
     #[arg(long)]
@@ -95,6 +99,7 @@ impl RenderArgs {
         job.stone = self.stone;
         job.stone_seed = self.stone_seed;
         job.roughness = self.roughness;
+        job.alpha = self.ggx_alpha;
         job.ground = self.ground.as_deref().map(parse_ground).transpose()?;
         job.tracking = if self.tracking == "march" {
             Tracking::March

@@ -6,6 +6,7 @@ pub mod demo;
 pub mod exposure;
 pub mod inspect;
 pub mod inspect_vdb;
+pub mod interrupt;
 pub mod outputs;
 pub mod quarry;
 pub mod render;

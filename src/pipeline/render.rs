@@ -103,6 +103,8 @@ pub struct Job {
     /// own seed wins); `seed` is the samples'.
     pub stone_seed: u64,
     pub roughness: f64,
+    /// GGX roughness α of a microfacet surface (0: smooth).
+    pub alpha: f64,
     /// A diffuse ground under the asset (its albedo), touching its lowest
     /// point along the up axis; `None`: none.
     pub ground: Option<[f64; 3]>,
@@ -132,6 +134,7 @@ impl Job {
             stone: defaults::STONE.into(),
             stone_seed: crate::pipeline::weather::defaults::SEED,
             roughness: defaults::ROUGHNESS,
+            alpha: 0.0,
             ground: None,
             tracking: Tracking::Delta,
             majorant_cells: crate::render::majorant::DEFAULT_CELLS,
@@ -155,10 +158,14 @@ pub enum RenderJobError {
     },
     #[error("{0}")]
     CameraPrim(String),
+    #[error(transparent)]
+    Interrupted(#[from] crate::pipeline::interrupt::Interrupted),
     #[error("--ground {0:?}: expected an albedo from 0 to 1 per channel")]
     Ground([f64; 3]),
     #[error("--roughness {0}: expected a number from 1 to 1000 (the paper's exponent k)")]
     Roughness(f64),
+    #[error("--ggx-alpha {0}: expected a GGX roughness from 0 (smooth) to 1")]
+    Alpha(f64),
     #[error("--exposure {0}: expected a finite number of stops")]
     Exposure(f64),
     #[error("{}: holds no weathered surface (weathered.ply, .obj or .glb)", .0.display())]
@@ -359,6 +366,7 @@ fn render_checked(
     let boundary = Boundary {
         eta: stone.ior,
         roughness: job.roughness,
+        alpha: job.alpha,
     };
     let weathering = Weathering::new(grids, &stone, &phase);
     let mut stone_medium = StoneMedium::new(stone, &phase);
@@ -393,8 +401,16 @@ fn render_checked(
         seed: job.seed,
     };
     let bar = progress_bar(job.height as u64, &job.output);
-    let frame = render_with_progress(&scene, &camera, &settings, &|_| bar.inc(1));
+    crate::pipeline::interrupt::check()?;
+    let frame = render_with_progress(
+        &scene,
+        &camera,
+        &settings,
+        &|_| bar.inc(1),
+        &crate::pipeline::interrupt::requested,
+    );
     bar.finish_and_clear();
+    let frame = frame.ok_or(crate::pipeline::interrupt::Interrupted)?;
     write_frame(job, &frame, &preview)?;
     let n = frame.variance.len().max(1) as f64;
     let standard_error = [0, 1, 2].map(|c| {
@@ -512,6 +528,9 @@ fn check(job: &Job) -> Result<(), RenderJobError> {
     }
     if !(job.roughness >= 1.0 && job.roughness <= 1000.0) {
         return Err(RenderJobError::Roughness(job.roughness));
+    }
+    if !(0.0..=1.0).contains(&job.alpha) {
+        return Err(RenderJobError::Alpha(job.alpha));
     }
     if let Some(g) = job.ground {
         if !g.iter().all(|v| (0.0..=1.0).contains(v)) {

@@ -1,4 +1,6 @@
-//! The stone's surface: a smooth dielectric boundary between air and stone.
+//! The stone's surface: a dielectric boundary between air and stone, smooth
+//! or, with a GGX roughness α > 0, a microfacet surface
+//! ([`super::microfacet`]).
 //!
 //! Reflection follows Fresnel's equations for unpolarized light (Born and Wolf,
 //! "Principles of Optics", §1.5): with `η = n_t / n_i`, `cos θ_t` from Snell's
@@ -55,6 +57,9 @@ pub struct Boundary {
     pub eta: f64,
     /// The paper's roughness exponent k ≥ 1 (1: smooth).
     pub roughness: f64,
+    /// GGX roughness α of a microfacet surface ([`super::microfacet`]);
+    /// 0 is the smooth surface.
+    pub alpha: f64,
 }
 
 /// What happens to light that meets the boundary.
@@ -71,6 +76,7 @@ impl Boundary {
     pub const MATCHED: Boundary = Boundary {
         eta: 1.0,
         roughness: 1.0,
+        alpha: 0.0,
     };
 
     /// The reflected fraction `F^k` for light travelling along `d` meeting the
@@ -86,6 +92,39 @@ impl Boundary {
             1.0
         } else {
             f.powf(self.roughness)
+        }
+    }
+
+    /// The microfacet surface, where the boundary has one (α > 0 and an
+    /// index that differs from the air's).
+    pub fn rough(&self) -> Option<super::microfacet::RoughDielectric> {
+        (self.alpha > 0.0 && self.eta != 1.0).then_some(super::microfacet::RoughDielectric {
+            eta: self.eta,
+            k: self.roughness,
+            alpha: self.alpha,
+        })
+    }
+
+    /// Where a path travelling along `d` goes on after meeting the surface
+    /// of geometric normal `n`, from the air (`entering`) or not: its
+    /// direction, whether it crossed, and the factor on its weight; `None`
+    /// where a rough surface absorbs it (a sampled direction on the wrong
+    /// side). `u` uniform.
+    pub fn scatter(
+        &self,
+        d: DVec3,
+        n: DVec3,
+        entering: bool,
+        u: [f64; 3],
+    ) -> Option<(DVec3, bool, f64)> {
+        match self.rough() {
+            Some(r) => r
+                .sample(d, n, entering, u)
+                .map(|s| (s.wi, s.transmitted, s.weight)),
+            None => Some(match self.cross(d, n, entering, u[0]) {
+                Crossing::Reflected(r) => (r, false, 1.0),
+                Crossing::Transmitted(t) => (t, true, 1.0),
+            }),
         }
     }
 
@@ -151,10 +190,12 @@ mod tests {
         let smooth = Boundary {
             eta: 1.5,
             roughness: 1.0,
+            alpha: 0.0,
         };
         let rough = Boundary {
             eta: 1.5,
             roughness: 2.0,
+            alpha: 0.0,
         };
         let n = DVec3::Z;
         let normal = -DVec3::Z;

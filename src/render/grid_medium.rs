@@ -189,7 +189,10 @@ mod tests {
         let m = g.majorant_in(lo + DVec3::splat(0.1), lo + DVec3::new(0.6, 0.2, 0.2));
         assert_eq!(m, [1.5; 3]);
         assert_eq!(g.majorant_in(lo, hi), g.majorant());
-        assert_eq!(g.majorant_in(hi + DVec3::ONE, hi + DVec3::splat(2.0)), [0.0; 3]);
+        assert_eq!(
+            g.majorant_in(hi + DVec3::ONE, hi + DVec3::splat(2.0)),
+            [0.0; 3]
+        );
         assert!((g.mean().sigma_s[0] - 11.5).abs() < 1e-12);
     }
 

@@ -199,8 +199,19 @@ impl Scene {
             };
             let p = o + d * h.t;
             let n = self.normal(h.triangle);
-            let crossed;
-            (d, crossed) = self.meet_boundary(d, n, inside, rng.uniform());
+            if self.boundary.rough().is_some() {
+                let light = beta * self.boundary_light(p, d, n, inside, c, rng);
+                if scatterings + bounces <= 1 {
+                    out.direct += light;
+                } else {
+                    out.indirect += light;
+                }
+            }
+            let Some((next, crossed, weight)) = self.meet_boundary(d, n, inside, rng) else {
+                break;
+            };
+            d = next;
+            beta *= weight;
             if crossed {
                 // Radiance scales with η² across the boundary.
                 let eta2 = self.boundary.eta * self.boundary.eta;
@@ -246,6 +257,11 @@ impl Scene {
             if s.weight[c] <= 0.0 {
                 continue;
             }
+            if self.boundary.rough().is_some() {
+                // A rough boundary spreads the light it lets in; the path
+                // finds it where it meets the boundary (`boundary_light`).
+                continue;
+            }
             if self.boundary.eta == 1.0 {
                 // Light travels along s.wi reversed, then scatters toward -d:
                 // the angle between the directions of travel is that of -wi
@@ -256,6 +272,45 @@ impl Scene {
                 }
             } else {
                 sum += self.refracted_light(p, d, light, u, c, rng);
+            }
+        }
+        sum
+    }
+
+    /// The light of every light that a rough boundary at `p` (geometric
+    /// normal `n`) sends along `-d` to a path arriving along `d` from
+    /// inside the stone or not: transmitted in from outside for a path
+    /// inside, reflected off the surface for a path outside, each `f ·
+    /// |cos θi| · E` by a shadow ray outside. Light from inside the stone is
+    /// left to the path itself.
+    fn boundary_light(
+        &self,
+        p: DVec3,
+        d: DVec3,
+        n: DVec3,
+        inside: bool,
+        c: usize,
+        rng: &mut Rng,
+    ) -> f64 {
+        // The outward normal: toward the side the path travels to from
+        // inside, or came from outside.
+        let Some(rough) = self.boundary.rough() else {
+            return 0.0;
+        };
+        let toward = if inside { d } else { -d };
+        let n_out = if n.dot(toward) > 0.0 { n } else { -n };
+        let mut sum = 0.0;
+        for light in &self.lights {
+            let Some(s) = light.sample(p, rng.next2()) else {
+                continue;
+            };
+            let cos_i = s.wi.dot(n_out);
+            if !(cos_i > 0.0) || s.weight[c] <= 0.0 {
+                continue;
+            }
+            let f = rough.eval(-d, s.wi, n, !inside);
+            if f > 0.0 {
+                sum += s.weight[c] * f * cos_i * self.shadow(p, s.wi, s.distance, false, c, rng);
             }
         }
         sum
@@ -321,12 +376,17 @@ impl Scene {
 
     /// A path going along `d` meets the boundary of normal `n` from inside
     /// the stone or not: its new direction, reflected or refracted by
-    /// Fresnel's odds (`u` uniform), and whether it crossed.
-    pub(super) fn meet_boundary(&self, d: DVec3, n: DVec3, inside: bool, u: f64) -> (DVec3, bool) {
-        match self.boundary.cross(d, n, !inside, u) {
-            Crossing::Reflected(r) => (r, false),
-            Crossing::Transmitted(t) => (t, true),
-        }
+    /// Fresnel's odds (on a microfacet when the boundary is rough), whether
+    /// it crossed, and the factor on its weight; `None` where the path ends.
+    pub(super) fn meet_boundary(
+        &self,
+        d: DVec3,
+        n: DVec3,
+        inside: bool,
+        rng: &mut Rng,
+    ) -> Option<(DVec3, bool, f64)> {
+        let u = [rng.uniform(), rng.uniform(), rng.uniform()];
+        self.boundary.scatter(d, n, !inside, u)
     }
 
     /// The normal of triangle `i` on the side `w` leaves through.

@@ -253,9 +253,13 @@ mod tests {
     fn grid() -> MajorantGrid {
         // 4 x 2 x 1 cells over [0, 4] x [0, 2] x [0, 1]; the bound is the
         // cell's x index plus 1.
-        MajorantGrid::new(DVec3::ZERO, DVec3::new(4.0, 2.0, 1.0), 4, [9.0; 3], |lo, _| {
-            [lo.x + 1.0; 3]
-        })
+        MajorantGrid::new(
+            DVec3::ZERO,
+            DVec3::new(4.0, 2.0, 1.0),
+            4,
+            [9.0; 3],
+            |lo, _| [lo.x + 1.0; 3],
+        )
     }
 
     #[test]
@@ -264,10 +268,20 @@ mod tests {
         assert_eq!(g.dims(), [4, 2, 1]);
         let o = DVec3::new(-1.0, 0.5, 0.5);
         let segs: Vec<Segment> = g.segments(o, DVec3::X, 10.0).collect();
-        let want = [(0.0, 1.0, 9.0), (1.0, 2.0, 1.0), (2.0, 3.0, 2.0), (3.0, 4.0, 3.0), (4.0, 5.0, 4.0), (5.0, 10.0, 9.0)];
+        let want = [
+            (0.0, 1.0, 9.0),
+            (1.0, 2.0, 1.0),
+            (2.0, 3.0, 2.0),
+            (3.0, 4.0, 3.0),
+            (4.0, 5.0, 4.0),
+            (5.0, 10.0, 9.0),
+        ];
         assert_eq!(segs.len(), want.len(), "{segs:?}");
         for (s, w) in segs.iter().zip(want) {
-            assert!((s.t0 - w.0).abs() < 1e-12 && (s.t1 - w.1).abs() < 1e-12, "{s:?} vs {w:?}");
+            assert!(
+                (s.t0 - w.0).abs() < 1e-12 && (s.t1 - w.1).abs() < 1e-12,
+                "{s:?} vs {w:?}"
+            );
             assert_eq!(s.sigma[0], w.2);
         }
     }

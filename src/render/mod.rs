@@ -22,6 +22,7 @@ pub mod integrator;
 pub mod light;
 pub mod majorant;
 pub mod medium;
+pub mod microfacet;
 pub mod phase;
 pub mod photon;
 pub mod rng;
@@ -172,41 +173,58 @@ pub struct Settings {
 
 /// Renders `scene` through `camera`.
 pub fn render(scene: &Scene, camera: &Camera, settings: &Settings) -> Frame {
-    render_with_progress(scene, camera, settings, &|_| {})
+    render_with_progress(scene, camera, settings, &|_| {}, &|| false).unwrap_or_else(|| {
+        Frame::from_pixels(
+            settings.width,
+            settings.height,
+            settings.spp,
+            settings.seed,
+            Vec::new(),
+        )
+    })
 }
 
 /// Renders `scene` through `camera`, calling `row_done(y)` as each row of
-/// pixels is finished (from any thread, in any order). The pixels do not
-/// depend on it.
+/// pixels is finished (from any thread, in any order); the pixels do not
+/// depend on it. Rows not yet begun when `cancelled()` turns true are
+/// skipped and no frame is returned.
 pub fn render_with_progress(
     scene: &Scene,
     camera: &Camera,
     settings: &Settings,
     row_done: &(dyn Fn(usize) + Sync),
-) -> Frame {
+    cancelled: &(dyn Fn() -> bool + Sync),
+) -> Option<Frame> {
     let Settings {
         width,
         height,
         spp,
         seed,
     } = *settings;
-    let rows: Vec<Vec<film::Pixel>> = (0..height)
+    let rows: Vec<Option<Vec<film::Pixel>>> = (0..height)
         .into_par_iter()
         .map(|y| {
+            if cancelled() {
+                return None;
+            }
             let row = (0..width)
                 .map(|x| render_pixel(scene, camera, settings, x, y, seed, spp))
                 .collect();
             row_done(y);
-            row
+            Some(row)
         })
         .collect();
-    Frame::from_pixels(
+    let rows: Vec<Vec<film::Pixel>> = rows.into_iter().collect::<Option<_>>()?;
+    if cancelled() {
+        return None;
+    }
+    Some(Frame::from_pixels(
         width,
         height,
         spp,
         seed,
         rows.into_iter().flatten().collect(),
-    )
+    ))
 }
 
 fn render_pixel(

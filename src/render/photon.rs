@@ -385,6 +385,9 @@ fn trace(
     let mut collisions = 0usize;
     // Light off the ground is indirect from its first collision on.
     let mut bounced = from_env;
+    // Behind a rough boundary no shadow ray reaches a collision, so the map
+    // holds first collisions too.
+    let rough = scene.boundary.rough().is_some();
     for _ in 0..MAX_EVENTS {
         let hit = scene.bvh.closest_hit(o, d, scene.epsilon, f64::INFINITY);
         let t_hit = hit.map_or(f64::INFINITY, |h| h.t);
@@ -392,7 +395,7 @@ fn trace(
             if let Flight::Collision(t, k) = scene.fly(o, d, t_hit, c, &mut rng) {
                 let p = o + d * t;
                 collisions += 1;
-                if (collisions >= 2 || bounced) && rng.uniform() < q {
+                if (collisions >= 2 || bounced || rough) && rng.uniform() < q {
                     stored.push(Photon {
                         position: [p.x as f32, p.y as f32, p.z as f32],
                         direction: [d.x as f32, d.y as f32, d.z as f32],
@@ -430,8 +433,15 @@ fn trace(
         };
         o += d * h.t;
         let n = scene.normal(h.triangle);
-        let crossed;
-        (d, crossed) = scene.meet_boundary(d, n, inside, rng.uniform());
+        let Some((next, crossed, weight)) = scene.meet_boundary(d, n, inside, &mut rng) else {
+            break;
+        };
+        // A rough surface's masking: the photon goes on with probability
+        // `weight` ≤ 1, keeping its power.
+        if weight < 1.0 && rng.uniform() >= weight {
+            break;
+        }
+        d = next;
         // Photons carry flux: no η² scaling.
         inside ^= crossed;
     }

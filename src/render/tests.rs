@@ -2,9 +2,9 @@
 //! absorber against its transmittance, the lights' on/off switch, and
 //! thread-count independence.
 
+use super::integrator::Flight;
 use super::stats::normal_two_sided_p;
 use super::*;
-use super::integrator::Flight;
 use super::{boundary, photon};
 use crate::mesh::Mesh;
 
@@ -67,6 +67,7 @@ fn furnace_gives_back_the_environment() {
                 Boundary {
                     eta,
                     roughness: 1.0,
+                    alpha: 0.0,
                 },
                 homogeneous(40.0, 0.0),
                 TwoLobe::STONE,
@@ -188,6 +189,7 @@ fn point_light_is_seen_through_scattering() {
             Boundary {
                 eta: 1.5,
                 roughness: 1.0,
+                alpha: 0.0,
             },
             medium,
             TwoLobe::STONE,
@@ -220,6 +222,7 @@ fn frame_does_not_depend_on_threads() {
         Boundary {
             eta: 1.5,
             roughness: 1.0,
+            alpha: 0.0,
         },
         homogeneous(30.0, 1.0),
         TwoLobe::STONE,
@@ -287,6 +290,7 @@ fn refracted_sun_gives_single_scattering_of_a_half_space() {
         Boundary {
             eta,
             roughness: 1.0,
+            alpha: 0.0,
         },
         homogeneous(sigma_s, sigma_a),
         TwoLobe::STONE,
@@ -346,6 +350,7 @@ fn photon_map_converges_to_path_tracing() {
         Boundary {
             eta: 1.5,
             roughness: 1.0,
+            alpha: 0.0,
         },
         homogeneous(8.0, 1.0),
         TwoLobe::STONE,
@@ -421,6 +426,7 @@ fn the_ground_is_lambertian_under_sky_and_sun() {
         Boundary {
             eta: 1.5,
             roughness: 1.0,
+            alpha: 0.0,
         },
         homogeneous(40.0, 1.0),
         TwoLobe::STONE,
@@ -471,6 +477,7 @@ fn the_stone_shadows_the_ground() {
         Boundary {
             eta: 1.0,
             roughness: 1.0,
+            alpha: 0.0,
         },
         homogeneous(1.0, 200.0),
         TwoLobe::STONE,
@@ -501,6 +508,7 @@ fn the_stone_shadows_the_ground() {
         Boundary {
             eta: 1.0,
             roughness: 1.0,
+            alpha: 0.0,
         },
         homogeneous(1.0, 200.0),
         TwoLobe::STONE,
@@ -563,7 +571,12 @@ fn majorant_grid_flights_pass_with_the_exact_transmittance() {
         let mut worst: f64 = 1.0;
         for &(d, t_max, want) in &rays {
             let through = (0..n)
-                .filter(|_| matches!(scene.fly(DVec3::ZERO, d, t_max, 0, &mut rng), Flight::Through))
+                .filter(|_| {
+                    matches!(
+                        scene.fly(DVec3::ZERO, d, t_max, 0, &mut rng),
+                        Flight::Through
+                    )
+                })
                 .count() as f64
                 / n as f64;
             let z = (through - want) / (want * (1.0 - want) / n as f64).sqrt();

@@ -407,8 +407,8 @@ mod tests {
         let mut rng = crate::render::rng::Rng::new(3, 1);
         let mut tighter = 0;
         for _ in 0..300 {
-            let lo = DVec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 0.14
-                - DVec3::splat(0.02);
+            let lo =
+                DVec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 0.14 - DVec3::splat(0.02);
             let hi = lo + DVec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 0.03;
             let bound = w.majorant_in(lo, hi, fresh);
             for c in 0..3 {
@@ -420,7 +420,11 @@ mod tests {
                 let k = w.apply(p, FRESH);
                 for c in 0..3 {
                     let t = k.sigma_s[c] + k.sigma_a[c];
-                    assert!(t <= bound[c] * (1.0 + 1e-12), "{p} in {lo}..{hi}: {t} > {}", bound[c]);
+                    assert!(
+                        t <= bound[c] * (1.0 + 1e-12),
+                        "{p} in {lo}..{hi}: {t} > {}",
+                        bound[c]
+                    );
                 }
             }
         }

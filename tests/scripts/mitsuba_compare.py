@@ -95,11 +95,21 @@ def grid():
 
 def scene_dict(seed, channel=None):
     medium = grid() if "grid" in spec else homogeneous(channel)
-    bsdf = (
-        {"type": "null"}
-        if spec["eta"] == 1.0
-        else {"type": "dielectric", "int_ior": spec["eta"], "ext_ior": 1.0}
-    )
+    if spec["eta"] == 1.0:
+        bsdf = {"type": "null"}
+    elif spec.get("alpha", 0.0) > 0.0:
+        # GGX with visible-normal sampling and Smith's separable masking,
+        # the microfacet surface our boundary uses.
+        bsdf = {
+            "type": "roughdielectric",
+            "distribution": "ggx",
+            "alpha": spec["alpha"],
+            "sample_visible": True,
+            "int_ior": spec["eta"],
+            "ext_ior": 1.0,
+        }
+    else:
+        bsdf = {"type": "dielectric", "int_ior": spec["eta"], "ext_ior": 1.0}
     d = {
         "type": "scene",
         # Mitsuba's Russian roulette (from depth `rr_depth`, default 5) keeps a

@@ -107,7 +107,7 @@ impl Bvh {
         let inv_dir = dir.recip();
         let mut best: Option<(usize, RayHit)> = None;
         let mut limit = t_max;
-        let mut stack: Vec<u32> = Vec::with_capacity(64);
+        let mut stack = NodeStack::new();
         stack.push(0);
         while let Some(ni) = stack.pop() {
             let node = &self.nodes[ni as usize];
@@ -164,6 +164,44 @@ impl Bvh {
             }
         }
         best.map(|(_, h)| h)
+    }
+}
+
+/// The traversal's stack of node indices: on the call's own stack for the
+/// depths a BVH of median splits reaches, spilling to the heap beyond.
+struct NodeStack {
+    inline: [u32; 64],
+    len: usize,
+    spill: Vec<u32>,
+}
+
+impl NodeStack {
+    fn new() -> NodeStack {
+        NodeStack {
+            inline: [0; 64],
+            len: 0,
+            spill: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, n: u32) {
+        if self.len < self.inline.len() {
+            self.inline[self.len] = n;
+            self.len += 1;
+        } else {
+            self.spill.push(n);
+        }
+    }
+
+    fn pop(&mut self) -> Option<u32> {
+        if let Some(n) = self.spill.pop() {
+            return Some(n);
+        }
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        Some(self.inline[self.len])
     }
 }
 

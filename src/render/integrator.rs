@@ -15,7 +15,8 @@
 //!
 //! Direct light reaches a collision through the boundary. With an
 //! index-matched boundary the shadow ray goes straight to the light, its
-//! transmittance estimated by ratio tracking (Novák et al. 2014) in
+//! transmittance estimated by residual ratio tracking (Novák et al. 2014:
+//! the medium's minorant as the control, attenuated in closed form) in
 //! delta-tracking mode, by marching otherwise. With a refracting boundary a
 //! straight ray would miss the light that refracts in (and be totally
 //! reflected beyond the critical angle), so the light is found along its
@@ -51,6 +52,13 @@ pub const MARCH_STEP: f64 = 0.25;
 /// (transmittance below 1e-17), so that it stops there instead of marching
 /// through the rest of the stone.
 const MAX_OPTICAL_DEPTH: f64 = 40.0;
+/// The optical depth (in mean free paths of the medium's thinnest point)
+/// below the surface beyond which direct light is taken as dark: its
+/// transmittance is below e^-30, 1e-13.
+const DARK_DEPTH: f64 = 30.0;
+/// How far ahead, in mean free paths, a flight inside the stone first looks
+/// for the surface (see `Scene::fly_inside`).
+const LOOKAHEAD_MFP: f64 = 8.0;
 /// Boundary crossings and reflections a path may make before it is ended
 /// (total internal reflection can trap a path between parallel faces).
 const MAX_SURFACE_EVENTS: usize = 256;
@@ -118,45 +126,48 @@ impl Scene {
         // The last boundary point met and its normal toward the path's side.
         let mut surface = (o, DVec3::ZERO);
         while scatterings < MAX_COLLISIONS && surface_events < MAX_SURFACE_EVENTS {
-            let hit = self.bvh.closest_hit(o, d, self.epsilon, f64::INFINITY);
+            let (flight, hit) = if inside {
+                self.fly_inside(o, d, c, rng)
+            } else {
+                let hit = self.bvh.closest_hit(o, d, self.epsilon, f64::INFINITY);
+                (Flight::Through, hit)
+            };
             let t_hit = hit.map_or(f64::INFINITY, |h| h.t);
-            if inside {
-                if let Flight::Collision(t, k) = self.fly(o, d, t_hit, c, rng) {
-                    let p = o + d * t;
-                    let sigma_t = k.sigma_s[c] + k.sigma_a[c];
-                    beta *= k.sigma_s[c] / sigma_t;
-                    scatterings += 1;
-                    let light = beta * self.direct_light(p, d, c, rng);
-                    if scatterings + bounces == 1 {
-                        out.direct += light;
-                    } else {
-                        out.indirect += light;
-                    }
-                    let look = scatterings >= self.gather
-                        && (scatterings - self.gather).is_multiple_of(self.gather.max(1));
-                    if let Some(map) = self.photons.as_ref().filter(|_| look) {
-                        // The map holds the rest of the light arriving here:
-                        // σt ∫ p L dω', of which the path, its weight already
-                        // multiplied by σs/σt, takes ∫ p L dω'.
-                        let depth = (p - surface.0).dot(surface.1);
-                        if let Some(density) = map.collision_density(self, p, d, c, depth) {
-                            out.indirect += beta * density / sigma_t;
-                            break;
-                        }
-                    }
-                    if beta < 0.25 {
-                        if rng.uniform() >= beta * 4.0 {
-                            break;
-                        }
-                        beta = 0.25;
-                    }
-                    d = self
-                        .phase
-                        .sample(d, [rng.uniform(), rng.uniform(), rng.uniform()])
-                        .0;
-                    o = p;
-                    continue;
+            if let Flight::Collision(t, k) = flight {
+                let p = o + d * t;
+                let sigma_t = k.sigma_s[c] + k.sigma_a[c];
+                beta *= k.sigma_s[c] / sigma_t;
+                scatterings += 1;
+                let light = beta * self.direct_light(p, d, c, rng);
+                if scatterings + bounces == 1 {
+                    out.direct += light;
+                } else {
+                    out.indirect += light;
                 }
+                let look = scatterings >= self.gather
+                    && (scatterings - self.gather).is_multiple_of(self.gather.max(1));
+                if let Some(map) = self.photons.as_ref().filter(|_| look) {
+                    // The map holds the rest of the light arriving here:
+                    // σt ∫ p L dω', of which the path, its weight already
+                    // multiplied by σs/σt, takes ∫ p L dω'.
+                    let depth = (p - surface.0).dot(surface.1);
+                    if let Some(density) = map.collision_density(self, p, d, c, depth) {
+                        out.indirect += beta * density / sigma_t;
+                        break;
+                    }
+                }
+                if beta < 0.25 {
+                    if rng.uniform() >= beta * 4.0 {
+                        break;
+                    }
+                    beta = 0.25;
+                }
+                d = self
+                    .phase
+                    .sample(d, [rng.uniform(), rng.uniform(), rng.uniform()])
+                    .0;
+                o = p;
+                continue;
             }
             if !inside {
                 if let Some(g) = &self.ground {
@@ -339,14 +350,16 @@ impl Scene {
         };
         let n1 = self.outward(h1.triangle, wi);
         let depth = h1.t * n1.dot(wi);
-        if self.minorant[c] * depth > 30.0 {
+        if self.minorant[c] * depth > DARK_DEPTH {
             return 0.0;
         }
         let Some(wt1) = super::boundary::refract(-wi, n1, eta) else {
             return 0.0;
         };
         // Back along the beam to where it enters.
-        let Some(h2) = self.bvh.closest_hit(p, -wt1, self.epsilon, f64::INFINITY) else {
+        // No farther than the optical depth at which it is dark.
+        let reach = DARK_DEPTH / self.minorant[c];
+        let Some(h2) = self.bvh.closest_hit(p, -wt1, self.epsilon, reach) else {
             return 0.0;
         };
         let x = p - wt1 * h2.t;
@@ -441,6 +454,42 @@ impl Scene {
         0.0
     }
 
+    /// From `o` inside the stone along `d`: the first real collision before
+    /// the surface, and the surface ahead (if any; not needed after a
+    /// collision). The surface is first looked for within
+    /// [`LOOKAHEAD_MFP`] mean free paths of the medium's thinnest point, a
+    /// short ray that visits few BVH nodes, since most flights in stone end
+    /// long before its surface; only a flight that passes that far without a
+    /// collision looks further and flies on from there (free flights are
+    /// memoryless, so this is the same distribution).
+    pub(super) fn fly_inside(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        c: usize,
+        rng: &mut Rng,
+    ) -> (Flight, Option<crate::mesh::RayHit>) {
+        let sigma = self.minorant[c].max(1e-3 * self.majorant[c]);
+        let ahead = LOOKAHEAD_MFP / sigma;
+        if !(ahead.is_finite() && ahead > 0.0) {
+            let hit = self.bvh.closest_hit(o, d, self.epsilon, f64::INFINITY);
+            let t_hit = hit.map_or(f64::INFINITY, |h| h.t);
+            return (self.fly(o, d, t_hit, c, rng), hit);
+        }
+        if let Some(near) = self.bvh.closest_hit(o, d, self.epsilon, ahead) {
+            return (self.fly(o, d, near.t, c, rng), Some(near));
+        }
+        if let Flight::Collision(t, k) = self.fly(o, d, ahead, c, rng) {
+            return (Flight::Collision(t, k), None);
+        }
+        let far = self.bvh.closest_hit(o, d, self.epsilon, f64::INFINITY);
+        let t_hit = far.map_or(f64::INFINITY, |h| h.t);
+        match self.fly(o + d * ahead, d, t_hit - ahead, c, rng) {
+            Flight::Collision(t, k) => (Flight::Collision(ahead + t, k), far),
+            Flight::Through => (Flight::Through, far),
+        }
+    }
+
     /// Finds the first real collision along `o + t d` for t < `t_max`.
     ///
     /// An unbounded flight (a path inside that finds no surface ahead, as
@@ -508,9 +557,16 @@ impl Scene {
         }
         match self.tracking {
             Tracking::Delta => {
-                let mut tr = 1.0;
+                // Residual ratio tracking: the control σc (the medium's
+                // minorant) is attenuated in closed form, and only the
+                // residual σt − σc is tracked, at the rate σ̄ − σc.
+                let control = self.minorant[c].clamp(0.0, maj);
+                let mut tr = (-control * t_max).exp();
+                if !(tr > 0.0) {
+                    return 0.0;
+                }
                 for seg in self.majorants.segments(o, d, t_max) {
-                    let maj = seg.sigma[c];
+                    let maj = seg.sigma[c] - control;
                     if !(maj > 0.0) {
                         continue;
                     }
@@ -521,7 +577,7 @@ impl Scene {
                             break;
                         }
                         let k = self.medium.at(o + d * t);
-                        tr *= (1.0 - (k.sigma_s[c] + k.sigma_a[c]) / maj).max(0.0);
+                        tr *= (1.0 - (k.sigma_s[c] + k.sigma_a[c] - control) / maj).max(0.0);
                         if tr < 1e-3 {
                             // Russian roulette on a faint shadow ray.
                             if rng.uniform() >= 0.5 {

@@ -87,6 +87,11 @@ impl MajorantGrid {
         MajorantGrid::new(lo, hi, 1, global, |_, _| global)
     }
 
+    /// Whether every cell holds the global bound.
+    pub fn is_uniform(&self) -> bool {
+        self.sigma.iter().all(|s| *s == self.global)
+    }
+
     /// The cells along x, y, z.
     pub fn dims(&self) -> [usize; 3] {
         self.dims

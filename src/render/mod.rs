@@ -156,9 +156,14 @@ fn majorant_grid(medium: &Medium, lo: DVec3, hi: DVec3, cells: usize) -> majoran
     if cells <= 1 {
         return majorant::MajorantGrid::uniform(lo - pad, hi + pad, global);
     }
-    majorant::MajorantGrid::new(lo - pad, hi + pad, cells, global, |a, b| {
+    let grid = majorant::MajorantGrid::new(lo - pad, hi + pad, cells, global, |a, b| {
         medium.majorant_in(a, b)
-    })
+    });
+    if grid.is_uniform() {
+        // Every cell holds the global bound (fresh stone): skip the walk.
+        return majorant::MajorantGrid::uniform(lo - pad, hi + pad, global);
+    }
+    grid
 }
 
 /// The image and its sampling.

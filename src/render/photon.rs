@@ -389,30 +389,33 @@ fn trace(
     // holds first collisions too.
     let rough = scene.boundary.rough().is_some();
     for _ in 0..MAX_EVENTS {
-        let hit = scene.bvh.closest_hit(o, d, scene.epsilon, f64::INFINITY);
+        let (flight, hit) = if inside {
+            scene.fly_inside(o, d, c, &mut rng)
+        } else {
+            let hit = scene.bvh.closest_hit(o, d, scene.epsilon, f64::INFINITY);
+            (Flight::Through, hit)
+        };
         let t_hit = hit.map_or(f64::INFINITY, |h| h.t);
-        if inside {
-            if let Flight::Collision(t, k) = scene.fly(o, d, t_hit, c, &mut rng) {
-                let p = o + d * t;
-                collisions += 1;
-                if (collisions >= 2 || bounced || rough) && rng.uniform() < q {
-                    stored.push(Photon {
-                        position: [p.x as f32, p.y as f32, p.z as f32],
-                        direction: [d.x as f32, d.y as f32, d.z as f32],
-                        power,
-                    });
-                }
-                let sigma_t = k.sigma_s[c] + k.sigma_a[c];
-                if rng.uniform() * sigma_t >= k.sigma_s[c] {
-                    break;
-                }
-                d = scene
-                    .phase
-                    .sample(d, [rng.uniform(), rng.uniform(), rng.uniform()])
-                    .0;
-                o = p;
-                continue;
+        if let Flight::Collision(t, k) = flight {
+            let p = o + d * t;
+            collisions += 1;
+            if (collisions >= 2 || bounced || rough) && rng.uniform() < q {
+                stored.push(Photon {
+                    position: [p.x as f32, p.y as f32, p.z as f32],
+                    direction: [d.x as f32, d.y as f32, d.z as f32],
+                    power,
+                });
             }
+            let sigma_t = k.sigma_s[c] + k.sigma_a[c];
+            if rng.uniform() * sigma_t >= k.sigma_s[c] {
+                break;
+            }
+            d = scene
+                .phase
+                .sample(d, [rng.uniform(), rng.uniform(), rng.uniform()])
+                .0;
+            o = p;
+            continue;
         }
         if !inside {
             if let Some(g) = &scene.ground {

@@ -170,6 +170,71 @@ fn resuming_a_checkpoint_gives_the_uninterrupted_result() {
     );
 }
 
+/// SIGTERM in the middle of a run with `--checkpoint-every 1` leaves a
+/// checkpoint (and exit status 130, and no report); resuming from it gives the
+/// same bytes as the run that was never stopped.
+#[test]
+fn sigterm_keeps_a_checkpoint_that_resumes_to_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = mesh_file(dir.path());
+    let (whole, part, rest) = (
+        dir.path().join("whole"),
+        dir.path().join("part"),
+        dir.path().join("rest"),
+    );
+    let years = ["--years", "600", "--outputs", "vdb"];
+    ok(&weather(&mesh, &whole, "2", &years));
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_stoneweather"));
+    cmd.env("RAYON_NUM_THREADS", "2")
+        .arg("weather")
+        .arg(&mesh)
+        .arg("-o")
+        .arg(&part)
+        .args([
+            "--slabs",
+            "24",
+            "--resolution",
+            "4",
+            "--environment",
+            "industrial",
+        ])
+        .args(["--intensity", "200", "--rain-dir", "0,-0.5,-0.866"])
+        .args(years)
+        .args(["--checkpoint-every", "1"])
+        .stderr(std::process::Stdio::piped());
+    let mut child = cmd.spawn().unwrap();
+    let ck = part.join("checkpoint.swck");
+    let start = std::time::Instant::now();
+    while !ck.exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before its first checkpoint"
+        );
+        assert!(start.elapsed().as_secs() < 120, "no checkpoint after 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let r = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert!(!part.join("report.json").exists() && !part.join("weathered.vdb").exists());
+    ok(&weather(
+        &mesh,
+        &rest,
+        "1",
+        &[&years[..], &["--resume", ck.to_str().unwrap()]].concat(),
+    ));
+    let a = std::fs::read(whole.join("weathered.vdb")).unwrap();
+    let b = std::fs::read(rest.join("weathered.vdb")).unwrap();
+    assert!(a == b, "the resumed run differs from the uninterrupted one");
+}
+
 #[test]
 fn bad_input_gets_one_clear_message() {
     let dir = tempfile::tempdir().unwrap();

@@ -57,6 +57,10 @@ pub struct WeatherArgs {
     /// Also write DIR/checkpoint.swck, the state at the end.
     #[arg(long)]
     checkpoint: bool,
+    /// Also write DIR/checkpoint.swck every this many simulated years
+    /// (atomically); implies --checkpoint.
+    #[arg(long, value_name = "YEARS")]
+    checkpoint_every: Option<f64>,
     /// Continue from a checkpoint of the same mesh and options to --years in all.
     #[arg(long)]
     resume: Option<PathBuf>,
@@ -122,6 +126,7 @@ impl WeatherArgs {
             gain,
             use_mesh_maps,
             checkpoint,
+            checkpoint_every,
             resume,
             voxel_size,
             half,
@@ -173,6 +178,7 @@ impl WeatherArgs {
         };
         job.use_mesh_maps = use_mesh_maps;
         job.checkpoint = checkpoint;
+        job.checkpoint_every = checkpoint_every;
         job.resume = resume;
         job.voxel_size = voxel_size;
         job.half = half;

@@ -368,12 +368,7 @@ fn render_checked(
         roughness: job.roughness,
         alpha: job.alpha,
     };
-    let weathering = Weathering::new(grids, &stone, &phase);
-    let mut stone_medium = StoneMedium::new(stone, &phase);
-    if !weathering.is_empty() {
-        stone_medium = stone_medium.weathered(weathering);
-    }
-    let medium = Medium::Stone(Box::new(stone_medium));
+    let medium = stone_medium(stone, grids, &phase);
     let mut scene = Scene::new(mesh, boundary, medium, phase, lights, environment);
     scene.tracking = job.tracking;
     if job.majorant_cells != crate::render::majorant::DEFAULT_CELLS {
@@ -594,6 +589,26 @@ fn weather_folder(dir: &Path) -> Result<(PathBuf, String, u64), RenderJobError> 
         .find(|p| p.is_file())
         .ok_or_else(|| RenderJobError::NoSurface(dir.to_path_buf()))?;
     Ok((surface, stone, seed))
+}
+
+/// The medium of `stone` seen with `phase`, changed by the weathering the
+/// world `grids` record (none: the fresh stone).
+pub fn stone_medium(stone: Stone, grids: &[Grid], phase: &TwoLobe) -> Medium {
+    let weathering = Weathering::new(grids, &stone, phase);
+    let mut medium = StoneMedium::new(stone, phase);
+    if !weathering.is_empty() {
+        medium = medium.weathered(weathering);
+    }
+    Medium::Stone(Box::new(medium))
+}
+
+/// A `weather` folder's weathered surface (metres), its stone with the
+/// folder's pattern seed, and its world grids, as `render DIR` reads them.
+pub fn read_weather_folder(dir: &Path) -> Result<(Mesh, Stone, Vec<Grid>), RenderJobError> {
+    let job = Job::new(dir.to_path_buf(), dir.join("unused.exr"));
+    let (mesh, stone_name, seed, grids) = load_input(&job)?;
+    let spec = load_stone(&stone_name)?;
+    Ok((mesh, Stone::new(&spec, seed), grids))
 }
 
 /// The default sun: from above the camera's left, a little behind it.

@@ -115,6 +115,11 @@ pub struct StoneSample<'a> {
 }
 
 impl Stone {
+    /// The stone's index of refraction relative to air.
+    pub fn ior(&self) -> f64 {
+        self.ior
+    }
+
     /// Builds a stone from a checked spec (see [`StoneSpec::from_toml`]).
     pub fn new(spec: &StoneSpec, seed: u64) -> Stone {
         let phases = spec

@@ -40,7 +40,6 @@
 //! environment seen through the boundary, single scattering); `indirect` the
 //! rest. Paths end by Russian roulette once their weight falls below 1/4.
 
-use super::boundary::Crossing;
 use super::medium::Coefficients;
 use super::rng::Rng;
 use super::Scene;

@@ -104,8 +104,12 @@ pub struct Job {
     /// (PLY properties, USD primvars, glTF `_NAME` attributes) where it has
     /// them, as `stoneweather exposure --use-mesh-maps` does.
     pub use_mesh_maps: bool,
-    /// Write `DIR/checkpoint.swck` at the end.
+    /// Write `DIR/checkpoint.swck` at the end (and when a signal stops the
+    /// run).
     pub checkpoint: bool,
+    /// Also write it every this many simulated years, atomically (implies
+    /// `checkpoint`).
+    pub checkpoint_every: Option<f64>,
     /// Resume from this checkpoint.
     pub resume: Option<PathBuf>,
     /// Edge of the world grids' voxels, m (`None`: the median slab voxel).
@@ -142,6 +146,7 @@ impl Job {
             use_mesh_maps: false,
             rays: defaults::RAYS,
             checkpoint: false,
+            checkpoint_every: None,
             resume: None,
             voxel_size: None,
             half: false,
@@ -157,6 +162,8 @@ impl Job {
 pub enum WeatherJobError {
     #[error(transparent)]
     Read(#[from] ReadError),
+    #[error(transparent)]
+    Interrupted(#[from] crate::pipeline::interrupt::Interrupted),
     #[error(transparent)]
     InputAsOutput(#[from] crate::io::paths::InputAsOutput),
     #[error(transparent)]
@@ -264,6 +271,15 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
             job.years.to_string(),
             format!("a number of years from 0 to {MAX_YEARS}"),
         );
+    }
+    if let Some(every) = job.checkpoint_every {
+        if !(every.is_finite() && every > 0.0 && every <= MAX_YEARS) {
+            return range(
+                "--checkpoint-every",
+                every.to_string(),
+                format!("a positive number of years up to {MAX_YEARS}"),
+            );
+        }
     }
     if !(job.intensity.is_finite() && job.intensity > 0.0 && job.intensity <= 1e6) {
         return range(

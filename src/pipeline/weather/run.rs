@@ -57,7 +57,7 @@ pub fn run_prepared(
     };
     let (history, mut outputs) = run.epochs(&mut sim, total, &mut clock)?;
     let t = Instant::now();
-    sim.run(total - sim.state.step);
+    advance(&mut sim, total, total, job)?;
     clock.add(Clock::SIMULATE, t);
     let t = Instant::now();
     let assets = run.weathered(&sim)?;
@@ -131,6 +131,55 @@ pub fn run_prepared(
     Ok(report)
 }
 
+/// Runs `sim` on to step `to` (of the job's `total`) in spans of at most a
+/// simulated year: after each it writes the periodic checkpoint when one is
+/// due (`--checkpoint-every`), logs the progress at info level at least
+/// every [`PROGRESS_SECONDS`], and stops when a signal asks it to, writing a
+/// final checkpoint first when the job keeps one. A run in spans gives the
+/// same state, to the bit, as one run of all the steps.
+fn advance(sim: &mut Simulation, to: u64, total: u64, job: &Job) -> Result<(), WeatherJobError> {
+    let year = sim.steps_for(1.0).clamp(1, 64);
+    let every = job.checkpoint_every.map(|y| sim.steps_for(y).max(1));
+    let span = every.map_or(year, |e| e.min(year));
+    let mut logged = Instant::now();
+    while sim.state.step < to {
+        crate::pipeline::interrupt::check().or_else(|e| {
+            if job.checkpoint || job.checkpoint_every.is_some() {
+                write_checkpoint(job, sim)?;
+            }
+            Err(WeatherJobError::from(e))
+        })?;
+        let next = (sim.state.step + span).min(to);
+        sim.run(next - sim.state.step);
+        if every.is_some_and(|e| sim.state.step % e == 0 && sim.state.step < total) {
+            write_checkpoint(job, sim)?;
+        }
+        if logged.elapsed().as_secs_f64() >= PROGRESS_SECONDS {
+            logged = Instant::now();
+            tracing::info!(
+                "simulated {:.1} of {} years (step {} of {total})",
+                job.years * sim.state.step as f64 / total.max(1) as f64,
+                job.years,
+                sim.state.step
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The most seconds between two progress lines of a run.
+pub const PROGRESS_SECONDS: f64 = 5.0;
+
+/// Writes `DIR/checkpoint.swck` of `sim`'s state, atomically.
+fn write_checkpoint(job: &Job, sim: &Simulation) -> Result<PathBuf, WeatherJobError> {
+    let path = job.output.join("checkpoint.swck");
+    crate::io::write_atomic(&path, &sim.checkpoint()).map_err(|source| WeatherJobError::Write {
+        path: path.clone(),
+        source,
+    })?;
+    Ok(path)
+}
+
 /// Seconds spent simulating, resampling and writing.
 #[derive(Default)]
 struct Clock {
@@ -182,7 +231,7 @@ impl Run<'_> {
         for k in 0..job.epochs {
             let t = Instant::now();
             let step = total * k as u64 / job.epochs as u64;
-            sim.run(step.saturating_sub(sim.state.step));
+            advance(sim, step, total, job)?;
             clock.add(Clock::SIMULATE, t);
             let t = Instant::now();
             let state = self.weathered(sim)?;
@@ -275,15 +324,8 @@ fn write_final(
         crate::io::usdz::pack(&package, &job.output, &files)?;
         outputs.push(package);
     }
-    if job.checkpoint {
-        let path = job.output.join("checkpoint.swck");
-        crate::io::write_atomic(&path, &sim.checkpoint()).map_err(|source| {
-            WeatherJobError::Write {
-                path: path.clone(),
-                source,
-            }
-        })?;
-        outputs.push(path);
+    if job.checkpoint || job.checkpoint_every.is_some() {
+        outputs.push(write_checkpoint(job, sim)?);
     }
     Ok(outputs)
 }

@@ -128,8 +128,8 @@ impl GridMedium {
             for j in range[1].0..=range[1].1 {
                 for i in range[0].0..=range[0].1 {
                     let c = &self.cells[(k * self.dims[1] + j) * self.dims[0] + i];
-                    for ch in 0..3 {
-                        m[ch] = m[ch].max(c.sigma_s[ch] + c.sigma_a[ch]);
+                    for (ch, x) in m.iter_mut().enumerate() {
+                        *x = x.max(c.sigma_s[ch] + c.sigma_a[ch]);
                     }
                 }
             }

@@ -418,13 +418,9 @@ mod tests {
             for _ in 0..20 {
                 let p = lo + (hi - lo) * DVec3::new(rng.uniform(), rng.uniform(), rng.uniform());
                 let k = w.apply(p, FRESH);
-                for c in 0..3 {
+                for (c, b) in bound.iter().enumerate() {
                     let t = k.sigma_s[c] + k.sigma_a[c];
-                    assert!(
-                        t <= bound[c] * (1.0 + 1e-12),
-                        "{p} in {lo}..{hi}: {t} > {}",
-                        bound[c]
-                    );
+                    assert!(t <= b * (1.0 + 1e-12), "{p} in {lo}..{hi}: {t} > {b}");
                 }
             }
         }

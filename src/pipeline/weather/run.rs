@@ -151,7 +151,7 @@ fn advance(sim: &mut Simulation, to: u64, total: u64, job: &Job) -> Result<(), W
         })?;
         let next = (sim.state.step + span).min(to);
         sim.run(next - sim.state.step);
-        if every.is_some_and(|e| sim.state.step % e == 0 && sim.state.step < total) {
+        if every.is_some_and(|e| sim.state.step.is_multiple_of(e) && sim.state.step < total) {
             write_checkpoint(job, sim)?;
         }
         if logged.elapsed().as_secs_f64() >= PROGRESS_SECONDS {

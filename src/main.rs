@@ -261,10 +261,20 @@ struct DemoArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(&cli.log));
+    let filter = match std::env::var("RUST_LOG") {
+        Ok(v) if !v.trim().is_empty() => match log_filter(&v) {
+            Ok(f) => f,
+            Err(why) => {
+                eprintln!("stoneweather: error: RUST_LOG {v:?}: {why}");
+                return ExitCode::FAILURE;
+            }
+        },
+        _ => tracing_subscriber::EnvFilter::new(&cli.log),
+    };
+    use std::io::IsTerminal;
     tracing_subscriber::fmt()
         .with_env_filter(filter)
+        .with_ansi(std::io::stderr().is_terminal())
         .with_writer(std::io::stderr)
         .init();
     stoneweather::pipeline::interrupt::install();
@@ -510,6 +520,28 @@ pub(crate) fn print_summary<T: serde::Serialize + std::fmt::Display>(
 /// The error and its causes on one line. Library errors already name their
 /// cause in their own message, so a cause whose text is already there is not
 /// repeated.
+/// The levels a log directive may name.
+const LOG_LEVELS: [&str; 6] = ["off", "error", "warn", "info", "debug", "trace"];
+
+/// A `RUST_LOG` filter, each comma-separated directive a level or
+/// `TARGET=LEVEL` (a bare word that is not a level would silently turn
+/// every other log off).
+fn log_filter(spec: &str) -> Result<tracing_subscriber::EnvFilter, String> {
+    for d in spec.split(',').map(str::trim).filter(|d| !d.is_empty()) {
+        let level = match d.split_once('=') {
+            Some((target, level)) if !target.trim().is_empty() => level.trim(),
+            _ => d,
+        };
+        if !LOG_LEVELS.contains(&level.to_ascii_lowercase().as_str()) {
+            return Err(format!(
+                "{d:?}: expected a level ({}) or TARGET=LEVEL, as stoneweather=debug",
+                LOG_LEVELS.join(", ")
+            ));
+        }
+    }
+    tracing_subscriber::EnvFilter::try_new(spec).map_err(|e| e.to_string())
+}
+
 fn message(e: &anyhow::Error) -> String {
     let mut text = String::new();
     for cause in e.chain() {

@@ -185,6 +185,51 @@ fn an_output_that_is_the_input_is_refused() {
     assert_eq!(std::fs::read(&again).unwrap(), text);
 }
 
+/// Outputs refused before any work: `-` (which would be a file named "-"),
+/// a device, a file in a folder that does not exist; and a log filter that
+/// names no level. Each one line, exit 1, nothing written.
+#[test]
+fn outputs_and_log_filters_are_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("tp.obj");
+    let text = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+    std::fs::write(&mesh, text).unwrap();
+    let missing = dir.path().join("no").join("such").join("out.vdb");
+    let missing_exr = dir.path().join("no").join("frame.exr");
+    let cases: [(Vec<&dyn AsRef<std::ffi::OsStr>>, &str); 5] = [
+        (vec![&"voxelize", &mesh, &"-o", &"-"], "not standard output"),
+        (vec![&"voxelize", &mesh, &"-o", &"/dev/null"], "a device, pipe or socket"),
+        (vec![&"voxelize", &mesh, &"-o", &missing], "does not exist"),
+        (vec![&"render", &mesh, &"-o", &missing_exr], "does not exist"),
+        (vec![&"weather", &mesh, &"-o", &"-"], "not standard output"),
+    ];
+    for (args, want) in cases {
+        let out = stoneweather(&args);
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(err.contains(want) && !err.contains("panicked"), "{want}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    assert!(!dir.path().join("-").exists() && !Path::new("-").exists());
+    assert!(!dir.path().join("no").exists());
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_stoneweather"))
+        .env("RUST_LOG", "nonsense")
+        .args(["inspect"])
+        .arg(&mesh)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("RUST_LOG \"nonsense\"") && err.contains("TARGET=LEVEL"), "{err}");
+    let fine = std::process::Command::new(env!("CARGO_BIN_EXE_stoneweather"))
+        .env("RUST_LOG", "stoneweather=debug,warn")
+        .args(["inspect"])
+        .arg(&mesh)
+        .output()
+        .unwrap();
+    assert!(fine.status.success(), "{}", String::from_utf8_lossy(&fine.stderr));
+}
+
 /// A glTF buffer that points outside the file's folder (`..`, an absolute
 /// path) is refused naming the buffer; nothing outside is read.
 #[test]

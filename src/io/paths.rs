@@ -60,23 +60,66 @@ pub fn target(path: &Path) -> std::io::Result<PathBuf> {
     ))
 }
 
-/// An output that is one of the job's inputs.
+/// Why an output path is refused before any work.
 #[derive(Debug, thiserror::Error)]
-#[error("{}: is the input {}; refusing to overwrite it (choose another output)", output.display(), input.display())]
-pub struct InputAsOutput {
-    pub output: PathBuf,
-    pub input: PathBuf,
+pub enum InputAsOutput {
+    /// The output is one of the job's inputs.
+    #[error("{}: is the input {}; refusing to overwrite it (choose another output)", output.display(), input.display())]
+    Same { output: PathBuf, input: PathBuf },
+    /// `-`, which would be a file named "-", not standard output.
+    #[error("-o -: stoneweather writes files, not standard output; name the file")]
+    Stdout,
+    /// The folder the output would go in does not exist.
+    #[error("{}: the folder {} does not exist", output.display(), parent.display())]
+    NoFolder { output: PathBuf, parent: PathBuf },
+    /// A folder output (`weather -o DIR`) that names something else.
+    #[error("-o {}: is not a folder; weather writes a folder of files (choose a folder, new or existing)", .0.display())]
+    NotFolder(PathBuf),
+    /// What stands at the path is not a file it may replace.
+    #[error("{}: {message}", output.display())]
+    Target { output: PathBuf, message: String },
 }
 
-/// Refuses `output` where it is the file `input` (by [`same_file`]).
+/// Refuses, before any work, an `output` that is the file `input` (by
+/// [`same_file`]), that is `-`, whose folder is missing, or that holds
+/// something other than a regular file (see [`target`]).
 pub fn refuse_input(input: &Path, output: &Path) -> Result<(), InputAsOutput> {
+    if output.as_os_str() == "-" {
+        return Err(InputAsOutput::Stdout);
+    }
     if same_file(input, output) {
-        return Err(InputAsOutput {
+        return Err(InputAsOutput::Same {
             output: output.to_path_buf(),
             input: input.to_path_buf(),
         });
     }
+    let target = target(output).map_err(|e| InputAsOutput::Target {
+        output: output.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    if let Some(parent) = target.parent().filter(|p| !p.as_os_str().is_empty()) {
+        if !parent.is_dir() {
+            return Err(InputAsOutput::NoFolder {
+                output: output.to_path_buf(),
+                parent: parent.to_path_buf(),
+            });
+        }
+    }
     Ok(())
+}
+
+/// [`refuse_input`] for the file `name` of an output folder `dir`, which
+/// the job creates where it is missing: refuses a `dir` that is not a
+/// folder, and within an existing one what `refuse_input` refuses.
+pub fn refuse_input_in(input: &Path, dir: &Path, name: &str) -> Result<(), InputAsOutput> {
+    if dir.as_os_str() == "-" {
+        return Err(InputAsOutput::Stdout);
+    }
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => refuse_input(input, &dir.join(name)),
+        Ok(_) => Err(InputAsOutput::NotFolder(dir.to_path_buf())),
+        Err(_) => Ok(()),
+    }
 }
 
 /// The file `relative` names from `folder`, where it lies inside the folder

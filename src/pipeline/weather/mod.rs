@@ -367,7 +367,7 @@ fn written_names(job: &Job) -> impl Iterator<Item = &'static str> + '_ {
 pub fn run(job: &Job) -> Result<Report, WeatherJobError> {
     check(job)?;
     for name in written_names(job) {
-        crate::io::paths::refuse_input(&job.input, &job.output.join(name))?;
+        crate::io::paths::refuse_input_in(&job.input, &job.output, name)?;
     }
     let start = Instant::now();
     let mesh = read_mesh(&job.input)?;

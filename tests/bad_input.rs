@@ -198,19 +198,50 @@ fn outputs_and_log_filters_are_refused_before_any_work() {
     let missing_exr = dir.path().join("no").join("frame.exr");
     let cases: [(Vec<&dyn AsRef<std::ffi::OsStr>>, &str); 5] = [
         (vec![&"voxelize", &mesh, &"-o", &"-"], "not standard output"),
-        (vec![&"voxelize", &mesh, &"-o", &"/dev/null"], "a device, pipe or socket"),
+        (
+            vec![&"voxelize", &mesh, &"-o", &"/dev/null"],
+            "a device, pipe or socket",
+        ),
         (vec![&"voxelize", &mesh, &"-o", &missing], "does not exist"),
-        (vec![&"render", &mesh, &"-o", &missing_exr], "does not exist"),
+        (
+            vec![&"render", &mesh, &"-o", &missing_exr],
+            "does not exist",
+        ),
         (vec![&"weather", &mesh, &"-o", &"-"], "not standard output"),
     ];
     for (args, want) in cases {
         let out = stoneweather(&args);
         let err = String::from_utf8_lossy(&out.stderr).into_owned();
         assert_eq!(out.status.code(), Some(1), "{err}");
-        assert!(err.contains(want) && !err.contains("panicked"), "{want}: {err}");
+        assert!(
+            err.contains(want) && !err.contains("panicked"),
+            "{want}: {err}"
+        );
         assert_eq!(err.trim().lines().count(), 1, "{err}");
     }
     assert!(!dir.path().join("-").exists() && !Path::new("-").exists());
+    // A job too large for its voxels, refused before the cage is built.
+    let big = dir.path().join("big");
+    let start = std::time::Instant::now();
+    let out = stoneweather(&[
+        &"weather",
+        &mesh,
+        &"-o",
+        &big,
+        &"--slabs",
+        &"3000",
+        &"--resolution",
+        &"64",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("voxels, more than"), "{err}");
+    assert!(
+        start.elapsed().as_secs_f64() < 2.0,
+        "refused after {:?}",
+        start.elapsed()
+    );
+    assert!(!big.exists());
     assert!(!dir.path().join("no").exists());
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_stoneweather"))
         .env("RUST_LOG", "nonsense")
@@ -220,14 +251,21 @@ fn outputs_and_log_filters_are_refused_before_any_work() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("RUST_LOG \"nonsense\"") && err.contains("TARGET=LEVEL"), "{err}");
+    assert!(
+        err.contains("RUST_LOG \"nonsense\"") && err.contains("TARGET=LEVEL"),
+        "{err}"
+    );
     let fine = std::process::Command::new(env!("CARGO_BIN_EXE_stoneweather"))
         .env("RUST_LOG", "stoneweather=debug,warn")
         .args(["inspect"])
         .arg(&mesh)
         .output()
         .unwrap();
-    assert!(fine.status.success(), "{}", String::from_utf8_lossy(&fine.stderr));
+    assert!(
+        fine.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fine.stderr)
+    );
 }
 
 /// A glTF buffer that points outside the file's folder (`..`, an absolute

@@ -303,6 +303,18 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
             format!("1 to {}", cage::MAX_SLABS),
         );
     }
+    // The cage builds at least about the slabs asked for: refuse a job
+    // whose asked-for slabs alone hold too many voxels before building it.
+    let asked = job.slabs as u64 * (t as u64).pow(2) * n as u64;
+    if job.coverage.is_none() && asked > MAX_VOXELS {
+        return Err(OptionError::TooManyVoxels {
+            slabs: job.slabs,
+            resolution: t,
+            voxels: asked,
+            max: MAX_VOXELS,
+        }
+        .into());
+    }
     if let Some(g) = job.coverage {
         if !(g > 0.0 && g <= 1.0) {
             return range(

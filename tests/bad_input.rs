@@ -268,6 +268,55 @@ fn outputs_and_log_filters_are_refused_before_any_work() {
     );
 }
 
+/// A USD stage whose sublayer or reference lies outside its folder (`..`,
+/// an absolute path) is refused naming the path; the same layer inside the
+/// folder composes.
+#[test]
+fn usd_references_stay_in_the_stage_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let asset = dir.path().join("asset");
+    std::fs::create_dir(&asset).unwrap();
+    let mesh = "#usda 1.0\ndef Mesh \"m\" {\n  int[] faceVertexCounts = [3]\n  int[] faceVertexIndices = [0, 1, 2]\n  point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]\n}\n";
+    std::fs::write(dir.path().join("outside.usda"), mesh).unwrap();
+    std::fs::write(asset.join("inside.usda"), mesh).unwrap();
+    let outside_abs = dir.path().join("outside.usda");
+    let cases = [
+        (
+            "sub.usda",
+            "(\n  subLayers = [@../outside.usda@]\n)\n".to_string(),
+            "outside.usda",
+        ),
+        (
+            "ref.usda",
+            format!(
+                "def \"a\" (\n  references = @{}@</m>\n) {{\n}}\n",
+                outside_abs.display()
+            ),
+            "outside.usda",
+        ),
+    ];
+    for (name, body, named) in cases {
+        let path = asset.join(name);
+        std::fs::write(&path, format!("#usda 1.0\n{body}")).unwrap();
+        let out = stoneweather(&[&"inspect", &path]);
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(1), "{name}: {err}");
+        assert!(
+            err.contains("outside the stage's folder") && err.contains(named),
+            "{name}: {err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    let ok = asset.join("ok.usda");
+    std::fs::write(&ok, "#usda 1.0\n(\n  subLayers = [@inside.usda@]\n)\n").unwrap();
+    let out = stoneweather(&[&"inspect", &ok]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// A glTF buffer that points outside the file's folder (`..`, an absolute
 /// path) is refused naming the buffer; nothing outside is read.
 #[test]

@@ -79,6 +79,7 @@
 //! payloads; a corrupt count there can still abort the process.
 
 mod camera;
+mod confined;
 mod primvars;
 mod usdc_precheck;
 mod values;
@@ -265,8 +266,19 @@ fn read_stage(
 /// its up axis.
 fn open_stage(path: &Path, name: &str) -> Result<(Stage, f64, UpAxis), ReadError> {
     let file_err = |msg: String| ReadError::malformed(path, Location::File, msg);
-    let stage =
-        Stage::open(name).map_err(|e| file_err(format!("cannot open the USD stage: {e:#}")))?;
+    let (resolver, refused) = confined::Confined::new(path);
+    let opened = Stage::builder().resolver(resolver).open(name);
+    confined::check(&refused, path)?;
+    let stage = opened.map_err(|e| file_err(format!("cannot open the USD stage: {e:#}")))?;
+    // Composition resolves some arcs (references, payloads) only as prims
+    // are visited: visit them all now, so that every path the stage reaches
+    // has been judged before anything is read from it.
+    stage
+        .traverse(PrimPredicate::ALL, |p| {
+            let _ = stage.prim(p.clone()).type_name();
+        })
+        .map_err(|e| file_err(format!("cannot traverse the stage: {e:#}")))?;
+    confined::check(&refused, path)?;
     for err in stage.composition_errors() {
         tracing::warn!("{}: composition: {err}", path.display());
     }

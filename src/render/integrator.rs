@@ -44,6 +44,7 @@ use super::medium::Coefficients;
 use super::rng::Rng;
 use super::Scene;
 use glam::DVec3;
+use std::ops::ControlFlow;
 
 /// Ray marching's step, in mean free paths of the majorant.
 pub const MARCH_STEP: f64 = 0.25;
@@ -502,24 +503,15 @@ impl Scene {
         }
         match self.tracking {
             Tracking::Delta => {
-                for seg in self.majorants.segments(o, d, t_max) {
-                    let maj = seg.sigma[c];
-                    if !(maj > 0.0) {
-                        continue;
+                let ray = (o, d, t_max, c);
+                self.track(ray, 0.0, rng, |t, k, maj, rng| {
+                    if rng.uniform() * maj < k.sigma_s[c] + k.sigma_a[c] {
+                        ControlFlow::Break(Flight::Collision(t, k))
+                    } else {
+                        ControlFlow::Continue(())
                     }
-                    let mut t = seg.t0;
-                    loop {
-                        t -= (1.0 - rng.uniform()).ln() / maj;
-                        if t >= seg.t1 {
-                            break;
-                        }
-                        let k = self.medium.at(o + d * t);
-                        if rng.uniform() * maj < k.sigma_s[c] + k.sigma_a[c] {
-                            return Flight::Collision(t, k);
-                        }
-                    }
-                }
-                Flight::Through
+                })
+                .unwrap_or(Flight::Through)
             }
             Tracking::March => {
                 let target = -(1.0 - rng.uniform()).ln();
@@ -538,6 +530,38 @@ impl Scene {
                 Flight::Through
             }
         }
+    }
+
+    /// The tentative collisions of delta and ratio tracking along the ray
+    /// `(o, d, t_max, c)`: exponential steps at each majorant cell's rate
+    /// less `control`, restarted at each cell's edge (the steps are
+    /// memoryless). `visit(t, coefficients at t, rate, rng)` decides at each
+    /// one; its `Break` value ends the walk and is returned.
+    fn track<R>(
+        &self,
+        (o, d, t_max, c): (DVec3, DVec3, f64, usize),
+        control: f64,
+        rng: &mut Rng,
+        mut visit: impl FnMut(f64, Coefficients, f64, &mut Rng) -> ControlFlow<R>,
+    ) -> Option<R> {
+        for seg in self.majorants.segments(o, d, t_max) {
+            let maj = seg.sigma[c] - control;
+            if !(maj > 0.0) {
+                continue;
+            }
+            let mut t = seg.t0;
+            loop {
+                t -= (1.0 - rng.uniform()).ln() / maj;
+                if t >= seg.t1 {
+                    break;
+                }
+                let k = self.medium.at(o + d * t);
+                if let ControlFlow::Break(r) = visit(t, k, maj, rng) {
+                    return Some(r);
+                }
+            }
+        }
+        None
     }
 
     /// Transmittance along `o + t d` for t in [0, t_max] in channel `c`.
@@ -564,29 +588,23 @@ impl Scene {
                 if !(tr > 0.0) {
                     return 0.0;
                 }
-                for seg in self.majorants.segments(o, d, t_max) {
-                    let maj = seg.sigma[c] - control;
-                    if !(maj > 0.0) {
-                        continue;
-                    }
-                    let mut t = seg.t0;
-                    loop {
-                        t -= (1.0 - rng.uniform()).ln() / maj;
-                        if t >= seg.t1 {
-                            break;
+                let ray = (o, d, t_max, c);
+                let dark = self.track(ray, control, rng, |_, k, maj, rng| {
+                    tr *= (1.0 - (k.sigma_s[c] + k.sigma_a[c] - control) / maj).max(0.0);
+                    if tr < 1e-3 {
+                        // Russian roulette on a faint shadow ray.
+                        if rng.uniform() >= 0.5 {
+                            return ControlFlow::Break(());
                         }
-                        let k = self.medium.at(o + d * t);
-                        tr *= (1.0 - (k.sigma_s[c] + k.sigma_a[c] - control) / maj).max(0.0);
-                        if tr < 1e-3 {
-                            // Russian roulette on a faint shadow ray.
-                            if rng.uniform() >= 0.5 {
-                                return 0.0;
-                            }
-                            tr *= 2.0;
-                        }
+                        tr *= 2.0;
                     }
+                    ControlFlow::Continue(())
+                });
+                if dark.is_some() {
+                    0.0
+                } else {
+                    tr
                 }
-                tr
             }
             Tracking::March => {
                 let step = MARCH_STEP / maj;

@@ -122,8 +122,9 @@ def mitsuba(spp, seed):
 
 
 # The reference's runs and samples each, the ladder, and the sample count
-# whose Mitsuba RMSE is the target: the bunny's paths cost Mitsuba about
-# 0.4 ms a sample, so its reference is 2048 samples rather than 16384.
+# whose Mitsuba RMSE is the target: the bunny's paths are far longer for
+# Mitsuba than the sphere's (docs/benchmarks.md), so its reference is 2048
+# samples rather than 16384.
 REF_RUNS, REF_SPP, LADDER, TARGET_SPP = (
     (16, 1024, [32, 64, 128, 256, 512], 256) if kind == "sphere" else (8, 256, [16, 32, 64, 128], 64)
 )

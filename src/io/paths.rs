@@ -62,7 +62,7 @@ pub fn target(path: &Path) -> std::io::Result<PathBuf> {
 
 /// Why an output path is refused before any work.
 #[derive(Debug, thiserror::Error)]
-pub enum InputAsOutput {
+pub enum OutputRefused {
     /// The output is one of the job's inputs.
     #[error("{}: is the input {}; refusing to overwrite it (choose another output)", output.display(), input.display())]
     Same { output: PathBuf, input: PathBuf },
@@ -83,23 +83,23 @@ pub enum InputAsOutput {
 /// Refuses, before any work, an `output` that is the file `input` (by
 /// [`same_file`]), that is `-`, whose folder is missing, or that holds
 /// something other than a regular file (see [`target`]).
-pub fn refuse_input(input: &Path, output: &Path) -> Result<(), InputAsOutput> {
+pub fn check_output(input: &Path, output: &Path) -> Result<(), OutputRefused> {
     if output.as_os_str() == "-" {
-        return Err(InputAsOutput::Stdout);
+        return Err(OutputRefused::Stdout);
     }
     if same_file(input, output) {
-        return Err(InputAsOutput::Same {
+        return Err(OutputRefused::Same {
             output: output.to_path_buf(),
             input: input.to_path_buf(),
         });
     }
-    let target = target(output).map_err(|e| InputAsOutput::Target {
+    let target = target(output).map_err(|e| OutputRefused::Target {
         output: output.to_path_buf(),
         message: e.to_string(),
     })?;
     if let Some(parent) = target.parent().filter(|p| !p.as_os_str().is_empty()) {
         if !parent.is_dir() {
-            return Err(InputAsOutput::NoFolder {
+            return Err(OutputRefused::NoFolder {
                 output: output.to_path_buf(),
                 parent: parent.to_path_buf(),
             });
@@ -108,16 +108,16 @@ pub fn refuse_input(input: &Path, output: &Path) -> Result<(), InputAsOutput> {
     Ok(())
 }
 
-/// [`refuse_input`] for the file `name` of an output folder `dir`, which
+/// [`check_output`] for the file `name` of an output folder `dir`, which
 /// the job creates where it is missing: refuses a `dir` that is not a
-/// folder, and within an existing one what `refuse_input` refuses.
-pub fn refuse_input_in(input: &Path, dir: &Path, name: &str) -> Result<(), InputAsOutput> {
+/// folder, and within an existing one what `check_output` refuses.
+pub fn check_output_in(input: &Path, dir: &Path, name: &str) -> Result<(), OutputRefused> {
     if dir.as_os_str() == "-" {
-        return Err(InputAsOutput::Stdout);
+        return Err(OutputRefused::Stdout);
     }
     match std::fs::metadata(dir) {
-        Ok(m) if m.is_dir() => refuse_input(input, &dir.join(name)),
-        Ok(_) => Err(InputAsOutput::NotFolder(dir.to_path_buf())),
+        Ok(m) if m.is_dir() => check_output(input, &dir.join(name)),
+        Ok(_) => Err(OutputRefused::NotFolder(dir.to_path_buf())),
         Err(_) => Ok(()),
     }
 }

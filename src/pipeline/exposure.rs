@@ -25,7 +25,7 @@ pub struct Job {
 #[derive(Debug, thiserror::Error)]
 pub enum ExposureJobError {
     #[error(transparent)]
-    InputAsOutput(#[from] crate::io::paths::InputAsOutput),
+    OutputRefused(#[from] crate::io::paths::OutputRefused),
     #[error(transparent)]
     Read(#[from] ReadError),
     #[error("{}: {error}", path.display())]
@@ -99,7 +99,7 @@ pub fn output_format(path: &Path) -> Result<OutputFormat, ExposureJobError> {
 
 pub fn run(job: &Job) -> Result<Summary, ExposureJobError> {
     let format = output_format(&job.output)?;
-    crate::io::paths::refuse_input(&job.input, &job.output)?;
+    crate::io::paths::check_output(&job.input, &job.output)?;
     let mesh = read_mesh(&job.input)?;
     let (maps, sources) = maps_for(&mesh, job.rain_dir, job.rays, job.use_mesh_maps, &job.input)?;
     write_maps(&mesh, &maps, &job.output, format)?;

@@ -148,7 +148,7 @@ pub enum RenderJobError {
     #[error("{}: the frame must be written as .exr", .0.display())]
     Extension(PathBuf),
     #[error(transparent)]
-    InputAsOutput(#[from] crate::io::paths::InputAsOutput),
+    OutputRefused(#[from] crate::io::paths::OutputRefused),
     #[error("{name} {value}: expected {min} to {max}")]
     Range {
         name: &'static str,
@@ -504,7 +504,7 @@ fn check(job: &Job) -> Result<(), RenderJobError> {
     if !exr {
         return Err(RenderJobError::Extension(job.output.clone()));
     }
-    crate::io::paths::refuse_input(&job.input, &job.output)?;
+    crate::io::paths::check_output(&job.input, &job.output)?;
     for (name, value, min, max) in [
         ("--width", job.width, 1, defaults::MAX_SIDE),
         ("--height", job.height, 1, defaults::MAX_SIDE),

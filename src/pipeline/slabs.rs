@@ -57,7 +57,7 @@ pub struct Job {
 #[derive(Debug, thiserror::Error)]
 pub enum SlabsJobError {
     #[error(transparent)]
-    InputAsOutput(#[from] crate::io::paths::InputAsOutput),
+    OutputRefused(#[from] crate::io::paths::OutputRefused),
     #[error(transparent)]
     Read(#[from] ReadError),
     #[error("{}: {source}", path.display())]
@@ -300,7 +300,7 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
     if !(1..=1024).contains(&rt) || !(1..=1024).contains(&rn) {
         return Err(SlabsJobError::Resolution(job.resolution));
     }
-    crate::io::paths::refuse_input(&job.input, &job.output)?;
+    crate::io::paths::check_output(&job.input, &job.output)?;
     let mesh = read_mesh(&job.input)?;
     // A bad goal fails before the samples are made (seconds on the bunny).
     if let Some(goal) = job.coverage {

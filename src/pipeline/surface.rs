@@ -83,7 +83,7 @@ pub struct Job {
 #[derive(Debug, thiserror::Error)]
 pub enum SurfaceJobError {
     #[error(transparent)]
-    InputAsOutput(#[from] crate::io::paths::InputAsOutput),
+    OutputRefused(#[from] crate::io::paths::OutputRefused),
     #[error(transparent)]
     Vdb(#[from] VdbError),
     #[error("{}: {message}", path.display())]
@@ -225,7 +225,7 @@ pub fn run(job: &Job) -> Result<Summary, SurfaceJobError> {
     if job.target_triangles == Some(0) {
         return Err(SurfaceJobError::Target);
     }
-    crate::io::paths::refuse_input(&job.input, &job.output)?;
+    crate::io::paths::check_output(&job.input, &job.output)?;
     let grids: Vec<Grid> = read_vdb(&job.input)?.into_iter().map(|g| g.grid).collect();
     let grid = choose(&grids, job.grid.as_deref(), &job.input)?;
     let fog = grid.class == GridClass::FogVolume;

@@ -39,7 +39,7 @@ pub struct Job {
 #[derive(Debug, thiserror::Error)]
 pub enum VoxelizeJobError {
     #[error(transparent)]
-    InputAsOutput(#[from] crate::io::paths::InputAsOutput),
+    OutputRefused(#[from] crate::io::paths::OutputRefused),
     #[error(transparent)]
     Read(#[from] ReadError),
     #[error("{}: {source}", path.display())]
@@ -83,7 +83,7 @@ impl fmt::Display for Summary {
 
 pub fn run(job: &Job) -> Result<Summary, VoxelizeJobError> {
     let start = Instant::now();
-    crate::io::paths::refuse_input(&job.input, &job.output)?;
+    crate::io::paths::check_output(&job.input, &job.output)?;
     let mesh = read_mesh(&job.input)?;
     let bad = |source| VoxelizeJobError::Voxelize {
         path: job.input.clone(),

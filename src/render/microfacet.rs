@@ -202,21 +202,15 @@ pub fn visible_normal_pdf(wo: DVec3, m: DVec3, alpha: f64) -> f64 {
     g1(cos_o, alpha) * wo.dot(m).max(0.0) * ggx_d(m.z, alpha) / cos_o
 }
 
-/// A local frame `(t, b, n)` around the unit vector `n`.
-pub fn frame(n: DVec3) -> (DVec3, DVec3) {
-    let (t, b) = super::phase::orthonormal(n);
-    (t, b)
-}
-
 /// World direction `w` in the frame of `n`.
 pub fn to_local(w: DVec3, n: DVec3) -> DVec3 {
-    let (t, b) = frame(n);
+    let (t, b) = super::phase::orthonormal(n);
     DVec3::new(w.dot(t), w.dot(b), w.dot(n))
 }
 
 /// Local direction `w` back to the world, around `n`.
 pub fn to_world(w: DVec3, n: DVec3) -> DVec3 {
-    let (t, b) = frame(n);
+    let (t, b) = super::phase::orthonormal(n);
     t * w.x + b * w.y + n * w.z
 }
 

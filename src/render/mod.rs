@@ -178,15 +178,8 @@ pub struct Settings {
 
 /// Renders `scene` through `camera`.
 pub fn render(scene: &Scene, camera: &Camera, settings: &Settings) -> Frame {
-    render_with_progress(scene, camera, settings, &|_| {}, &|| false).unwrap_or_else(|| {
-        Frame::from_pixels(
-            settings.width,
-            settings.height,
-            settings.spp,
-            settings.seed,
-            Vec::new(),
-        )
-    })
+    render_with_progress(scene, camera, settings, &|_| {}, &|| false)
+        .unwrap_or_else(|| unreachable!("a render never cancelled returns its frame"))
 }
 
 /// Renders `scene` through `camera`, calling `row_done(y)` as each row of

@@ -165,7 +165,7 @@ pub enum WeatherJobError {
     #[error(transparent)]
     Interrupted(#[from] crate::pipeline::interrupt::Interrupted),
     #[error(transparent)]
-    InputAsOutput(#[from] crate::io::paths::InputAsOutput),
+    OutputRefused(#[from] crate::io::paths::OutputRefused),
     #[error(transparent)]
     Stone(#[from] QuarryJobError),
     #[error(transparent)]
@@ -379,7 +379,7 @@ fn written_names(job: &Job) -> impl Iterator<Item = &'static str> + '_ {
 pub fn run(job: &Job) -> Result<Report, WeatherJobError> {
     check(job)?;
     for name in written_names(job) {
-        crate::io::paths::refuse_input_in(&job.input, &job.output, name)?;
+        crate::io::paths::check_output_in(&job.input, &job.output, name)?;
     }
     let start = Instant::now();
     let mesh = read_mesh(&job.input)?;

@@ -59,6 +59,9 @@
 // No function outside the tests over 120 lines (clippy.toml).
 #![warn(clippy::too_many_lines)]
 #![cfg_attr(test, allow(clippy::too_many_lines))]
+// Nothing read from a file or the command line may panic: outside the tests
+// a value is checked and refused with an error, never unwrapped.
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod alloc;
 pub mod exposure;

@@ -3,6 +3,7 @@
 
 // No function over 120 lines (clippy.toml).
 #![warn(clippy::too_many_lines)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 mod cli;
 

@@ -90,7 +90,10 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
         source,
     })?;
     let inspect_path = out.join("inspect.json");
-    let json = serde_json::to_vec_pretty(&report).expect("a report always serializes");
+    let json = serde_json::to_vec_pretty(&report).map_err(|e| DemoError::Write {
+        path: inspect_path.clone(),
+        source: e.into(),
+    })?;
     io::write_atomic(&inspect_path, &json).map_err(|source| DemoError::Write {
         path: inspect_path.clone(),
         source,

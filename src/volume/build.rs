@@ -41,9 +41,10 @@ impl<T: VoxelValue> Tree<T> {
             let (v, a) = (upper.tiles[n], upper.is_value_on(n));
             upper.set_child(n, Internal::filled(align(ijk, 7), v, a));
         }
-        upper.children[n]
-            .as_deref_mut()
-            .expect("child slot set above")
+        match upper.children[n].as_deref_mut() {
+            Some(lower) => lower,
+            None => unreachable!("child slot set above"),
+        }
     }
 
     /// Puts a whole leaf in the tree, replacing whatever was at its place.

@@ -29,6 +29,11 @@ struct Cli {
     #[arg(long, global = true, default_value = "warn",
           value_parser = ["off", "error", "warn", "info", "debug", "trace"])]
     log: String,
+    /// Let asset references (glTF buffers, USD references, sublayers and
+    /// payloads) reach files in this folder too; by default they must lie in
+    /// the asset's own folder. Repeatable.
+    #[arg(long, global = true, value_name = "DIR")]
+    allow_path: Vec<PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -279,6 +284,10 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     stoneweather::pipeline::interrupt::install();
+    if let Err(e) = stoneweather::io::paths::allow(&cli.allow_path) {
+        eprintln!("stoneweather: error: {e}");
+        return ExitCode::FAILURE;
+    }
     match run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

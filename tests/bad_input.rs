@@ -334,3 +334,64 @@ fn gltf_buffers_stay_in_the_asset_folder() {
         assert!(err.contains("outside") || err.contains("absolute"), "{err}");
     }
 }
+
+/// `--allow-path DIR` lets an asset's references reach DIR as well as the
+/// asset's own folder, for USD layers and glTF buffers alike; without it the
+/// same files are refused, and a folder that does not exist is refused by
+/// name before anything is read.
+#[test]
+fn allow_path_lets_references_reach_another_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let (asset, shared) = (dir.path().join("asset"), dir.path().join("shared"));
+    std::fs::create_dir(&asset).unwrap();
+    std::fs::create_dir(&shared).unwrap();
+    let mesh = "#usda 1.0\ndef Mesh \"m\" {\n  int[] faceVertexCounts = [3]\n  int[] faceVertexIndices = [0, 1, 2]\n  point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]\n}\n";
+    std::fs::write(shared.join("lib.usda"), mesh).unwrap();
+    let stage = asset.join("stage.usda");
+    std::fs::write(
+        &stage,
+        "#usda 1.0\n(\n  subLayers = [@../shared/lib.usda@]\n)\n",
+    )
+    .unwrap();
+    let positions: Vec<u8> = [0f32, 0., 0., 1., 0., 0., 0., 1., 0.]
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    std::fs::write(shared.join("tri.bin"), &positions).unwrap();
+    let gltf = asset.join("tri.gltf");
+    std::fs::write(
+        &gltf,
+        r#"{"asset":{"version":"2.0"},"buffers":[{"uri":"../shared/tri.bin","byteLength":36}],
+        "bufferViews":[{"buffer":0,"byteLength":36}],
+        "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}],
+        "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}],"scene":0}"#,
+    )
+    .unwrap();
+    for file in [&stage, &gltf] {
+        let out = stoneweather(&[&"inspect", file]);
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("outside") && err.contains("--allow-path"),
+            "{err}"
+        );
+        let out = stoneweather(&[&"--allow-path", &shared, &"inspect", file]);
+        assert!(
+            out.status.success(),
+            "{}: {}",
+            file.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let report = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(report.contains("triangles"), "{report}");
+    }
+    let missing = dir.path().join("missing");
+    let out = stoneweather(&[&"inspect", &gltf, &"--allow-path", &missing]);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("--allow-path") && err.contains("missing"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}

@@ -177,11 +177,7 @@ fn resuming_a_checkpoint_gives_the_uninterrupted_result() {
 fn sigterm_keeps_a_checkpoint_that_resumes_to_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let mesh = mesh_file(dir.path());
-    let (whole, part, rest) = (
-        dir.path().join("whole"),
-        dir.path().join("part"),
-        dir.path().join("rest"),
-    );
+    let (whole, part) = (dir.path().join("whole"), dir.path().join("part"));
     let years = ["--years", "600", "--outputs", "vdb"];
     ok(&weather(&mesh, &whole, "2", &years));
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_stoneweather"));
@@ -224,15 +220,21 @@ fn sigterm_keeps_a_checkpoint_that_resumes_to_the_same_bytes() {
     assert_eq!(r.status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted"), "{err}");
     assert!(!part.join("report.json").exists() && !part.join("weathered.vdb").exists());
+    // Resumed into the same folder without --checkpoint: the finished run
+    // leaves no checkpoint older than its report behind.
     ok(&weather(
         &mesh,
-        &rest,
+        &part,
         "1",
         &[&years[..], &["--resume", ck.to_str().unwrap()]].concat(),
     ));
     let a = std::fs::read(whole.join("weathered.vdb")).unwrap();
-    let b = std::fs::read(rest.join("weathered.vdb")).unwrap();
+    let b = std::fs::read(part.join("weathered.vdb")).unwrap();
     assert!(a == b, "the resumed run differs from the uninterrupted one");
+    assert!(
+        part.join("report.json").exists() && !ck.exists(),
+        "the stale checkpoint was left beside the new report"
+    );
 }
 
 #[test]

@@ -11,6 +11,7 @@
 
 use std::io::{Error, ErrorKind};
 use std::path::{Path, PathBuf};
+use std::sync::RwLock;
 
 /// The most links followed, as Linux's `ELOOP` limit.
 const MAX_LINKS: usize = 40;
@@ -122,32 +123,83 @@ pub fn check_output_in(input: &Path, dir: &Path, name: &str) -> Result<(), Outpu
     }
 }
 
-/// The file `relative` names from `folder`, where it lies inside the folder
-/// once links and `..` are resolved: an asset's references may not reach
-/// the rest of the machine (`/etc/passwd`, `../../secret`). The message
-/// says why not.
-pub fn inside(folder: &Path, relative: &Path) -> Result<PathBuf, String> {
-    if relative.is_absolute() {
-        return Err(format!(
-            "{} is an absolute path; an asset's files must lie in its folder",
-            relative.display()
-        ));
+/// The folders besides an asset's own that its references may reach
+/// (`--allow-path`), canonical. Process-wide, like the interrupt flag: the
+/// command line sets it once, before any file is read.
+static ALLOWED: RwLock<Vec<PathBuf>> = RwLock::new(Vec::new());
+
+/// Why a folder cannot be allowed.
+#[derive(Debug, thiserror::Error)]
+#[error("--allow-path {}: {problem}", path.display())]
+pub struct AllowPathError {
+    pub path: PathBuf,
+    pub problem: String,
+}
+
+/// Lets asset references reach into `folders` as well as their asset's own
+/// folder (each must be an existing folder; its links are resolved now).
+/// Replaces any earlier list.
+pub fn allow(folders: &[PathBuf]) -> Result<(), AllowPathError> {
+    let mut canonical = Vec::with_capacity(folders.len());
+    for f in folders {
+        let refuse = |problem: String| AllowPathError {
+            path: f.clone(),
+            problem,
+        };
+        let c = f.canonicalize().map_err(|e| refuse(e.to_string()))?;
+        if !c.is_dir() {
+            return Err(refuse("not a folder".into()));
+        }
+        canonical.push(c);
     }
+    if let Ok(mut list) = ALLOWED.write() {
+        *list = canonical;
+    }
+    Ok(())
+}
+
+/// Whether the canonical file `file` lies in the canonical folder `root` or
+/// in a folder [`allow`]ed.
+pub(crate) fn reachable(root: &Path, file: &Path) -> bool {
+    file.starts_with(root)
+        || ALLOWED
+            .read()
+            .is_ok_and(|list| list.iter().any(|a| file.starts_with(a)))
+}
+
+/// What a refusal of a reference adds: how to allow more.
+pub(crate) const ALLOW_HINT: &str =
+    "an asset's files must lie in its folder (--allow-path DIR allows another)";
+
+/// The file `relative` names from `folder`, where it lies inside the folder
+/// (or a folder [`allow`]ed) once links and `..` are resolved: an asset's
+/// references may not reach the rest of the machine (`/etc/passwd`,
+/// `../../secret`). The message says why not.
+pub fn inside(folder: &Path, relative: &Path) -> Result<PathBuf, String> {
     let base = if folder.as_os_str().is_empty() {
         Path::new(".")
     } else {
         folder
     };
     let joined = base.join(relative);
-    let (Ok(root), Ok(file)) = (base.canonicalize(), joined.canonicalize()) else {
+    let Ok(root) = base.canonicalize() else {
+        return Ok(joined);
+    };
+    let Ok(file) = joined.canonicalize() else {
+        if relative.is_absolute() {
+            return Err(format!(
+                "{} is an absolute path outside the asset's folder; {ALLOW_HINT}",
+                relative.display()
+            ));
+        }
         // Missing: the read that follows says so, naming the file.
         return Ok(joined);
     };
-    if file.starts_with(&root) {
+    if reachable(&root, &file) {
         Ok(file)
     } else {
         Err(format!(
-            "{} lies outside the asset's folder {}",
+            "{} lies outside the asset's folder {}; {ALLOW_HINT}",
             relative.display(),
             root.display()
         ))

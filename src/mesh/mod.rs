@@ -30,12 +30,21 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 /// A broken invariant of [`Mesh`], the first one [`Mesh::validate`] finds.
+/// The largest coordinate a mesh may have, in its file's units: beyond it
+/// the bounding box's diagonal, and every size derived from it, would lose
+/// the precision the voxel grids need (and overflow near 1e154).
+pub const MAX_COORDINATE: f64 = 1e12;
+
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum InvalidMesh {
     #[error("the mesh has no triangles")]
     NoTriangles,
     #[error("vertex {vertex} has a non-finite position {position}")]
     NonFinite { vertex: usize, position: DVec3 },
+    /// A coordinate so large that the extent, the diagonal and the voxel
+    /// sizes derived from them would overflow or lose all precision.
+    #[error("vertex {vertex} has a coordinate {coordinate:e}: coordinates too large (at most ±{MAX_COORDINATE:e} in magnitude)")]
+    TooLarge { vertex: usize, coordinate: f64 },
     #[error("triangle {triangle} has index out of range {indices:?} (vertices: {vertices})")]
     IndexOutOfRange {
         triangle: usize,
@@ -265,6 +274,17 @@ impl Mesh {
             return Err(InvalidMesh::NonFinite {
                 vertex,
                 position: *p,
+            });
+        }
+        if let Some((vertex, p)) = self
+            .positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| p.abs().max_element() > MAX_COORDINATE)
+        {
+            return Err(InvalidMesh::TooLarge {
+                vertex,
+                coordinate: p.abs().max_element(),
             });
         }
         if let Some((triangle, tri)) = self

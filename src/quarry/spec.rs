@@ -266,12 +266,27 @@ fn default_fossils() -> f64 {
     0.3
 }
 
+/// A TOML error as one line, place first: `line L, column C: problem`
+/// (the parser's own message quotes the line under it).
+fn one_line(e: &toml::de::Error, text: &str) -> String {
+    let problem = e.message().trim().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let before = &text.as_bytes()[..span.start.min(text.len())];
+            let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+            let column = before.iter().rev().take_while(|&&b| b != b'\n').count() + 1;
+            format!("line {line}, column {column}: {problem}")
+        }
+        None => problem,
+    }
+}
+
 impl StoneSpec {
     /// Parses and checks a stone file. `source` names it in errors.
     pub fn from_toml(text: &str, source: &str) -> Result<Self, QuarryError> {
         let spec: StoneSpec = toml::from_str(text).map_err(|e| QuarryError::Parse {
             source_name: source.to_string(),
-            message: e.to_string().trim_end().to_string(),
+            message: one_line(&e, text),
         })?;
         spec.check().map_err(|problem| QuarryError::Invalid {
             source_name: source.to_string(),

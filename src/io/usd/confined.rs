@@ -8,7 +8,8 @@
 //! links and `..` are resolved (as [`crate::io::paths::inside`] checks
 //! glTF's buffers); one outside is not opened and is recorded, and
 //! [`super::open_stage`] refuses the stage naming it. A `.usdz` member is
-//! judged by its package file.
+//! judged by its package file. Folders given to `--allow-path`
+//! ([`crate::io::paths::allow`]) are reachable too.
 
 use openusd::ar::{self, Asset, AssetInfo, DefaultResolver, ResolvedPath, Resolver};
 use std::path::{Path, PathBuf};
@@ -56,7 +57,7 @@ impl Confined {
             resolved.to_path_buf()
         };
         match file.canonicalize() {
-            Ok(f) => f.starts_with(&self.root),
+            Ok(f) => crate::io::paths::reachable(&self.root, &f),
             // Missing: nothing is read from it.
             Err(_) => true,
         }
@@ -129,7 +130,8 @@ pub fn check(refused: &Mutex<Vec<String>>, path: &Path) -> Result<(), crate::io:
             path,
             crate::io::Location::File,
             format!(
-                "refers to {first}, which lies outside the stage's folder; an asset's files must lie in its folder"
+                "refers to {first}, which lies outside the stage's folder; {}",
+                crate::io::paths::ALLOW_HINT
             ),
         )),
         None => Ok(()),

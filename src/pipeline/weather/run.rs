@@ -326,8 +326,31 @@ fn write_final(
     }
     if job.checkpoint || job.checkpoint_every.is_some() {
         outputs.push(write_checkpoint(job, sim)?);
+    } else {
+        remove_stale_checkpoint(job)?;
     }
     Ok(outputs)
+}
+
+/// Removes a `DIR/checkpoint.swck` left by an earlier run (the one a
+/// resumed run started from, say) when this job keeps none: beside the new
+/// report it would pass for this run's final state.
+fn remove_stale_checkpoint(job: &Job) -> Result<(), WeatherJobError> {
+    let path = job.output.join("checkpoint.swck");
+    match std::fs::symlink_metadata(&path) {
+        Ok(m) if m.is_file() => {
+            std::fs::remove_file(&path).map_err(|source| WeatherJobError::Write {
+                path: path.clone(),
+                source,
+            })?;
+            tracing::info!(
+                "{}: removed the earlier checkpoint (this run keeps none; --checkpoint keeps one)",
+                path.display()
+            );
+            Ok(())
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Writes `report` as pretty JSON to `path`, atomically.

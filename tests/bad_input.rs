@@ -243,6 +243,48 @@ fn outputs_and_log_filters_are_refused_before_any_work() {
     );
     assert!(!big.exists());
     assert!(!dir.path().join("no").exists());
+    // The same refusal with --coverage (whose first cage has the slabs
+    // asked for), and a job over --max-memory: before the cage, by name.
+    for (extra, says) in [
+        (
+            &["--slabs", "3000", "--resolution", "64", "--coverage", "0.9"][..],
+            "voxels, more than",
+        ),
+        (
+            &["--slabs", "300", "--resolution", "32", "--max-memory", "1"][..],
+            "more than the 1.0 GiB --max-memory",
+        ),
+        (&["--max-memory", "0"][..], "--max-memory"),
+    ] {
+        let start = std::time::Instant::now();
+        let out = stoneweather(
+            &[
+                &[
+                    &"weather" as &dyn AsRef<std::ffi::OsStr>,
+                    &mesh,
+                    &"-o",
+                    &big,
+                ][..],
+                &extra
+                    .iter()
+                    .map(|a| a as &dyn AsRef<std::ffi::OsStr>)
+                    .collect::<Vec<_>>()[..],
+            ]
+            .concat(),
+        );
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(1), "{extra:?}: {err}");
+        assert!(
+            err.contains(says) && err.trim().lines().count() == 1,
+            "{extra:?}: {err}"
+        );
+        assert!(
+            start.elapsed().as_secs_f64() < 2.0,
+            "{extra:?}: refused after {:?}",
+            start.elapsed()
+        );
+        assert!(!big.exists());
+    }
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_stoneweather"))
         .env("RUST_LOG", "nonsense")
         .args(["inspect"])

@@ -103,6 +103,11 @@ pub struct WeatherArgs {
     /// Height of the --render frames, pixels.
     #[arg(long, default_value_t = stoneweather::pipeline::render::defaults::HEIGHT, requires = "render")]
     render_height: usize,
+    /// The most memory the run may take, GiB: a job whose estimated peak
+    /// (from its voxels) is over it is refused before the cage is built.
+    /// Default: the machine's physical memory.
+    #[arg(long, value_name = "GIB")]
+    max_memory: Option<f64>,
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
@@ -134,6 +139,7 @@ impl WeatherArgs {
             target_triangles,
             epochs,
             usdz,
+            max_memory,
             render,
             render_spp,
             render_width,
@@ -186,6 +192,7 @@ impl WeatherArgs {
         job.target_triangles = target_triangles.map(|n| n as usize);
         job.epochs = epochs.unwrap_or(0);
         job.usdz = usdz;
+        job.max_memory = max_memory;
         let report = stoneweather::pipeline::weather::run(&job)?;
         if render {
             use stoneweather::pipeline::render;

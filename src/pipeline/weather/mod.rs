@@ -125,6 +125,9 @@ pub struct Job {
     pub epochs: u32,
     /// Also pack `weathered.usdz` (the stage and its .vdb files).
     pub usdz: bool,
+    /// The most memory the run may take, GiB (`None`: the machine's
+    /// physical memory); see [`crate::pipeline::memory`].
+    pub max_memory: Option<f64>,
 }
 
 impl Job {
@@ -154,6 +157,7 @@ impl Job {
             target_triangles: None,
             epochs: 0,
             usdz: false,
+            max_memory: None,
         }
     }
 }
@@ -246,6 +250,16 @@ pub enum OptionError {
         voxels: u64,
         max: u64,
     },
+    /// The run's estimated peak memory is over the limit.
+    #[error("--slabs {slabs} at --resolution {resolution}: {voxels} voxels need about {needed} of memory, more than the {limit} {of}")]
+    TooMuchMemory {
+        slabs: u32,
+        resolution: u32,
+        voxels: u64,
+        needed: String,
+        limit: String,
+        of: &'static str,
+    },
     /// A checkpoint from further into the run than the job goes.
     #[error("--resume {}: the checkpoint is at step {step}, past the {total} steps of --years {years}", path.display())]
     ResumePastEnd {
@@ -306,7 +320,7 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
     // The cage builds at least about the slabs asked for: refuse a job
     // whose asked-for slabs alone hold too many voxels before building it.
     let asked = job.slabs as u64 * (t as u64).pow(2) * n as u64;
-    if job.coverage.is_none() && asked > MAX_VOXELS {
+    if asked > MAX_VOXELS {
         return Err(OptionError::TooManyVoxels {
             slabs: job.slabs,
             resolution: t,
@@ -315,6 +329,16 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
         }
         .into());
     }
+    if let Some(g) = job.max_memory {
+        if !(g.is_finite() && g > 0.0 && g <= 1e6) {
+            return range(
+                "--max-memory",
+                g.to_string(),
+                "a positive number of GiB up to 1e6".into(),
+            );
+        }
+    }
+    check_memory(job, asked)?;
     if let Some(g) = job.coverage {
         if !(g > 0.0 && g <= 1.0) {
             return range(
@@ -363,6 +387,28 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
         return conflict("--usdz packs weathered.usda: add usd to --outputs");
     }
     Ok(())
+}
+
+/// Refuses a job whose `voxels` slab voxels would take more memory than
+/// its limit ([`crate::pipeline::memory`]).
+pub(super) fn check_memory(job: &Job, voxels: u64) -> Result<(), OptionError> {
+    let limit = crate::pipeline::memory::limit(job.max_memory);
+    if voxels <= crate::pipeline::memory::weather_voxels(limit) {
+        return Ok(());
+    }
+    let bytes = voxels.saturating_mul(crate::pipeline::memory::WEATHER_BYTES_PER_VOXEL);
+    Err(OptionError::TooMuchMemory {
+        slabs: job.slabs,
+        resolution: job.resolution[0],
+        voxels,
+        needed: crate::pipeline::memory::gib(bytes),
+        limit: crate::pipeline::memory::gib(limit),
+        of: if job.max_memory.is_some() {
+            "--max-memory"
+        } else {
+            "machine's physical memory (--max-memory sets another limit)"
+        },
+    })
 }
 
 /// The files of `DIR` a job may replace: the outputs, `report.json` and

@@ -67,7 +67,14 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     let (cage, coverage_tries) = match job.coverage {
         Some(goal) => {
             let per_slab = (rt as u64).pow(2) * rn as u64;
-            let cap = crate::pipeline::slabs::covering_cap(DEFAULT_MAX_SLABS, MAX_VOXELS, per_slab);
+            let fits = crate::pipeline::memory::weather_voxels(crate::pipeline::memory::limit(
+                job.max_memory,
+            ));
+            let cap = crate::pipeline::slabs::covering_cap(
+                DEFAULT_MAX_SLABS,
+                MAX_VOXELS.min(fits),
+                per_slab,
+            );
             covering(mesh, &options, goal, cap).map_err(cage_error)?
         }
         None => (
@@ -86,6 +93,7 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         }
         .into());
     }
+    super::check_memory(job, voxels)?;
     let grids = SlabGrids::new(cage.slabs(), &cage.surface.quads, rt, rn);
     lap("cage", &mut stages);
     let bvh = Bvh::new(&with_maps);

@@ -33,7 +33,8 @@ pub struct Prepared {
 }
 
 /// Builds the exposure maps, cage, grids, density and simulation of `job`
-/// for `mesh` (`label` names it in errors).
+/// for `mesh` (`label` names it in errors). A signal stops it between
+/// stages ([`crate::pipeline::interrupt`]).
 pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, WeatherJobError> {
     check(job)?;
     let spec = load_stone(&job.stone)?;
@@ -55,6 +56,7 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
             .insert(name.to_string(), values.clone());
     }
     lap("exposure", &mut stages);
+    crate::pipeline::interrupt::check()?;
     let options = CageOptions {
         target: Target::Count(job.slabs),
         ..Default::default()
@@ -96,6 +98,7 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     super::check_memory(job, voxels)?;
     let grids = SlabGrids::new(cage.slabs(), &cage.surface.quads, rt, rn);
     lap("cage", &mut stages);
+    crate::pipeline::interrupt::check()?;
     let bvh = Bvh::new(&with_maps);
     // The voxelizer's narrow band at half the slabs' voxel edge, sampled at
     // the voxel corners (as `stoneweather slabs --density` does): a few
@@ -130,6 +133,7 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         source,
     })?;
     lap("setup", &mut stages);
+    crate::pipeline::interrupt::check()?;
     Ok(Prepared {
         grids,
         sim,

@@ -68,6 +68,10 @@ pub mod exposure;
 pub(crate) mod hash;
 pub mod io;
 pub mod mesh;
+/// How messages print numbers (`num::Num`); public for the command
+/// line's own messages, not part of the library's API.
+#[doc(hidden)]
+pub mod num;
 pub mod pipeline;
 pub mod quarry;
 pub mod render;

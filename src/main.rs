@@ -11,6 +11,7 @@ use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use stoneweather::pipeline::limits;
 use stoneweather::pipeline::slabs::defaults as slabs_defaults;
 use stoneweather::pipeline::voxelize::defaults as voxelize_defaults;
 
@@ -113,8 +114,8 @@ struct VoxelizeArgs {
     /// Voxels along the longest side of the bounding box.
     #[arg(long, default_value_t = voxelize_defaults::DIM)]
     dim: u32,
-    /// Half-width of the narrow band in voxels.
-    #[arg(long, default_value_t = voxelize_defaults::HALF_WIDTH)]
+    /// Half-width of the narrow band in voxels (1 to 256).
+    #[arg(long, default_value_t = voxelize_defaults::HALF_WIDTH, value_parser = limits::parse_half_width)]
     half_width: f64,
     /// Also activate every voxel inside the mesh, with its exact distance.
     #[arg(long)]
@@ -137,8 +138,8 @@ struct SlabsArgs {
     /// The cage to write (.obj or .usda), atomically.
     #[arg(short, long)]
     output: PathBuf,
-    /// About this many slabs.
-    #[arg(long, conflicts_with = "slab_size", default_value_t = slabs_defaults::SLABS)]
+    /// About this many slabs (1 to 200,000).
+    #[arg(long, conflicts_with = "slab_size", default_value_t = slabs_defaults::SLABS, value_parser = limits::parse_slabs)]
     slabs: u32,
     /// Slabs about this wide along the surface, meters.
     #[arg(long)]
@@ -150,11 +151,11 @@ struct SlabsArgs {
     /// Outer margin above the surface: meters or a percentage (1.5%).
     #[arg(long, default_value_t = slabs_defaults::MARGIN, value_parser = stoneweather::pipeline::slabs::parse_length)]
     margin: stoneweather::slab::cage::Length,
-    /// Voxels per slab along the surface (u and v).
-    #[arg(long, default_value_t = slabs_defaults::RESOLUTION)]
+    /// Voxels per slab along the surface (u and v), 2 to 256.
+    #[arg(long, default_value_t = slabs_defaults::RESOLUTION, value_parser = limits::parse_resolution)]
     resolution: u32,
-    /// Voxels per slab across the surface (w); default: --resolution.
-    #[arg(long)]
+    /// Voxels per slab across the surface (w), 2 to 256; default: --resolution.
+    #[arg(long, value_parser = limits::parse_resolution)]
     normal_resolution: Option<u32>,
     /// An artist's cage: an all-quad mesh (.obj, .usda, ...) to extrude.
     #[arg(long)]
@@ -181,8 +182,8 @@ struct SlabsArgs {
     #[arg(long, conflicts_with = "cage")]
     coverage: Option<f64>,
     /// With --coverage: no cage over this many slabs (nor over 500
-    /// million voxels at --resolution).
-    #[arg(long, default_value_t = slabs_defaults::MAX_SLABS, requires = "coverage")]
+    /// million voxels at --resolution); at least --slabs.
+    #[arg(long, default_value_t = slabs_defaults::MAX_SLABS, requires = "coverage", value_parser = limits::parse_slabs)]
     max_slabs: u32,
     /// Print the measures as JSON.
     #[arg(long)]
@@ -261,7 +262,10 @@ struct DemoArgs {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return refuse_arguments(e),
+    };
     let filter = match std::env::var("RUST_LOG") {
         Ok(v) if !v.trim().is_empty() => match log_filter(&v) {
             Ok(f) => f,
@@ -518,9 +522,6 @@ pub(crate) fn print_summary<T: serde::Serialize + std::fmt::Display>(
     Ok(())
 }
 
-/// The error and its causes on one line. Library errors already name their
-/// cause in their own message, so a cause whose text is already there is not
-/// repeated.
 /// The levels a log directive may name.
 const LOG_LEVELS: [&str; 6] = ["off", "error", "warn", "info", "debug", "trace"];
 
@@ -543,6 +544,56 @@ fn log_filter(spec: &str) -> Result<tracing_subscriber::EnvFilter, String> {
     tracing_subscriber::EnvFilter::try_new(spec).map_err(|e| e.to_string())
 }
 
+/// A command line clap refuses. A value out of its range or not of its
+/// type is refused as the jobs refuse theirs, on one line, `FLAG VALUE:
+/// expected ...`, with exit status 1; help, the version and a command line
+/// of the wrong shape (an unknown subcommand or flag, a missing argument)
+/// are clap's own, usage and exit status 2.
+fn refuse_arguments(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    let line = match e.kind() {
+        ErrorKind::ValueValidation | ErrorKind::InvalidValue => refused_value(&e),
+        _ => None,
+    };
+    match line {
+        Some(line) => {
+            eprintln!("stoneweather: error: {line}");
+            ExitCode::FAILURE
+        }
+        None => e.exit(),
+    }
+}
+
+/// `FLAG VALUE: REASON` of a refused value, the reason the value parser's
+/// own message or the values the flag takes.
+fn refused_value(e: &clap::Error) -> Option<String> {
+    use clap::error::{ContextKind, ContextValue};
+    let text = |kind| match e.get(kind) {
+        Some(ContextValue::String(s)) => Some(s.clone()),
+        _ => None,
+    };
+    // "--resolution <RESOLUTION>": the flag as the user typed it.
+    let arg = text(ContextKind::InvalidArg)?;
+    let flag = arg.split_whitespace().next().unwrap_or(&arg).to_string();
+    let value = text(ContextKind::InvalidValue)?;
+    let value = if value.is_empty() || value.contains(char::is_whitespace) {
+        format!("{value:?}")
+    } else {
+        value
+    };
+    let reason = match e.get(ContextKind::ValidValue) {
+        Some(ContextValue::Strings(valid)) => format!("expected one of {}", valid.join(", ")),
+        _ => {
+            use std::error::Error;
+            e.source().map(|s| s.to_string())?
+        }
+    };
+    Some(format!("{flag} {value}: {reason}"))
+}
+
+/// The error and its causes on one line. Library errors already name their
+/// cause in their own message, so a cause whose text is already there is not
+/// repeated.
 fn message(e: &anyhow::Error) -> String {
     let mut text = String::new();
     for cause in e.chain() {

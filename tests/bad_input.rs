@@ -4,7 +4,9 @@
 mod common;
 
 use common::*;
+use std::ffi::OsStr;
 use std::path::Path;
+use std::time::{Duration, Instant};
 
 /// Writes `bytes` to DIR/NAME, runs `inspect` on it, and returns stderr after
 /// checking the exit status and that the message names the file.
@@ -77,7 +79,7 @@ fn obj_problems_name_the_line() {
             b"v 0 0 0\nv 1 0 0\nv 0 -inf 0\nf 1 2 3\n",
             &["line 3", "not finite"],
         ),
-        ("empty.obj", b"", &["file", "no triangles"]),
+        ("empty.obj", b"", &["empty.obj: the mesh has no triangles"]),
         (
             "truncated.obj",
             b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nv 1 2",
@@ -333,4 +335,280 @@ fn gltf_buffers_stay_in_the_asset_folder() {
         expect(&err, &[uri, "buffer 0"]);
         assert!(err.contains("outside") || err.contains("absolute"), "{err}");
     }
+}
+
+/// Runs `stoneweather ARGS` and checks a refusal as the house writes it:
+/// exit status 1, one line on stderr holding each of `parts`, no run of
+/// more than 8 digits (a number printed with every digit), and, where
+/// `quick`, the refusal within 2 s (an argument refused before any work).
+/// Returns the line.
+fn one_refusal(args: &[&dyn AsRef<OsStr>], parts: &[&str], quick: bool) -> String {
+    let start = Instant::now();
+    let out = stoneweather(args);
+    let took = start.elapsed();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    let shown: Vec<String> = args
+        .iter()
+        .map(|a| a.as_ref().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(out.status.code(), Some(1), "{shown:?}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{shown:?}: one line: {err}");
+    for p in parts {
+        assert!(err.contains(p), "{shown:?}: expected {p:?} in {err}");
+    }
+    let longest = err
+        .split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0);
+    assert!(
+        longest <= 8,
+        "{shown:?}: a number of {longest} digits: {err}"
+    );
+    if quick {
+        assert!(
+            took < Duration::from_secs(2),
+            "{shown:?}: refused after {took:?}"
+        );
+    }
+    err
+}
+
+/// Numbers in messages are short: no 300 digits for 1e300, no seventeen
+/// for a computed length, whether an option or a file gives them.
+#[test]
+fn numbers_in_messages_are_short() {
+    let dir = tempfile::tempdir().unwrap();
+    let teapot = shared_mesh("teapot.obj");
+    let out = dir.path().join("out");
+    let vdb = dir.path().join("v.vdb");
+    one_refusal(
+        &[&"weather", &teapot, &"-o", &out, &"--years", &"1e300"],
+        &["--years 1e300: expected a number of years from 0 to 100000"],
+        true,
+    );
+    one_refusal(
+        &[
+            &"voxelize",
+            &teapot,
+            &"-o",
+            &vdb,
+            &"--voxel-size",
+            &"1e-300",
+        ],
+        &["teapot.obj: ", "at voxel size 1e-300 m"],
+        true,
+    );
+    one_refusal(
+        &[&"voxelize", &teapot, &"-o", &vdb, &"--half-width", &"100"],
+        &[
+            "teapot.obj: voxel size 0.0251328 m with a band of 100 voxels each side",
+            "at most 4e9",
+        ],
+        true,
+    );
+    one_refusal(
+        &[&"weather", &teapot, &"-o", &out, &"--intensity", &"1e300"],
+        &["--intensity 1e300: expected a positive number up to 1e6"],
+        true,
+    );
+    // A stage's number, and a file's vertex, come back short too.
+    let stage = dir.path().join("far.usda");
+    std::fs::write(
+        &stage,
+        "#usda 1.0\n(\n    metersPerUnit = -1e300\n)\ndef Mesh \"m\" {\n  int[] faceVertexCounts = [3]\n  int[] faceVertexIndices = [0, 1, 2]\n  point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]\n}\n",
+    )
+    .unwrap();
+    one_refusal(
+        &[&"inspect", &stage],
+        &["far.usda: metersPerUnit is -1e300, expected a positive number"],
+        true,
+    );
+    let obj = dir.path().join("inf.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1e999 0.5 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    one_refusal(
+        &[&"inspect", &obj],
+        &["inf.obj: line 2: vertex position (inf, 0.5, 0) is not finite"],
+        true,
+    );
+    assert!(!out.exists() && !vdb.exists());
+}
+
+/// A problem of the whole file reads `PATH: PROBLEM`, with no made-up
+/// place between them; a problem at a place still names it.
+#[test]
+fn whole_file_problems_name_no_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&str, &[u8], &str); 4] = [
+        (
+            "faces.obj",
+            b"v 0 0 0\nv 1 0 0\n",
+            "faces.obj: the mesh has no triangles",
+        ),
+        (
+            "points.ply",
+            b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n0\n",
+            "points.ply: unsupported: no face",
+        ),
+        (
+            "xform.usda",
+            b"#usda 1.0\ndef Xform \"W\"\n{\n}\n",
+            "xform.usda: no UsdGeomMesh prim",
+        ),
+        (
+            "line.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n",
+            "line.obj: line 4: ",
+        ),
+    ];
+    for (name, bytes, want) in cases {
+        let err = refused(dir.path(), name, bytes);
+        assert!(err.contains(want), "{name}: expected {want:?} in {err}");
+        assert!(!err.contains(": file:"), "{name}: {err}");
+    }
+}
+
+/// A value of the wrong kind in a USD stage is named by its number or its
+/// type, never by the reader's debug form (`Double(0.0)`).
+#[test]
+fn usd_values_are_named_by_number_or_type() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = "def Mesh \"m\" {\n  int[] faceVertexCounts = [3]\n  int[] faceVertexIndices = [0, 1, 2]\n  point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]\n}\n";
+    for (name, meta, want) in [
+        (
+            "zero.usda",
+            "metersPerUnit = 0",
+            "zero.usda: metersPerUnit is 0, expected a positive number",
+        ),
+        (
+            "nan.usda",
+            "metersPerUnit = nan",
+            "nan.usda: metersPerUnit is NaN, expected a positive number",
+        ),
+    ] {
+        let text = format!("#usda 1.0\n(\n    {meta}\n)\n{mesh}");
+        let err = refused(dir.path(), name, text.as_bytes());
+        assert!(err.contains(want), "{name}: expected {want:?} in {err}");
+        assert!(!err.contains("Double("), "{name}: {err}");
+    }
+}
+
+/// `--resolution` and `--normal-resolution` take 2 to 256 voxels per slab
+/// axis in every subcommand that has them, refused as the arguments are
+/// read; the voxels of the slabs asked for are a message of their own,
+/// with the count, before the cage.
+#[test]
+fn resolutions_have_one_range_everywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let teapot = shared_mesh("teapot.obj");
+    let cage = dir.path().join("cage.obj");
+    let out = dir.path().join("out");
+    for command in ["slabs", "weather"] {
+        let output: &dyn AsRef<OsStr> = if command == "slabs" { &cage } else { &out };
+        for flag in ["--resolution", "--normal-resolution"] {
+            for value in ["1", "257", "1024"] {
+                one_refusal(
+                    &[&command, &teapot, &"-o", output, &flag, &value],
+                    &[&format!(
+                        "{flag} {value}: expected 2 to 256 voxels per slab axis"
+                    )],
+                    true,
+                );
+            }
+        }
+    }
+    one_refusal(
+        &[
+            &"slabs",
+            &teapot,
+            &"-o",
+            &cage,
+            &"--slabs",
+            &"3000",
+            &"--resolution",
+            &"64",
+        ],
+        &["--slabs 3000 at --resolution 64: 786,432,000 voxels, more than 500,000,000"],
+        true,
+    );
+    assert!(!cage.exists() && !out.exists());
+}
+
+/// `--slabs`, `--max-slabs`, `--depth`, `--margin`, `--slab-size` and
+/// `--half-width` are refused naming the option the user gave, with the
+/// range it takes.
+#[test]
+fn cage_and_band_options_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let teapot = shared_mesh("teapot.obj");
+    let cage = dir.path().join("cage.obj");
+    let out = dir.path().join("out");
+    let vdb = dir.path().join("v.vdb");
+    for value in ["0", "200001"] {
+        let want = format!("--slabs {value}: expected 1 to 200000 slabs");
+        one_refusal(
+            &[&"slabs", &teapot, &"-o", &cage, &"--slabs", &value],
+            &[&want],
+            true,
+        );
+        one_refusal(
+            &[&"weather", &teapot, &"-o", &out, &"--slabs", &value],
+            &[&want],
+            true,
+        );
+    }
+    one_refusal(
+        &[&"slabs", &teapot, &"-o", &cage, &"--slab-size", &"0.001"],
+        &["teapot.obj: --slab-size 0.001 m: too fine for this mesh, over the 200000 slabs"],
+        true,
+    );
+    for flag in ["--depth", "--margin"] {
+        let want = format!(
+            "teapot.obj: {flag} 1e9 m: more than half the bounding-box diagonal; at most 4.1024 m (50%)"
+        );
+        one_refusal(
+            &[&"slabs", &teapot, &"-o", &cage, &flag, &"1e9"],
+            &[&want],
+            true,
+        );
+    }
+    for value in ["0.5", "1e9"] {
+        one_refusal(
+            &[&"voxelize", &teapot, &"-o", &vdb, &"--half-width", &value],
+            &[&format!("--half-width {value}: expected 1 to 256 voxels")],
+            true,
+        );
+    }
+    // --max-slabs: at least 1, and at least --slabs, where the tries start.
+    one_refusal(
+        &[
+            &"slabs",
+            &teapot,
+            &"-o",
+            &cage,
+            &"--coverage",
+            &"0.9999",
+            &"--max-slabs",
+            &"0",
+        ],
+        &["--max-slabs 0: expected 1 to 200000 slabs"],
+        true,
+    );
+    one_refusal(
+        &[
+            &"slabs",
+            &teapot,
+            &"-o",
+            &cage,
+            &"--coverage",
+            &"0.9999",
+            &"--slabs",
+            &"500",
+            &"--max-slabs",
+            &"100",
+        ],
+        &["--max-slabs 100: expected at least --slabs 500"],
+        true,
+    );
+    assert!(!cage.exists() && !out.exists() && !vdb.exists());
 }

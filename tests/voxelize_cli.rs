@@ -131,11 +131,21 @@ fn fog_volume_is_one_inside_and_zero_outside() {
 fn bad_requests_fail_cleanly_without_output() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.vdb");
-    for args in [
-        vec!["--voxel-size", "0"],
-        vec!["--voxel-size", "1e-7"],
-        vec!["--dim", "64", "--half-width", "0.2"],
-        vec!["--dim", "0"],
+    // Each names what is refused: the option, or the mesh it fails on.
+    for (args, named) in [
+        (
+            vec!["--voxel-size", "0"],
+            "--voxel-size 0: expected a positive",
+        ),
+        (
+            vec!["--voxel-size", "1e-7"],
+            "teapot.obj: voxel size 1e-7 m",
+        ),
+        (
+            vec!["--dim", "64", "--half-width", "0.2"],
+            "--half-width 0.2: expected 1 to 256 voxels",
+        ),
+        (vec!["--dim", "0"], "teapot.obj: --dim 0"),
     ] {
         let mut a: Vec<&dyn AsRef<std::ffi::OsStr>> =
             vec![&"voxelize", &"fixtures/meshes/teapot.obj", &"-o", &out];
@@ -146,9 +156,10 @@ fn bad_requests_fail_cleanly_without_output() {
         let err = String::from_utf8_lossy(&r.stderr);
         assert_eq!(r.status.code(), Some(1), "{args:?}: {err}");
         assert!(
-            err.contains("teapot.obj") && !err.contains("panicked"),
+            err.contains(named) && !err.contains("panicked"),
             "{args:?}: {err}"
         );
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
         assert!(!out.exists(), "{args:?} left an output file");
         assert_eq!(
             std::fs::read_dir(dir.path()).unwrap().count(),

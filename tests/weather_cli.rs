@@ -162,12 +162,61 @@ fn resuming_a_checkpoint_gives_the_uninterrupted_result() {
             ck.to_str().unwrap(),
         ],
     );
-    assert!(!other.status.success());
-    let err = String::from_utf8_lossy(&other.stderr);
-    assert!(
-        err.contains("checkpoint.swck") && err.contains("another"),
-        "{err}"
+    refused_resume(
+        other,
+        "checkpoint.swck: the checkpoint was made with --seed 1; this run has --seed 4",
     );
+    // Another --intensity and --rain-dir: both named, each with both values.
+    let resume = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_stoneweather"))
+            .arg("weather")
+            .arg(&mesh)
+            .arg("-o")
+            .arg(dir.path().join("y"))
+            .args([
+                "--slabs",
+                "24",
+                "--resolution",
+                "4",
+                "--environment",
+                "industrial",
+            ])
+            .args(["--resume", ck.to_str().unwrap()])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    refused_resume(
+        resume(&["--years", "4", "--intensity", "300", "--rain-dir", "1,0,0"]),
+        "the checkpoint was made with --intensity 200 and --rain-dir 0,-0.5,-0.866; \
+         this run has --intensity 300 and --rain-dir 1,0,0",
+    );
+    // A checkpoint past the years asked is told in simulated years.
+    let past = resume(&[
+        "--years",
+        "1",
+        "--intensity",
+        "200",
+        "--rain-dir",
+        "0,-0.5,-0.866",
+    ]);
+    let err = refused_resume(
+        past,
+        "the checkpoint is at 2 simulated years, past --years 1",
+    );
+    assert!(!err.contains("step"), "{err}");
+}
+
+/// Checks a refused `--resume`: exit status 1, one line holding `want`.
+fn refused_resume(out: std::process::Output, want: &str) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("--resume ") && err.contains(want),
+        "{want:?} in {err}"
+    );
+    err
 }
 
 /// SIGTERM in the middle of a run with `--checkpoint-every 1` leaves a

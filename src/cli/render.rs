@@ -4,6 +4,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use glam::DVec3;
 use std::path::PathBuf;
+use stoneweather::num::Num;
 use stoneweather::pipeline::render::{defaults, CameraSpec, EnvironmentSpec, Job};
 use stoneweather::render::{Light, Tracking};
 
@@ -152,7 +153,10 @@ fn parse_light(s: &str) -> Result<Light> {
                 .copied()
                 .unwrap_or(defaults::SUN_HALF_ANGLE_DEG);
             if !(0.0..=45.0).contains(&deg) {
-                bail!("--light {s:?}: the sun's angular radius {deg}°: expected 0 to 45 degrees");
+                bail!(
+                    "--light {s:?}: the sun's angular radius {}°: expected 0 to 45 degrees",
+                    Num(deg)
+                );
             }
             let Some(direction) = DVec3::new(x, y, z).try_normalize() else {
                 bail!("--light {s:?}: the direction toward the sun is zero");

@@ -4,6 +4,7 @@ use crate::print_summary;
 use anyhow::{bail, Result};
 use clap::Args;
 use std::path::PathBuf;
+use stoneweather::pipeline::limits;
 use stoneweather::pipeline::weather::defaults as weather_defaults;
 
 #[derive(Args, Debug)]
@@ -28,8 +29,8 @@ pub struct WeatherArgs {
     /// The seed of the stone and of the erosion events.
     #[arg(long, default_value_t = weather_defaults::SEED)]
     seed: u64,
-    /// About this many slabs.
-    #[arg(long, default_value_t = weather_defaults::SLABS)]
+    /// About this many slabs (1 to 200,000).
+    #[arg(long, default_value_t = weather_defaults::SLABS, value_parser = limits::parse_slabs)]
     slabs: u32,
     /// Build the cage again with twice the slabs (four times while far
     /// off) until at least this fraction of the surface facing air lies
@@ -37,11 +38,11 @@ pub struct WeatherArgs {
     /// million voxels; the report lists every try as coverage_tries.
     #[arg(long)]
     coverage: Option<f64>,
-    /// Voxels per slab along the surface (u and v).
-    #[arg(long, default_value_t = weather_defaults::RESOLUTION)]
+    /// Voxels per slab along the surface (u and v), 2 to 256.
+    #[arg(long, default_value_t = weather_defaults::RESOLUTION, value_parser = limits::parse_resolution)]
     resolution: u32,
-    /// Voxels per slab across the surface (w); default: --resolution.
-    #[arg(long)]
+    /// Voxels per slab across the surface (w), 2 to 256; default: --resolution.
+    #[arg(long, value_parser = limits::parse_resolution)]
     normal_resolution: Option<u32>,
     /// Scales the rates for art direction; 1 is the calibrated value.
     #[arg(long, default_value_t = weather_defaults::INTENSITY)]

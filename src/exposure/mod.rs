@@ -16,6 +16,7 @@ pub mod directions;
 pub mod rain;
 
 use crate::mesh::{Bvh, Mesh};
+use crate::num::{Num, Nums3};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -60,7 +61,7 @@ pub struct Options {
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ExposureError {
-    #[error("rain direction {0} has no direction (expected a finite, non-zero vector)")]
+    #[error("rain direction {} has no direction (expected a finite, non-zero vector)", Nums3::from(*.0))]
     RainDir(DVec3),
     #[error("{0}")]
     Option(String),
@@ -112,14 +113,20 @@ impl Options {
         {
             return bad(format!(
                 "rain spread {} rad (expected 0 to π/2)",
-                self.rain_spread
+                Num(self.rain_spread)
             ));
         }
         if !(self.max_radius.is_finite() && self.max_radius > 0.0) {
-            return bad(format!("max radius {} (expected > 0)", self.max_radius));
+            return bad(format!(
+                "max radius {} (expected > 0)",
+                Num(self.max_radius)
+            ));
         }
         if !(self.damp_height.is_finite() && self.damp_height > 0.0) {
-            return bad(format!("damp height {} (expected > 0)", self.damp_height));
+            return bad(format!(
+                "damp height {} (expected > 0)",
+                Num(self.damp_height)
+            ));
         }
         Ok(())
     }

@@ -48,7 +48,7 @@ pub enum ExrError {
         width: usize,
         height: usize,
     },
-    #[error("{}: texel ({x}, {y}): {value} is not a finite non-negative radiance", path.display())]
+    #[error("{}: texel ({x}, {y}): {} is not a finite non-negative radiance", path.display(), crate::num::Num(f64::from(*value)))]
     Texel {
         path: PathBuf,
         x: usize,

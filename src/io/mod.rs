@@ -40,7 +40,8 @@ pub enum Location {
     Prim(String),
     /// A named element or property (a PLY element, a glTF buffer, ...).
     Element(String),
-    /// The file as a whole (for example: it holds no mesh).
+    /// The file as a whole (for example: it holds no mesh). A message
+    /// names no place for it: the file's path says it all.
     File,
 }
 
@@ -52,7 +53,19 @@ impl fmt::Display for Location {
             Location::Accessor(a) => write!(f, "accessor {a}"),
             Location::Prim(p) => write!(f, "prim {p}"),
             Location::Element(e) => write!(f, "{e}"),
-            Location::File => write!(f, "file"),
+            Location::File => write!(f, "the whole file"),
+        }
+    }
+}
+
+impl Location {
+    /// The place as a message puts it between the path and the problem:
+    /// `line 3: `, or nothing for [`Location::File`], so that a problem
+    /// of the whole file reads `PATH: PROBLEM`.
+    fn prefix(&self) -> String {
+        match self {
+            Location::File => String::new(),
+            place => format!("{place}: "),
         }
     }
 }
@@ -69,7 +82,7 @@ pub enum ReadError {
     },
     /// The file breaks its format, or holds values we refuse (NaN, indices out
     /// of range, counts larger than the file can hold).
-    #[error("{}: {location}: {message}", path.display())]
+    #[error("{}: {}{message}", path.display(), location.prefix())]
     Malformed {
         path: PathBuf,
         location: Location,
@@ -77,14 +90,14 @@ pub enum ReadError {
     },
     /// The mesh the file describes breaks an invariant of [`Mesh`] (the
     /// reader found no problem in the format itself).
-    #[error("{}: file: {source}", path.display())]
+    #[error("{}: {source}", path.display())]
     InvalidMesh {
         path: PathBuf,
         #[source]
         source: crate::mesh::InvalidMesh,
     },
     /// A well-formed file using something we do not read.
-    #[error("{}: {location}: unsupported: {message}", path.display())]
+    #[error("{}: {}unsupported: {message}", path.display(), location.prefix())]
     Unsupported {
         path: PathBuf,
         location: Location,
@@ -127,7 +140,7 @@ pub enum MeshDataError {
     #[error("invalid mesh: {0}")]
     Invalid(#[from] crate::mesh::InvalidMesh),
     /// The provenance's meters per unit is not a positive number.
-    #[error("invalid mesh: meters per unit is {0}, not a positive number")]
+    #[error("invalid mesh: meters per unit is {}, not a positive number", crate::num::Num(*.0))]
     MetersPerUnit(f64),
     /// An array given beside the mesh, not one value per vertex.
     #[error("invalid mesh: {what} has {len} values for {vertices} vertices")]

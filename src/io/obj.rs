@@ -130,7 +130,10 @@ fn parse_vertex<'a>(
     if !p.is_finite() {
         return Err(malformed(
             lineno,
-            format!("vertex position {p} is not finite"),
+            format!(
+                "vertex position {} is not finite",
+                crate::num::Nums3::from(p)
+            ),
         ));
     }
     Ok((p, c))
@@ -337,7 +340,8 @@ mod tests {
             ("v 0 0 0\nf 1 -2 1\n", "line 2", "relative"),
             ("v 0 0 0\nv 1 0 0\nf 1 2\n", "line 3", "corners"),
             ("v 0 0 0\nf 0 1 1\n", "line 2", "index 0"),
-            ("# nothing\n", "file", "no triangles"),
+            // A problem of the whole file names no place.
+            ("# nothing\n", "test.obj: the mesh", "no triangles"),
             ("v 0 0 0\nwhat 1\n", "line 2", "unknown"),
         ];
         for (text, place, what) in cases {

@@ -34,7 +34,7 @@ use std::path::PathBuf;
 pub enum InvalidMesh {
     #[error("the mesh has no triangles")]
     NoTriangles,
-    #[error("vertex {vertex} has a non-finite position {position}")]
+    #[error("vertex {vertex} has a non-finite position {}", crate::num::Nums3::from(*position))]
     NonFinite { vertex: usize, position: DVec3 },
     #[error("triangle {triangle} has index out of range {indices:?} (vertices: {vertices})")]
     IndexOutOfRange {

@@ -30,7 +30,7 @@ pub enum ExposureJobError {
     Read(#[from] ReadError),
     #[error("{}: {error}", path.display())]
     Exposure { path: PathBuf, error: ExposureError },
-    #[error("{}: vertex attribute {name:?}: vertex {vertex} has {value}, expected a value in [0, 1]", path.display())]
+    #[error("{}: vertex attribute {name:?}: vertex {vertex} has {}, expected a value in [0, 1]", path.display(), crate::num::Num(f64::from(*value)))]
     BadMap {
         path: PathBuf,
         name: String,

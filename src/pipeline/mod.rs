@@ -7,6 +7,7 @@ pub mod exposure;
 pub mod inspect;
 pub mod inspect_vdb;
 pub mod interrupt;
+pub mod limits;
 pub mod outputs;
 pub mod quarry;
 pub mod render;

@@ -83,7 +83,7 @@ pub enum OutputError {
     Field(#[from] VoxelizeError),
     #[error("weathered surface: {0}")]
     Surface(#[from] SurfaceError),
-    #[error("--voxel-size {0}: expected a positive number of metres")]
+    #[error("--voxel-size {}: expected a positive number of meters", crate::num::Num(*.0))]
     VoxelSize(f64),
 }
 

@@ -17,6 +17,7 @@
 use crate::io::exr::{read_lat_long, ExrError};
 use crate::io::ReadError;
 use crate::mesh::{Mesh, UpAxis};
+use crate::num::{Num, Nums3};
 use crate::pipeline::quarry::{load_stone, QuarryJobError};
 use crate::quarry::Stone;
 use crate::render::camera::CameraError;
@@ -160,13 +161,13 @@ pub enum RenderJobError {
     CameraPrim(String),
     #[error(transparent)]
     Interrupted(#[from] crate::pipeline::interrupt::Interrupted),
-    #[error("--ground {0:?}: expected an albedo from 0 to 1 per channel")]
+    #[error("--ground {}: expected an albedo from 0 to 1 per channel", Nums3(*.0))]
     Ground([f64; 3]),
-    #[error("--roughness {0}: expected a number from 1 to 1000 (the paper's exponent k)")]
+    #[error("--roughness {}: expected a number from 1 to 1000 (the paper's exponent k)", Num(*.0))]
     Roughness(f64),
-    #[error("--ggx-alpha {0}: expected a GGX roughness from 0 (smooth) to 1")]
+    #[error("--ggx-alpha {}: expected a GGX roughness from 0 (smooth) to 1", Num(*.0))]
     Alpha(f64),
-    #[error("--exposure {0}: expected a finite number of stops")]
+    #[error("--exposure {}: expected a finite number of stops", Num(*.0))]
     Exposure(f64),
     #[error("{}: holds no weathered surface (weathered.ply, .obj or .glb)", .0.display())]
     NoSurface(PathBuf),

@@ -5,6 +5,8 @@
 use crate::io::cage::{read_quads, write_cage, CageWriteError, Marks, Part};
 use crate::io::{read_mesh, ReadError};
 use crate::mesh::UpAxis;
+use crate::num::Num;
+use crate::pipeline::limits::{self, RangeError, VoxelCount};
 use crate::slab::cage::covering::{check_goal, covering_with, Try};
 use crate::slab::cage::{
     self, Cage, CageError, CageOptions, CoverSamples, Length, QuadMesh, Relaxation, Target,
@@ -72,8 +74,17 @@ pub enum SlabsJobError {
         #[source]
         source: crate::voxelize::VoxelizeError,
     },
-    #[error("resolution {0:?} must be 1 to 1024 voxels per slab axis, and at most {MAX_VOXELS} voxels in all")]
-    Resolution([u32; 2]),
+    /// An option out of its range, or `--max-slabs` below `--slabs`.
+    #[error(transparent)]
+    Option(#[from] RangeError),
+    /// The slabs asked for hold more than [`MAX_VOXELS`] voxels (refused
+    /// before the cage is built).
+    #[error(transparent)]
+    TooManyVoxels(VoxelCount),
+    /// The cage built from `path` (the mesh, or the artist's cage) holds
+    /// more than [`MAX_VOXELS`] voxels.
+    #[error("{}: {count}", path.display())]
+    CageTooLarge { path: PathBuf, count: VoxelCount },
     #[error(transparent)]
     Write(#[from] CageWriteError),
 }
@@ -162,7 +173,8 @@ impl fmt::Display for Summary {
 }
 
 /// Parses a length: meters (`0.01`) or a percentage of the bounding-box
-/// diagonal (`3%`).
+/// diagonal (`3%`). The error is what the command line's message puts
+/// after `FLAG VALUE: `.
 pub fn parse_length(s: &str) -> Result<Length, String> {
     let t = s.trim();
     let (num, pct) = match t.strip_suffix('%') {
@@ -172,9 +184,11 @@ pub fn parse_length(s: &str) -> Result<Length, String> {
     let v: f64 = num
         .trim()
         .parse()
-        .map_err(|_| format!("{s:?} is not a length (meters, or a percentage like 3%)"))?;
+        .map_err(|_| "expected a length: meters, or a percentage of the diagonal like 3%")?;
     if !(v.is_finite() && v > 0.0) {
-        return Err(format!("{s:?} must be positive"));
+        return Err(
+            "expected a positive length: meters, or a percentage of the diagonal like 3%".into(),
+        );
     }
     Ok(if pct {
         Length::Fraction(v / 100.0)
@@ -208,10 +222,11 @@ pub fn warn_short(input: &std::path::Path, covered: f64, goal: Option<f64>, trie
     match goal {
         None => warn_uncovered(input, covered),
         Some(goal) if covered < goal => tracing::warn!(
-            "{}: no cage of up to {} slabs covers {goal} of the surface facing air; kept \
+            "{}: no cage of up to {} slabs covers {} of the surface facing air; kept \
              the one that covers {covered:.6} ({:.3} % left outside its slabs, unweathered)",
             input.display(),
             tries.iter().map(|t| t.slabs).max().unwrap_or(0),
+            Num(goal),
             100.0 * (1.0 - covered)
         ),
         Some(_) => {}
@@ -294,12 +309,52 @@ pub fn cage_parts(cage: &Cage) -> [(&'static str, QuadMesh); 3] {
     [("outer", outer), ("inner", inner), ("sides", sides)]
 }
 
+/// Checks the options that need no mesh: the resolutions, the slab count
+/// or size, `--max-slabs` (at least `--slabs`, where the tries towards a
+/// coverage goal start), and the voxels of the slabs asked for, which the
+/// cage comes within 10 % of.
+fn check(job: &Job) -> Result<(), SlabsJobError> {
+    limits::check_resolutions(job.resolution)?;
+    match job.target {
+        Target::Count(n) => limits::check_slabs("--slabs", n)?,
+        Target::Size(s) if !(s.is_finite() && s > 0.0) => {
+            return Err(RangeError {
+                option: "--slab-size",
+                value: Num(s).to_string(),
+                expected: "a positive number of meters".into(),
+            }
+            .into())
+        }
+        Target::Size(_) => {}
+    }
+    if job.coverage.is_some() {
+        limits::check_slabs("--max-slabs", job.max_slabs)?;
+        if let Target::Count(n) = job.target {
+            if job.max_slabs < n {
+                return Err(RangeError {
+                    option: "--max-slabs",
+                    value: job.max_slabs.to_string(),
+                    expected: format!(
+                        "at least --slabs {n}, where the tries towards --coverage start"
+                    ),
+                }
+                .into());
+            }
+        }
+    }
+    if let (Target::Count(n), None) = (job.target, &job.cage) {
+        let asked = VoxelCount::asked(n, job.resolution, MAX_VOXELS);
+        if asked.total > MAX_VOXELS {
+            return Err(SlabsJobError::TooManyVoxels(asked));
+        }
+    }
+    Ok(())
+}
+
 pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
     let start = Instant::now();
+    check(job)?;
     let [rt, rn] = job.resolution;
-    if !(1..=1024).contains(&rt) || !(1..=1024).contains(&rn) {
-        return Err(SlabsJobError::Resolution(job.resolution));
-    }
     crate::io::paths::check_output(&job.input, &job.output)?;
     let mesh = read_mesh(&job.input)?;
     // A bad goal fails before the samples are made (seconds on the bunny).
@@ -309,10 +364,6 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
             source,
         })?;
     }
-    // What the cage must cover, made once for the cage (every try of a
-    // coverage goal) and its measure.
-    let cover = CoverSamples::new(&mesh);
-    let mut tries = Vec::new();
     let options = CageOptions {
         target: job.target,
         depth: job.depth,
@@ -323,6 +374,18 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         },
         ..Default::default()
     };
+    // A depth, margin or slab size the mesh refuses fails before the
+    // samples are made.
+    if job.cage.is_none() {
+        cage::check_options(&mesh, &options).map_err(|source| SlabsJobError::Cage {
+            path: job.input.clone(),
+            source,
+        })?;
+    }
+    // What the cage must cover, made once for the cage (every try of a
+    // coverage goal) and its measure.
+    let cover = CoverSamples::new(&mesh);
+    let mut tries = Vec::new();
     let cage = match &job.cage {
         Some(path) => {
             let quads = read_quads(path)?;
@@ -352,9 +415,16 @@ pub fn run(job: &Job) -> Result<Summary, SlabsJobError> {
         }
     };
     let res = [rt, rt, rn];
-    let voxels = cage.surface.quads.len() as u64 * (rt as u64).pow(2) * rn as u64;
+    let voxels = VoxelCount::voxels(cage.surface.quads.len() as u64, job.resolution);
     if voxels > MAX_VOXELS {
-        return Err(SlabsJobError::Resolution(job.resolution));
+        let (path, target) = match &job.cage {
+            Some(path) => (path.clone(), None),
+            None => (job.input.clone(), Some(job.target)),
+        };
+        return Err(SlabsJobError::CageTooLarge {
+            path,
+            count: VoxelCount::built(cage.surface.quads.len(), target, job.resolution, MAX_VOXELS),
+        });
     }
     let (metrics, uncovered) = measure(&cage, &cover, res);
     warn_short(&job.input, metrics.surface_coverage, job.coverage, &tries);

@@ -96,7 +96,7 @@ pub enum SurfaceJobError {
     },
     #[error("{}: unknown mesh extension (expected .usda, .glb, .obj or .ply)", .0.display())]
     Extension(PathBuf),
-    #[error("--iso {0}: expected a finite number")]
+    #[error("--iso {}: expected a finite number", crate::num::Num(*.0))]
     Iso(f64),
     #[error("--target-triangles 0: expected at least 1 triangle")]
     Target,

@@ -2,6 +2,8 @@
 
 use crate::io::vdb::{write_vdb, VdbError, WriteOptions};
 use crate::io::{read_mesh, ReadError};
+use crate::num::Num;
+use crate::pipeline::limits::{self, RangeError};
 use crate::voxelize::{level_set, Options, VoxelizeError};
 use serde::Serialize;
 use std::fmt;
@@ -50,6 +52,9 @@ pub enum VoxelizeJobError {
     },
     #[error(transparent)]
     Write(#[from] VdbError),
+    /// `--half-width` or `--voxel-size` out of its range.
+    #[error(transparent)]
+    Option(#[from] RangeError),
 }
 
 /// What was written, as `--json` prints it.
@@ -81,8 +86,25 @@ impl fmt::Display for Summary {
     }
 }
 
+/// Checks the options that need no mesh: `--half-width` in
+/// [`limits::HALF_WIDTHS`], `--voxel-size` positive and finite.
+fn check(job: &Job) -> Result<(), RangeError> {
+    limits::check_half_width(job.half_width)?;
+    if let Resolution::VoxelSize(s) = job.resolution {
+        if !(s.is_finite() && s > 0.0) {
+            return Err(RangeError {
+                option: "--voxel-size",
+                value: Num(s).to_string(),
+                expected: "a positive number of meters".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
 pub fn run(job: &Job) -> Result<Summary, VoxelizeJobError> {
     let start = Instant::now();
+    check(job)?;
     crate::io::paths::check_output(&job.input, &job.output)?;
     let mesh = read_mesh(&job.input)?;
     let bad = |source| VoxelizeJobError::Voxelize {

@@ -3,13 +3,14 @@
 //! compositions summing to 1.
 
 use super::spec::{PatternSpec, StoneSpec};
+use crate::num::{Num, Nums3};
 
 /// What is wrong with a stone file, the first problem found.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SpecProblem {
     /// A value out of its range. `field` names it as the file does
     /// (`ior`, `mineral "calcite": density`, `pattern.grain`).
-    #[error("{field} is {shown}, expected {expected}", shown = short(*value))]
+    #[error("{field} is {}, expected {expected}", Num(*value))]
     Range {
         field: String,
         value: f64,
@@ -34,10 +35,10 @@ pub enum SpecProblem {
     #[error("phase {phase:?}: composition: {mineral:?} is not among the [[minerals]]")]
     UnknownMineral { phase: String, mineral: String },
     /// Fractions that should sum to 1 (`what` names them).
-    #[error("{what} sum to {sum}, expected 1")]
+    #[error("{what} sum to {}, expected 1", Num(*sum))]
     Sum { what: String, sum: f64 },
     /// A pattern's normal of zero or non-finite length.
-    #[error("pattern.normal {0:?} has no direction")]
+    #[error("pattern.normal {} has no direction", Nums3(*.0))]
     NoDirection([f64; 3]),
 }
 
@@ -231,14 +232,6 @@ fn length(field: String, v: f64, zero_ok: bool) -> Result<(), SpecProblem> {
 
 /// `v` as a message shows it: in exponent form when it is very large or
 /// very small, so that no number runs to hundreds of digits.
-fn short(v: f64) -> String {
-    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
-
 /// Ok where `v` is finite and in `lo..=hi`.
 fn in_range(field: impl Into<String>, v: f64, lo: f64, hi: f64) -> Result<(), SpecProblem> {
     if v.is_finite() && (lo..=hi).contains(&v) {
@@ -247,7 +240,7 @@ fn in_range(field: impl Into<String>, v: f64, lo: f64, hi: f64) -> Result<(), Sp
         Err(SpecProblem::Range {
             field: field.into(),
             value: v,
-            expected: format!("{lo} to {hi}"),
+            expected: format!("{} to {}", Num(lo), Num(hi)),
         })
     }
 }

@@ -26,7 +26,7 @@ pub enum CameraError {
     NoDirection,
     #[error("the up vector is zero or parallel to the view direction")]
     Up,
-    #[error("field of view {0} degrees: expected more than 0 and less than 180")]
+    #[error("field of view {} degrees: expected more than 0 and less than 180", crate::num::Num(*.0))]
     Fov(f64),
     #[error("{0}: a coordinate is not a finite number")]
     NotFinite(&'static str),

@@ -24,7 +24,7 @@ pub struct GridMedium {
 /// Why a grid medium cannot be made.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum GridMediumError {
-    #[error("the grid's voxel size {0} m is not a positive finite length")]
+    #[error("the grid's voxel size {} m is not a positive finite length", crate::num::Num(*.0))]
     Voxel(f64),
     #[error("the grid has {cells} cells for dimensions {dims:?}")]
     Count { cells: usize, dims: [usize; 3] },

@@ -11,6 +11,8 @@
 //! | 4 | species count S |
 //! | 8 | voxel count N |
 //! | 8 | setup key (hash of the lattice, medium, parameters and seed) |
+//! | 4 | length L of the job text (version 2; absent in version 1) |
+//! | L | the job text, UTF-8 (version 2) |
 //! | 8 | step |
 //! | 8 × 5 | eroded volume; water inflow, evaporation, front uptake, dried |
 //! | 8 × 3S | removed, brought, washed per species |
@@ -19,6 +21,11 @@
 //! | 8 × N × S × 3 | solid, dissolved, crust |
 //! | 8 | FNV-1a 64 of everything before |
 //!
+//! The job text is the caller's record of the options the simulation was
+//! made with (the weather job writes one `OPTION VALUE` per line): the key
+//! only says that a setup differs, the text lets a refusal say which
+//! option does ([`job_text`]). Version 1 files, without it, are read too.
+//!
 //! On reading, the magic, version, counts and setup key must match the
 //! simulation being resumed and the length must be exactly what they imply
 //! before anything is allocated; the checksum must match.
@@ -26,13 +33,16 @@
 use super::state::{State, WaterBalance};
 
 pub const MAGIC: &[u8; 8] = b"SWCKPT\0\0";
-pub const VERSION: u32 = 1;
+/// The version written; [`decode`] reads this one and version 1.
+pub const VERSION: u32 = 2;
+/// The longest job text a checkpoint may carry.
+pub const MAX_JOB_TEXT: usize = 1 << 16;
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum CheckpointError {
     #[error("not a stoneweather checkpoint (bad magic)")]
     Magic,
-    #[error("checkpoint version {0} (this build reads version {VERSION})")]
+    #[error("checkpoint version {0} (this build reads versions 1 to {VERSION})")]
     Version(u32),
     #[error("checkpoint is for another run: {count} voxels and {species} species, this run has {expected_count} and {expected_species}")]
     Shape {
@@ -41,8 +51,10 @@ pub enum CheckpointError {
         expected_count: usize,
         expected_species: usize,
     },
-    #[error("checkpoint is for another run: made with another mesh, stone, environment, resolution or seed")]
+    #[error("checkpoint is for another run: made with another mesh, stone, environment, intensity, gains, rain direction, resolution or seed")]
     Key,
+    #[error("checkpoint's job text is {0} bytes or not UTF-8 (at most {MAX_JOB_TEXT})")]
+    JobText(usize),
     #[error("checkpoint is {got} bytes, expected {expected}")]
     Length { got: usize, expected: usize },
     #[error("checkpoint checksum does not match (corrupt file)")]
@@ -51,27 +63,42 @@ pub enum CheckpointError {
 
 pub use crate::hash::fnv1a;
 
-const HEADER: usize = 8 + 4 + 4 + 8 + 8 + 8 + 8 * 5;
+/// The bytes before the job text: magic, version, counts and key.
+const PREFIX: usize = 8 + 4 + 4 + 8 + 8;
+/// The fixed header of version 1: the prefix, the step and five totals.
+const HEADER: usize = PREFIX + 8 + 8 * 5;
 
-fn expected_len(n: usize, s: usize) -> Option<usize> {
+/// The length of a checkpoint of `n` voxels and `s` species whose job
+/// block (its length field and text, none in version 1) takes `job` bytes.
+fn expected_len(n: usize, s: usize, job: usize) -> Option<usize> {
     let per = n.checked_mul(8 * 7 + 1)?;
     let pools = n.checked_mul(s)?.checked_mul(8 * 3)?;
     HEADER
+        .checked_add(job)?
         .checked_add(8 * 3 * s)?
         .checked_add(per)?
         .checked_add(pools)?
         .checked_add(8)
 }
 
-/// The state as checkpoint bytes.
-pub fn encode(state: &State, species: usize, key: u64) -> Vec<u8> {
+/// The state as checkpoint bytes, with `job`, the text recording the
+/// options it was made with (cut at [`MAX_JOB_TEXT`] bytes, on a
+/// character boundary).
+pub fn encode(state: &State, species: usize, key: u64, job: &str) -> Vec<u8> {
+    let mut end = job.len().min(MAX_JOB_TEXT);
+    while !job.is_char_boundary(end) {
+        end -= 1;
+    }
+    let job = &job.as_bytes()[..end];
     let n = state.density.len();
-    let mut out = Vec::with_capacity(expected_len(n, species).unwrap_or(0));
+    let mut out = Vec::with_capacity(expected_len(n, species, 4 + job.len()).unwrap_or(0));
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
     out.extend_from_slice(&(species as u32).to_le_bytes());
     out.extend_from_slice(&(n as u64).to_le_bytes());
     out.extend_from_slice(&key.to_le_bytes());
+    out.extend_from_slice(&(job.len() as u32).to_le_bytes());
+    out.extend_from_slice(job);
     out.extend_from_slice(&state.step.to_le_bytes());
     let w = &state.water;
     for v in [
@@ -136,17 +163,36 @@ impl Reader<'_> {
     }
 }
 
-/// Reads a checkpoint for a simulation of `n` voxels, `species` species and
-/// setup `key`.
-pub fn decode(bytes: &[u8], n: usize, species: usize, key: u64) -> Result<State, CheckpointError> {
+/// The job text of checkpoint `bytes` (empty for version 1), read from
+/// its header alone, so that a caller refused a checkpoint for another
+/// setup can say which options differ.
+pub fn job_text(bytes: &[u8]) -> Result<String, CheckpointError> {
     if bytes.len() < HEADER + 8 || &bytes[..8] != MAGIC {
         return Err(CheckpointError::Magic);
     }
     let mut r = Reader { bytes, at: 8 };
-    let version = r.u32();
-    if version != VERSION {
-        return Err(CheckpointError::Version(version));
+    match r.u32() {
+        1 => Ok(String::new()),
+        2 => {
+            r.at = PREFIX;
+            let len = r.u32() as usize;
+            let text = bytes
+                .get(PREFIX + 4..PREFIX + 4 + len)
+                .filter(|_| len <= MAX_JOB_TEXT)
+                .and_then(|t| std::str::from_utf8(t).ok())
+                .ok_or(CheckpointError::JobText(len))?;
+            Ok(text.to_string())
+        }
+        version => Err(CheckpointError::Version(version)),
     }
+}
+
+/// Reads a checkpoint for a simulation of `n` voxels, `species` species and
+/// setup `key`.
+pub fn decode(bytes: &[u8], n: usize, species: usize, key: u64) -> Result<State, CheckpointError> {
+    let job = job_text(bytes)?.len();
+    let mut r = Reader { bytes, at: 8 };
+    let version = r.u32();
     let s = r.u32() as usize;
     let count = r.u64();
     if s != species || count != n as u64 {
@@ -160,7 +206,9 @@ pub fn decode(bytes: &[u8], n: usize, species: usize, key: u64) -> Result<State,
     if r.u64() != key {
         return Err(CheckpointError::Key);
     }
-    let expected = expected_len(n, species).unwrap_or(usize::MAX);
+    let job_block = if version >= 2 { 4 + job } else { 0 };
+    r.at += job_block;
+    let expected = expected_len(n, species, job_block).unwrap_or(usize::MAX);
     if bytes.len() != expected {
         return Err(CheckpointError::Length {
             got: bytes.len(),

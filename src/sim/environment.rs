@@ -211,14 +211,14 @@ impl Params {
 /// A [`Params`] value out of its range.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ParamsError {
-    #[error("intensity {0} must be a number in (0, 1e6]")]
+    #[error("intensity {}: expected a number in (0, 1e6]", crate::num::Num(*.0))]
     Intensity(f64),
     #[error("steps per cycle must be 1 to 1000 and sub-steps 1 to 64 (got {steps_per_cycle} and {max_substeps})")]
     Steps {
         steps_per_cycle: u32,
         max_substeps: u32,
     },
-    #[error("active fraction {0} must be in (0, 1]")]
+    #[error("active fraction {}: expected a number in (0, 1]", crate::num::Num(*.0))]
     ActiveFraction(f64),
     #[error(transparent)]
     Gain(#[from] GainError),

@@ -17,6 +17,7 @@
 //! A gain is a number from 0 (the process off) to [`MAX_GAIN`]; 1, the
 //! default, is the calibrated rate.
 
+use crate::num::Num;
 use serde::Serialize;
 
 /// The largest gain a process takes.
@@ -54,7 +55,7 @@ pub enum GainError {
     Syntax(String),
     #[error("{0:?} is not a process: expected one of {names}", names = PROCESSES.join(", "))]
     Unknown(String),
-    #[error("{process}={value}: expected a gain from 0 to {MAX_GAIN}")]
+    #[error("{process}={}: expected a gain from 0 to {}", Num(*value), Num(MAX_GAIN))]
     Range { process: String, value: f64 },
     #[error("{0} is given twice")]
     Twice(String),

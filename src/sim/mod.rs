@@ -333,9 +333,15 @@ impl Simulation {
         b
     }
 
-    /// The state as checkpoint bytes.
+    /// The state as checkpoint bytes, with no job text.
     pub fn checkpoint(&self) -> Vec<u8> {
-        checkpoint::encode(&self.state, self.medium.species_count(), self.key())
+        self.checkpoint_of("")
+    }
+
+    /// The state as checkpoint bytes carrying `job`, the caller's record
+    /// of the options it was made with ([`checkpoint::job_text`]).
+    pub fn checkpoint_of(&self, job: &str) -> Vec<u8> {
+        checkpoint::encode(&self.state, self.medium.species_count(), self.key(), job)
     }
 
     /// Resumes from checkpoint bytes made by the same setup.

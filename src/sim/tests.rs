@@ -352,7 +352,7 @@ fn resuming_a_checkpoint_equals_running_through() {
     assert!(resumed.resume(&bad).is_err());
     assert!(resumed.resume(&bytes[..bytes.len() - 1]).is_err());
     let mut newer = bytes.clone();
-    newer[8..12].copy_from_slice(&2u32.to_le_bytes());
+    newer[8..12].copy_from_slice(&3u32.to_le_bytes());
     assert_eq!(
         checkpoint::decode(
             &newer,
@@ -360,7 +360,7 @@ fn resuming_a_checkpoint_equals_running_through() {
             resumed.medium.species_count(),
             resumed.key()
         ),
-        Err(checkpoint::CheckpointError::Version(2))
+        Err(checkpoint::CheckpointError::Version(3))
     );
     assert_eq!(
         checkpoint::decode(b"not a checkpoint at all, no", 1, 1, 0),
@@ -379,6 +379,31 @@ fn resuming_a_checkpoint_equals_running_through() {
     assert!(matches!(
         other.clone().resume(&bytes),
         Err(SimError::Checkpoint(checkpoint::CheckpointError::Key))
+    ));
+    // The job text comes back from the header alone, and the state with it.
+    let job = "--seed 7\n--intensity 300";
+    let with_job = first.checkpoint_of(job);
+    assert_eq!(checkpoint::job_text(&with_job).unwrap(), job);
+    let mut again = plate.simulation(params, 7);
+    again.resume(&with_job).unwrap();
+    assert_eq!(again.state, first.state);
+    // A version 1 file (no job text: the 4 bytes of its length left out)
+    // resumes the same.
+    let mut v1 = bytes[..32].to_vec();
+    v1.extend_from_slice(&bytes[36..bytes.len() - 8]);
+    v1[8..12].copy_from_slice(&1u32.to_le_bytes());
+    let sum = checkpoint::fnv1a(&v1);
+    v1.extend_from_slice(&sum.to_le_bytes());
+    assert_eq!(checkpoint::job_text(&v1).unwrap(), "");
+    let mut old = plate.simulation(params, 7);
+    old.resume(&v1).unwrap();
+    assert_eq!(old.state, first.state);
+    // A job text longer than the file is refused, not read past the end.
+    let mut long = with_job.clone();
+    long[32..36].copy_from_slice(&u32::MAX.to_le_bytes());
+    assert!(matches!(
+        checkpoint::job_text(&long),
+        Err(checkpoint::CheckpointError::JobText(_))
     ));
 }
 

@@ -33,6 +33,7 @@ mod sign_check;
 pub(crate) use band::{Leaf, LEAF_DIM, LEAF_VOXELS};
 
 use crate::mesh::{Bvh, Mesh, WindingNumber};
+use crate::num::Num;
 use crate::volume::{Grid, GridClass, GridData, Transform};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -67,17 +68,23 @@ impl Options {
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum VoxelizeError {
-    #[error("voxel size {0} must be a positive finite number of meters")]
+    #[error("voxel size {}: expected a positive finite number of meters", Num(*.0))]
     VoxelSize(f64),
     #[error("--dim {0}: need at least 1 voxel along a bounding box of non-zero size")]
     Dim(u32),
-    #[error("half-width {0} must be at least 1 voxel")]
+    #[error("half-width {}: expected at least 1 voxel", Num(*.0))]
     HalfWidth(f64),
     #[error("the mesh has no triangles")]
     Empty,
-    #[error("voxel size {voxel_size} m is too small for this mesh: about {work:.3e} voxel evaluations (limit {MAX_WORK_VOXELS:e})")]
-    TooFine { voxel_size: f64, work: f64 },
-    #[error("the mesh spans voxel indices beyond ±2^30 at voxel size {0} m")]
+    /// The band of `half_width` voxels at `voxel_size` asks for more
+    /// distance evaluations than [`MAX_WORK_VOXELS`].
+    #[error("voxel size {} m with a band of {} voxels each side is too fine for this mesh: about {:.3} voxel evaluations, at most {}", Num(*voxel_size), Num(*half_width), Num(*work), Num(MAX_WORK_VOXELS))]
+    TooFine {
+        voxel_size: f64,
+        half_width: f64,
+        work: f64,
+    },
+    #[error("the mesh spans voxel indices beyond ±2^30 at voxel size {} m", Num(*.0))]
     IndexRange(f64),
 }
 
@@ -210,6 +217,7 @@ pub fn level_set(mesh: &Mesh, options: &Options) -> Result<LevelSet, VoxelizeErr
     if work > MAX_WORK_VOXELS {
         return Err(VoxelizeError::TooFine {
             voxel_size: vs,
+            half_width: w,
             work,
         });
     }

@@ -256,7 +256,10 @@ fn vertex_index(
             path,
             at,
             element,
-            format!("vertex index {v} is out of range (the file has {vertex_count} vertices)"),
+            format!(
+                "vertex index {} is out of range (the file has {vertex_count} vertices)",
+                crate::num::Num(v)
+            ),
         ));
     }
     Ok(v as u32)
@@ -337,7 +340,11 @@ fn read_vertices(
                 path,
                 at,
                 element,
-                format!("vertex {} has a non-finite position {p}", positions.len()),
+                format!(
+                    "vertex {} has a non-finite position {}",
+                    positions.len(),
+                    crate::num::Nums3::from(p)
+                ),
             ));
         }
         positions.push(p);

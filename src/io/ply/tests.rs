@@ -612,7 +612,7 @@ fn ascii_errors_name_the_line() {
         ),
         (
             text.replace("element face", "element polyline"),
-            "file",
+            "test.ply: unsupported: ",
             "no face or tristrips",
         ),
         (

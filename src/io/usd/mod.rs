@@ -87,6 +87,7 @@ mod xform;
 
 use crate::io::{Location, ReadError};
 use crate::mesh::{triangulate_polygon, Assembly, Mesh, MeshFormat, MeshPart, Provenance, UpAxis};
+use crate::num::{Num, Nums3};
 pub use camera::{read_cameras, StageCamera};
 use glam::{DMat3, DMat4, DVec3, Vec3};
 use openusd::sdf;
@@ -289,9 +290,16 @@ fn open_stage(path: &Path, name: &str) -> Result<(Stage, f64, UpAxis), ReadError
         None => FALLBACK_METERS_PER_UNIT,
         Some(v) => match values::scalar(&v) {
             Some(m) if m.is_finite() && m > 0.0 => m,
-            _ => {
+            Some(m) => {
                 return Err(file_err(format!(
-                    "metersPerUnit is {v:?}, not a positive number"
+                    "metersPerUnit is {}, expected a positive number",
+                    Num(m)
+                )))
+            }
+            None => {
+                return Err(file_err(format!(
+                    "metersPerUnit is a {} value, expected a positive number",
+                    values::type_of(&v)
                 )))
             }
         },
@@ -300,14 +308,19 @@ fn open_stage(path: &Path, name: &str) -> Result<(Stage, f64, UpAxis), ReadError
         .stage_metadata("upAxis")
         .map_err(|e| file_err(format!("cannot read upAxis: {e:#}")))?
         .as_ref()
-        .map(|v| values::text(v).ok_or_else(|| format!("{v:?}")))
+        .map(|v| values::text(v).ok_or_else(|| values::type_of(v)))
     {
         None => UpAxis::Y,
         Some(Ok(t)) if t == "Y" => UpAxis::Y,
         Some(Ok(t)) if t == "Z" => UpAxis::Z,
-        Some(Ok(t)) | Some(Err(t)) => {
+        Some(Ok(t)) => {
             return Err(file_err(format!(
                 "upAxis is {t:?}, expected \"Y\" or \"Z\""
+            )))
+        }
+        Some(Err(type_name)) => {
+            return Err(file_err(format!(
+                "upAxis is a {type_name} value, expected the token \"Y\" or \"Z\""
             )))
         }
     };
@@ -373,7 +386,8 @@ fn read_mesh_prim(
         .collect();
     if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
         return Err(ctx.malformed(format!(
-            "point {i} is not finite in world space ({p}); the transform overflows"
+            "point {i} is not finite in world space {}; the transform overflows",
+            Nums3::from(*p)
         )));
     }
 
@@ -480,7 +494,7 @@ fn read_topology(prim: &openusd::usd::Prim, ctx: &Ctx) -> Result<Topology, ReadE
         .enumerate()
         .find(|(_, p)| !p.iter().all(|c| c.is_finite()))
     {
-        return Err(ctx.malformed(format!("point {i} is not finite: {p:?}")));
+        return Err(ctx.malformed(format!("point {i} is not finite: {}", Nums3(*p))));
     }
     if let Some((f, &c)) = counts.iter().enumerate().find(|(_, &c)| c < 3) {
         return Err(ctx.malformed(format!(

@@ -65,7 +65,8 @@ pub fn resolved(attr: &Attribute, ctx: &Ctx) -> Result<Option<Value>, ReadError>
     };
     let v = attr.get_at::<Value>(TimeCode::new(first)).map_err(|e| {
         ctx.malformed(format!(
-            "{name}: cannot read the time sample at {first}: {e:#}"
+            "{name}: cannot read the time sample at {}: {e:#}",
+            crate::num::Num(first)
         ))
     })?;
     Ok(v.filter(is_value))
@@ -85,7 +86,8 @@ pub fn attr_name(attr: &Attribute) -> String {
         .unwrap_or_else(|| attr.path().as_str().to_string())
 }
 
-/// A short name of a value's type for messages.
+/// A short name of a value's type for messages: the name of its variant
+/// (`Double`, `Token`, `Vec3fVec`), never the value itself.
 pub fn type_of(v: &Value) -> String {
     let dbg = format!("{v:?}");
     dbg.split(['(', ' ', '{']).next().unwrap_or("").to_string()

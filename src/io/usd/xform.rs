@@ -76,7 +76,9 @@ pub fn local(prim: &Prim, type_name: &str, ctx: &Ctx) -> Result<(DMat4, bool), R
         m *= op;
     }
     if !m.is_finite() {
-        return Err(ctx.malformed(format!("the transform {m} is not finite")));
+        return Err(
+            ctx.malformed("the composed transform is not finite (its ops overflow)".to_string())
+        );
     }
     Ok((m, reset))
 }
@@ -111,7 +113,10 @@ fn op_matrix(prim: &Prim, name: &str, ctx: &Ctx) -> Result<DMat4, ReadError> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(ctx.malformed(format!("{name} has a non-finite value {v}")))
+            Err(ctx.malformed(format!(
+                "{name} has a non-finite value {}",
+                crate::num::Nums3::from(v)
+            )))
         }
     };
     let one = || {
@@ -153,7 +158,10 @@ fn op_matrix(prim: &Prim, name: &str, ctx: &Ctx) -> Result<DMat4, ReadError> {
                 _ => return Err(bad("a quaternion")),
             };
             if !q.is_finite() || q.length() < 1e-12 {
-                return Err(ctx.malformed(format!("{name} is not a usable rotation: {q}")));
+                let [x, y, z, w] = q.to_array().map(crate::num::Num);
+                return Err(ctx.malformed(format!(
+                    "{name} is not a usable rotation: ({x}, {y}, {z}, {w})"
+                )));
             }
             DMat4::from_quat(q.normalize())
         }

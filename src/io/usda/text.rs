@@ -141,7 +141,7 @@ pub fn f64_text(x: f64, what: &str) -> Result<String, UsdWriteError> {
 fn non_finite(value: f64, what: &str) -> UsdWriteError {
     UsdWriteError::NonFinite {
         what: what.to_string(),
-        value: value.to_string(),
+        value: crate::num::Num(value).to_string(),
     }
 }
 

@@ -107,7 +107,9 @@ fn check_times(times: impl Iterator<Item = f64>, what: &str) -> Result<(), UsdWr
     for t in times {
         if !t.is_finite() || t <= last {
             return Err(invalid(format!(
-                "{what}: times must be finite and strictly increasing ({t} after {last})"
+                "{what}: times must be finite and strictly increasing ({} after {})",
+                crate::num::Num(t),
+                crate::num::Num(last)
             )));
         }
         last = t;
@@ -125,7 +127,7 @@ pub fn build_stage(w: &WeatheredStage) -> Result<Stage, UsdWriteError> {
     if !(w.meters_per_unit.is_finite() && w.meters_per_unit > 0.0) {
         return Err(invalid(format!(
             "metersPerUnit must be a positive number, not {}",
-            w.meters_per_unit
+            crate::num::Num(w.meters_per_unit)
         )));
     }
     check_times(w.epochs.iter().map(|e| e.time), "surface epochs")?;

@@ -36,7 +36,7 @@ pub fn stage(stage: &Stage) -> Result<String, UsdWriteError> {
     if !(stage.meters_per_unit.is_finite() && stage.meters_per_unit > 0.0) {
         return Err(UsdWriteError::Invalid(format!(
             "metersPerUnit must be a positive number, not {}",
-            stage.meters_per_unit
+            crate::num::Num(stage.meters_per_unit)
         )));
     }
     number("metersPerUnit", stage.meters_per_unit, &mut out)?;
@@ -179,7 +179,7 @@ fn attribute(
     if !a.time_samples.is_empty() {
         let _ = writeln!(out, "{head}.timeSamples = {{");
         for (t, v) in &a.time_samples {
-            let at = format!("{what} at time {t}");
+            let at = format!("{what} at time {}", crate::num::Num(*t));
             let _ = writeln!(
                 out,
                 "{ind}{INDENT}{}: {},",

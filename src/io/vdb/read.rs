@@ -312,13 +312,18 @@ fn read_transform(c: &mut Cursor) -> R<Transform> {
     }
     if scale[0] != scale[1] || scale[0] != scale[2] {
         c.at = at;
-        return c.unsupported(format!("non-uniform voxel size {scale:?}"));
+        return c.unsupported(format!(
+            "non-uniform voxel size {}",
+            crate::num::Nums3(scale)
+        ));
     }
     let t = Transform::new(scale[0], translation);
     if !t.is_valid() {
         c.at = at;
         return c.fail(format!(
-            "invalid transform: scale {scale:?}, translation {translation:?}"
+            "invalid transform: scale {}, translation {} (expected a positive voxel size and a finite translation)",
+            crate::num::Nums3(scale),
+            crate::num::Nums3(translation)
         ));
     }
     Ok(t)

@@ -109,7 +109,12 @@ pub fn encode(grids: &[Grid], opts: &WriteOptions) -> Result<Vec<u8>, (Option<St
         if !g.transform.is_valid() {
             return Err((
                 Some(g.name.clone()),
-                format!("invalid transform {:?}", g.transform),
+                format!(
+                    "invalid transform: voxel size {}, translation {} (expected a positive \
+                     voxel size and a finite translation)",
+                    crate::num::Num(g.transform.voxel_size),
+                    crate::num::Nums3(g.transform.translation)
+                ),
             ));
         }
     }

@@ -26,6 +26,7 @@
 mod assets;
 mod prepare;
 mod report;
+mod resume;
 mod run;
 
 pub use assets::{epoch_vdb, weathered_stage, write_assets, Epoch};
@@ -36,12 +37,14 @@ pub(crate) use run::run_prepared;
 use crate::io::vdb::VdbError;
 use crate::io::{read_mesh, ReadError};
 use crate::mesh::Mesh;
+use crate::num::Num;
 use crate::pipeline::exposure::ExposureJobError;
+use crate::pipeline::limits::{self, VoxelCount};
 use crate::pipeline::outputs::{Output, OutputError};
 use crate::pipeline::quarry::QuarryJobError;
 use crate::sim::Gains;
 use crate::sim::{Environment, SimError};
-use crate::slab::cage::{self, CageError};
+use crate::slab::cage::CageError;
 use glam::DVec3;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -176,6 +179,9 @@ pub enum WeatherJobError {
         #[source]
         source: CageError,
     },
+    /// The cage built for the mesh at `path` holds more than [`MAX_VOXELS`].
+    #[error("{}: {count}", path.display())]
+    CageTooLarge { path: PathBuf, count: VoxelCount },
     #[error(transparent)]
     Option(#[from] OptionError),
     #[error("{}: signed distance field: {source}", path.display())]
@@ -239,21 +245,36 @@ pub enum OptionError {
     #[error("--gain {0}")]
     Gain(#[source] crate::sim::GainError),
     /// The cage and resolution ask for more voxels than a run may hold.
-    #[error("--slabs {slabs} at --resolution {resolution}: {voxels} voxels, more than {max}")]
-    TooManyVoxels {
-        slabs: u32,
-        resolution: u32,
-        voxels: u64,
-        max: u64,
-    },
-    /// A checkpoint from further into the run than the job goes.
-    #[error("--resume {}: the checkpoint is at step {step}, past the {total} steps of --years {years}", path.display())]
-    ResumePastEnd {
+    #[error(transparent)]
+    TooManyVoxels(VoxelCount),
+    /// A checkpoint from further into the run than the job goes: it is at
+    /// `at` simulated years.
+    #[error("--resume {}: the checkpoint is at {} simulated years, past --years {}", path.display(), Num(*at), Num(*years))]
+    ResumePastEnd { path: PathBuf, at: f64, years: f64 },
+    /// A checkpoint made by another job: the options that differ, each as
+    /// the checkpoint had it and as this run has it (none where only the
+    /// mesh or the stone file's contents differ).
+    #[error("--resume {}: {}", path.display(), resume::mismatch(differences))]
+    ResumeMismatch {
         path: PathBuf,
-        step: u64,
-        total: u64,
-        years: f64,
+        differences: Vec<(String, String)>,
     },
+}
+
+impl From<limits::RangeError> for OptionError {
+    fn from(e: limits::RangeError) -> OptionError {
+        OptionError::Range {
+            option: e.option,
+            value: e.value,
+            expected: e.expected,
+        }
+    }
+}
+
+impl From<limits::RangeError> for WeatherJobError {
+    fn from(e: limits::RangeError) -> WeatherJobError {
+        WeatherJobError::Option(e.into())
+    }
 }
 
 fn check(job: &Job) -> Result<(), WeatherJobError> {
@@ -268,58 +289,39 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
     if !(job.years.is_finite() && (0.0..=MAX_YEARS).contains(&job.years)) {
         return range(
             "--years",
-            job.years.to_string(),
-            format!("a number of years from 0 to {MAX_YEARS}"),
+            Num(job.years).to_string(),
+            format!("a number of years from 0 to {}", Num(MAX_YEARS)),
         );
     }
     if let Some(every) = job.checkpoint_every {
         if !(every.is_finite() && every > 0.0 && every <= MAX_YEARS) {
             return range(
                 "--checkpoint-every",
-                every.to_string(),
-                format!("a positive number of years up to {MAX_YEARS}"),
+                Num(every).to_string(),
+                format!("a positive number of years up to {}", Num(MAX_YEARS)),
             );
         }
     }
     if !(job.intensity.is_finite() && job.intensity > 0.0 && job.intensity <= 1e6) {
         return range(
             "--intensity",
-            job.intensity.to_string(),
+            Num(job.intensity).to_string(),
             "a positive number up to 1e6 (1 is calibrated)".into(),
         );
     }
-    let [t, n] = job.resolution;
-    if !(2..=256).contains(&t) || !(2..=256).contains(&n) {
-        return range(
-            "--resolution",
-            format!("{t} (normal {n})"),
-            "2 to 256 voxels per slab axis".into(),
-        );
-    }
-    if job.slabs == 0 || job.slabs > cage::MAX_SLABS {
-        return range(
-            "--slabs",
-            job.slabs.to_string(),
-            format!("1 to {}", cage::MAX_SLABS),
-        );
-    }
+    limits::check_resolutions(job.resolution)?;
+    limits::check_slabs("--slabs", job.slabs)?;
     // The cage builds at least about the slabs asked for: refuse a job
     // whose asked-for slabs alone hold too many voxels before building it.
-    let asked = job.slabs as u64 * (t as u64).pow(2) * n as u64;
-    if job.coverage.is_none() && asked > MAX_VOXELS {
-        return Err(OptionError::TooManyVoxels {
-            slabs: job.slabs,
-            resolution: t,
-            voxels: asked,
-            max: MAX_VOXELS,
-        }
-        .into());
+    let voxels = VoxelCount::asked(job.slabs, job.resolution, MAX_VOXELS);
+    if job.coverage.is_none() && voxels.total > MAX_VOXELS {
+        return Err(OptionError::TooManyVoxels(voxels).into());
     }
     if let Some(g) = job.coverage {
         if !(g > 0.0 && g <= 1.0) {
             return range(
                 "--coverage",
-                g.to_string(),
+                Num(g).to_string(),
                 "a fraction of the surface above 0, at most 1".into(),
             );
         }
@@ -328,8 +330,8 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
         if !(h.is_finite() && h > 0.0) {
             return range(
                 "--voxel-size",
-                h.to_string(),
-                "a positive number of metres".into(),
+                Num(h).to_string(),
+                "a positive number of meters".into(),
             );
         }
     }

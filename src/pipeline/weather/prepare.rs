@@ -1,9 +1,10 @@
 //! The stages of a job before the simulation runs: exposure maps, cage,
 //! slab grids, density and the simulation's initial state.
 
-use super::{check, Job, OptionError, WeatherJobError, MAX_VOXELS};
+use super::{check, Job, WeatherJobError, MAX_VOXELS};
 use crate::mesh::{Bvh, Mesh};
 use crate::pipeline::exposure::maps_for;
+use crate::pipeline::limits::VoxelCount;
 use crate::pipeline::quarry::load_stone;
 use crate::quarry::Stone;
 use crate::sim::{Inputs, Lattice, Params, Simulation};
@@ -76,15 +77,12 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         ),
     };
     crate::pipeline::slabs::warn_short(label, cage.covered, job.coverage, &coverage_tries);
-    let voxels = cage.surface.quads.len() as u64 * (rt as u64).pow(2) * rn as u64;
-    if voxels > MAX_VOXELS {
-        return Err(OptionError::TooManyVoxels {
-            slabs: job.slabs,
-            resolution: rt,
-            voxels,
-            max: MAX_VOXELS,
-        }
-        .into());
+    let slabs = cage.surface.quads.len();
+    if VoxelCount::voxels(slabs as u64, job.resolution) > MAX_VOXELS {
+        return Err(WeatherJobError::CageTooLarge {
+            path: label.to_path_buf(),
+            count: VoxelCount::built(slabs, Some(options.target), job.resolution, MAX_VOXELS),
+        });
     }
     let grids = SlabGrids::new(cage.slabs(), &cage.surface.quads, rt, rn);
     lap("cage", &mut stages);

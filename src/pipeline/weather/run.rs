@@ -2,7 +2,7 @@
 //! outputs and report.
 
 use super::assets::{epoch_vdb, write_assets, write_world, Epoch};
-use super::{Job, OptionError, Prepared, Report, WeatherJobError};
+use super::{Job, Prepared, Report, WeatherJobError};
 use crate::mesh::Mesh;
 use crate::pipeline::outputs::{Output, OutputError, Resampler, Weathered, Written};
 use crate::pipeline::quarry::load_stone;
@@ -159,7 +159,7 @@ fn advance(sim: &mut Simulation, to: u64, total: u64, job: &Job) -> Result<(), W
             tracing::info!(
                 "simulated {:.1} of {} years (step {} of {total})",
                 job.years * sim.state.step as f64 / total.max(1) as f64,
-                job.years,
+                crate::num::Num(job.years),
                 sim.state.step
             );
         }
@@ -173,7 +173,8 @@ pub const PROGRESS_SECONDS: f64 = 5.0;
 /// Writes `DIR/checkpoint.swck` of `sim`'s state, atomically.
 fn write_checkpoint(job: &Job, sim: &Simulation) -> Result<PathBuf, WeatherJobError> {
     let path = job.output.join("checkpoint.swck");
-    crate::io::write_atomic(&path, &sim.checkpoint()).map_err(|source| WeatherJobError::Write {
+    let bytes = sim.checkpoint_of(&super::resume::job_text(job));
+    crate::io::write_atomic(&path, &bytes).map_err(|source| WeatherJobError::Write {
         path: path.clone(),
         source,
     })?;
@@ -253,30 +254,17 @@ impl Run<'_> {
 }
 
 /// Restores `sim` from the checkpoint bytes `resume` (of `job.resume`),
-/// refusing one past the job's `total` steps.
+/// where the job resumes ([`super::resume::resume`]).
 fn resume_from(
     sim: &mut Simulation,
     job: &Job,
     resume: Option<&[u8]>,
     total: u64,
 ) -> Result<(), WeatherJobError> {
-    let (Some(bytes), Some(path)) = (resume, &job.resume) else {
-        return Ok(());
-    };
-    sim.resume(bytes).map_err(|source| WeatherJobError::Sim {
-        path: path.clone(),
-        source,
-    })?;
-    if sim.state.step > total {
-        return Err(OptionError::ResumePastEnd {
-            path: path.clone(),
-            step: sim.state.step,
-            total,
-            years: job.years,
-        }
-        .into());
+    match (resume, &job.resume) {
+        (Some(bytes), Some(path)) => super::resume::resume(sim, job, path, bytes, total),
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 /// Writes the final state: its grids as the last epoch, the asset files,

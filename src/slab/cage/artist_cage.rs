@@ -3,7 +3,7 @@
 
 use super::extrude::{extrude, inner_limit, thickness_limit};
 use super::{
-    check_length, measure, shell, warn_removed, Cage, CageError, CageOptions, CoverSamples,
+    check_lengths, measure, shell, warn_removed, Cage, CageError, CageOptions, CoverSamples,
     QuadMesh, MAX_SLABS,
 };
 use crate::mesh::{Bvh, Mesh};
@@ -33,16 +33,13 @@ fn artist_from(
     options: &CageOptions,
     given: Option<&CoverSamples>,
 ) -> Result<Cage, CageError> {
-    check_length("depth", options.depth)?;
-    check_length("margin", options.margin)?;
     let (_, lo, hi) = measure(mesh)?;
+    check_lengths(options, (hi - lo).length())?;
     if quads.quads.is_empty() {
         return Err(CageError::NoSurface);
     }
     if quads.quads.len() > MAX_SLABS as usize {
-        return Err(CageError::Count(
-            quads.quads.len().min(u32::MAX as usize) as u32
-        ));
+        return Err(CageError::TooManyQuads(quads.quads.len()));
     }
     let nv = quads.positions.len();
     for (qi, q) in quads.quads.iter().enumerate() {

@@ -5,7 +5,7 @@
 
 use super::extrude::{extrude, inner_limit, Tighten};
 use super::{
-    artist_cage::vertex_normals, check_length, inner, measure, nets, shell, warn_removed, Cage,
+    artist_cage::vertex_normals, check_options, inner, measure, nets, shell, warn_removed, Cage,
     CageError, CageOptions, CoverSamples, QuadMesh, Relaxation, Target, AUTO_LEVELS_PER_CELL,
     AUTO_ROUNDS, COLUMN_SMOOTHING, FINE_LEVELS_PER_CELL, LEVEL_PER_CELL, MAX_SLABS,
 };
@@ -33,8 +33,7 @@ fn automatic_from(
     options: &CageOptions,
     given: Option<&CoverSamples>,
 ) -> Result<Cage, CageError> {
-    check_length("depth", options.depth)?;
-    check_length("margin", options.margin)?;
+    check_options(mesh, options)?;
     let (area, lo, hi) = measure(mesh)?;
     let diagonal = (hi - lo).length();
     let margin = options.margin.meters(diagonal);
@@ -44,18 +43,19 @@ fn automatic_from(
     // parts thinner than a cell (the bunny's ears) fatten into the net
     // instead of falling between its grid nodes.
     let level_for = |cell: f64, per_cell: f64| margin.max(per_cell * cell);
+    // Too fine, either way, for the target asked for: the message names it.
+    let too_fine = || CageError::TooFine {
+        target: options.target,
+    };
     let net_at = |cell: f64, level: f64| {
-        nets::surface_net(&bvh, &winding, lo, hi, cell, level)
-            .ok_or(CageError::TooFine { size: cell })
+        nets::surface_net(&bvh, &winding, lo, hi, cell, level).ok_or_else(too_fine)
     };
     let checked = |net: QuadMesh| {
         if net.quads.is_empty() {
             return Err(CageError::NoSurface);
         }
         if net.quads.len() > MAX_SLABS as usize {
-            return Err(CageError::TooFine {
-                size: (area / net.quads.len() as f64).sqrt(),
-            });
+            return Err(too_fine());
         }
         Ok(net)
     };
@@ -63,9 +63,6 @@ fn automatic_from(
     let fit = |per_cell: f64| -> Result<(QuadMesh, f64), CageError> {
         let (net, cell) = match options.target {
             Target::Count(n) => {
-                if n == 0 || n > MAX_SLABS {
-                    return Err(CageError::Count(n));
-                }
                 let mut cell = (area / n as f64).sqrt();
                 let mut best: Option<(QuadMesh, f64)> = None;
                 for _ in 0..6 {
@@ -87,18 +84,7 @@ fn automatic_from(
                 }
                 best.ok_or(CageError::NoSurface)?
             }
-            Target::Size(s) => {
-                if !(s.is_finite() && s > 0.0) {
-                    return Err(CageError::Length {
-                        what: "slab size",
-                        value: s,
-                    });
-                }
-                if area / (s * s) > 4.0 * MAX_SLABS as f64 {
-                    return Err(CageError::TooFine { size: s });
-                }
-                (net_at(s, level_for(s, per_cell))?, s)
-            }
+            Target::Size(s) => (net_at(s, level_for(s, per_cell))?, s),
         };
         Ok((checked(net)?, cell))
     };

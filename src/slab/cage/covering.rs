@@ -12,7 +12,8 @@
 //! ([`Target::Count`] doubled, [`Target::Size`] divided by √2), or four
 //! times while the shortfall is over ten times what the goal allows
 //! (`steps_towards`; twice where four times would pass `max_slabs`), while
-//! the next count stays within `max_slabs`. The first cage whose
+//! the next count stays within `max_slabs` (a try the mesh cannot make,
+//! over [`super::MAX_SLABS`] slabs, ends them too). The first cage whose
 //! [`Cage::covered`] reaches the goal is kept; if none does, the one that
 //! covers the most (the earlier, fewer slabs, on a tie). Deterministic: each
 //! try is [`super::automatic()`], itself deterministic.
@@ -92,11 +93,18 @@ pub fn covering_with(
         for _ in 0..steps {
             opts.target = doubled(opts.target);
         }
-        let cage = automatic_with(mesh, &opts, samples)?;
+        let cage = match automatic_with(mesh, &opts, samples) {
+            Ok(cage) => cage,
+            // A try the mesh cannot make (over MAX_SLABS) ends the tries:
+            // the cages built so far stand, as when `max_slabs` ends them.
+            Err(CageError::TooFine { .. }) => break,
+            Err(e) => return Err(e),
+        };
         tracing::info!(
-            "{} slabs cover {:.6} (goal {goal})",
+            "{} slabs cover {:.6} (goal {})",
             cage.surface.quads.len(),
-            cage.covered
+            cage.covered,
+            crate::num::Num(goal)
         );
         tries.push(tried(&cage));
         let reached = cage.covered >= goal;

@@ -158,6 +158,7 @@ pub use tuning::*;
 
 use super::geometry::Slab;
 use crate::mesh::Mesh;
+use crate::num::Num;
 use glam::DVec3;
 
 /// Most slabs a cage may have.
@@ -169,15 +170,32 @@ pub enum CageError {
     Empty,
     #[error("the mesh has zero extent")]
     Flat,
-    #[error("slab count {0} must be between 1 and {MAX_SLABS}")]
+    /// A slab count asked for outside 1 to [`MAX_SLABS`].
+    #[error("--slabs {0}: expected 1 to {MAX_SLABS} slabs")]
     Count(u32),
-    #[error("{what} {value} must be a positive finite length")]
+    /// An artist's cage of more quads than a cage may have slabs.
+    #[error("{0} quads, more than the {MAX_SLABS} slabs a cage may have")]
+    TooManyQuads(usize),
+    /// A length (`what` the option that gave it: `--depth`, `--margin`,
+    /// `--slab-size`) that is not positive and finite.
+    #[error("{what} {}: expected a positive finite length", Num(*value))]
     Length { what: &'static str, value: f64 },
-    #[error("{what} {percent}% of the diagonal: at most {}%", 100.0 * MAX_FRACTION)]
+    /// A depth or margin as a fraction of the diagonal over [`MAX_FRACTION`].
+    #[error("{what} {}% of the diagonal: at most {}%", Num(*percent), Num(100.0 * MAX_FRACTION))]
     Fraction { what: &'static str, percent: f64 },
-    #[error("slab size {size} m is too small for this mesh (over {MAX_SLABS} slabs)")]
-    TooFine { size: f64 },
-    #[error("coverage goal {0} must be a fraction above 0 and at most 1")]
+    /// A depth or margin in meters over [`MAX_FRACTION`] of the diagonal,
+    /// `max` meters on this mesh.
+    #[error("{what} {} m: more than half the bounding-box diagonal; at most {} m ({}%) on this mesh", Num(*value), Num(*max), Num(100.0 * MAX_FRACTION))]
+    Meters {
+        what: &'static str,
+        value: f64,
+        max: f64,
+    },
+    /// A slab count or size that makes a net of more than [`MAX_SLABS`]
+    /// quads (or a grid too large to make it on).
+    #[error("{target}: too fine for this mesh, over the {MAX_SLABS} slabs a cage may have")]
+    TooFine { target: Target },
+    #[error("coverage goal {}: expected a fraction above 0 and at most 1", Num(*.0))]
     Goal(f64),
     #[error("the surface net found no surface (is the mesh smaller than one cell?)")]
     NoSurface,
@@ -239,20 +257,58 @@ impl Cage {
     }
 }
 
-fn check_length(what: &'static str, l: Length) -> Result<(), CageError> {
+/// Checks a depth or margin (`what`, the option that gives it) on a mesh
+/// of bounding-box diagonal `diagonal`: positive, finite and at most
+/// [`MAX_FRACTION`] of the diagonal, in meters or as a fraction.
+fn check_length(what: &'static str, l: Length, diagonal: f64) -> Result<(), CageError> {
     let value = match l {
         Length::Meters(v) | Length::Fraction(v) => v,
     };
     if !(value.is_finite() && value > 0.0) {
         return Err(CageError::Length { what, value });
     }
-    if matches!(l, Length::Fraction(f) if f > MAX_FRACTION) {
-        return Err(CageError::Fraction {
+    match l {
+        Length::Fraction(f) if f > MAX_FRACTION => Err(CageError::Fraction {
             what,
             percent: 100.0 * value,
-        });
+        }),
+        Length::Meters(m) if m > MAX_FRACTION * diagonal => Err(CageError::Meters {
+            what,
+            value: m,
+            max: MAX_FRACTION * diagonal,
+        }),
+        _ => Ok(()),
     }
-    Ok(())
+}
+
+/// Checks what the automatic cage of `mesh` is asked for before any of
+/// it is built: the depth and margin (positive, finite, at most
+/// [`MAX_FRACTION`] of the diagonal, in meters or as a fraction), the slab count
+/// (1 to [`MAX_SLABS`]) or size (positive, and not so small that the
+/// mesh's area holds over four times [`MAX_SLABS`] of its squares).
+/// [`automatic`] checks the same first; a caller with other work to do
+/// before the cage (the coverage samples) checks here to refuse at once.
+pub fn check_options(mesh: &Mesh, options: &CageOptions) -> Result<(), CageError> {
+    let (area, lo, hi) = measure(mesh)?;
+    check_lengths(options, (hi - lo).length())?;
+    match options.target {
+        Target::Count(n) if n == 0 || n > MAX_SLABS => Err(CageError::Count(n)),
+        Target::Size(s) if !(s.is_finite() && s > 0.0) => Err(CageError::Length {
+            what: "--slab-size",
+            value: s,
+        }),
+        Target::Size(s) if area / (s * s) > 4.0 * MAX_SLABS as f64 => Err(CageError::TooFine {
+            target: options.target,
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Checks the depth and margin of `options` (the options `--depth` and
+/// `--margin` give them) on a mesh of bounding-box diagonal `diagonal`.
+fn check_lengths(options: &CageOptions, diagonal: f64) -> Result<(), CageError> {
+    check_length("--depth", options.depth, diagonal)?;
+    check_length("--margin", options.margin, diagonal)
 }
 
 /// The largest depth or margin as a fraction of the bounding-box diagonal:
@@ -297,12 +353,26 @@ mod tests {
     #[test]
     fn lengths_and_targets_are_checked() {
         assert_eq!(Length::Fraction(0.5).meters(4.0), 2.0);
-        assert!(check_length("depth", Length::Meters(-1.0)).is_err());
-        assert!(check_length("depth", Length::Fraction(f64::NAN)).is_err());
+        assert!(check_length("--depth", Length::Meters(-1.0), 4.0).is_err());
+        assert!(check_length("--depth", Length::Fraction(f64::NAN), 4.0).is_err());
         assert!(matches!(
-            check_length("depth", Length::Fraction(5.0)),
+            check_length("--depth", Length::Fraction(5.0), 4.0),
             Err(CageError::Fraction { .. })
         ));
-        assert!(check_length("depth", Length::Fraction(0.5)).is_ok());
+        assert!(check_length("--depth", Length::Fraction(0.5), 4.0).is_ok());
+        // Meters go as far as the fraction does: half the diagonal.
+        assert!(check_length("--margin", Length::Meters(2.0), 4.0).is_ok());
+        let far = check_length("--margin", Length::Meters(1e9), 4.0).unwrap_err();
+        assert_eq!(
+            far.to_string(),
+            "--margin 1e9 m: more than half the bounding-box diagonal; at most 2 m (50%) on this mesh"
+        );
+        assert_eq!(
+            CageError::TooFine {
+                target: Target::Size(0.01622664374193047)
+            }
+            .to_string(),
+            "--slab-size 0.0162266 m: too fine for this mesh, over the 200000 slabs a cage may have"
+        );
     }
 }

@@ -44,6 +44,17 @@ pub enum Target {
     Size(f64),
 }
 
+/// As the command line gives it, for messages: `--slabs N` or
+/// `--slab-size S m`.
+impl std::fmt::Display for Target {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Target::Count(n) => write!(f, "--slabs {n}"),
+            Target::Size(s) => write!(f, "--slab-size {} m", crate::num::Num(*s)),
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CageOptions {
     pub target: Target,

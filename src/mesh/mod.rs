@@ -39,7 +39,7 @@ pub const MAX_COORDINATE: f64 = 1e12;
 pub enum InvalidMesh {
     #[error("the mesh has no triangles")]
     NoTriangles,
-    #[error("vertex {vertex} has a non-finite position {position}")]
+    #[error("vertex {vertex} has a non-finite position {}", crate::num::Nums3::from(*position))]
     NonFinite { vertex: usize, position: DVec3 },
     /// A coordinate so large that the extent, the diagonal and the voxel
     /// sizes derived from them would overflow or lose all precision.

@@ -167,8 +167,10 @@ fn resuming_a_checkpoint_gives_the_uninterrupted_result() {
         "checkpoint.swck: the checkpoint was made with --seed 1; this run has --seed 4",
     );
     // Another --intensity and --rain-dir: both named, each with both values.
+    // Both are refused from the checkpoint's header, before the setup.
     let resume = |extra: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_stoneweather"))
+        let start = std::time::Instant::now();
+        let out = Command::new(env!("CARGO_BIN_EXE_stoneweather"))
             .arg("weather")
             .arg(&mesh)
             .arg("-o")
@@ -184,7 +186,13 @@ fn resuming_a_checkpoint_gives_the_uninterrupted_result() {
             .args(["--resume", ck.to_str().unwrap()])
             .args(extra)
             .output()
-            .unwrap()
+            .unwrap();
+        assert!(
+            start.elapsed().as_secs_f64() < 2.0,
+            "refused after {:?}",
+            start.elapsed()
+        );
+        out
     };
     refused_resume(
         resume(&["--years", "4", "--intensity", "300", "--rain-dir", "1,0,0"]),

@@ -187,6 +187,21 @@ pub fn job_text(bytes: &[u8]) -> Result<String, CheckpointError> {
     }
 }
 
+/// The step checkpoint `bytes` was made at, read from its header alone
+/// (so that a job can refuse a checkpoint past its end before its setup).
+pub fn step(bytes: &[u8]) -> Result<u64, CheckpointError> {
+    let job = job_text(bytes)?;
+    let at = match job.is_empty() && bytes.get(8..12) == Some(&1u32.to_le_bytes()[..]) {
+        true => PREFIX,
+        false => PREFIX + 4 + job.len(),
+    };
+    bytes
+        .get(at..at + 8)
+        .and_then(|b| b.try_into().ok())
+        .map(u64::from_le_bytes)
+        .ok_or(CheckpointError::Magic)
+}
+
 /// Reads a checkpoint for a simulation of `n` voxels, `species` species and
 /// setup `key`.
 pub fn decode(bytes: &[u8], n: usize, species: usize, key: u64) -> Result<State, CheckpointError> {

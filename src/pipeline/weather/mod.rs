@@ -461,6 +461,9 @@ pub fn run_mesh(mesh: &Mesh, label: &Path, job: &Job) -> Result<Report, WeatherJ
         ),
         None => None,
     };
+    if let (Some(bytes), Some(path)) = (&resume, &job.resume) {
+        resume::check_early(job, path, bytes)?;
+    }
     let prepared = prepare(mesh, label, job)?;
     run_prepared(mesh, label, job, prepared, resume.as_deref())
 }

@@ -126,6 +126,39 @@ pub(super) fn resume(
     Ok(())
 }
 
+/// Refuses, from its header alone and before the job's setup, a checkpoint
+/// whose job text names other options than `job`'s, and one made past the
+/// job's `--years`. (A checkpoint of the same options but another mesh or
+/// stone file is refused once the setup's key is known, by [`resume`].)
+pub(super) fn check_early(job: &Job, path: &Path, bytes: &[u8]) -> Result<(), WeatherJobError> {
+    let refuse = |source| WeatherJobError::Sim {
+        path: path.to_path_buf(),
+        source: SimError::Checkpoint(source),
+    };
+    let stored = checkpoint::job_text(bytes).map_err(refuse)?;
+    if !stored.is_empty() {
+        let differences = differences(&stored, job);
+        if !differences.is_empty() {
+            return Err(OptionError::ResumeMismatch {
+                path: path.to_path_buf(),
+                differences,
+            }
+            .into());
+        }
+    }
+    let per_year = crate::sim::Params::new(job.environment).steps_per_year() as f64;
+    let step = checkpoint::step(bytes).map_err(refuse)?;
+    if step as f64 > (job.years.max(0.0) * per_year).round() {
+        return Err(OptionError::ResumePastEnd {
+            path: path.to_path_buf(),
+            at: step as f64 / per_year,
+            years: job.years,
+        }
+        .into());
+    }
+    Ok(())
+}
+
 /// What [`OptionError::ResumeMismatch`] says after `--resume PATH: `.
 pub(super) fn mismatch(differences: &[(String, String)]) -> String {
     if differences.is_empty() {

@@ -39,34 +39,70 @@ fn eroded_where(p: &Prepared, inside: impl Fn(DVec3) -> bool) -> f64 {
         .sum()
 }
 
-/// Mean recession (mm) of the front face, away from its edges, after
-/// `years` in `env`.
-fn front_recession(env: Environment, years: f64) -> f64 {
-    let mut j = job("marble", env, 24, 6);
-    // Wind-driven rain at 30° below the horizontal, toward -z.
-    j.rain_dir = Some(DVec3::new(0.0, -0.5, -0.866));
-    let mut p = prepared(&tombstone(), &j);
+/// Mean recession (mm) of the tombstone's upright front face and of its
+/// horizontal top, away from their edges, after `years` of `j`.
+fn recession(j: &Job, years: f64) -> (f64, f64) {
+    let mut p = prepared(&tombstone(), j);
     let steps = p.sim.steps_for(years);
     p.sim.run(steps);
-    let (x0, x1, y0, y1) = (0.04, 0.16, 0.04, 0.26);
-    let v = eroded_where(&p, |c| {
+    let (x0, x1) = (0.04, 0.16);
+    let (y0, y1) = (0.04, 0.26);
+    let front = eroded_where(&p, |c| {
         c.z > 0.07 && (x0..x1).contains(&c.x) && (y0..y1).contains(&c.y)
     });
-    1e3 * v / ((x1 - x0) * (y1 - y0))
+    let (z0, z1) = (0.02, 0.08);
+    let top = eroded_where(&p, |c| {
+        c.y > 0.27 && (x0..x1).contains(&c.x) && (z0..z1).contains(&c.z)
+    });
+    (
+        1e3 * front / ((x1 - x0) * (y1 - y0)),
+        1e3 * top / ((x1 - x0) * (z1 - z0)),
+    )
 }
 
+/// Under the default (wind-driven) rain, with the calibrated constants and
+/// no rate set by the environment: the upright faces of marble tombstones
+/// recede as Meierding (1993) measured, and their horizontal tops faster.
 #[test]
 fn marble_tombstones_recede_as_meierding_measured() {
-    let rural = front_recession(Environment::Rural, 100.0);
-    let industrial = front_recession(Environment::Industrial, 100.0);
+    let (rural, rural_top) = recession(&job("marble", Environment::Rural, 24, 6), 100.0);
+    let (industrial, industrial_top) =
+        recession(&job("marble", Environment::Industrial, 24, 6), 100.0);
     eprintln!(
-        "front-face recession in 100 years: rural {rural:.3} mm, industrial {industrial:.3} mm"
+        "recession in 100 years, upright face (top): rural {rural:.3} mm ({rural_top:.3}), \
+         industrial {industrial:.3} mm ({industrial_top:.3})"
     );
     assert!((0.2..=0.8).contains(&rural), "rural {rural} mm");
     assert!(
         (1.5..=4.5).contains(&industrial),
         "industrial {industrial} mm"
     );
+    assert!(rural_top > 1.5 * rural && industrial_top > 1.5 * industrial);
+}
+
+/// Recession follows from the processes, not from a rate per environment:
+/// with dissolution off (k = 0) marble recedes less than half as much, and
+/// granite, whose minerals barely dissolve, at least ten times less than
+/// marble under the same rain.
+#[test]
+fn recession_follows_from_dissolution_and_the_stone() {
+    let at = |stone: &str, dissolution: f64| {
+        let mut j = job(stone, Environment::Industrial, 24, 6);
+        j.intensity = 20.0;
+        j.gains.dissolution = dissolution;
+        recession(&j, 20.0).0
+    };
+    let (marble, no_dissolution, granite) =
+        (at("marble", 1.0), at("marble", 0.0), at("granite", 1.0));
+    eprintln!(
+        "upright face, 20 years at intensity 20: marble {marble:.3} mm, \
+         without dissolution {no_dissolution:.3} mm, granite {granite:.3} mm"
+    );
+    assert!(
+        marble > 0.0 && no_dissolution < 0.5 * marble,
+        "{marble} {no_dissolution}"
+    );
+    assert!(granite < 0.1 * marble, "granite {granite}, marble {marble}");
 }
 
 #[test]
@@ -90,7 +126,9 @@ fn a_granite_cube_rounds_off_at_its_edges() {
     let s = 0.2;
     let mesh = common::box_mesh(DVec3::ZERO, DVec3::splat(s), [6, 6, 6]);
     let mut j = job("granite", Environment::Industrial, 54, 6);
-    j.intensity = 10.0;
+    // Sound granite recedes by a few hundredths of a millimetre a century:
+    // the intensity brings the corners' rounding into 30 years.
+    j.intensity = 300.0;
     j.rain_dir = Some(DVec3::new(0.3, -1.0, 0.2));
     let mut p = prepared(&mesh, &j);
     let steps = p.sim.steps_for(30.0);
@@ -387,7 +425,8 @@ fn a_wetness_map_painted_dry_protects_the_top_of_the_column() {
 
 /// A gain scales its own process and no other: salt at gain 2 doubles the
 /// salt the exposure map brings into the stone and leaves the soot alone;
-/// erosion at gain 0 removes nothing where the default erodes.
+/// erosion at gain 0 stops the granular events and dissolution at gain 0
+/// the rain film's, so that with both nothing is removed.
 #[test]
 fn a_gain_scales_its_own_process_alone() {
     let mut j = job("limestone", Environment::Industrial, 24, 6);
@@ -399,11 +438,11 @@ fn a_gain_scales_its_own_process_alone() {
         p.sim.params.erosion = false;
         p.sim.run(p.sim.steps_for(5.0));
         let totals = p.sim.totals();
-        let all = |name: &str| {
+        let brought = |name: &str| {
             let i = p.sim.medium.species.iter().position(|s| s.name == name);
-            totals[i.unwrap()].all()
+            totals[i.unwrap()].brought()
         };
-        (all("salt"), all("carbon"))
+        (brought("salt"), brought("carbon"))
     };
     let (salt1, carbon1) = crusts("");
     let (salt2, carbon2) = crusts("salt=2");
@@ -423,7 +462,18 @@ fn a_gain_scales_its_own_process_alone() {
         p.sim.run(p.sim.steps_for(10.0));
         eroded_where(&p, |_| true)
     };
-    let (on, off) = (eroded(""), eroded("erosion=0"));
-    eprintln!("eroded: default {on:.3e} m³, erosion=0 {off:.3e} m³");
-    assert!(on > 0.0 && off == 0.0, "{on} {off}");
+    // Erosion's gain scales the granular events; the rain film's
+    // dissolution goes on, and stops only with dissolution's gain.
+    let (on, grains_off, off) = (
+        eroded(""),
+        eroded("erosion=0"),
+        eroded("erosion=0,dissolution=0"),
+    );
+    eprintln!(
+        "eroded: default {on:.3e} m³, erosion=0 {grains_off:.3e} m³, and dissolution=0 {off:.3e} m³"
+    );
+    assert!(
+        on > grains_off && grains_off > 0.0 && off == 0.0,
+        "{on} {grains_off} {off}"
+    );
 }

@@ -33,13 +33,26 @@ pub struct DepositSource {
     pub(crate) weight: f64,
 }
 
+/// The default rain's cone around the vertical, radians (45°): rain driven
+/// by winds from every side, so that an upright face open to the sky is
+/// wetted 0.18 as much as a horizontal top (the mean of max(0, n·ω) over
+/// the cone against that of the vertical). The driving-rain relation
+/// R_wdr ≈ 0.22 U R_h (ISO 15927-3) gives a fifth of the horizontal catch
+/// for a 3 m/s wind averaged over every side; with still, vertical rain an
+/// upright face would stay dry.
+pub const WIND_DRIVEN_SPREAD: f64 = std::f64::consts::FRAC_PI_4;
+/// The cone around a rain direction given (`--rain-dir`), radians (15°:
+/// drops do not all fall parallel).
+pub const DIRECTED_SPREAD: f64 = 15.0 * std::f64::consts::PI / 180.0;
+
 /// What the maps are computed from. [`Options::for_mesh`] gives the defaults.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
     /// Unit direction the rain falls in (0, -1, 0 for a Y-up mesh in still air).
     pub(crate) rain_dir: DVec3,
-    /// Half-angle of the cone of rain directions around `rain_dir`, radians
-    /// (default 15°: drops do not all fall parallel).
+    /// Half-angle of the cone of rain directions around `rain_dir`, radians:
+    /// [`WIND_DRIVEN_SPREAD`] for the default rain, [`DIRECTED_SPREAD`]
+    /// for a direction given.
     pub(crate) rain_spread: f64,
     /// Rays per vertex toward the rain and toward each deposit source (default 64).
     pub(crate) rays: usize,
@@ -70,8 +83,8 @@ impl Options {
     /// Rays per vertex toward the rain and toward the sky.
     pub const DEFAULT_RAYS: usize = 64;
 
-    /// The defaults for a mesh: rain straight down its up axis, the sky as the
-    /// deposit source.
+    /// The defaults for a mesh: wind-driven rain around its up axis
+    /// ([`WIND_DRIVEN_SPREAD`]), the sky as the deposit source.
     pub fn for_mesh(mesh: &Mesh) -> Options {
         let up = mesh.provenance.up_axis.vector();
         let (lo, hi) = mesh.bounds().unwrap_or((DVec3::ZERO, DVec3::ONE));
@@ -79,7 +92,7 @@ impl Options {
         let height = (hi - lo).dot(up).abs().max(1e-3 * diag);
         Options {
             rain_dir: -up,
-            rain_spread: 15f64.to_radians(),
+            rain_spread: WIND_DRIVEN_SPREAD,
             rays: Self::DEFAULT_RAYS,
             sources: vec![DepositSource {
                 direction: up,
@@ -93,12 +106,14 @@ impl Options {
         }
     }
 
-    /// Sets the rain direction, refusing zero or non-finite vectors.
+    /// Sets the rain direction (with the cone of [`DIRECTED_SPREAD`] around
+    /// it), refusing zero or non-finite vectors.
     pub fn with_rain_dir(mut self, d: DVec3) -> Result<Options, ExposureError> {
         if !d.is_finite() || d.length() < 1e-12 {
             return Err(ExposureError::RainDir(d));
         }
         self.rain_dir = d.normalize();
+        self.rain_spread = DIRECTED_SPREAD;
         Ok(self)
     }
 

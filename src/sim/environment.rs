@@ -8,21 +8,25 @@
 //! America", Annals of the Association of American Geographers 83(4):568-588,
 //! measured the recession of upright Vermont marble tombstones in 135
 //! Pennsylvania cemeteries: about 0.4 mm per 100 years in rural areas and up
-//! to 3.0 mm per 100 years in urban and industrial ones. Our presets:
+//! to 3.0 mm per 100 years in urban and industrial ones. The presets differ
+//! only in their pollution:
 //!
-//! | preset | recession R (mm / 100 yr) | pollution | rain | source |
-//! |---|---|---|---|---|
-//! | `rural` | 0.4 | 0.1 | 1.0 | Meierding 1993, rural cemeteries |
-//! | `urban` | 1.5 | 0.5 | 1.0 | our interpolation between Meierding's rural and industrial figures |
-//! | `industrial` | 3.0 | 1.0 | 1.0 | Meierding 1993, urban/industrial maximum |
+//! | preset | pollution | rain | source |
+//! |---|---|---|---|
+//! | `rural` | 0.1 | 1.0 | Meierding 1993, rural cemeteries |
+//! | `urban` | 0.5 | 1.0 | between Meierding's rural and industrial sites |
+//! | `industrial` | 1.0 | 1.0 | Meierding 1993, urban/industrial sites |
 //!
-//! R is the mean recession rate of a face fully exposed to the rain
-//! (wetness 1, decay weight Ω = 1, see [`super::erosion`]): the erosion
-//! hazard is scaled so that the expected volume removed per exposed area
-//! and year is `intensity × R × Ω`. Pollution raises the saturation level of
-//! the carbonates (acid deposition, [`super::dissolution`]) and the carbon
+//! Pollution raises the saturation level of the carbonates (acid
+//! deposition, [`super::state::Medium::new`]), so the rain's film dissolves
+//! more of a washed marble face ([`super::runoff`]) and the pores' water
+//! loosens more grains ([`super::erosion`]); it also sets the carbon
 //! deposited where the stone is sheltered ([`super::crust`]); rain scales
-//! the surface pressure in wet seasons.
+//! the surface pressure in wet seasons. No preset sets a recession rate:
+//! the constants of the processes ([`super::runoff::RUNOFF`],
+//! [`super::erosion::GRANULAR_RECESSION`]) are calibrated once, and the
+//! recession of marble, granite or sandstone in each environment follows
+//! from them (tests/weather.rs checks Meierding's range).
 //!
 //! # Time
 //!
@@ -73,13 +77,12 @@ impl Environment {
 
     /// The preset's climate (table above).
     pub fn climate(self) -> Climate {
-        let (mm_per_century, pollution) = match self {
-            Environment::Rural => (0.4, 0.1),
-            Environment::Urban => (1.5, 0.5),
-            Environment::Industrial => (3.0, 1.0),
+        let pollution = match self {
+            Environment::Rural => 0.1,
+            Environment::Urban => 0.5,
+            Environment::Industrial => 1.0,
         };
         Climate {
-            recession: mm_per_century * 1e-3 / (100.0 * YEAR),
             pollution,
             rain: 1.0,
             cycles_per_year: 2,
@@ -90,8 +93,6 @@ impl Environment {
 /// What an environment sets.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Climate {
-    /// Calibrated recession rate of a fully exposed face, m/s.
-    pub(crate) recession: f64,
     /// Pollution level in [0, 1] (SO₂ and soot).
     pub(crate) pollution: f64,
     /// Rain amount: surface pressure at wetness 1 in a wet season, in units
@@ -241,7 +242,7 @@ mod tests {
         );
         assert_eq!(p.steps_per_year(), 16);
         assert!(
-            Environment::Industrial.climate().recession > Environment::Rural.climate().recession
+            Environment::Industrial.climate().pollution > Environment::Rural.climate().pollution
         );
         assert_eq!(Environment::parse("urban"), Some(Environment::Urban));
     }

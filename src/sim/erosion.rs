@@ -1,18 +1,32 @@
-//! Decay and erosion (Dorsey et al. 1999, section 4.3.4).
+//! Decay and erosion (Dorsey et al. 1999, section 4.3.4: "a weighted
+//! average of [the time-averaged water] and various minerals present
+//! 'weakens' the stone by adding to the decay index d ... erosion events
+//! ... with a probability based on the decay index").
 //!
 //! * Time average of water: ⟨p⟩ relaxes toward p with a time constant of one
 //!   year, in every stone voxel.
 //! * Decay weight Ω_a = (⟨p⟩_a / (rain × mean season)) × (φ_a / φ̄) ×
-//!   (1 + ½ min(1, salt crust / 0.1 kg m⁻²)): water (1 on a face that the
-//!   rain reaches fully), porosity (porous beds weather faster) and salts
-//!   (crystallization pressure). The decay index grows as dd/dt = Ω / year.
+//!   (1 + ½ salt_a) × ([`SOUND`] + L_a / [`LOSS_SCALE`]): water (1 on a face
+//!   the rain reaches fully), porosity (porous beds weather faster), salts
+//!   (crystallization pressure: the crust's salt per area, or the pores
+//!   filled with crystallized salt, whichever is more), and the minerals'
+//!   state: L_a the share of the voxel's grain volume that dissolution has
+//!   taken out of it (1 − grains / (V s (1 − φ))), which leaves the grains
+//!   loose (marble's sugaring); sound stone weathers only by the water
+//!   (frost, wetting and drying) at [`SOUND`].
+//! * Decay index: d relaxes toward Ω with the time constant
+//!   [`DECAY_TIME`], so d is the time-averaged decay weight of the voxel,
+//!   and it is what sets the events.
 //! * Hazard: a surface voxel gets erosion events at the rate
-//!   λ_a = intensity × gain × R × Ω_a × Σ_faces 1 / (δ h_f), summed over its faces
-//!   toward air, h_f the voxel's edge across that face, δ = core + 5 × halo the
-//!   density one event removes, R the environment's calibrated recession rate
-//!   ([`super::environment`]). In expectation a face recedes at intensity × R
-//!   × Ω, and corners and edges (more faces toward air) lose volume faster:
-//!   corestones round off.
+//!   λ_a = intensity × gain × [`GRANULAR_RECESSION`] × d_a × Σ_faces 1 / (δ h_f),
+//!   summed over its faces toward air, h_f the voxel's edge across that
+//!   face, δ = core + 5 × halo the density one event removes. In
+//!   expectation a face recedes at intensity × B × d, whatever the voxel
+//!   size, and corners and edges (more faces toward air) lose volume
+//!   faster: corestones round off. The environment enters only through the
+//!   processes (acid rain's dissolution, salts): the constants are the same
+//!   for every preset. Where the rain washes, the film's dissolution
+//!   ([`super::runoff`]) recedes the surface besides.
 //! * Events: a voxel with hazard h = λ dt in a step has ⌊h + u⌋ events, u
 //!   uniform in [0, 1) from a hash of (seed, voxel, step) (expectation h), so
 //!   the same seed gives the same events whatever the thread count. `owed`
@@ -38,6 +52,19 @@ pub fn uniform(seed: u64, voxel: u64, step: u64) -> f64 {
     (crate::hash::mix64(z) >> 11) as f64 / (1u64 << 53) as f64
 }
 
+/// Decay weight of sound, wet stone, against that of stone whose grains
+/// dissolution has loosened by [`LOSS_SCALE`] (1 more).
+pub const SOUND: f64 = 0.1;
+/// The share of a voxel's grain volume dissolved that adds 1 to Ω.
+pub const LOSS_SCALE: f64 = 1e-3;
+/// Time constant of the decay index's average, s (one year).
+pub const DECAY_TIME: f64 = YEAR;
+/// Granular recession of a face at decay index 1, m/s (1 mm per century):
+/// with the default rain, about 0.03 mm per century on an upright face of
+/// sound granite or marble, the rest of marble's recession coming from
+/// dissolution.
+pub const GRANULAR_RECESSION: f64 = 1e-3 / (100.0 * YEAR);
+
 /// The water level at which Ω's water factor is 1: rain × mean season.
 fn water_reference(params: &Params) -> f64 {
     (params.climate.rain * params.season_mean()).max(1e-9)
@@ -55,10 +82,24 @@ fn weight_from(
 ) -> f64 {
     let water = state.mean_water[a] / reference;
     let pores = med.porosity[a] / med.storage;
-    let salt_at = (med.minerals() + super::state::SALT) + a * med.species_count();
+    let (ns, nm) = (med.species_count(), med.minerals());
+    let salt_at = (nm + super::state::SALT) + a * ns;
     let area = super::crust::area_of_mask(lat, mask, a).max(1e-12);
-    let salt = (state.crust[salt_at] / area / 0.1).min(1.0);
-    water * pores * (1.0 + 0.5 * salt)
+    let stone = lat.volume[a] * state.density[a];
+    let pore_volume = (stone * med.porosity[a]).max(1e-30);
+    let in_pores =
+        state.solid[salt_at] / med.species[nm + super::state::SALT].density / pore_volume;
+    let salt = (state.crust[salt_at] / area / 0.1).max(in_pores).min(1.0);
+    let grains: f64 = (0..nm)
+        .map(|i| state.solid[a * ns + i] / med.species[i].density)
+        .sum();
+    let expected = stone * (1.0 - med.porosity[a]);
+    let lost = if expected > 0.0 {
+        (1.0 - grains / expected).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    water * pores * (1.0 + 0.5 * salt) * (SOUND + lost / LOSS_SCALE)
 }
 
 /// Updates the averages and the decay index of the voxels of `ever` (those
@@ -110,31 +151,31 @@ pub fn decay(
         })
     });
     let omega = &omega[..];
+    let toward = 1.0 - (-dt / DECAY_TIME).exp();
     state
         .decay
         .par_chunks_mut(per)
         .enumerate()
-        .for_each(|(s, d)| ever.each(s, per, |l| d[l] += omega[s * per + l] * dt / YEAR));
+        .for_each(|(s, d)| ever.each(s, per, |l| d[l] += (omega[s * per + l] - d[l]) * toward));
 }
 
-/// Draws the step's erosion events on the surface voxels of `visit` and
-/// lowers the density; `omega` are the decay weights [`decay`] wrote this
-/// step, `masks` the exposure masks of the density before erosion
+/// Draws the step's erosion events on the surface voxels of `visit` from
+/// their decay index (after [`decay`] updated it this step) and lowers the
+/// density; `masks` are the exposure masks of the density before erosion
 /// ([`super::state::exposed_masks`]). Returns the voxels whose density fell
 /// to 0, in increasing order.
 pub fn erode(
     cx: StepContext,
     params: &Params,
     masks: &[u8],
-    omega: &[f64],
     seed: u64,
     state: &mut State,
     dt: f64,
 ) -> Vec<u32> {
     let (lat, med, zones, visit) = cx.parts();
     let delta = params.event_core + 5.0 * params.event_halo;
-    let rate =
-        params.intensity * params.gains.erosion * params.climate.recession / delta.max(1e-12);
+    let rate = params.intensity * params.gains.erosion * GRANULAR_RECESSION / delta.max(1e-12);
+    let decay_index = &state.decay;
     let step = state.step;
     let per = lat.per_slab;
     // Phase 1: hazard and events per surface voxel.
@@ -155,7 +196,7 @@ pub fn erode(
                     .filter(|d| m & (1 << d) != 0)
                     .map(|d| 1.0 / e[d / 2].max(1e-12))
                     .sum();
-                let hazard = rate * omega[a] * inv * dt;
+                let hazard = rate * decay_index[a] * inv * dt;
                 // Keyed by the voxel's place in its slab grid, not by where
                 // the lattice stores it: the draws do not depend on the order.
                 let key = lat.grid_index(a) as u64;

@@ -8,8 +8,8 @@
 //!
 //! | process | what it scales |
 //! |---|---|
-//! | `erosion` | the erosion hazard, intensity × gain × R × Ω ([`super::erosion`]) |
-//! | `dissolution` | every mineral's dissolution rate k ([`super::dissolution`]), iron apart |
+//! | `erosion` | the granular erosion hazard, intensity × gain × B × d ([`super::erosion`]) |
+//! | `dissolution` | every mineral's dissolution rate k ([`super::dissolution`]), iron apart, and the rain film's dissolution of washed faces ([`super::runoff`]) |
 //! | `iron` | the release rate of ferrous iron ([`super::iron`]) |
 //! | `salt` | the salt the exposure map deposits ([`super::crust`]) |
 //! | `soot` | the soot the deposit map settles ([`super::crust`]) |

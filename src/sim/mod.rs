@@ -13,6 +13,8 @@
 //! * `dissolution`: dC/dt = k(m − C) (the sign the text means);
 //! * [`transport`]: convection-diffusion of the dissolved load;
 //! * `crust`: recrystallization at the surface, salts, soot;
+//! * `runoff`: the rain that washes the surface: flushed pore water,
+//!   redissolved crusts, the film's dissolution of the exposed grains;
 //! * `iron`: mobile iron and yellowing;
 //! * `erosion`: decay index and erosion events;
 //! * [`checkpoint`]: saving and resuming the state;
@@ -45,6 +47,7 @@ pub(crate) mod lattice;
 pub(crate) mod moisture;
 #[doc(hidden)]
 pub mod reference;
+pub(crate) mod runoff;
 pub(crate) mod state;
 mod step;
 pub mod transport;
@@ -87,13 +90,26 @@ pub struct Totals {
     pub(crate) dissolved: f64,
     pub(crate) crust: f64,
     pub(crate) removed: f64,
-    /// Brought in minus washed off (external species).
+    /// Brought in minus washed off (brought: external species only).
     pub(crate) external: f64,
+    /// Brought in by the environment.
+    pub(crate) brought: f64,
 }
 
 impl Totals {
+    /// What the stone holds and erosion removed, kg.
     pub fn all(&self) -> f64 {
         self.solid + self.dissolved + self.crust + self.removed
+    }
+
+    /// What the environment brought, kg.
+    pub fn brought(&self) -> f64 {
+        self.brought
+    }
+
+    /// What the runoff and the rain washed off, kg.
+    pub fn washed(&self) -> f64 {
+        self.brought - self.external
     }
 }
 
@@ -287,6 +303,7 @@ impl Simulation {
                 crust: sum(&st.crust, i),
                 removed: st.removed[i],
                 external: st.brought[i] - st.washed[i],
+                brought: st.brought[i],
             })
             .collect()
     }

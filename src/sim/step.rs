@@ -7,7 +7,7 @@ use super::active::{self, Active};
 use super::context::StepContext;
 use super::lattice::Lattice;
 use super::state::{self, Medium, State, Zone};
-use super::{crust, dissolution, erosion, front, transport, Params, Scratch, Simulation};
+use super::{crust, dissolution, erosion, front, runoff, transport, Params, Scratch, Simulation};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -307,7 +307,11 @@ fn decay_and_erosion(
     omega: &mut Vec<f64>,
 ) {
     let Fixed {
-        lat, med, params, ..
+        lat,
+        med,
+        params,
+        season,
+        ..
     } = *f;
     let dt = params.dt();
     let cx = StepContext {
@@ -316,21 +320,36 @@ fn decay_and_erosion(
         zones: &sets.zones,
         visit: sets.visit(),
     };
+    let washed_away = runoff::wash(cx, params, &sets.masks, season, dt, st);
+    uncover(lat, med, sets, st, &washed_away);
+    let cx = StepContext {
+        lat,
+        med,
+        zones: &sets.zones,
+        visit: sets.visit(),
+    };
     erosion::decay(cx.visiting(sets.ever()), params, &sets.masks, st, dt, omega);
     if params.erosion {
-        let gone = erosion::erode(cx, params, &sets.masks, omega, seed, st, dt);
-        if !gone.is_empty() {
-            let changes = sets.eroded(lat, st, &gone);
-            // Moist voxels that erosion uncovered give their water to the air.
-            for &(a, before, after) in &changes {
-                if before == Zone::Moist && after != Zone::Moist {
-                    let a = a as usize;
-                    st.water.evaporation += med.storage * lat.volume[a] * st.pressure[a];
-                }
-            }
-            sets.apply(lat, &changes);
+        let gone = erosion::erode(cx, params, &sets.masks, seed, st, dt);
+        uncover(lat, med, sets, st, &gone);
+    }
+}
+
+/// Updates the zones and masks around the voxels of `gone` (in increasing
+/// order), whose stone is gone.
+fn uncover(lat: &Lattice, med: &Medium, sets: &mut Active, st: &mut State, gone: &[u32]) {
+    if gone.is_empty() {
+        return;
+    }
+    let changes = sets.eroded(lat, st, gone);
+    // Moist voxels that erosion uncovered give their water to the air.
+    for &(a, before, after) in &changes {
+        if before == Zone::Moist && after != Zone::Moist {
+            let a = a as usize;
+            st.water.evaporation += med.storage * lat.volume[a] * st.pressure[a];
         }
     }
+    sets.apply(lat, &changes);
 }
 
 /// In a dry season: moist voxels (of `visit`) whose pressure fell below the

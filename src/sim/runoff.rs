@@ -1,0 +1,186 @@
+//! Rain that washes: the water that runs off a wetted surface, and what it
+//! carries away (Dorsey et al. 1999, section 2: "rain washes the exposed
+//! surfaces"; section 4.3.3 leaves the surface's water to the exposure map).
+//!
+//! The paper's surface is a Dirichlet boundary for the pressure and a sink
+//! for nothing: the solute the water brings up stays there. Real marble
+//! loses most of its mass where the rain reaches it, by dissolution into the
+//! film of rain running over it, and keeps its crusts where it is sheltered.
+//! So in every step, a surface voxel of wetness `w` with exposed area `A`
+//! (its faces toward air) is run over by
+//!
+//!   Q = [`RUNOFF`] × w × (season / mean season) × Δt / year × A   (m³)
+//!
+//! of clean (acid) rain water, which
+//!
+//! * **flushes the pore water**: the dissolved load leaves in the share
+//!   Q / (Q + W) of it, W the voxel's pore water (the inflowing rain is clean
+//!   water, not the surface voxel's saturated solution);
+//! * **redissolves soluble crusts**: up to Q × m_i of each species' crust
+//!   (salts at once, carbonate crusts slowly; insoluble soot is washed off
+//!   mechanically by [`super::crust::deposit`]);
+//! * **dissolves the exposed grains**: each mineral i gives the film
+//!   Q × m_i × (1 − e^{−k_i t_c}) × share_i × gain, its saturation m_i
+//!   (raised by acid deposition, [`super::state::Medium::new`]) reached as
+//!   far as its rate k_i allows in the film's contact time t_c =
+//!   [`FILM_CONTACT`], in proportion to its share of the grain volume; the
+//!   stone volume dissolved lowers the voxel's density by
+//!   ΔV / (V (1 − φ)). Calcite saturates in seconds, dolomite in part,
+//!   quartz and feldspars not at all: marble recedes where it is washed,
+//!   granite and sandstone barely.
+//!
+//! Everything the runoff carries is counted as washed off, so each species
+//! still balances. The recession this gives is set by the flux through the
+//! exposed area, not by the voxels' size: the same at any resolution.
+//!
+//! Calibration: Meierding (1993) measured upright Vermont-marble tombstones
+//! receding 0.4 mm per century in rural Pennsylvania and up to 3 mm in
+//! industrial cities. Under the default rain (wind-driven, so an upright
+//! face has wetness 0.18) [`RUNOFF`] = 0.87 m a year gives an upright
+//! marble face about 0.5 mm per century rural and 1.7 mm industrial
+//! (tests/weather.rs); a horizontal top, wetness 1, several times as much.
+
+use super::context::StepContext;
+use super::crust::area_of_mask;
+use super::environment::{Params, YEAR};
+use super::state::{State, Zone, CARBON};
+use rayon::prelude::*;
+
+/// Rain water that runs over a face of wetness 1 in a year, m (m³ per m²):
+/// most of about a metre of rain, which wets the stone and runs off it.
+pub const RUNOFF: f64 = 0.87;
+/// Contact time of the film of runoff with the grains it passes, s.
+pub const FILM_CONTACT: f64 = 600.0;
+/// Below this fraction of its initial density a voxel the film dissolves
+/// is gone (its insoluble residue falls off with it).
+const GONE: f64 = 1e-3;
+
+/// What one slab's voxels gave the runoff.
+#[derive(Default)]
+struct Tally {
+    /// kg per species.
+    washed: Vec<f64>,
+    /// kg per species left in voxels that were dissolved away.
+    removed: Vec<f64>,
+    /// Stone volume dissolved, m³.
+    volume: f64,
+    gone: Vec<u32>,
+}
+
+/// Washes the surface voxels of `visit` for a step of `dt` seconds at
+/// season `season`; `masks` are the exposure masks of the current density.
+/// With `params.erosion`, the grains the film dissolves lower the density,
+/// and the voxels dissolved away are returned in increasing order.
+pub fn wash(
+    cx: StepContext,
+    params: &Params,
+    masks: &[u8],
+    season: f64,
+    dt: f64,
+    state: &mut State,
+) -> Vec<u32> {
+    let (lat, med, zones, visit) = cx.parts();
+    if season <= 0.0 {
+        return Vec::new();
+    }
+    let ns = med.species_count();
+    let nm = med.minerals();
+    let per = lat.per_slab;
+    let flow = RUNOFF * season / params.season_mean().max(1e-12) * dt / YEAR;
+    let gain = params.intensity * params.gains.dissolution;
+    // The share of saturation each species reaches in the film.
+    let reach: Vec<f64> = med
+        .species
+        .iter()
+        .map(|s| 1.0 - (-s.rate.max(0.0) * FILM_CONTACT).exp())
+        .collect();
+    let reach = &reach;
+    let p = &state.pressure;
+    let tallies: Vec<Tally> = state
+        .density
+        .par_chunks_mut(per)
+        .zip(state.solid.par_chunks_mut(per * ns))
+        .zip(state.dissolved.par_chunks_mut(per * ns))
+        .zip(state.crust.par_chunks_mut(per * ns))
+        .enumerate()
+        .map(|(s, (((den, sol), dis), cr))| {
+            let mut t = Tally {
+                washed: vec![0.0; ns],
+                removed: vec![0.0; ns],
+                ..Tally::default()
+            };
+            visit.each(s, per, |l| {
+                let a = s * per + l;
+                let w = med.wetness[a];
+                if zones[a] != Zone::Surface || w.is_nan() || w <= 0.0 {
+                    return;
+                }
+                let q = flow * w * area_of_mask(lat, masks[a], a);
+                if q.is_nan() || q <= 0.0 {
+                    return;
+                }
+                let pore = med.storage * lat.volume[a] * p[a].max(0.0);
+                let flushed = q / (q + pore);
+                for i in 0..ns {
+                    let at = l * ns + i;
+                    let out = dis[at] * flushed;
+                    dis[at] -= out;
+                    t.washed[i] += out;
+                    if i != nm + CARBON {
+                        let m = med.species[i].saturation.max(0.0);
+                        let out = cr[at].min(q * m);
+                        cr[at] -= out;
+                        t.washed[i] += out;
+                    }
+                }
+                if !params.erosion {
+                    return;
+                }
+                let grains: f64 = (0..nm)
+                    .map(|i| sol[l * ns + i] / med.species[i].density)
+                    .sum();
+                if grains.is_nan() || grains <= 0.0 {
+                    return;
+                }
+                let mut dissolved_volume = 0.0;
+                for i in 0..nm {
+                    let at = l * ns + i;
+                    let sp = &med.species[i];
+                    let share = sol[at] / sp.density / grains;
+                    let out = (q * sp.saturation.max(0.0) * reach[i] * share * gain).min(sol[at]);
+                    if out > 0.0 {
+                        sol[at] -= out;
+                        t.washed[i] += out;
+                        dissolved_volume += out / sp.density;
+                    }
+                }
+                let solid_volume = lat.volume[a] * (1.0 - med.porosity[a]).max(1e-9);
+                let drop = (dissolved_volume / solid_volume).min(den[l]);
+                den[l] -= drop;
+                t.volume += drop * lat.volume[a];
+                if den[l] <= GONE * med.density0[a] {
+                    t.volume += den[l] * lat.volume[a];
+                    den[l] = 0.0;
+                    for i in 0..ns {
+                        for pool in [&mut *sol, &mut *dis, &mut *cr] {
+                            t.removed[i] += pool[l * ns + i];
+                            pool[l * ns + i] = 0.0;
+                        }
+                    }
+                    t.gone.push(a as u32);
+                }
+            });
+            t
+        })
+        .collect();
+    let mut gone = Vec::new();
+    for t in tallies {
+        for i in 0..ns {
+            state.washed[i] += t.washed[i];
+            state.removed[i] += t.removed[i];
+        }
+        state.eroded_volume += t.volume;
+        gone.extend(t.gone);
+    }
+    gone
+}

@@ -97,7 +97,9 @@ fn stats(map: &[f32], ids: &[usize]) -> (f32, f32) {
 fn rain_from_above_wets_the_top_and_spares_the_underside_and_the_overhang() {
     let m = capped_column();
     let n = vertex_normals(&m);
-    let maps = exposure::compute(&m, &Options::for_mesh(&m)).unwrap();
+    // Still air: the rain falls straight down (in its 15° cone).
+    let still = Options::for_mesh(&m).with_rain_dir(-DVec3::Y).unwrap();
+    let maps = exposure::compute(&m, &still).unwrap();
     let inner = |q: DVec3, lim: f64| q.x.abs() < lim && q.z.abs() < lim;
     let top = select(&m, &n, |q, n| {
         n.y > 0.99 && (q.y - 1.1).abs() < 1e-9 && inner(q, 0.69)
@@ -134,6 +136,26 @@ fn rain_from_above_wets_the_top_and_spares_the_underside_and_the_overhang() {
     for map in [&maps.wetness, &maps.deposit, &maps.salt] {
         assert!(map.iter().all(|v| (0.0..=1.0).contains(v)));
     }
+    // The default rain is driven by winds from every side (a 45° cone): it
+    // reaches under the overhang, less than the open rim, and the upright
+    // sides at 0.18 of the top; undersides stay dry.
+    let windy = exposure::compute(&m, &Options::for_mesh(&m)).unwrap();
+    let (_, windy_sheltered) = stats(&windy.wetness, &sheltered);
+    let (windy_rim, _) = stats(&windy.wetness, &open_rim);
+    assert!(
+        windy_sheltered > 0.0 && windy_sheltered < 0.8 * windy_rim,
+        "sheltered {windy_sheltered}, open rim {windy_rim}"
+    );
+    assert_eq!(stats(&windy.wetness, &bottom).1, 0.0);
+    assert_eq!(stats(&windy.wetness, &cap_under).1, 0.0);
+    let upright = select(&m, &n, |q, n| {
+        n.x > 0.99 && (q.x - 1.0).abs() < 1e-9 && q.y > 0.05 && q.y < 0.15 && q.z.abs() < 0.8
+    });
+    let (up_lo, up_hi) = stats(&windy.wetness, &upright);
+    assert!(
+        up_lo > 0.1 && up_hi < 0.3,
+        "upright sides {up_lo} to {up_hi}, expected about 0.18"
+    );
     // Slanted rain falling toward +x wets the cap's -x face and not its +x face.
     let slanted = Options::for_mesh(&m)
         .with_rain_dir(DVec3::new(1.0, -1.0, 0.0))

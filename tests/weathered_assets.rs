@@ -33,7 +33,7 @@ fn weather_column(dir: &Path, extra: &[&str]) -> Value {
         "--environment",
         "industrial",
         "--intensity",
-        "50",
+        "8",
     ];
     args.extend_from_slice(extra);
     stoneweather_ok(&args);

@@ -143,11 +143,10 @@ pub fn wash(
                     return;
                 }
                 let mut dissolved_volume = 0.0;
-                for i in 0..nm {
+                for (i, (sp, reach)) in med.species.iter().zip(reach).enumerate().take(nm) {
                     let at = l * ns + i;
-                    let sp = &med.species[i];
                     let share = sol[at] / sp.density / grains;
-                    let out = (q * sp.saturation.max(0.0) * reach[i] * share * gain).min(sol[at]);
+                    let out = (q * sp.saturation.max(0.0) * reach * share * gain).min(sol[at]);
                     if out > 0.0 {
                         sol[at] -= out;
                         t.washed[i] += out;

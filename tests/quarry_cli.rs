@@ -155,3 +155,51 @@ fn slices_open_in_openimageio() {
         assert!(dev.iter().all(|&d| d > 2.0), "{stone}: flat slice {dev:?}");
     }
 }
+
+/// Every stone-file number the hardening review found to panic inside the
+/// noise code (or to be accepted silently), given to `weather --stone`:
+/// refused before any work, exit status 1, one line naming the file and the
+/// field, within two seconds, nothing written.
+#[test]
+fn every_extreme_pattern_number_is_refused_by_weather_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = shared_mesh("teapot.obj");
+    for (preset, field, value) in [
+        ("granite", "grain", "1e-30"),
+        ("granite", "grain", "1e300"),
+        ("marble", "turbulence", "1e300"),
+        ("marble", "turbulence", "1e20"),
+        ("marble", "warp", "1e18"),
+        ("marble", "spacing", "1e-19"),
+        ("sandstone", "lamina", "1e-30"),
+        ("sandstone", "spacing", "1e-30"),
+        ("limestone", "seam_scale", "1e-30"),
+        ("limestone", "fossil_size", "1e-30"),
+    ] {
+        let text =
+            std::fs::read_to_string(repo().join(format!("fixtures/stones/{preset}.toml"))).unwrap();
+        let edited: Vec<String> = text
+            .lines()
+            .map(|l| match l.split_once('=') {
+                Some((key, _)) if key.trim() == field => format!("{field} = {value}"),
+                _ => l.to_string(),
+            })
+            .collect();
+        let stone = dir.path().join(format!("{preset}-{field}-{value}.toml"));
+        std::fs::write(&stone, edited.join("\n")).unwrap();
+        let out = dir.path().join("out");
+        let start = std::time::Instant::now();
+        let r = stoneweather(&[&"weather", &mesh, &"-o", &out, &"--stone", &stone]);
+        let err = String::from_utf8_lossy(&r.stderr).into_owned();
+        assert_eq!(r.status.code(), Some(1), "{field} = {value}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(
+            err.contains(stone.file_name().unwrap().to_str().unwrap())
+                && err.contains(&format!("pattern.{field} is"))
+                && !err.contains("panicked"),
+            "{field} = {value}: {err}"
+        );
+        assert!(start.elapsed().as_secs_f64() < 2.0, "{field} = {value}: {:?}", start.elapsed());
+        assert!(!out.exists());
+    }
+}

@@ -9,10 +9,11 @@
 
 /// Peak resident bytes of a weathering run per slab voxel: the simulation's
 /// state, lattice links and species, the density field and the world grids
-/// resampled at the end. The sphinx-sized run (10.13 million voxels, 32³
-/// slabs) peaks at 7.6 GB (docs/benchmarks.md, "What a fine cage costs the
-/// simulation"), 750 bytes a voxel; rounded up.
-pub const WEATHER_BYTES_PER_VOXEL: u64 = 800;
+/// resampled at the end. The sphinx-sized century (10.13 million voxels,
+/// 32³ slabs, every output) peaks at 9.69 GB (docs/benchmarks.md, "The
+/// sphinx-sized century with rain that washes"), 956 bytes a voxel;
+/// rounded up.
+pub const WEATHER_BYTES_PER_VOXEL: u64 = 1000;
 
 const GIB: f64 = 1024.0 * 1024.0 * 1024.0;
 

@@ -287,6 +287,14 @@ fn main() -> ExitCode {
         .with_ansi(std::io::stderr().is_terminal())
         .with_writer(std::io::stderr)
         .init();
+    // A reader that catches a third-party parser's panic reports it as one
+    // error line; the default hook would print it and a backtrace first.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !stoneweather::io::guard::is_caught() {
+            default_hook(info);
+        }
+    }));
     stoneweather::pipeline::interrupt::install();
     if let Err(e) = stoneweather::io::paths::allow(&cli.allow_path) {
         eprintln!("stoneweather: error: {e}");

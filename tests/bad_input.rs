@@ -715,3 +715,27 @@ fn cage_and_band_options_are_refused_by_name() {
     );
     assert!(!cage.exists() && !out.exists() && !vdb.exists());
 }
+
+/// Files the fuzz targets found to panic inside the glTF and USD crates
+/// (kept in the corpus): each is refused in one line naming the file, with
+/// no panic message or backtrace on stderr.
+#[test]
+fn third_party_panics_are_one_line_refusals() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus");
+    for (file, library) in [
+        ("gltf/crash-gltf-json-primitive-index.gltf", "glTF"),
+        ("usd/crash-openusd-token-index.usdc", "USD"),
+    ] {
+        let path = corpus.join(file);
+        let out = stoneweather(&[&"inspect", &path]);
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(1), "{file}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{file}: {err}");
+        assert!(
+            err.contains(&format!("the {library} library failed (panicked)"))
+                && err.contains(path.file_name().unwrap().to_str().unwrap())
+                && !err.contains("stack backtrace"),
+            "{file}: {err}"
+        );
+    }
+}

@@ -199,7 +199,11 @@ fn every_extreme_pattern_number_is_refused_by_weather_in_one_line() {
                 && !err.contains("panicked"),
             "{field} = {value}: {err}"
         );
-        assert!(start.elapsed().as_secs_f64() < 2.0, "{field} = {value}: {:?}", start.elapsed());
+        assert!(
+            start.elapsed().as_secs_f64() < 2.0,
+            "{field} = {value}: {:?}",
+            start.elapsed()
+        );
         assert!(!out.exists());
     }
 }

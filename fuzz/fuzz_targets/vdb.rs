@@ -1,6 +1,7 @@
 #![no_main]
 //! Fuzzes the vdb reader through the harness the corpus test shares.
 
+#[allow(dead_code)]
 #[path = "../harness.rs"]
 mod harness;
 

@@ -12,6 +12,7 @@ pub(crate) mod cage;
 pub mod exr;
 pub(crate) mod gltf;
 pub mod gltf_write;
+pub mod guard;
 pub mod obj;
 pub mod obj_write;
 pub mod paths;

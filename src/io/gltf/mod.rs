@@ -62,7 +62,14 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Mesh, ReadError> {
     } else {
         MeshFormat::Gltf
     };
-    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice(bytes).map_err(|e| {
+    let parsed = crate::io::guard::caught(|| gltf::Gltf::from_slice(bytes)).map_err(|msg| {
+        ReadError::malformed(
+            path,
+            Location::File,
+            format!("the glTF library failed (panicked) reading this file: {msg}"),
+        )
+    })?;
+    let gltf::Gltf { document, blob } = parsed.map_err(|e| {
         ReadError::malformed(
             path,
             Location::File,

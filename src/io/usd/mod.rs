@@ -149,26 +149,19 @@ fn guarded<T>(
     let name = path.to_str().ok_or_else(|| {
         ReadError::unsupported(path, Location::File, "the path is not valid UTF-8")
     })?;
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+    let outcome = crate::io::guard::caught(|| {
         if format == MeshFormat::Usdc {
             usdc_precheck::check_values(&crate::io::read_bytes(path)?, path)?;
         }
         read(name, format)
-    }));
+    });
     match outcome {
         Ok(result) => result,
-        Err(payload) => {
-            let msg = payload
-                .downcast_ref::<String>()
-                .map(String::as_str)
-                .or_else(|| payload.downcast_ref::<&str>().copied())
-                .unwrap_or("(no message)");
-            Err(ReadError::malformed(
-                path,
-                Location::File,
-                format!("the USD library failed (panicked) reading this file: {msg}"),
-            ))
-        }
+        Err(msg) => Err(ReadError::malformed(
+            path,
+            Location::File,
+            format!("the USD library failed (panicked) reading this file: {msg}"),
+        )),
     }
 }
 

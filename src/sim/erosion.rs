@@ -90,9 +90,7 @@ fn weight_from(
     let in_pores =
         state.solid[salt_at] / med.species[nm + super::state::SALT].density / pore_volume;
     let salt = (state.crust[salt_at] / area / 0.1).max(in_pores).min(1.0);
-    let grains: f64 = (0..nm)
-        .map(|i| state.solid[a * ns + i] / med.species[i].density)
-        .sum();
+    let grains = med.grain_volume(&state.solid[a * ns..(a + 1) * ns]);
     let expected = stone * (1.0 - med.porosity[a]);
     let lost = if expected > 0.0 {
         (1.0 - grains / expected).clamp(0.0, 1.0)

@@ -136,9 +136,7 @@ pub fn wash(
                 if !params.erosion {
                     return;
                 }
-                let grains: f64 = (0..nm)
-                    .map(|i| sol[l * ns + i] / med.species[i].density)
-                    .sum();
+                let grains = med.grain_volume(&sol[l * ns..(l + 1) * ns]);
                 if grains.is_nan() || grains <= 0.0 {
                     return;
                 }

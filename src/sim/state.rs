@@ -285,6 +285,14 @@ impl Medium {
     pub fn minerals(&self) -> usize {
         self.species.len() - EXTERNAL.len()
     }
+
+    /// The volume of a voxel's mineral grains, m³, from its pools of one
+    /// kind (`[species]`, kg): Σ over the minerals of mass / density.
+    pub(crate) fn grain_volume(&self, pools: &[f64]) -> f64 {
+        (0..self.minerals())
+            .map(|i| pools[i] / self.species[i].density)
+            .sum()
+    }
 }
 
 impl State {

@@ -282,22 +282,59 @@ fn sandstone_erodes_deeper_in_its_porous_beds() {
     assert!(porous > 1.2 * sound && sound > 0.0, "{porous} {sound}");
 }
 
+/// The paper's Figure 9 and the real pattern of black crusts: rain from the
+/// front washes it, so the front recedes more while gypsum (sulfation of
+/// the calcite) and soot stay on the sheltered back and under the capital.
 #[test]
-fn a_column_in_the_rain_erodes_more_on_its_front() {
+fn a_column_in_the_rain_erodes_its_front_and_crusts_where_sheltered() {
     let label = Path::new("<embedded demo>/column.obj");
     let mesh = stoneweather::io::obj::parse(stoneweather::pipeline::demo::DEMO_OBJ, label).unwrap();
     let (lo, hi) = mesh.bounds().unwrap();
     let mid = (lo + hi) * 0.5;
     let mut j = job("limestone", Environment::Industrial, 60, 5);
-    j.intensity = 200.0;
+    j.intensity = 20.0;
     // Rain from the front (+z side), falling toward -z.
     j.rain_dir = Some(DVec3::new(0.0, -0.6, -0.8));
     let mut p = prepared(&mesh, &j);
     p.sim.run(p.sim.steps_for(10.0));
+    let mut j = j.clone();
+    j.gains = stoneweather::sim::Gains::parse("sulfation=0").unwrap();
+    let mut unsulfated = prepared(&mesh, &j);
+    unsulfated.sim.run(unsulfated.sim.steps_for(10.0));
     let front = eroded_where(&p, |c| c.z > mid.z);
     let back = eroded_where(&p, |c| c.z < mid.z);
     eprintln!("column eroded: front {front:.3e} m³, back {back:.3e} m³");
     assert!(front > 1.5 * back, "{front} {back}");
+    let c = &p.sim.lattice.center;
+    let shaft = |a: usize| (0.5..2.1).contains(&c[a].y);
+    let radius = |a: usize| c[a].x.hypot(c[a].z);
+    let wet = &p.sim.medium.wetness;
+    let regions: [(&str, &dyn Fn(usize) -> bool); 3] = [
+        ("front", &|a| shaft(a) && c[a].z > 0.1),
+        ("back", &|a| shaft(a) && c[a].z < -0.1),
+        ("under the capital", &|a| {
+            (2.3..2.38).contains(&c[a].y) && radius(a) > 0.26 && wet[a] < 0.05
+        }),
+    ];
+    for name in ["gypsum", "carbon"] {
+        let [front, back, under] = regions.map(|(_, pick)| surface_amount(&p, name, true, pick));
+        eprintln!(
+            "{name} crust: front {front:.3e}, back {back:.3e}, under the capital {under:.3e} kg/m²"
+        );
+        assert!(
+            back > 2.0 * front && under > 2.0 * front,
+            "{name}: {front} {back} {under}"
+        );
+    }
+    // The sheltered gypsum is sulfation's: without it, the back keeps only
+    // what the water brings out of the stone's own gypsum.
+    let [(_, _), (_, back), _] = regions;
+    let (with, without) = (
+        surface_amount(&p, "gypsum", true, back),
+        surface_amount(&unsulfated, "gypsum", true, back),
+    );
+    eprintln!("gypsum crust on the back: {with:.3e} kg/m², without sulfation {without:.3e}");
+    assert!(without < 0.05 * with, "{with} {without}");
 }
 
 #[test]
@@ -463,14 +500,15 @@ fn a_gain_scales_its_own_process_alone() {
         eroded_where(&p, |_| true)
     };
     // Erosion's gain scales the granular events; the rain film's
-    // dissolution goes on, and stops only with dissolution's gain.
+    // dissolution and sulfation go on, and stop only with their own gains.
     let (on, grains_off, off) = (
         eroded(""),
         eroded("erosion=0"),
-        eroded("erosion=0,dissolution=0"),
+        eroded("erosion=0,dissolution=0,sulfation=0"),
     );
     eprintln!(
-        "eroded: default {on:.3e} m³, erosion=0 {grains_off:.3e} m³, and dissolution=0 {off:.3e} m³"
+        "eroded: default {on:.3e} m³, erosion=0 {grains_off:.3e} m³, \
+         and dissolution=0,sulfation=0 {off:.3e} m³"
     );
     assert!(
         on > grains_off && grains_off > 0.0 && off == 0.0,

@@ -48,7 +48,7 @@ pub struct WeatherArgs {
     #[arg(long, default_value_t = weather_defaults::INTENSITY)]
     intensity: f64,
     /// PROCESS=GAIN,...: scales single processes on top of --intensity
-    /// (erosion, dissolution, iron, salt, soot; 0 to 1000, 0 off).
+    /// (erosion, dissolution, iron, salt, soot, sulfation; 0 to 1000, 0 off).
     #[arg(long)]
     gain: Option<String>,
     /// Take wetness, deposit and salt from the mesh's vertex attributes or

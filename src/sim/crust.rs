@@ -12,9 +12,12 @@
 //!   year into the surface voxel's water (into its crust when dry); it then
 //!   moves like any dissolved species and crusts where water evaporates:
 //!   efflorescence where the map deposits salts.
-//! * Carbon: soot settles at [`SOOT_FLUX`] × deposit × pollution × intensity
-//!   kg m⁻² yr⁻¹ into the crust, and rain washes the crust's carbon off at
-//!   the rate [`WASH_RATE`] × wetness × season per year. Sheltered (low
+//! * Carbon: soot settles at [`SOOT_FLUX`] × (f + (1 − f) deposit) ×
+//!   pollution × intensity kg m⁻² yr⁻¹ into the crust: its coarse part as
+//!   the deposit map directs, its fine part, the share f = [`FINE_SOOT`]
+//!   of particles under a micrometre, on every surface open to the air
+//!   like a gas (under cornices too). Rain washes the crust's carbon off at
+//!   the rate [`WASH_RATE`] × intensity × wetness × season per year. Sheltered (low
 //!   wetness) places keep their carbon: black scabs.
 //!
 //! Brought and washed masses are counted, so the external species balance
@@ -30,6 +33,9 @@ use rayon::prelude::*;
 pub const SALT_FLUX: f64 = 0.01;
 /// Soot settling at deposit = 1 and pollution = 1, kg m⁻² yr⁻¹.
 pub const SOOT_FLUX: f64 = 0.005;
+/// Share of soot fine enough to reach every surface open to the air by
+/// diffusion, not only those the deposit map reaches.
+pub const FINE_SOOT: f64 = 0.3;
 /// Carbon washed off at wetness 1 in a wet season, fraction per year.
 pub const WASH_RATE: f64 = 2.0;
 
@@ -78,13 +84,14 @@ pub fn evaporate(cx: StepContext, state: &mut State) {
 
 /// Salt and soot from the environment on the surface voxels of `visit` for
 /// `dt` seconds at season `season`, scaled by `salt_scale` and `soot_scale`
-/// (the intensity times each one's gain); `masks` are the exposure masks of
+/// (the intensity times each one's gain) and the washing by `wash_scale`
+/// (the intensity); `masks` are the exposure masks of
 /// the current density ([`super::state::exposed_masks`]).
 pub fn deposit(
     cx: StepContext,
     masks: &[u8],
     pollution: f64,
-    [salt_scale, soot_scale]: [f64; 2],
+    [salt_scale, soot_scale, wash_scale]: [f64; 3],
     season: f64,
     dt: f64,
     state: &mut State,
@@ -113,10 +120,12 @@ pub fn deposit(
                     dis[l * ns + salt] += ms;
                     t[0] += ms;
                 }
-                let mc = SOOT_FLUX * med.deposit[a] * pollution * soot_scale * years * area;
+                let reach = FINE_SOOT + (1.0 - FINE_SOOT) * med.deposit[a];
+                let mc = SOOT_FLUX * reach * pollution * soot_scale * years * area;
                 cr[l * ns + carbon] += mc;
                 t[1] += mc;
-                let wash = (1.0 - (-WASH_RATE * med.wetness[a] * season * years).exp())
+                let wash = (1.0
+                    - (-WASH_RATE * wash_scale * med.wetness[a] * season * years).exp())
                     * cr[l * ns + carbon];
                 cr[l * ns + carbon] -= wash;
                 t[2] += wash;

@@ -8,10 +8,12 @@
 //! * Decay weight Ω_a = (⟨p⟩_a / (rain × mean season)) × (φ_a / φ̄) ×
 //!   (1 + ½ salt_a) × ([`SOUND`] + L_a / [`LOSS_SCALE`]): water (1 on a face
 //!   the rain reaches fully), porosity (porous beds weather faster), salts
-//!   (crystallization pressure: the crust's salt per area, or the pores
-//!   filled with crystallized salt, whichever is more), and the minerals'
+//!   (crystallization pressure: the crust's salt and gypsum per area
+//!   against 0.1 kg/m², or the pores filled with crystallized salt,
+//!   whichever is more, at most 1), and the minerals'
 //!   state: L_a the share of the voxel's grain volume that dissolution has
-//!   taken out of it (1 − grains / (V s (1 − φ))), which leaves the grains
+//!   taken out of it (1 − grains / (V s (1 − φ)), the calcite a gypsum
+//!   crust replaced counted as grains still there), which leaves the grains
 //!   loose (marble's sugaring); sound stone weathers only by the water
 //!   (frost, wetting and drying) at [`SOUND`].
 //! * Decay index: d relaxes toward Ω with the time constant
@@ -89,8 +91,18 @@ fn weight_from(
     let pore_volume = (stone * med.porosity[a]).max(1e-30);
     let in_pores =
         state.solid[salt_at] / med.species[nm + super::state::SALT].density / pore_volume;
-    let salt = (state.crust[salt_at] / area / 0.1).max(in_pores).min(1.0);
-    let grains = med.grain_volume(&state.solid[a * ns..(a + 1) * ns]);
+    let gypsum = med.gypsum.map_or(0.0, |g| state.crust[a * ns + g]);
+    let salt = ((state.crust[salt_at] + gypsum) / area / 0.1)
+        .max(in_pores)
+        .min(1.0);
+    // The gypsum crust holds the place of the calcite it replaced.
+    let replaced = match (med.gypsum, med.calcite) {
+        (Some(g), Some(c)) => {
+            state.crust[a * ns + g] * super::sulfation::CALCITE_PER_GYPSUM / med.species[c].density
+        }
+        _ => 0.0,
+    };
+    let grains = med.grain_volume(&state.solid[a * ns..(a + 1) * ns]) + replaced;
     let expected = stone * (1.0 - med.porosity[a]);
     let lost = if expected > 0.0 {
         (1.0 - grains / expected).clamp(0.0, 1.0)

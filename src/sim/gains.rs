@@ -13,6 +13,7 @@
 //! | `iron` | the release rate of ferrous iron ([`super::iron`]) |
 //! | `salt` | the salt the exposure map deposits ([`super::crust`]) |
 //! | `soot` | the soot the deposit map settles ([`super::crust`]) |
+//! | `sulfation` | the SO₂ that turns calcite into gypsum ([`super::sulfation`]) |
 //!
 //! A gain is a number from 0 (the process off) to [`MAX_GAIN`]; 1, the
 //! default, is the calibrated rate.
@@ -24,7 +25,14 @@ use serde::Serialize;
 pub const MAX_GAIN: f64 = 1e3;
 
 /// The processes a gain can scale, as `--gain` names them.
-pub const PROCESSES: [&str; 5] = ["erosion", "dissolution", "iron", "salt", "soot"];
+pub const PROCESSES: [&str; 6] = [
+    "erosion",
+    "dissolution",
+    "iron",
+    "salt",
+    "soot",
+    "sulfation",
+];
 
 /// One gain per process; [`Gains::default`] is 1 for all.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -34,6 +42,7 @@ pub struct Gains {
     pub iron: f64,
     pub salt: f64,
     pub soot: f64,
+    pub sulfation: f64,
 }
 
 impl Default for Gains {
@@ -44,6 +53,7 @@ impl Default for Gains {
             iron: 1.0,
             salt: 1.0,
             soot: 1.0,
+            sulfation: 1.0,
         }
     }
 }
@@ -99,13 +109,14 @@ impl Gains {
     }
 
     /// The gains in `PROCESSES` order, with their names.
-    pub fn named(&self) -> [(&'static str, f64); 5] {
+    pub fn named(&self) -> [(&'static str, f64); 6] {
         [
             ("erosion", self.erosion),
             ("dissolution", self.dissolution),
             ("iron", self.iron),
             ("salt", self.salt),
             ("soot", self.soot),
+            ("sulfation", self.sulfation),
         ]
     }
 
@@ -116,6 +127,7 @@ impl Gains {
             "iron" => &mut self.iron,
             "salt" => &mut self.salt,
             "soot" => &mut self.soot,
+            "sulfation" => &mut self.sulfation,
             _ => return Err(GainError::Unknown(name.to_string())),
         })
     }

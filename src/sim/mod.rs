@@ -13,6 +13,7 @@
 //! * `dissolution`: dC/dt = k(m − C) (the sign the text means);
 //! * [`transport`]: convection-diffusion of the dissolved load;
 //! * `crust`: recrystallization at the surface, salts, soot;
+//! * `sulfation`: SO₂ turns surface calcite into a gypsum crust;
 //! * `runoff`: the rain that washes the surface: flushed pore water,
 //!   redissolved crusts, the film's dissolution of the exposed grains;
 //! * `iron`: mobile iron and yellowing;
@@ -24,7 +25,7 @@
 //! season; `n` sub-steps of moisture and transport (one fused pass over the
 //! links, [`transport::coupled_substep`]) and front over the step's active
 //! time; dissolution over the active time; drying in dry seasons;
-//! crust; deposits; decay; erosion. Every stage works slab by slab in
+//! crust; deposits; sulfation; the runoff; decay; erosion. Every stage works slab by slab in
 //! parallel with rayon, each voxel reading the previous values of its
 //! neighbours and sums taken slab by slab in order, so the result is the
 //! same to the bit whatever the thread count. Each stage visits only the
@@ -50,6 +51,7 @@ pub mod reference;
 pub(crate) mod runoff;
 pub(crate) mod state;
 mod step;
+pub(crate) mod sulfation;
 pub mod transport;
 
 pub use environment::{Environment, Params, ParamsError, YEAR};

@@ -9,18 +9,25 @@
 //! So in every step, a surface voxel of wetness `w` with exposed area `A`
 //! (its faces toward air) is run over by
 //!
-//!   Q = [`RUNOFF`] × w × (season / mean season) × Δt / year × A   (m³)
+//!   Q = [`RUNOFF`] × intensity × w × (season / mean season) × Δt / year × A   (m³)
 //!
-//! of clean (acid) rain water, which
+//! of clean (acid) rain water (the intensity speeds the washing up as it
+//! does every other process, so that the patterns of washed and sheltered
+//! faces hold at any intensity), which
 //!
 //! * **flushes the pore water**: the dissolved load leaves in the share
 //!   Q / (Q + W) of it, W the voxel's pore water (the inflowing rain is clean
 //!   water, not the surface voxel's saturated solution);
 //! * **redissolves soluble crusts**: up to Q × m_i of each species' crust
 //!   (salts at once, carbonate crusts slowly; insoluble soot is washed off
-//!   mechanically by [`super::crust::deposit`]);
+//!   mechanically by [`super::crust::deposit`]); the gypsum crust took the
+//!   place of the calcite it replaced ([`super::sulfation`]), so the stone
+//!   recedes by that calcite's volume as it dissolves (gypsum the
+//!   evaporating pore water left is counted so too: a slight excess in
+//!   the stones that hold gypsum);
 //! * **dissolves the exposed grains**: each mineral i gives the film
-//!   Q × m_i × (1 − e^{−k_i t_c}) × share_i × gain, its saturation m_i
+//!   Q × m_i × (1 − e^{−k_i t_c}) × share_i × gain (the dissolution's
+//!   gain), its saturation m_i
 //!   (raised by acid deposition, [`super::state::Medium::new`]) reached as
 //!   far as its rate k_i allows in the film's contact time t_c =
 //!   [`FILM_CONTACT`], in proportion to its share of the grain volume; the
@@ -44,6 +51,7 @@ use super::context::StepContext;
 use super::crust::area_of_mask;
 use super::environment::{Params, YEAR};
 use super::state::{State, Zone, CARBON};
+use super::sulfation::CALCITE_PER_GYPSUM;
 use rayon::prelude::*;
 
 /// Rain water that runs over a face of wetness 1 in a year, m (m³ per m²):
@@ -52,8 +60,20 @@ pub const RUNOFF: f64 = 0.87;
 /// Contact time of the film of runoff with the grains it passes, s.
 pub const FILM_CONTACT: f64 = 600.0;
 /// Below this fraction of its initial density a voxel the film dissolves
-/// is gone (its insoluble residue falls off with it).
-const GONE: f64 = 1e-3;
+/// (or sulfation turns to crust) is gone: its insoluble residue and crust
+/// fall off with it.
+pub(crate) const GONE: f64 = 1e-3;
+
+/// Empties voxel `l`'s pools (`[voxel × species]` of one slab, `ns`
+/// species) into `removed`, for a voxel whose stone is gone.
+pub(crate) fn clear(l: usize, ns: usize, pools: [&mut [f64]; 3], removed: &mut [f64]) {
+    for pool in pools {
+        for (r, v) in removed.iter_mut().zip(&mut pool[l * ns..(l + 1) * ns]) {
+            *r += *v;
+            *v = 0.0;
+        }
+    }
+}
 
 /// What one slab's voxels gave the runoff.
 #[derive(Default)]
@@ -86,8 +106,8 @@ pub fn wash(
     let ns = med.species_count();
     let nm = med.minerals();
     let per = lat.per_slab;
-    let flow = RUNOFF * season / params.season_mean().max(1e-12) * dt / YEAR;
-    let gain = params.intensity * params.gains.dissolution;
+    let flow = RUNOFF * params.intensity * season / params.season_mean().max(1e-12) * dt / YEAR;
+    let gain = params.gains.dissolution;
     // The share of saturation each species reaches in the film.
     let reach: Vec<f64> = med
         .species
@@ -95,6 +115,9 @@ pub fn wash(
         .map(|s| 1.0 - (-s.rate.max(0.0) * FILM_CONTACT).exp())
         .collect();
     let reach = &reach;
+    let replaced_per_gypsum = med
+        .calcite
+        .map_or(0.0, |c| CALCITE_PER_GYPSUM / med.species[c].density);
     let p = &state.pressure;
     let tallies: Vec<Tally> = state
         .density
@@ -121,6 +144,9 @@ pub fn wash(
                 }
                 let pore = med.storage * lat.volume[a] * p[a].max(0.0);
                 let flushed = q / (q + pore);
+                // Calcite's volume that the gypsum crust dissolved had taken
+                // the place of, m³.
+                let mut replaced = 0.0;
                 for i in 0..ns {
                     let at = l * ns + i;
                     let out = dis[at] * flushed;
@@ -131,6 +157,9 @@ pub fn wash(
                         let out = cr[at].min(q * m);
                         cr[at] -= out;
                         t.washed[i] += out;
+                        if Some(i) == med.gypsum {
+                            replaced += out * replaced_per_gypsum;
+                        }
                     }
                 }
                 if !params.erosion {
@@ -140,7 +169,7 @@ pub fn wash(
                 if grains.is_nan() || grains <= 0.0 {
                     return;
                 }
-                let mut dissolved_volume = 0.0;
+                let mut dissolved_volume = replaced;
                 for (i, (sp, reach)) in med.species.iter().zip(reach).enumerate().take(nm) {
                     let at = l * ns + i;
                     let share = sol[at] / sp.density / grains;
@@ -158,12 +187,7 @@ pub fn wash(
                 if den[l] <= GONE * med.density0[a] {
                     t.volume += den[l] * lat.volume[a];
                     den[l] = 0.0;
-                    for i in 0..ns {
-                        for pool in [&mut *sol, &mut *dis, &mut *cr] {
-                            t.removed[i] += pool[l * ns + i];
-                            pool[l * ns + i] = 0.0;
-                        }
-                    }
+                    clear(l, ns, [&mut *sol, &mut *dis, &mut *cr], &mut t.removed);
                     t.gone.push(a as u32);
                 }
             });

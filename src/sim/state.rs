@@ -79,6 +79,10 @@ pub struct Medium {
     pub(crate) mean_permeability: f64,
     /// Unit up vector.
     pub(crate) up: DVec3,
+    /// Indices of the minerals sulfation turns into one another
+    /// ([`super::sulfation`]), where the stone has them.
+    pub(crate) calcite: Option<usize>,
+    pub(crate) gypsum: Option<usize>,
 }
 
 /// The evolving fields.
@@ -255,6 +259,9 @@ impl Medium {
         }
         let vol = vol.max(f64::MIN_POSITIVE);
         let porosity: Vec<f64> = samples.iter().map(|s| s.0).collect();
+        let minerals = species.len() - EXTERNAL.len();
+        let find = |name: &str| species[..minerals].iter().position(|s| s.name == name);
+        let (calcite, gypsum) = (find("calcite"), find("gypsum"));
         let link_phi = link_porosities(lat, &porosity);
         Medium {
             species,
@@ -269,6 +276,8 @@ impl Medium {
             storage: (phi / vol).max(1e-4),
             mean_permeability: k / vol,
             up: inputs.up.normalize_or(DVec3::Y),
+            calcite,
+            gypsum,
         }
     }
 

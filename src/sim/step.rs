@@ -7,7 +7,9 @@ use super::active::{self, Active};
 use super::context::StepContext;
 use super::lattice::Lattice;
 use super::state::{self, Medium, State, Zone};
-use super::{crust, dissolution, erosion, front, runoff, transport, Params, Scratch, Simulation};
+use super::{
+    crust, dissolution, erosion, front, runoff, sulfation, transport, Params, Scratch, Simulation,
+};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -31,7 +33,8 @@ impl Simulation {
     /// Runs, in order: the surface pressure of the season; `n` sub-steps of
     /// moisture and transport in one pass ([`transport::coupled_substep`])
     /// each followed by the front; dissolution over the active time; drying
-    /// in dry seasons; crust; deposits; decay; erosion. The exposure masks do
+    /// in dry seasons; crust; deposits; sulfation; the runoff; decay;
+    /// erosion. The exposure masks do
     /// not change before erosion, which updates them where it made air.
     pub(super) fn advance(&mut self) {
         let clock = Instant::now();
@@ -245,8 +248,8 @@ fn front_pass(f: &Fixed, sets: &mut Active, st: &mut State, dry: bool) {
     sets.apply(lat, &changes);
 }
 
-/// Dissolution over the active time, drying in a dry season, the crust
-/// and the environment's deposits.
+/// Dissolution over the active time, drying in a dry season, the crust,
+/// the environment's deposits and sulfation.
 fn chemistry(f: &Fixed, sets: &mut Active, st: &mut State) {
     let Fixed {
         lat,
@@ -290,8 +293,16 @@ fn chemistry(f: &Fixed, sets: &mut Active, st: &mut State) {
         [
             params.intensity * params.gains.salt,
             params.intensity * params.gains.soot,
+            params.intensity,
         ],
         season,
+        dt,
+        st,
+    );
+    sulfation::sulfate(
+        cx,
+        &sets.masks,
+        params.climate.pollution * params.intensity * params.gains.sulfation,
         dt,
         st,
     );

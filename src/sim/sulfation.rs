@@ -1,0 +1,101 @@
+//! Sulfation: the gypsum crust of polluted air on calcite (Dorsey et al.
+//! 1999, section 2.2: the oxides of sulfur "transform the original minerals,
+//! such as calcite ... into gypsum"; "by recrystallization at the surface
+//! ... and by the incorporation of environmental soot, a weak crust is
+//! formed").
+//!
+//! SO₂ is a gas: it reaches every surface open to the air by diffusion, not
+//! only those that see the sky, and is taken up by damp stone (dew and
+//! humidity suffice). So a surface voxel of exposed area `A` (its faces
+//! toward air) takes up
+//!
+//!   F = [`SULFUR_FLUX`] × pollution × intensity × gain × Δt / year × A   (kg SO₂)
+//!
+//! and its calcite reacts, CaCO₃ + SO₂ + ½ O₂ + 2 H₂O → CaSO₄·2H₂O: each kg
+//! of SO₂ turns [`CALCITE_PER_SO2`] kg of the voxel's calcite into
+//! [`GYPSUM_PER_SO2`] kg of gypsum in its crust, as far as the calcite goes.
+//! The stone needs both minerals, `calcite` and `gypsum`, in its stone file;
+//! without either nothing happens (granite, quartz sandstone without
+//! cement).
+//!
+//! The crust takes the place of the calcite it replaced (gypsum's molar
+//! volume is twice calcite's: real crusts swell), so the density stays and
+//! the decay weight counts the replaced calcite as grains still there.
+//! Gypsum is soluble (2.4 kg per m³ of water), so the runoff redissolves
+//! it wherever the rain runs, and the stone recedes by the calcite it had
+//! replaced ([`super::runoff`]); it stays where the surface is sheltered,
+//! under cornices, capitals and on the lee side, with the soot it traps:
+//! the black crusts of polluted cities, which keep the stone's shape. The
+//! gypsum crust's crystallization loosens the grains beneath it (the salt
+//! factor of the decay weight, [`super::erosion`]).
+//!
+//! Mass: the calcite that reacts leaves its species (counted with what the
+//! runoff took, `washed`); the gypsum it makes is counted as brought, so
+//! each species still balances.
+//!
+//! Calibration: SO₂ deposition velocities of 0.2–1 cm/s at the 50–150 µg/m³
+//! of mid-century industrial cities give 0.003–0.05 kg m⁻² yr⁻¹; sheltered
+//! crusts there grow to a millimetre or two in a century (Camuffo et al.
+//! 1982, "Black crusts and the deterioration of marble in Venice"). At
+//! [`SULFUR_FLUX`] = 0.01 a sheltered calcite face grows 2.7 kg of gypsum
+//! per m² in a century, 1.2 mm.
+
+use super::context::StepContext;
+use super::crust::area_of_mask;
+use super::environment::YEAR;
+use super::state::{State, Zone};
+use rayon::prelude::*;
+
+/// SO₂ taken up at pollution 1, kg m⁻² yr⁻¹.
+pub const SULFUR_FLUX: f64 = 0.01;
+/// Calcite per SO₂ that reacts, kg/kg (100.09 / 64.07 g/mol).
+pub const CALCITE_PER_SO2: f64 = 100.09 / 64.07;
+/// Gypsum per SO₂ that reacts, kg/kg (172.17 / 64.07 g/mol).
+pub const GYPSUM_PER_SO2: f64 = 172.17 / 64.07;
+/// The calcite a kg of gypsum replaced, kg/kg.
+pub const CALCITE_PER_GYPSUM: f64 = CALCITE_PER_SO2 / GYPSUM_PER_SO2;
+
+/// Sulfates the calcite of the surface voxels of `visit` for `dt` seconds;
+/// `masks` are the exposure masks of the current density, `scale` the
+/// pollution × intensity × gain. The crust takes the place of the calcite
+/// it replaced: the density stays, and the surface recedes only where the
+/// runoff dissolves the crust ([`super::runoff`]).
+pub fn sulfate(cx: StepContext, masks: &[u8], scale: f64, dt: f64, state: &mut State) {
+    let (lat, med, zones, visit) = cx.parts();
+    let (Some(calcite), Some(gypsum)) = (med.calcite, med.gypsum) else {
+        return;
+    };
+    let flux = SULFUR_FLUX * scale * dt / YEAR;
+    if flux.is_nan() || flux <= 0.0 {
+        return;
+    }
+    let ns = med.species_count();
+    let per = lat.per_slab;
+    let reacted: Vec<f64> = state
+        .solid
+        .par_chunks_mut(per * ns)
+        .zip(state.crust.par_chunks_mut(per * ns))
+        .enumerate()
+        .map(|(s, (sol, cr))| {
+            let mut reacted = 0.0;
+            visit.each(s, per, |l| {
+                let a = s * per + l;
+                if zones[a] != Zone::Surface {
+                    return;
+                }
+                let so2 = flux * area_of_mask(lat, masks[a], a);
+                let taken = (so2 * CALCITE_PER_SO2).min(sol[l * ns + calcite]);
+                if taken > 0.0 {
+                    sol[l * ns + calcite] -= taken;
+                    cr[l * ns + gypsum] += taken / CALCITE_PER_GYPSUM;
+                    reacted += taken;
+                }
+            });
+            reacted
+        })
+        .collect();
+    for r in reacted {
+        state.washed[calcite] += r;
+        state.brought[gypsum] += r / CALCITE_PER_GYPSUM;
+    }
+}

@@ -408,11 +408,74 @@ fn a_coverage_goal_grows_the_cage_the_job_weathers_on() {
 /// input wetness map"): the column's wetness painted to 0 above 2.2 m and
 /// given through `use_mesh_maps` leaves the top all but uneroded, while the
 /// same mesh with its maps computed erodes there; below, the two runs agree.
+/// The paper's Figure 9d: black scabs develop on the surface and slowly
+/// move inward. On the sheltered surface (wetness under 0.05), the
+/// carbon-weighted depth of the crusts below the original surface grows
+/// with the years as the gypsum crusts spall and form again on the stone
+/// beneath; with erosion off the crusts stay where they formed.
+#[test]
+fn black_scabs_move_inward_as_the_surface_recedes() {
+    let label = Path::new("<embedded demo>/column.obj");
+    let mesh = stoneweather::io::obj::parse(stoneweather::pipeline::demo::DEMO_OBJ, label).unwrap();
+    let bvh = stoneweather::mesh::Bvh::new(&mesh);
+    let mut j = job("limestone", Environment::Industrial, 60, 5);
+    j.intensity = 20.0;
+    j.rain_dir = Some(DVec3::new(0.0, -0.6, -0.8));
+    // The depth of a voxel's surface below the original one: its centre's
+    // distance, less half its edge across the layers, plus the edge times
+    // the share of its stone gone (the erosion front within the voxel).
+    let depth_of_carbon = |p: &Prepared| {
+        let sim = &p.sim;
+        let (lat, med) = (&sim.lattice, &sim.medium);
+        let ns = med.species_count();
+        let i = med.species.iter().position(|s| s.name == "carbon").unwrap();
+        let eroded = sim.eroded();
+        let (mut weighted, mut total) = (0.0, 0.0);
+        for a in 0..lat.len() {
+            let m = sim.state.crust[a * ns + i];
+            if m > 0.0 && med.wetness[a] < 0.05 {
+                let h = lat.edge[a][2];
+                let gone = eroded[a] / (med.density0[a] * lat.volume[a]).max(1e-30);
+                let centre = bvh.closest(lat.center[a]).unwrap().distance;
+                weighted += m * (centre - 0.5 * h + gone * h).max(0.0);
+                total += m;
+            }
+        }
+        1e3 * weighted / total
+    };
+    let depths = |erosion: bool| {
+        let mut p = prepared(&mesh, &j);
+        p.sim.params.erosion = erosion;
+        p.sim.run(p.sim.steps_for(5.0));
+        let early = depth_of_carbon(&p);
+        p.sim.run(p.sim.steps_for(7.0));
+        (early, depth_of_carbon(&p))
+    };
+    let (early, late) = depths(true);
+    let (early_still, late_still) = depths(false);
+    eprintln!(
+        "sheltered carbon-weighted depth: {early:.2} mm at 5 years, {late:.2} mm at 12; \
+         without erosion {early_still:.2} and {late_still:.2} mm"
+    );
+    assert!(late > 2.0 * early, "{early} {late}");
+    // Without erosion the crusts keep their place (within 0.05 mm: the
+    // carbon's spread over the skin shifts as it accumulates).
+    assert!(
+        late_still < early_still + 0.05,
+        "{early_still} {late_still}"
+    );
+    assert!(late_still < 0.1 * late, "{late_still} {late}");
+}
+
+/// The paper's protected column top ("a protected region with very little
+/// wetness ... achieved by modulating the input wetness map"), in rural
+/// air: in industrial air SO₂ reaches a dry top as well, and its gypsum
+/// crust spalls, as on the sheltered stone of polluted cities.
 #[test]
 fn a_wetness_map_painted_dry_protects_the_top_of_the_column() {
     let label = Path::new("<embedded demo>/column.obj");
     let mesh = stoneweather::io::obj::parse(stoneweather::pipeline::demo::DEMO_OBJ, label).unwrap();
-    let mut j = job("marble", Environment::Industrial, 60, 5);
+    let mut j = job("marble", Environment::Rural, 60, 5);
     j.intensity = 200.0;
     let (maps, _) =
         stoneweather::pipeline::exposure::maps_for(&mesh, None, j.rays, false, label).unwrap();

@@ -79,8 +79,12 @@ impl Simulation {
             front_pass(&f, sets, st, dry);
             in_front += front_clock.elapsed().as_secs_f64();
         }
+        let chemistry_clock = Instant::now();
         chemistry(&f, sets, st);
+        let in_chemistry = chemistry_clock.elapsed().as_secs_f64();
+        let decay_clock = Instant::now();
         decay_and_erosion(&f, seed, sets, st, omega);
+        let in_decay = decay_clock.elapsed().as_secs_f64();
         tracing::debug!(
             step = st.step,
             season,
@@ -93,6 +97,8 @@ impl Simulation {
             moist = sets.moist,
             pass = in_pass,
             front = in_front,
+            chemistry = in_chemistry,
+            decay = in_decay,
             seconds = clock.elapsed().as_secs_f64(),
             "step"
         );
@@ -299,13 +305,15 @@ fn chemistry(f: &Fixed, sets: &mut Active, st: &mut State) {
         dt,
         st,
     );
-    sulfation::sulfate(
+    let spalled = sulfation::sulfate(
         cx,
         &sets.masks,
         params.climate.pollution * params.intensity * params.gains.sulfation,
         dt,
+        params.erosion,
         st,
     );
+    uncover(lat, med, sets, st, &spalled);
 }
 
 /// The decay index and, where erosion is on, the erosion events of the

@@ -43,6 +43,7 @@
 use super::context::StepContext;
 use super::crust::area_of_mask;
 use super::environment::YEAR;
+use super::runoff::{clear, GONE};
 use super::state::{State, Zone};
 use rayon::prelude::*;
 
@@ -52,50 +53,109 @@ pub const SULFUR_FLUX: f64 = 0.01;
 pub const CALCITE_PER_SO2: f64 = 100.09 / 64.07;
 /// Gypsum per SO₂ that reacts, kg/kg (172.17 / 64.07 g/mol).
 pub const GYPSUM_PER_SO2: f64 = 172.17 / 64.07;
+/// The gypsum crust per m² of exposed area at which it spalls, kg/m²: 2 mm
+/// of gypsum (2320 kg/m³), the thickness at which sheltered black crusts
+/// blister and fall (Camuffo 1995, 0.1 to a few millimetres).
+pub const SPALL_LOAD: f64 = 4.6;
 /// The calcite a kg of gypsum replaced, kg/kg.
 pub const CALCITE_PER_GYPSUM: f64 = CALCITE_PER_SO2 / GYPSUM_PER_SO2;
+
+/// What one slab's voxels did.
+#[derive(Default)]
+struct Tally {
+    /// Calcite that reacted, kg.
+    reacted: f64,
+    /// kg per species in the crusts that spalled.
+    removed: Vec<f64>,
+    /// Stone volume the spalled crusts had replaced, m³.
+    volume: f64,
+    gone: Vec<u32>,
+}
 
 /// Sulfates the calcite of the surface voxels of `visit` for `dt` seconds;
 /// `masks` are the exposure masks of the current density, `scale` the
 /// pollution × intensity × gain. The crust takes the place of the calcite
 /// it replaced: the density stays, and the surface recedes only where the
-/// runoff dissolves the crust ([`super::runoff`]).
-pub fn sulfate(cx: StepContext, masks: &[u8], scale: f64, dt: f64, state: &mut State) {
+/// runoff dissolves the crust ([`super::runoff`]) or, with `erode`, where
+/// it spalls: a gypsum crust over [`SPALL_LOAD`] per m² of exposed area
+/// falls off with everything in the crust pools (its soot, salts and
+/// case-hardening minerals), and the voxel's density drops by the calcite
+/// it had replaced. Returns the voxels whose stone is gone, in increasing
+/// order.
+pub fn sulfate(
+    cx: StepContext,
+    masks: &[u8],
+    scale: f64,
+    dt: f64,
+    erode: bool,
+    state: &mut State,
+) -> Vec<u32> {
     let (lat, med, zones, visit) = cx.parts();
     let (Some(calcite), Some(gypsum)) = (med.calcite, med.gypsum) else {
-        return;
+        return Vec::new();
     };
     let flux = SULFUR_FLUX * scale * dt / YEAR;
     if flux.is_nan() || flux <= 0.0 {
-        return;
+        return Vec::new();
     }
     let ns = med.species_count();
     let per = lat.per_slab;
-    let reacted: Vec<f64> = state
-        .solid
-        .par_chunks_mut(per * ns)
+    let calcite_density = med.species[calcite].density;
+    let tallies: Vec<Tally> = state
+        .density
+        .par_chunks_mut(per)
+        .zip(state.solid.par_chunks_mut(per * ns))
+        .zip(state.dissolved.par_chunks_mut(per * ns))
         .zip(state.crust.par_chunks_mut(per * ns))
         .enumerate()
-        .map(|(s, (sol, cr))| {
-            let mut reacted = 0.0;
+        .map(|(s, (((den, sol), dis), cr))| {
+            let mut t = Tally {
+                removed: vec![0.0; ns],
+                ..Tally::default()
+            };
             visit.each(s, per, |l| {
                 let a = s * per + l;
                 if zones[a] != Zone::Surface {
                     return;
                 }
-                let so2 = flux * area_of_mask(lat, masks[a], a);
-                let taken = (so2 * CALCITE_PER_SO2).min(sol[l * ns + calcite]);
+                let area = area_of_mask(lat, masks[a], a);
+                let taken = (flux * area * CALCITE_PER_SO2).min(sol[l * ns + calcite]);
                 if taken > 0.0 {
                     sol[l * ns + calcite] -= taken;
                     cr[l * ns + gypsum] += taken / CALCITE_PER_GYPSUM;
-                    reacted += taken;
+                    t.reacted += taken;
+                }
+                if !erode || cr[l * ns + gypsum] < SPALL_LOAD * area {
+                    return;
+                }
+                let replaced = cr[l * ns + gypsum] * CALCITE_PER_GYPSUM / calcite_density;
+                for (r, c) in t.removed.iter_mut().zip(&mut cr[l * ns..(l + 1) * ns]) {
+                    *r += *c;
+                    *c = 0.0;
+                }
+                let solid_volume = lat.volume[a] * (1.0 - med.porosity[a]).max(1e-9);
+                let drop = (replaced / solid_volume).min(den[l]);
+                den[l] -= drop;
+                t.volume += drop * lat.volume[a];
+                if den[l] <= GONE * med.density0[a] {
+                    t.volume += den[l] * lat.volume[a];
+                    den[l] = 0.0;
+                    clear(l, ns, [&mut *sol, &mut *dis, &mut *cr], &mut t.removed);
+                    t.gone.push(a as u32);
                 }
             });
-            reacted
+            t
         })
         .collect();
-    for r in reacted {
-        state.washed[calcite] += r;
-        state.brought[gypsum] += r / CALCITE_PER_GYPSUM;
+    let mut gone = Vec::new();
+    for t in tallies {
+        state.washed[calcite] += t.reacted;
+        state.brought[gypsum] += t.reacted / CALCITE_PER_GYPSUM;
+        for (total, r) in state.removed.iter_mut().zip(t.removed) {
+            *total += r;
+        }
+        state.eroded_volume += t.volume;
+        gone.extend(t.gone);
     }
+    gone
 }

@@ -50,7 +50,8 @@
 use super::context::StepContext;
 use super::crust::area_of_mask;
 use super::environment::{Params, YEAR};
-use super::state::{State, Zone, CARBON};
+use super::lattice::Lattice;
+use super::state::{Medium, State, Zone, CARBON};
 use super::sulfation::CALCITE_PER_GYPSUM;
 use rayon::prelude::*;
 
@@ -62,29 +63,74 @@ pub const FILM_CONTACT: f64 = 600.0;
 /// Below this fraction of its initial density a voxel the film dissolves
 /// (or sulfation turns to crust) is gone: its insoluble residue and crust
 /// fall off with it.
-pub(crate) const GONE: f64 = 1e-3;
+const GONE: f64 = 1e-3;
 
-/// Empties voxel `l`'s pools (`[voxel × species]` of one slab, `ns`
-/// species) into `removed`, for a voxel whose stone is gone.
-pub(crate) fn clear(l: usize, ns: usize, pools: [&mut [f64]; 3], removed: &mut [f64]) {
-    for pool in pools {
-        for (r, v) in removed.iter_mut().zip(&mut pool[l * ns..(l + 1) * ns]) {
-            *r += *v;
-            *v = 0.0;
+/// Stone that one slab's voxels lost by dissolution or spalling.
+#[derive(Default)]
+pub(crate) struct Loss {
+    /// kg per species left in voxels that are gone.
+    pub(crate) removed: Vec<f64>,
+    /// Stone volume lost, m³.
+    pub(crate) volume: f64,
+    /// The voxels whose stone is gone, in increasing order.
+    pub(crate) gone: Vec<u32>,
+}
+
+impl Loss {
+    pub(crate) fn new(species: usize) -> Loss {
+        Loss {
+            removed: vec![0.0; species],
+            ..Loss::default()
         }
+    }
+
+    /// Voxel `a` (`l` in its slab, density `den[l]`) loses `stone` m³ of its
+    /// solid volume: its density drops by that share, and below [`GONE`] of
+    /// its initial density it is gone, its pools (solid, dissolved, crust of
+    /// the slab, `[voxel × species]`) emptied into `removed`.
+    pub(crate) fn recede(
+        &mut self,
+        lat: &Lattice,
+        med: &Medium,
+        (a, l): (usize, usize),
+        stone: f64,
+        den: &mut [f64],
+        pools: [&mut [f64]; 3],
+    ) {
+        let ns = med.species_count();
+        let solid_volume = lat.volume[a] * (1.0 - med.porosity[a]).max(1e-9);
+        let drop = (stone / solid_volume).min(den[l]);
+        den[l] -= drop;
+        self.volume += drop * lat.volume[a];
+        if den[l] <= GONE * med.density0[a] {
+            self.volume += den[l] * lat.volume[a];
+            den[l] = 0.0;
+            for pool in pools {
+                for (r, v) in self.removed.iter_mut().zip(&mut pool[l * ns..(l + 1) * ns]) {
+                    *r += *v;
+                    *v = 0.0;
+                }
+            }
+            self.gone.push(a as u32);
+        }
+    }
+
+    /// Adds the slab's loss to the state's totals and its gone voxels to `gone`.
+    pub(crate) fn book(self, state: &mut State, gone: &mut Vec<u32>) {
+        for (total, r) in state.removed.iter_mut().zip(self.removed) {
+            *total += r;
+        }
+        state.eroded_volume += self.volume;
+        gone.extend(self.gone);
     }
 }
 
 /// What one slab's voxels gave the runoff.
-#[derive(Default)]
 struct Tally {
     /// kg per species.
     washed: Vec<f64>,
-    /// kg per species left in voxels that were dissolved away.
-    removed: Vec<f64>,
-    /// Stone volume dissolved, m³.
-    volume: f64,
-    gone: Vec<u32>,
+    /// The stone dissolved.
+    loss: Loss,
 }
 
 /// Washes the surface voxels of `visit` for a step of `dt` seconds at
@@ -129,8 +175,7 @@ pub fn wash(
         .map(|(s, (((den, sol), dis), cr))| {
             let mut t = Tally {
                 washed: vec![0.0; ns],
-                removed: vec![0.0; ns],
-                ..Tally::default()
+                loss: Loss::new(ns),
             };
             visit.each(s, per, |l| {
                 let a = s * per + l;
@@ -180,28 +225,24 @@ pub fn wash(
                         dissolved_volume += out / sp.density;
                     }
                 }
-                let solid_volume = lat.volume[a] * (1.0 - med.porosity[a]).max(1e-9);
-                let drop = (dissolved_volume / solid_volume).min(den[l]);
-                den[l] -= drop;
-                t.volume += drop * lat.volume[a];
-                if den[l] <= GONE * med.density0[a] {
-                    t.volume += den[l] * lat.volume[a];
-                    den[l] = 0.0;
-                    clear(l, ns, [&mut *sol, &mut *dis, &mut *cr], &mut t.removed);
-                    t.gone.push(a as u32);
-                }
+                t.loss.recede(
+                    lat,
+                    med,
+                    (a, l),
+                    dissolved_volume,
+                    den,
+                    [&mut *sol, &mut *dis, &mut *cr],
+                );
             });
             t
         })
         .collect();
     let mut gone = Vec::new();
     for t in tallies {
-        for i in 0..ns {
-            state.washed[i] += t.washed[i];
-            state.removed[i] += t.removed[i];
+        for (total, w) in state.washed.iter_mut().zip(&t.washed) {
+            *total += w;
         }
-        state.eroded_volume += t.volume;
-        gone.extend(t.gone);
+        t.loss.book(state, &mut gone);
     }
     gone
 }

@@ -43,7 +43,7 @@
 use super::context::StepContext;
 use super::crust::area_of_mask;
 use super::environment::YEAR;
-use super::runoff::{clear, GONE};
+use super::runoff::Loss;
 use super::state::{State, Zone};
 use rayon::prelude::*;
 
@@ -61,15 +61,11 @@ pub const SPALL_LOAD: f64 = 4.6;
 pub const CALCITE_PER_GYPSUM: f64 = CALCITE_PER_SO2 / GYPSUM_PER_SO2;
 
 /// What one slab's voxels did.
-#[derive(Default)]
 struct Tally {
     /// Calcite that reacted, kg.
     reacted: f64,
-    /// kg per species in the crusts that spalled.
-    removed: Vec<f64>,
-    /// Stone volume the spalled crusts had replaced, m³.
-    volume: f64,
-    gone: Vec<u32>,
+    /// The crusts that spalled, and the stone they had replaced.
+    loss: Loss,
 }
 
 /// Sulfates the calcite of the surface voxels of `visit` for `dt` seconds;
@@ -110,8 +106,8 @@ pub fn sulfate(
         .enumerate()
         .map(|(s, (((den, sol), dis), cr))| {
             let mut t = Tally {
-                removed: vec![0.0; ns],
-                ..Tally::default()
+                reacted: 0.0,
+                loss: Loss::new(ns),
             };
             visit.each(s, per, |l| {
                 let a = s * per + l;
@@ -129,20 +125,18 @@ pub fn sulfate(
                     return;
                 }
                 let replaced = cr[l * ns + gypsum] * CALCITE_PER_GYPSUM / calcite_density;
-                for (r, c) in t.removed.iter_mut().zip(&mut cr[l * ns..(l + 1) * ns]) {
+                for (r, c) in t.loss.removed.iter_mut().zip(&mut cr[l * ns..(l + 1) * ns]) {
                     *r += *c;
                     *c = 0.0;
                 }
-                let solid_volume = lat.volume[a] * (1.0 - med.porosity[a]).max(1e-9);
-                let drop = (replaced / solid_volume).min(den[l]);
-                den[l] -= drop;
-                t.volume += drop * lat.volume[a];
-                if den[l] <= GONE * med.density0[a] {
-                    t.volume += den[l] * lat.volume[a];
-                    den[l] = 0.0;
-                    clear(l, ns, [&mut *sol, &mut *dis, &mut *cr], &mut t.removed);
-                    t.gone.push(a as u32);
-                }
+                t.loss.recede(
+                    lat,
+                    med,
+                    (a, l),
+                    replaced,
+                    den,
+                    [&mut *sol, &mut *dis, &mut *cr],
+                );
             });
             t
         })
@@ -151,11 +145,7 @@ pub fn sulfate(
     for t in tallies {
         state.washed[calcite] += t.reacted;
         state.brought[gypsum] += t.reacted / CALCITE_PER_GYPSUM;
-        for (total, r) in state.removed.iter_mut().zip(t.removed) {
-            *total += r;
-        }
-        state.eroded_volume += t.volume;
-        gone.extend(t.gone);
+        t.loss.book(state, &mut gone);
     }
     gone
 }

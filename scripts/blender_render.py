@@ -1,6 +1,8 @@
 """Renders a weathered surface (.glb) with Blender's Cycles, headless.
 
-usage: blender -b --factory-startup --python scripts/blender_render.py -- IN.glb OUT.png [WIDTH HEIGHT]
+usage: blender -b --factory-startup --python scripts/blender_render.py -- IN.glb OUT.png [WIDTH HEIGHT [SIDE]]
+
+SIDE is front (default: the camera on the glTF +Z side) or back (on the -Z side).
 
 Imports the glTF, shades it with a Principled BSDF whose base colour is the
 mesh's COLOR_0 (the simulated albedo), frames it with a camera from the front
@@ -22,6 +24,9 @@ argv = sys.argv[sys.argv.index("--") + 1:]
 src, out = argv[0], argv[1]
 width = int(argv[2]) if len(argv) > 2 else 360
 height = int(argv[3]) if len(argv) > 3 else 540
+side = argv[4] if len(argv) > 4 else "front"
+if side not in ("front", "back"):
+    sys.exit(f"blender_render.py: side {side!r}: expected front or back")
 
 bpy.ops.wm.read_factory_settings(use_empty=True)
 bpy.ops.import_scene.gltf(filepath=src)
@@ -50,13 +55,15 @@ cam_data = bpy.data.cameras.new("cam")
 cam = bpy.data.objects.new("cam", cam_data)
 scene.collection.objects.link(cam)
 # glTF is Y up; Blender's importer turns it to Z up.
-cam.location = center + Vector((0.35 * size, -1.9 * size, 0.25 * size))
+facing = -1.0 if side == "front" else 1.0
+cam.location = center + Vector((0.35 * size, 1.9 * facing * size, 0.25 * size))
 cam.rotation_euler = (center - cam.location).to_track_quat("-Z", "Y").to_euler()
 scene.camera = cam
 sun_data = bpy.data.lights.new("sun", "SUN")
 sun_data.energy = 4.0
 sun = bpy.data.objects.new("sun", sun_data)
-sun.rotation_euler = (0.8, -0.5, -0.6)
+# The same light on the side the camera sees: turned half round for the back.
+sun.rotation_euler = (0.8, -0.5, -0.6 if side == "front" else -0.6 + 3.14159265)
 scene.collection.objects.link(sun)
 world = bpy.data.worlds.new("w")
 world.use_nodes = True

@@ -219,10 +219,15 @@ fn sheltered_places_keep_black_carbon() {
     assert!(sheltered > 2.0 * exposed, "{sheltered} {exposed}");
 }
 
+/// The paper's Figure 8b: the iron that the water carries out of the
+/// iron-rich beds deposits where more water comes and goes. Sulfation is
+/// off: the iron traces of the sulfated calcite cement stay in the
+/// sheltered crusts instead (the Figure 10 pattern, tested below).
 #[test]
 fn iron_yellows_the_wet_surface() {
     let mut j = job("sandstone", Environment::Rural, 24, 6);
     j.rain_dir = Some(DVec3::new(0.0, -0.5, -0.866));
+    j.gains = stoneweather::sim::Gains::parse("sulfation=0").unwrap();
     let mut p = prepared(&tombstone(), &j);
     p.sim.params.erosion = false;
     p.sim.run(p.sim.steps_for(10.0));
@@ -465,6 +470,72 @@ fn black_scabs_move_inward_as_the_surface_recedes() {
         "{early_still} {late_still}"
     );
     assert!(late_still < 0.1 * late, "{late_still} {late}");
+}
+
+/// The paper's Figure 10: on a marble statue (the bunny) in polluted air,
+/// the yellowing from the iron traces of the calcite stays in the less
+/// eroded regions, and the more eroded ones are whiter. Regions are the
+/// thirds of the surface voxels by the share of their stone gone. The iron
+/// comes from the sulfated calcite: without sulfation there is none to
+/// speak of.
+#[test]
+fn yellowing_stays_where_the_marble_is_less_eroded() {
+    let mesh = stoneweather::io::read_mesh(&common::shared_mesh("stanford-bunny.obj")).unwrap();
+    let iron_by_erosion = |gains: &str| {
+        let mut j = job("marble", Environment::Industrial, 60, 6);
+        j.intensity = 20.0;
+        j.gains = stoneweather::sim::Gains::parse(gains).unwrap();
+        let mut p = prepared(&mesh, &j);
+        p.sim.run(p.sim.steps_for(20.0));
+        let (sim, lat) = (&p.sim, &p.sim.lattice);
+        let ns = sim.medium.species_count();
+        let fe = sim
+            .medium
+            .species
+            .iter()
+            .position(|s| s.name == "iron_oxide")
+            .unwrap();
+        let zones = sim.state.zones(lat);
+        let eroded = sim.eroded();
+        // (share of the stone gone, iron crust kg, face area m²) per surface voxel.
+        let mut voxels: Vec<(f64, f64, f64)> = (0..lat.len())
+            .filter(|&a| zones[a] == Zone::Surface)
+            .map(|a| {
+                let gone = eroded[a] / (sim.medium.density0[a] * lat.volume[a]);
+                (
+                    gone,
+                    sim.state.crust[a * ns + fe],
+                    lat.edge[a][0] * lat.edge[a][1],
+                )
+            })
+            .collect();
+        voxels.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let n = voxels.len();
+        let third = |t: usize| {
+            let part = &voxels[t * n / 3..(t + 1) * n / 3];
+            let iron: f64 = part.iter().map(|v| v.1).sum();
+            let area: f64 = part.iter().map(|v| v.2).sum();
+            let gone = part.iter().map(|v| v.0).sum::<f64>() / part.len() as f64;
+            (gone, iron / area)
+        };
+        [third(0), third(1), third(2)]
+    };
+    let [least, middle, most] = iron_by_erosion("");
+    eprintln!(
+        "iron crust by erosion: least eroded (share gone {:.3}) {:.3e} kg/m², middle ({:.3}) {:.3e}, \
+         most ({:.3}) {:.3e}",
+        least.0, least.1, middle.0, middle.1, most.0, most.1
+    );
+    assert!(
+        least.1 > 2.0 * most.1 && least.1 > middle.1,
+        "{least:?} {middle:?} {most:?}"
+    );
+    let [unsulfated, _, _] = iron_by_erosion("sulfation=0");
+    eprintln!(
+        "without sulfation, least eroded: {:.3e} kg/m²",
+        unsulfated.1
+    );
+    assert!(unsulfated.1 < 1e-3 * least.1, "{unsulfated:?} {least:?}");
 }
 
 /// The paper's protected column top ("a protected region with very little

@@ -15,7 +15,7 @@ fn demo_column() -> PathBuf {
 }
 
 /// `weather` on the demo column into `dir`, 20 industrial years at
-/// intensity 50 on a small cage; returns report.json.
+/// intensity 8 on a small cage; returns report.json.
 fn weather_column(dir: &Path, extra: &[&str]) -> Value {
     let d = dir.display().to_string();
     let m = demo_column().display().to_string();

@@ -23,9 +23,10 @@ use std::path::{Path, PathBuf};
 /// The embedded default mesh, as OBJ text.
 pub const DEMO_OBJ: &[u8] = include_bytes!("../../fixtures/demo/column.obj");
 
-/// The demo's rate scale: fifty times the calibrated rates, so that twenty
-/// years show on the column (the demo says so when it runs).
-pub const DEMO_INTENSITY: f64 = 50.0;
+/// The demo's rate scale: ten times the calibrated rates, so that twenty
+/// years show on the column as two centuries would (the demo says so when
+/// it runs).
+pub const DEMO_INTENSITY: f64 = 10.0;
 /// Equal spans of the demo's years written as epochs (0, 5, 10, 15, 20).
 pub const DEMO_EPOCHS: u32 = 4;
 /// The demo's frames: width, height, samples per pixel, photons.
@@ -45,7 +46,7 @@ impl fmt::Display for DemoSummary {
         writeln!(f, "{}", self.report)?;
         writeln!(
             f,
-            "weathered 20 years of industrial air at --intensity {DEMO_INTENSITY} (50x the calibrated rates, to show in seconds)"
+            "weathered 20 years of industrial air at --intensity {DEMO_INTENSITY} ({DEMO_INTENSITY}x the calibrated rates, to show in seconds)"
         )?;
         write!(f, "wrote:")?;
         for file in &self.files {
@@ -105,7 +106,7 @@ pub fn run(out: &Path) -> Result<DemoSummary, DemoError> {
         fill_interior: false,
     };
     crate::pipeline::voxelize::write_level_set(&mesh, &options, &vdb_path)?;
-    // Twenty years of industrial air on marble at 50 times the calibrated
+    // Twenty years of industrial air on marble at ten times the calibrated
     // rates (DEMO_INTENSITY: visible weathering in seconds), at a coarse 6³
     // per slab, on a cage of about 60 slabs: built once, written out, and
     // weathered on; every asset output is written, with the states after

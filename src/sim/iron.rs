@@ -19,11 +19,23 @@
 //! So the iron pools obey the same mass balance as every mineral, and the
 //! surface where more water comes and goes collects more iron: yellowing
 //! where the wetness is high.
+//!
+//! Marble's yellowing comes mostly from the iron traces in its calcite
+//! (ferroan calcite, 0.05 to 0.5 % FeO), freed as the calcite weathers
+//! and oxidized at once. Where sulfation turns calcite into gypsum
+//! ([`super::sulfation`]) the share [`FERROAN_IRON`] of it stays in the
+//! crust as iron oxide; the runoff that dissolves a gypsum crust takes the
+//! iron it held with it (the same share). So the yellowing stays where the
+//! stone is sheltered and less eroded, and the washed, eroded faces are
+//! white: the paper's Figure 10.
 
 use super::state::Species;
 
 /// Mineral names that carry mobile iron.
 pub const IRON_MINERALS: [&str; 1] = ["iron_oxide"];
+
+/// Iron oxide freed per kg of calcite that weathers (ferroan calcite), kg/kg.
+pub const FERROAN_IRON: f64 = 2e-3;
 
 /// Release rate of ferrous iron, 1/s (before the intensity).
 pub const RELEASE_RATE: f64 = 1e-4;

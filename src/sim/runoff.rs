@@ -24,7 +24,8 @@
 //!   place of the calcite it replaced ([`super::sulfation`]), so the stone
 //!   recedes by that calcite's volume as it dissolves (gypsum the
 //!   evaporating pore water left is counted so too: a slight excess in
-//!   the stones that hold gypsum);
+//!   the stones that hold gypsum), and the iron oxide the crust held
+//!   ([`super::iron`]) goes with it, in the same share;
 //! * **dissolves the exposed grains**: each mineral i gives the film
 //!   Q × m_i × (1 − e^{−k_i t_c}) × share_i × gain (the dissolution's
 //!   gain), its saturation m_i
@@ -192,6 +193,8 @@ pub fn wash(
                 // Calcite's volume that the gypsum crust dissolved had taken
                 // the place of, m³.
                 let mut replaced = 0.0;
+                // The share of the gypsum crust the runoff dissolved.
+                let mut gypsum_share = 0.0;
                 for i in 0..ns {
                     let at = l * ns + i;
                     let out = dis[at] * flushed;
@@ -199,13 +202,21 @@ pub fn wash(
                     t.washed[i] += out;
                     if i != nm + CARBON {
                         let m = med.species[i].saturation.max(0.0);
-                        let out = cr[at].min(q * m);
+                        let held = cr[at];
+                        let out = held.min(q * m);
                         cr[at] -= out;
                         t.washed[i] += out;
-                        if Some(i) == med.gypsum {
+                        if Some(i) == med.gypsum && out > 0.0 {
                             replaced += out * replaced_per_gypsum;
+                            gypsum_share = out / held;
                         }
                     }
+                }
+                // The iron the dissolved gypsum crust held goes with it.
+                if let (Some(fe), true) = (med.iron, gypsum_share > 0.0) {
+                    let out = cr[l * ns + fe] * gypsum_share;
+                    cr[l * ns + fe] -= out;
+                    t.washed[fe] += out;
                 }
                 if !params.erosion {
                     return;

@@ -83,6 +83,9 @@ pub struct Medium {
     /// ([`super::sulfation`]), where the stone has them.
     pub(crate) calcite: Option<usize>,
     pub(crate) gypsum: Option<usize>,
+    /// Index of the mineral that carries mobile iron
+    /// ([`super::iron::IRON_MINERALS`]), where the stone has one.
+    pub(crate) iron: Option<usize>,
 }
 
 /// The evolving fields.
@@ -262,6 +265,9 @@ impl Medium {
         let minerals = species.len() - EXTERNAL.len();
         let find = |name: &str| species[..minerals].iter().position(|s| s.name == name);
         let (calcite, gypsum) = (find("calcite"), find("gypsum"));
+        let iron = species[..minerals]
+            .iter()
+            .position(|s| super::iron::IRON_MINERALS.contains(&s.name.as_str()));
         let link_phi = link_porosities(lat, &porosity);
         Medium {
             species,
@@ -278,6 +284,7 @@ impl Medium {
             up: inputs.up.normalize_or(DVec3::Y),
             calcite,
             gypsum,
+            iron,
         }
     }
 

@@ -29,9 +29,12 @@
 //! gypsum crust's crystallization loosens the grains beneath it (the salt
 //! factor of the decay weight, [`super::erosion`]).
 //!
+//! The calcite's iron traces ([`super::iron::FERROAN_IRON`] of its mass)
+//! stay in the crust as iron oxide: the yellowing of sheltered marble.
+//!
 //! Mass: the calcite that reacts leaves its species (counted with what the
-//! runoff took, `washed`); the gypsum it makes is counted as brought, so
-//! each species still balances.
+//! runoff took, `washed`); the gypsum and the iron oxide it makes are
+//! counted as brought, so each species still balances.
 //!
 //! Calibration: SO₂ deposition velocities of 0.2–1 cm/s at the 50–150 µg/m³
 //! of mid-century industrial cities give 0.003–0.05 kg m⁻² yr⁻¹; sheltered
@@ -43,6 +46,7 @@
 use super::context::StepContext;
 use super::crust::area_of_mask;
 use super::environment::YEAR;
+use super::iron::FERROAN_IRON;
 use super::runoff::Loss;
 use super::state::{State, Zone};
 use rayon::prelude::*;
@@ -119,6 +123,9 @@ pub fn sulfate(
                 if taken > 0.0 {
                     sol[l * ns + calcite] -= taken;
                     cr[l * ns + gypsum] += taken / CALCITE_PER_GYPSUM;
+                    if let Some(fe) = med.iron {
+                        cr[l * ns + fe] += taken * FERROAN_IRON;
+                    }
                     t.reacted += taken;
                 }
                 if !erode || cr[l * ns + gypsum] < SPALL_LOAD * area {
@@ -145,6 +152,9 @@ pub fn sulfate(
     for t in tallies {
         state.washed[calcite] += t.reacted;
         state.brought[gypsum] += t.reacted / CALCITE_PER_GYPSUM;
+        if let Some(fe) = med.iron {
+            state.brought[fe] += t.reacted * FERROAN_IRON;
+        }
         t.loss.book(state, &mut gone);
     }
     gone

@@ -476,18 +476,19 @@ fn black_scabs_move_inward_as_the_surface_recedes() {
 /// the yellowing from the iron traces of the calcite stays in the less
 /// eroded regions, and the more eroded ones are whiter. Regions are the
 /// thirds of the surface voxels by the share of their stone gone. The iron
-/// comes from the sulfated calcite: without sulfation there is none to
-/// speak of.
+/// comes from the sulfated calcite: without sulfation (the same setup, its
+/// gain set to 0) there is none to speak of.
 #[test]
 fn yellowing_stays_where_the_marble_is_less_eroded() {
     let mesh = stoneweather::io::read_mesh(&common::shared_mesh("stanford-bunny.obj")).unwrap();
+    let mut j = job("marble", Environment::Industrial, 60, 6);
+    j.intensity = 20.0;
+    let fresh = prepared(&mesh, &j).sim;
     let iron_by_erosion = |gains: &str| {
-        let mut j = job("marble", Environment::Industrial, 60, 6);
-        j.intensity = 20.0;
-        j.gains = stoneweather::sim::Gains::parse(gains).unwrap();
-        let mut p = prepared(&mesh, &j);
-        p.sim.run(p.sim.steps_for(20.0));
-        let (sim, lat) = (&p.sim, &p.sim.lattice);
+        let mut sim = fresh.clone();
+        sim.set_step_gains(stoneweather::sim::Gains::parse(gains).unwrap());
+        sim.run(sim.steps_for(20.0));
+        let lat = &sim.lattice;
         let ns = sim.medium.species_count();
         let fe = sim
             .medium

@@ -241,6 +241,18 @@ impl Simulation {
         (n, dt, kappa, diffusivity)
     }
 
+    /// Sets the gains that the steps read (erosion, salt, soot, sulfation)
+    /// to those of `gains`. Dissolution's and iron's are part of the
+    /// medium's rates, set by [`Simulation::new`], and stay as they were.
+    pub fn set_step_gains(&mut self, gains: Gains) {
+        let kept = self.params.gains;
+        self.params.gains = Gains {
+            dissolution: kept.dissolution,
+            iron: kept.iron,
+            ..gains
+        };
+    }
+
     /// One step of `params.dt()` seconds (a run of one step).
     pub fn step(&mut self) {
         self.run(1);

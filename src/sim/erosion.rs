@@ -96,12 +96,9 @@ fn weight_from(
         .max(in_pores)
         .min(1.0);
     // The gypsum crust holds the place of the calcite it replaced.
-    let replaced = match (med.gypsum, med.calcite) {
-        (Some(g), Some(c)) => {
-            state.crust[a * ns + g] * super::sulfation::CALCITE_PER_GYPSUM / med.species[c].density
-        }
-        _ => 0.0,
-    };
+    let replaced = med
+        .gypsum
+        .map_or(0.0, |g| med.replaced_by_gypsum(state.crust[a * ns + g]));
     let grains = med.grain_volume(&state.solid[a * ns..(a + 1) * ns]) + replaced;
     let expected = stone * (1.0 - med.porosity[a]);
     let lost = if expected > 0.0 {

@@ -53,7 +53,6 @@ use super::crust::area_of_mask;
 use super::environment::{Params, YEAR};
 use super::lattice::Lattice;
 use super::state::{Medium, State, Zone, CARBON};
-use super::sulfation::CALCITE_PER_GYPSUM;
 use rayon::prelude::*;
 
 /// Rain water that runs over a face of wetness 1 in a year, m (m³ per m²):
@@ -162,9 +161,6 @@ pub fn wash(
         .map(|s| 1.0 - (-s.rate.max(0.0) * FILM_CONTACT).exp())
         .collect();
     let reach = &reach;
-    let replaced_per_gypsum = med
-        .calcite
-        .map_or(0.0, |c| CALCITE_PER_GYPSUM / med.species[c].density);
     let p = &state.pressure;
     let tallies: Vec<Tally> = state
         .density
@@ -207,7 +203,7 @@ pub fn wash(
                         cr[at] -= out;
                         t.washed[i] += out;
                         if Some(i) == med.gypsum && out > 0.0 {
-                            replaced += out * replaced_per_gypsum;
+                            replaced += med.replaced_by_gypsum(out);
                             gypsum_share = out / held;
                         }
                     }

@@ -302,6 +302,14 @@ impl Medium {
         self.species.len() - EXTERNAL.len()
     }
 
+    /// The calcite volume (m³) that `gypsum` kg of gypsum crust took the
+    /// place of ([`super::sulfation`]); 0 for a stone without calcite.
+    pub(crate) fn replaced_by_gypsum(&self, gypsum: f64) -> f64 {
+        self.calcite.map_or(0.0, |c| {
+            gypsum * super::sulfation::CALCITE_PER_GYPSUM / self.species[c].density
+        })
+    }
+
     /// The volume of a voxel's mineral grains, m³, from its pools of one
     /// kind (`[species]`, kg): Σ over the minerals of mass / density.
     pub(crate) fn grain_volume(&self, pools: &[f64]) -> f64 {

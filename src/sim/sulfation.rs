@@ -100,7 +100,6 @@ pub fn sulfate(
     }
     let ns = med.species_count();
     let per = lat.per_slab;
-    let calcite_density = med.species[calcite].density;
     let tallies: Vec<Tally> = state
         .density
         .par_chunks_mut(per)
@@ -131,7 +130,7 @@ pub fn sulfate(
                 if !erode || cr[l * ns + gypsum] < SPALL_LOAD * area {
                     return;
                 }
-                let replaced = cr[l * ns + gypsum] * CALCITE_PER_GYPSUM / calcite_density;
+                let replaced = med.replaced_by_gypsum(cr[l * ns + gypsum]);
                 for (r, c) in t.loss.removed.iter_mut().zip(&mut cr[l * ns..(l + 1) * ns]) {
                     *r += *c;
                     *c = 0.0;

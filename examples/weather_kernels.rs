@@ -60,6 +60,7 @@ fn main() {
         wetness: Some(&wet),
         deposit: Some(&wet),
         salt: None,
+        masks: [None; 6],
         stone: &stone,
         up: DVec3::Z,
     };

@@ -394,3 +394,103 @@ fn render_writes_the_before_and_after_frames_or_is_refused_first() {
     );
     assert!(!bare.exists());
 }
+
+/// The box as ASCII PLY with the vertex properties `masks`, each a
+/// function of the vertex position.
+fn masked_ply(path: &Path, masks: &[(&str, &dyn Fn(DVec3) -> f32)]) {
+    let mesh = box_mesh(DVec3::ZERO, DVec3::new(0.2, 0.3, 0.1), [4, 6, 2]);
+    let mut s = format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\n",
+        mesh.positions.len()
+    );
+    for (name, _) in masks {
+        s += &format!("property float {name}\n");
+    }
+    s += &format!(
+        "element face {}\nproperty list uchar int vertex_indices\nend_header\n",
+        mesh.triangles.len()
+    );
+    for p in &mesh.positions {
+        s += &format!("{} {} {}", p.x, p.y, p.z);
+        for (_, f) in masks {
+            s += &format!(" {}", f(*p));
+        }
+        s += "\n";
+    }
+    for t in &mesh.triangles {
+        s += &format!("3 {} {} {}\n", t[0], t[1], t[2]);
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+/// Masks painted on the mesh's vertices (a PLY's properties) scale their
+/// processes through `--use-mesh-maps`: erosion, dissolution and sulfation
+/// painted to 0 on the box's upper half (its top face, the most eroded,
+/// among it) leave a fraction of the erosion the unpainted run has; the
+/// report names the masks; a mask out of range is refused, naming the
+/// file, the attribute and the vertex, before any output.
+#[test]
+fn painted_masks_scale_their_processes_and_bad_ones_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("masked.ply");
+    let off_above = |p: DVec3| if p.y > 0.15 { 0.0 } else { 1.0 };
+    masked_ply(
+        &mesh,
+        &[
+            ("mask_erosion", &off_above),
+            ("mask_dissolution", &off_above),
+            ("mask_sulfation", &off_above),
+        ],
+    );
+    let eroded = |out: &Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap()
+    };
+    let (painted, plain) = (dir.path().join("painted"), dir.path().join("plain"));
+    ok(&weather(
+        &mesh,
+        &painted,
+        "2",
+        &["--years", "6", "--use-mesh-maps"],
+    ));
+    ok(&weather(&mesh, &plain, "2", &["--years", "6"]));
+    let (rp, rq) = (eroded(&painted), eroded(&plain));
+    let (ep, eq) = (
+        rp["eroded_volume"].as_f64().unwrap(),
+        rq["eroded_volume"].as_f64().unwrap(),
+    );
+    eprintln!("eroded: painted {ep:.3e} m³, unpainted {eq:.3e} m³");
+    assert!(ep > 0.0 && ep < 0.6 * eq, "{ep} {eq}");
+    assert_eq!(
+        rp["masks"],
+        serde_json::json!(["mask_erosion", "mask_dissolution", "mask_sulfation"])
+    );
+    assert!(rq.get("masks").is_none());
+    run_python(
+        &tools_python(),
+        &script("validate_json.py"),
+        &[
+            &repo().join("schemas/weather-report.schema.json"),
+            &painted.join("report.json"),
+        ],
+    );
+    let bad = dir.path().join("bad.ply");
+    masked_ply(
+        &bad,
+        &[("mask_soot", &|p: DVec3| {
+            if p == DVec3::ZERO {
+                -1.0
+            } else {
+                1.0
+            }
+        })],
+    );
+    let out = dir.path().join("refused");
+    let o = weather(&bad, &out, "2", &["--years", "1", "--use-mesh-maps"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("bad.ply") && err.contains("\"mask_soot\"") && err.contains("vertex 0"),
+        "{err}"
+    );
+    assert!(!out.join("report.json").exists());
+}

@@ -52,7 +52,10 @@ pub struct WeatherArgs {
     #[arg(long)]
     gain: Option<String>,
     /// Take wetness, deposit and salt from the mesh's vertex attributes or
-    /// primvars where it has them (each in [0, 1]).
+    /// primvars where it has them (each in [0, 1]), and the masks
+    /// mask_erosion, mask_dissolution, mask_iron, mask_salt, mask_soot and
+    /// mask_sulfation (0 to 1000, 0 off), each scaling its process where
+    /// painted.
     #[arg(long)]
     use_mesh_maps: bool,
     /// Also write DIR/checkpoint.swck, the state at the end.

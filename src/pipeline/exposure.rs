@@ -118,6 +118,15 @@ pub fn run(job: &Job) -> Result<Summary, ExposureJobError> {
     })
 }
 
+/// The vertex attribute `name` (lower case) of `mesh`, or the same name in
+/// upper case, as glTF's application-specific attributes are written
+/// (`_WETNESS`, read as `WETNESS`).
+pub fn attribute<'a>(mesh: &'a Mesh, name: &str) -> Option<&'a Vec<f32>> {
+    mesh.attributes
+        .get(name)
+        .or_else(|| mesh.attributes.get(&name.to_ascii_uppercase()))
+}
+
 /// Computes the maps, then replaces each the mesh carries when asked to.
 pub fn maps_for(
     mesh: &Mesh,
@@ -139,7 +148,7 @@ pub fn maps_for(
     let mut sources = ["computed"; 3];
     if use_mesh_maps {
         for (k, name) in MAP_NAMES.iter().enumerate() {
-            let Some(values) = mesh.attributes.get(*name) else {
+            let Some(values) = attribute(mesh, name) else {
                 continue;
             };
             if let Some((vertex, &value)) = values
@@ -192,4 +201,19 @@ pub fn write_maps(
         path: output.to_path_buf(),
         error,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_attribute_is_found_by_its_name_or_in_upper_case_as_gltf_writes_it() {
+        let mut m = Mesh::from_triangles(vec![glam::DVec3::ZERO; 3], vec![[0, 1, 2]]);
+        m.attributes.insert("WETNESS".into(), vec![0.5]);
+        m.attributes.insert("mask_soot".into(), vec![2.0]);
+        assert_eq!(attribute(&m, "wetness"), Some(&vec![0.5]));
+        assert_eq!(attribute(&m, "mask_soot"), Some(&vec![2.0]));
+        assert_eq!(attribute(&m, "salt"), None);
+    }
 }

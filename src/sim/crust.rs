@@ -20,12 +20,16 @@
 //!   the rate [`WASH_RATE`] × intensity × wetness × season per year. Sheltered (low
 //!   wetness) places keep their carbon: black scabs.
 //!
+//! Each is also scaled by its process's mask at the voxel (`mask_salt`,
+//! `mask_soot`; [`super::masks`]).
+//!
 //! Brought and washed masses are counted, so the external species balance
 //! too.
 
 use super::context::StepContext;
 use super::environment::YEAR;
 use super::lattice::Lattice;
+use super::masks::Process;
 use super::state::{State, Zone, CARBON, SALT};
 use rayon::prelude::*;
 
@@ -115,13 +119,24 @@ pub fn deposit(
                     return;
                 }
                 let area = area_of_mask(lat, masks[a], a);
-                let ms = SALT_FLUX * med.salt[a] * salt_scale * years * area;
+                let ms = SALT_FLUX
+                    * med.salt[a]
+                    * salt_scale
+                    * years
+                    * area
+                    * med.masks.at(Process::Salt, a);
                 if ms > 0.0 {
                     dis[l * ns + salt] += ms;
                     t[0] += ms;
                 }
                 let reach = FINE_SOOT + (1.0 - FINE_SOOT) * med.deposit[a];
-                let mc = SOOT_FLUX * reach * pollution * soot_scale * years * area;
+                let mc = SOOT_FLUX
+                    * reach
+                    * pollution
+                    * soot_scale
+                    * years
+                    * area
+                    * med.masks.at(Process::Soot, a);
                 cr[l * ns + carbon] += mc;
                 t[1] += mc;
                 let wash = (1.0

@@ -15,14 +15,32 @@
 //! recrystallizes back into the pores at the same rate, so mass moves
 //! between pools and is never made or lost.
 //!
+//! A voxel's rate is also scaled by the mask of the species' process
+//! (`mask_dissolution`, or `mask_iron` for the mineral that releases iron;
+//! [`super::masks`]).
+//!
 //! The paper dissolves "at the front", where water first meets dry minerals;
 //! we apply the law in every moist voxel: behind the front the water is
 //! already near saturation and dissolves little, so the difference is only
 //! where transport has carried saturated water away.
 
 use super::context::StepContext;
-use super::state::Zone;
+use super::masks::Process;
+use super::state::{Medium, Zone};
 use rayon::prelude::*;
+
+/// The process whose mask scales species `i`'s rate: iron for the mineral
+/// that releases iron, dissolution for the other minerals, none for the
+/// external species (salt and carbon).
+fn process_of(med: &Medium, i: usize) -> Option<Process> {
+    if med.iron == Some(i) {
+        Some(Process::Iron)
+    } else if i < med.minerals() {
+        Some(Process::Dissolution)
+    } else {
+        None
+    }
+}
 
 /// Dissolves or recrystallizes in every moist and surface voxel of `visit`
 /// for `t` seconds; `rates[i]` are the k_i in 1/s.
@@ -37,9 +55,14 @@ pub fn step(
     let (lat, med, zones, visit) = cx.parts();
     let ns = med.species_count();
     let per = lat.per_slab;
-    // e^{−k t} per species, the same for every voxel.
+    // e^{−k t} per species, the same for every voxel where the species'
+    // process has no mask; the process each species' rate belongs to.
     let decay: Vec<f64> = rates.iter().map(|&k| (-k * t).exp()).collect();
     let decay = &decay;
+    let masked: Vec<Option<Process>> = (0..ns)
+        .map(|i| process_of(med, i).filter(|&p| med.masks.has(p)))
+        .collect();
+    let masked = &masked;
     dissolved
         .par_chunks_mut(per * ns)
         .zip(solid.par_chunks_mut(per * ns))
@@ -61,7 +84,11 @@ pub fn step(
                     }
                     let at = l * ns + i;
                     let c = dis[at] / w;
-                    let target = sp.saturation + (c - sp.saturation) * decay[i];
+                    let e = match masked[i] {
+                        Some(p) => (-k * med.masks.at(p, a) * t).exp(),
+                        None => decay[i],
+                    };
+                    let target = sp.saturation + (c - sp.saturation) * e;
                     let mut delta = (target - c) * w;
                     if delta > sol[at] {
                         delta = sol[at];

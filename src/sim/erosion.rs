@@ -43,6 +43,7 @@
 use super::context::StepContext;
 use super::environment::{Params, YEAR};
 use super::lattice::{Lattice, NONE};
+use super::masks::Process;
 use super::state::{Medium, State, Zone};
 use rayon::prelude::*;
 
@@ -203,7 +204,7 @@ pub fn erode(
                     .filter(|d| m & (1 << d) != 0)
                     .map(|d| 1.0 / e[d / 2].max(1e-12))
                     .sum();
-                let hazard = rate * decay_index[a] * inv * dt;
+                let hazard = rate * decay_index[a] * inv * dt * med.masks.at(Process::Erosion, a);
                 // Keyed by the voxel's place in its slab grid, not by where
                 // the lattice stores it: the draws do not depend on the order.
                 let key = lat.grid_index(a) as u64;

@@ -17,6 +17,7 @@
 //! * `runoff`: the rain that washes the surface: flushed pore water,
 //!   redissolved crusts, the film's dissolution of the exposed grains;
 //! * `iron`: mobile iron and yellowing;
+//! * [`masks`]: per-voxel masks that scale one process each;
 //! * `erosion`: decay index and erosion events;
 //! * [`checkpoint`]: saving and resuming the state;
 //! * `active`: the voxels a step visits (the wet skin and its front).
@@ -45,6 +46,7 @@ pub(crate) mod front;
 pub(crate) mod gains;
 pub(crate) mod iron;
 pub(crate) mod lattice;
+pub mod masks;
 pub(crate) mod moisture;
 #[doc(hidden)]
 pub mod reference;
@@ -57,6 +59,7 @@ pub mod transport;
 pub use environment::{Environment, Params, ParamsError, YEAR};
 pub use gains::{GainError, Gains};
 pub use lattice::Lattice;
+pub use masks::{Masks, Process};
 pub use state::{Inputs, Medium, State, Zone};
 
 use rayon::prelude::*;
@@ -171,6 +174,9 @@ impl Simulation {
         size("wetness", inputs.wetness)?;
         size("deposit", inputs.deposit)?;
         size("salt", inputs.salt)?;
+        for (p, m) in Process::ALL.iter().zip(inputs.masks) {
+            size(p.mask_name(), m)?;
+        }
         let medium = Medium::new(
             &lattice,
             inputs,

@@ -28,7 +28,7 @@
 //!   ([`super::iron`]) goes with it, in the same share;
 //! * **dissolves the exposed grains**: each mineral i gives the film
 //!   Q × m_i × (1 − e^{−k_i t_c}) × share_i × gain (the dissolution's
-//!   gain), its saturation m_i
+//!   gain and its mask), its saturation m_i
 //!   (raised by acid deposition, [`super::state::Medium::new`]) reached as
 //!   far as its rate k_i allows in the film's contact time t_c =
 //!   [`FILM_CONTACT`], in proportion to its share of the grain volume; the
@@ -52,6 +52,7 @@ use super::context::StepContext;
 use super::crust::area_of_mask;
 use super::environment::{Params, YEAR};
 use super::lattice::Lattice;
+use super::masks::Process;
 use super::state::{Medium, State, Zone, CARBON};
 use rayon::prelude::*;
 
@@ -222,10 +223,12 @@ pub fn wash(
                     return;
                 }
                 let mut dissolved_volume = replaced;
+                let mask = med.masks.at(Process::Dissolution, a);
                 for (i, (sp, reach)) in med.species.iter().zip(reach).enumerate().take(nm) {
                     let at = l * ns + i;
                     let share = sol[at] / sp.density / grains;
-                    let out = (q * sp.saturation.max(0.0) * reach * share * gain).min(sol[at]);
+                    let out =
+                        (q * sp.saturation.max(0.0) * reach * share * gain * mask).min(sol[at]);
                     if out > 0.0 {
                         sol[at] -= out;
                         t.washed[i] += out;

@@ -65,6 +65,8 @@ pub struct Medium {
     pub wetness: Vec<f64>,
     pub deposit: Vec<f64>,
     pub salt: Vec<f64>,
+    /// The per-process masks ([`super::masks`]).
+    pub masks: super::masks::Masks,
     /// Initial density.
     pub density0: Vec<f64>,
     /// Per link of the lattice (same order as `Lattice::link_to`): the
@@ -139,6 +141,9 @@ pub struct Inputs<'a> {
     pub wetness: Option<&'a [Vec<f32>]>,
     pub deposit: Option<&'a [Vec<f32>]>,
     pub salt: Option<&'a [Vec<f32>]>,
+    /// Per-process masks ([`super::masks`]) in [`super::Process::ALL`]
+    /// order, `[slab][linear]`, NaN where not sampled; `None`: 1 everywhere.
+    pub masks: [Option<&'a [Vec<f32>]>; 6],
     pub stone: &'a Stone,
     pub up: DVec3,
 }
@@ -277,6 +282,7 @@ impl Medium {
             wetness,
             deposit,
             salt,
+            masks: super::masks::Masks::new(lat, inputs.masks),
             density0,
             link_phi,
             storage: (phi / vol).max(1e-4),

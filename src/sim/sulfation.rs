@@ -47,6 +47,7 @@ use super::context::StepContext;
 use super::crust::area_of_mask;
 use super::environment::YEAR;
 use super::iron::FERROAN_IRON;
+use super::masks::Process;
 use super::runoff::Loss;
 use super::state::{State, Zone};
 use rayon::prelude::*;
@@ -118,7 +119,8 @@ pub fn sulfate(
                     return;
                 }
                 let area = area_of_mask(lat, masks[a], a);
-                let taken = (flux * area * CALCITE_PER_SO2).min(sol[l * ns + calcite]);
+                let so2 = flux * area * med.masks.at(Process::Sulfation, a);
+                let taken = (so2 * CALCITE_PER_SO2).min(sol[l * ns + calcite]);
                 if taken > 0.0 {
                     sol[l * ns + calcite] -= taken;
                     cr[l * ns + gypsum] += taken / CALCITE_PER_GYPSUM;

@@ -210,6 +210,7 @@ fn diffusion_into_a_half_space_follows_erfc() {
         wetness: None,
         deposit: None,
         salt: None,
+        masks: [None; 6],
         stone: &stone,
         up: DVec3::Z,
     };

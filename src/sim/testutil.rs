@@ -35,6 +35,8 @@ pub(crate) struct Plate {
     pub(crate) wetness: Vec<Vec<f32>>,
     pub(crate) deposit: Vec<Vec<f32>>,
     pub(crate) salt: Vec<Vec<f32>>,
+    /// Per-process masks (none: 1 everywhere), [`Plate::mask`] makes them.
+    pub(crate) masks: [Option<Vec<Vec<f32>>>; 6],
     pub(crate) stone: Stone,
 }
 
@@ -81,8 +83,33 @@ impl Plate {
             wetness,
             deposit,
             salt,
+            masks: Default::default(),
             stone,
         }
+    }
+
+    /// A mask for [`Plate::masks`]: `f` of the surface voxels' centres, NaN
+    /// elsewhere (not sampled).
+    pub(crate) fn mask(&self, f: impl Fn(DVec3) -> f64) -> Vec<Vec<f32>> {
+        let g = &self.grids;
+        let (t, n) = (g.tangential as i32, g.normal as i32);
+        (0..g.slabs.len())
+            .map(|s| {
+                let mut out = vec![f32::NAN; g.voxels_per_slab()];
+                for i in 0..t {
+                    for j in 0..t {
+                        for k in 0..n {
+                            let l = g.linear([i, j, k]);
+                            let d = self.density[s][l];
+                            if d > 0.0 && d < 1.0 {
+                                out[l] = f(g.center(s as u32, [i, j, k])) as f32;
+                            }
+                        }
+                    }
+                }
+                out
+            })
+            .collect()
     }
 
     pub(crate) fn simulation(&self, params: Params, seed: u64) -> Simulation {
@@ -96,6 +123,7 @@ impl Plate {
             wetness: Some(&self.wetness),
             deposit: Some(&self.deposit),
             salt: Some(&self.salt),
+            masks: std::array::from_fn(|k| self.masks[k].as_deref()),
             stone: &self.stone,
             up: DVec3::Z,
         };

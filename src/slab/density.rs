@@ -182,13 +182,25 @@ pub fn surface_map(
     name: &str,
     density: &[Vec<f32>],
 ) -> Option<Vec<Vec<f32>>> {
+    surface_map_or(grids, mesh, bvh, name, density, 0.0)
+}
+
+/// [`surface_map`] with `fill` (not 0) in the voxels away from the surface.
+pub fn surface_map_or(
+    grids: &SlabGrids,
+    mesh: &Mesh,
+    bvh: &Bvh,
+    name: &str,
+    density: &[Vec<f32>],
+    fill: f32,
+) -> Option<Vec<Vec<f32>>> {
     let values = mesh.attributes.get(name)?;
     let (t, n) = (grids.tangential as i32, grids.normal as i32);
     Some(
         (0..grids.slabs.len())
             .into_par_iter()
             .map(|s| {
-                let mut out = vec![0.0f32; grids.voxels_per_slab()];
+                let mut out = vec![fill; grids.voxels_per_slab()];
                 for i in 0..t {
                     for j in 0..t {
                         for k in 0..n {

@@ -177,6 +177,14 @@ pub enum WeatherJobError {
     Stone(#[from] QuarryJobError),
     #[error(transparent)]
     Exposure(#[from] ExposureJobError),
+    /// A process mask ([`crate::sim::masks`]) out of its range.
+    #[error("{}: vertex attribute {name:?}: vertex {vertex} has {}, expected a value from 0 to {}", path.display(), crate::num::Num(f64::from(*value)), crate::num::Num(crate::sim::gains::MAX_GAIN))]
+    BadMask {
+        path: PathBuf,
+        name: &'static str,
+        vertex: usize,
+        value: f32,
+    },
     #[error("{}: {source}", path.display())]
     Cage {
         path: PathBuf,

@@ -3,11 +3,12 @@
 
 use super::{check, Job, WeatherJobError, MAX_VOXELS};
 use crate::mesh::{Bvh, Mesh};
-use crate::pipeline::exposure::maps_for;
+use crate::pipeline::exposure::{attribute, maps_for};
 use crate::pipeline::limits::VoxelCount;
 use crate::pipeline::quarry::load_stone;
 use crate::quarry::Stone;
-use crate::sim::{Inputs, Lattice, Params, Simulation};
+use crate::sim::gains::MAX_GAIN;
+use crate::sim::{Inputs, Lattice, Params, Process, Simulation};
 use crate::slab::cage::covering::{covering, Try, DEFAULT_MAX_SLABS};
 use crate::slab::cage::{self, CageOptions, Target};
 use crate::slab::{density, grid::SlabGrids};
@@ -31,6 +32,8 @@ pub struct Prepared {
     /// Where wetness, deposit and salt came from: `computed`, or `mesh`
     /// with `use_mesh_maps`.
     pub map_sources: [&'static str; 3],
+    /// The process masks the mesh carried, with `use_mesh_maps`.
+    pub mask_sources: Vec<&'static str>,
 }
 
 /// Builds the exposure maps, cage, grids, density and simulation of `job`
@@ -112,11 +115,33 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     drop(field);
     let surface = |name| density::surface_map(&grids, &with_maps, &bvh, name, &dens);
     let (wet, dep, salt) = (surface("wetness"), surface("deposit"), surface("salt"));
+    let masks: [Option<Vec<Vec<f32>>>; 6] = if job.use_mesh_maps {
+        check_masks(mesh, label)?;
+        for p in Process::ALL {
+            if let Some(v) = attribute(mesh, p.mask_name()) {
+                with_maps
+                    .attributes
+                    .insert(p.mask_name().to_string(), v.clone());
+            }
+        }
+        Process::ALL.map(|p| {
+            density::surface_map_or(&grids, &with_maps, &bvh, p.mask_name(), &dens, f32::NAN)
+        })
+    } else {
+        Default::default()
+    };
+    let mask_sources = Process::ALL
+        .iter()
+        .zip(&masks)
+        .filter(|(_, m)| m.is_some())
+        .map(|(p, _)| p.mask_name())
+        .collect();
     let inputs = Inputs {
         density: &dens,
         wetness: wet.as_deref(),
         deposit: dep.as_deref(),
         salt: salt.as_deref(),
+        masks: std::array::from_fn(|k| masks[k].as_deref()),
         stone: &stone,
         up: mesh.provenance.up_axis.vector(),
     };
@@ -141,5 +166,29 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         cage,
         stages,
         map_sources,
+        mask_sources,
     })
+}
+
+/// Every process mask the mesh carries ([`crate::sim::masks`]) finite and
+/// from 0 to [`MAX_GAIN`], or the error naming the first vertex that is not.
+fn check_masks(mesh: &Mesh, label: &Path) -> Result<(), WeatherJobError> {
+    for p in Process::ALL {
+        let Some(values) = attribute(mesh, p.mask_name()) else {
+            continue;
+        };
+        if let Some((vertex, &value)) = values
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(v.is_finite() && (0.0..=MAX_GAIN as f32).contains(*v)))
+        {
+            return Err(WeatherJobError::BadMask {
+                path: label.to_path_buf(),
+                name: p.mask_name(),
+                vertex,
+                value,
+            });
+        }
+    }
+    Ok(())
 }

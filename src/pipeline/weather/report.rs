@@ -20,6 +20,10 @@ pub struct Report {
     /// came from (`mesh` or `computed`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub maps: Option<BTreeMap<&'static str, &'static str>>,
+    /// With `--use-mesh-maps` and a mesh that carries some: the process
+    /// masks it carried (`mask_erosion`, ...).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub masks: Option<Vec<&'static str>>,
     pub years: f64,
     pub steps: u64,
     pub seed: u64,

@@ -31,6 +31,7 @@ pub fn run_prepared(
         cage: _,
         mut stages,
         map_sources,
+        mask_sources,
     } = prepared;
     let total = sim.steps_for(job.years);
     resume_from(&mut sim, job, resume, total)?;
@@ -86,6 +87,7 @@ pub fn run_prepared(
                 .zip(map_sources)
                 .collect()
         }),
+        masks: (!mask_sources.is_empty()).then_some(mask_sources),
         years: job.years,
         steps: total,
         seed: job.seed,

@@ -25,6 +25,7 @@
 //! outside, or resumed from a checkpoint, is always seen whole).
 
 use super::lattice::{Lattice, NONE};
+use super::shelter::Shelter;
 use super::state::{exposed_mask, exposed_masks, Medium, State, Zone, SALT};
 use rayon::prelude::*;
 
@@ -128,6 +129,9 @@ pub struct Active {
     /// Voxels eroded to air in the last step: their pressure is set to 0 at
     /// the start of the next, as for every air voxel.
     pub(crate) to_zero: Vec<u32>,
+    /// The slab columns' heights and the rain they let in
+    /// ([`super::shelter`]).
+    pub(crate) shelter: Shelter,
     /// Moist voxels.
     pub(crate) moist: usize,
     /// The species transport moves ([`mobile_species`]).
@@ -269,6 +273,7 @@ impl Active {
             nwet,
             reverse_extra,
             to_zero: Vec::new(),
+            shelter: Shelter::new(lat, &med.density0, &state.density),
             moist,
             mobile,
             sweep,

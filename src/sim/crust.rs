@@ -30,6 +30,7 @@ use super::context::StepContext;
 use super::environment::YEAR;
 use super::lattice::Lattice;
 use super::masks::Process;
+use super::shelter::Shelter;
 use super::state::{State, Zone, CARBON, SALT};
 use rayon::prelude::*;
 
@@ -90,10 +91,11 @@ pub fn evaporate(cx: StepContext, state: &mut State) {
 /// `dt` seconds at season `season`, scaled by `salt_scale` and `soot_scale`
 /// (the intensity times each one's gain) and the washing by `wash_scale`
 /// (the intensity); `masks` are the exposure masks of
-/// the current density ([`super::state::exposed_masks`]).
+/// the current density ([`super::state::exposed_masks`]), `shelter` what
+/// erosion's pits keep off the wetness map ([`super::shelter`]).
 pub fn deposit(
     cx: StepContext,
-    masks: &[u8],
+    (masks, shelter): (&[u8], &Shelter),
     pollution: f64,
     [salt_scale, soot_scale, wash_scale]: [f64; 3],
     season: f64,
@@ -140,7 +142,12 @@ pub fn deposit(
                 cr[l * ns + carbon] += mc;
                 t[1] += mc;
                 let wash = (1.0
-                    - (-WASH_RATE * wash_scale * med.wetness[a] * season * years).exp())
+                    - (-WASH_RATE
+                        * wash_scale
+                        * shelter.wetness(lat, med.wetness[a], a)
+                        * season
+                        * years)
+                        .exp())
                     * cr[l * ns + carbon];
                 cr[l * ns + carbon] -= wash;
                 t[2] += wash;

@@ -4,8 +4,8 @@
 //! input maps: the column's protected top "was achieved by modulating the
 //! input wetness map". A mask does the same for one process's rate: the
 //! process runs at its calibrated rate × intensity × gain
-//! ([`super::gains`]) × the mask's value at the voxel, 0 (off) to
-//! [`super::gains::MAX_GAIN`]. A mesh carries a mask as a vertex attribute
+//! (`gains`) × the mask's value at the voxel, 0 (off) to
+//! `gains::MAX_GAIN` (1000). A mesh carries a mask as a vertex attribute
 //! `mask_<process>` (a PLY property, a USD primvar, a glTF attribute
 //! `_MASK_<PROCESS>`), read with `weather --use-mesh-maps`, mapped to the
 //! surface voxels as the exposure maps are, and carried down each slab
@@ -14,12 +14,12 @@
 //!
 //! | mask | what it scales at the voxel |
 //! |---|---|
-//! | `mask_erosion` | the granular erosion hazard ([`super::erosion`]) |
-//! | `mask_dissolution` | the minerals' dissolution rates, iron apart ([`super::dissolution`]), and the rain film's dissolution ([`super::runoff`]) |
+//! | `mask_erosion` | the granular erosion hazard (`erosion`) |
+//! | `mask_dissolution` | the minerals' dissolution rates, iron apart (`dissolution`), and the rain film's dissolution (`runoff`) |
 //! | `mask_iron` | the release rate of ferrous iron |
-//! | `mask_salt` | the salt the exposure map brings ([`super::crust`]) |
-//! | `mask_soot` | the soot that settles ([`super::crust`]) |
-//! | `mask_sulfation` | the SO₂ that turns calcite into gypsum ([`super::sulfation`]) |
+//! | `mask_salt` | the salt the exposure map brings (`crust`) |
+//! | `mask_soot` | the soot that settles (`crust`) |
+//! | `mask_sulfation` | the SO₂ that turns calcite into gypsum (`sulfation`) |
 //!
 //! A process whose mask the mesh does not carry runs at 1 everywhere, and
 //! its results are the same to the bit as without masks.
@@ -28,7 +28,7 @@ use super::gains::PROCESSES;
 use super::lattice::Lattice;
 use rayon::prelude::*;
 
-/// A process a mask (or a gain) scales, in [`PROCESSES`] order.
+/// A process a mask (or a gain) scales, in the order `--gain` lists them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Process {
     Erosion,

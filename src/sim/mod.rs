@@ -17,6 +17,8 @@
 //! * `runoff`: the rain that washes the surface: flushed pore water,
 //!   redissolved crusts, the film's dissolution of the exposed grains;
 //! * `iron`: mobile iron and yellowing;
+//! * `shelter`: the rain that erosion's pits keep off, from the slab
+//!   columns' heights;
 //! * [`masks`]: per-voxel masks that scale one process each;
 //! * `erosion`: decay index and erosion events;
 //! * [`checkpoint`]: saving and resuming the state;
@@ -51,6 +53,7 @@ pub(crate) mod moisture;
 #[doc(hidden)]
 pub mod reference;
 pub(crate) mod runoff;
+pub(crate) mod shelter;
 pub(crate) mod state;
 mod step;
 pub(crate) mod sulfation;

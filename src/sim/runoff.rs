@@ -53,6 +53,7 @@ use super::crust::area_of_mask;
 use super::environment::{Params, YEAR};
 use super::lattice::Lattice;
 use super::masks::Process;
+use super::shelter::Shelter;
 use super::state::{Medium, State, Zone, CARBON};
 use rayon::prelude::*;
 
@@ -135,13 +136,14 @@ struct Tally {
 }
 
 /// Washes the surface voxels of `visit` for a step of `dt` seconds at
-/// season `season`; `masks` are the exposure masks of the current density.
+/// season `season`; `masks` are the exposure masks of the current density,
+/// `shelter` what erosion's pits keep off the wetness map.
 /// With `params.erosion`, the grains the film dissolves lower the density,
 /// and the voxels dissolved away are returned in increasing order.
 pub fn wash(
     cx: StepContext,
     params: &Params,
-    masks: &[u8],
+    (masks, shelter): (&[u8], &Shelter),
     season: f64,
     dt: f64,
     state: &mut State,
@@ -177,7 +179,7 @@ pub fn wash(
             };
             visit.each(s, per, |l| {
                 let a = s * per + l;
-                let w = med.wetness[a];
+                let w = shelter.wetness(lat, med.wetness[a], a);
                 if zones[a] != Zone::Surface || w.is_nan() || w <= 0.0 {
                     return;
                 }

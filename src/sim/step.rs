@@ -67,6 +67,7 @@ impl Simulation {
             kappa,
             diffusivity: &diffusivity,
         };
+        sets.shelter.refresh(lat, &st.density);
         surface_pressure(&f, sets, st);
         // Seconds in the sub-steps' moisture and transport pass and in the
         // front, for the step's debug log.
@@ -120,7 +121,7 @@ fn surface_pressure(f: &Fixed, sets: &mut Active, st: &mut State) {
     // Surface pressure of the season; air left by the last erosion to 0.
     let rain = params.climate.rain;
     {
-        let (zones, visit) = (&sets.zones, sets.visit());
+        let (zones, visit, shelter) = (&sets.zones, sets.visit(), &sets.shelter);
         st.pressure
             .par_chunks_mut(per)
             .enumerate()
@@ -128,7 +129,7 @@ fn surface_pressure(f: &Fixed, sets: &mut Active, st: &mut State) {
                 visit.each(s, per, |l| {
                     let a = s * per + l;
                     if zones[a] == Zone::Surface {
-                        p[l] = med.wetness[a] * rain * season;
+                        p[l] = shelter.wetness(lat, med.wetness[a], a) * rain * season;
                     }
                 })
             });
@@ -294,7 +295,7 @@ fn chemistry(f: &Fixed, sets: &mut Active, st: &mut State) {
     crust::evaporate(cx, st);
     crust::deposit(
         cx,
-        &sets.masks,
+        (&sets.masks, &sets.shelter),
         params.climate.pollution,
         [
             params.intensity * params.gains.salt,
@@ -339,7 +340,7 @@ fn decay_and_erosion(
         zones: &sets.zones,
         visit: sets.visit(),
     };
-    let washed_away = runoff::wash(cx, params, &sets.masks, season, dt, st);
+    let washed_away = runoff::wash(cx, params, (&sets.masks, &sets.shelter), season, dt, st);
     uncover(lat, med, sets, st, &washed_away);
     let cx = StepContext {
         lat,
@@ -360,6 +361,7 @@ fn uncover(lat: &Lattice, med: &Medium, sets: &mut Active, st: &mut State, gone:
     if gone.is_empty() {
         return;
     }
+    sets.shelter.lower(lat, &st.density, gone);
     let changes = sets.eroded(lat, st, gone);
     // Moist voxels that erosion uncovered give their water to the air.
     for &(a, before, after) in &changes {

@@ -115,18 +115,8 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     drop(field);
     let surface = |name| density::surface_map(&grids, &with_maps, &bvh, name, &dens);
     let (wet, dep, salt) = (surface("wetness"), surface("deposit"), surface("salt"));
-    let masks: [Option<Vec<Vec<f32>>>; 6] = if job.use_mesh_maps {
-        check_masks(mesh, label)?;
-        for p in Process::ALL {
-            if let Some(v) = attribute(mesh, p.mask_name()) {
-                with_maps
-                    .attributes
-                    .insert(p.mask_name().to_string(), v.clone());
-            }
-        }
-        Process::ALL.map(|p| {
-            density::surface_map_or(&grids, &with_maps, &bvh, p.mask_name(), &dens, f32::NAN)
-        })
+    let masks = if job.use_mesh_maps {
+        mesh_masks(mesh, label, (&grids, &mut with_maps, &bvh), &dens)?
     } else {
         Default::default()
     };
@@ -168,6 +158,27 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         map_sources,
         mask_sources,
     })
+}
+
+/// The process masks `mesh` carries, checked, at the surface voxels of
+/// the grids (NaN elsewhere); each is also put on `with_maps`, the mesh the
+/// BVH was built on, under its lower-case name.
+fn mesh_masks(
+    mesh: &Mesh,
+    label: &Path,
+    (grids, with_maps, bvh): (&SlabGrids, &mut Mesh, &Bvh),
+    dens: &[Vec<f32>],
+) -> Result<[Option<Vec<Vec<f32>>>; 6], WeatherJobError> {
+    check_masks(mesh, label)?;
+    for p in Process::ALL {
+        if let Some(v) = attribute(mesh, p.mask_name()) {
+            with_maps
+                .attributes
+                .insert(p.mask_name().to_string(), v.clone());
+        }
+    }
+    Ok(Process::ALL
+        .map(|p| density::surface_map_or(grids, with_maps, bvh, p.mask_name(), dens, f32::NAN)))
 }
 
 /// Every process mask the mesh carries ([`crate::sim::masks`]) finite and

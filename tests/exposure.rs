@@ -291,3 +291,56 @@ fn maps_are_the_same_on_one_and_two_threads() {
     };
     assert_eq!(run(1), run(2));
 }
+
+/// Deposits come from beyond the sky: the soil the rain splashes from the
+/// ground soils the stone's base and fades with height (the plinth's
+/// underside at the ground takes some, the cap's underside a metre up next
+/// to none, as before the splash), and a rain from one side brings the
+/// wind's particles to its windward faces.
+#[test]
+fn the_ground_splashes_the_base_and_the_wind_soils_its_side() {
+    let m = capped_column();
+    let n = vertex_normals(&m);
+    let maps = exposure::compute(&m, &Options::for_mesh(&m)).unwrap();
+    let inner = |q: DVec3, lim: f64| q.x.abs() < lim && q.z.abs() < lim;
+    let bottom = select(&m, &n, |q, n| {
+        n.y < -0.99 && q.y.abs() < 1e-9 && inner(q, 0.9)
+    });
+    let cap_under = select(&m, &n, |q, n| {
+        n.y < -0.99 && (q.y - 1.0).abs() < 1e-9 && !inner(q, 0.4)
+    });
+    let plinth_side = select(&m, &n, |q, n| {
+        n.x > 0.99 && (q.x - 1.0).abs() < 1e-9 && q.y < 0.15 && q.z.abs() < 0.8
+    });
+    let cap_side = select(&m, &n, |q, n| {
+        n.x > 0.99 && (q.x - 0.7).abs() < 1e-9 && q.y > 1.02 && q.y < 1.08
+    });
+    let (bottom_lo, _) = stats(&maps.deposit, &bottom);
+    let (_, under_hi) = stats(&maps.deposit, &cap_under);
+    let mean = |ids: &[usize]| ids.iter().map(|&i| maps.deposit[i]).sum::<f32>() / ids.len() as f32;
+    let (low, high) = (mean(&plinth_side), mean(&cap_side));
+    eprintln!(
+        "deposit: plinth underside >= {bottom_lo}, cap underside <= {under_hi}; \
+         upright sides: plinth {low:.3}, cap {high:.3}"
+    );
+    assert!(bottom_lo > 0.2, "the ground splashes the base: {bottom_lo}");
+    assert!(under_hi < 0.05, "a metre up the splash is gone: {under_hi}");
+    assert!(
+        low > high + 0.1,
+        "the base's side is soiled more: {low} {high}"
+    );
+    // Rain falling toward +x: the wind that drives it comes from -x.
+    let slanted = Options::for_mesh(&m)
+        .with_rain_dir(DVec3::new(1.0, -1.0, 0.0))
+        .unwrap();
+    let dep = exposure::compute(&m, &slanted).unwrap().deposit;
+    let face = |sign: f64| {
+        let ids = select(&m, &n, move |q, n| {
+            n.x * sign > 0.99 && (q.x - 0.7 * sign).abs() < 1e-9 && q.y > 1.02 && q.y < 1.08
+        });
+        ids.iter().map(|&i| dep[i]).sum::<f32>() / ids.len() as f32
+    };
+    let (windward, leeward) = (face(-1.0), face(1.0));
+    eprintln!("cap faces' deposit: windward {windward:.3}, leeward {leeward:.3}");
+    assert!(windward > 1.4 * leeward, "{windward} {leeward}");
+}

@@ -3,7 +3,10 @@
 //!
 //! - `wetness`, from visibility to a directional rain source ([`rain`]);
 //! - `deposit`, from accessibility (Miller 1994, `access`) combined with
-//!   visibility to area deposit sources;
+//!   visibility to area deposit sources: the sky, the wind's side when the
+//!   rain comes from one (`--rain-dir`: the wind that drives it brings
+//!   airborne particles too), and the ground, whose splashed soil reaches
+//!   the lower [`SPLASH_HEIGHT`] of the stone wherever it sees the ground;
 //! - `salt`, an exposure map for salts: rising damp from the ground and airborne
 //!   salts that rain does not wash off.
 //!
@@ -32,7 +35,23 @@ pub struct DepositSource {
     pub(crate) half_angle: f64,
     /// Relative weight among the sources.
     pub(crate) weight: f64,
+    /// For a source at the ground: the height above the mesh's lowest point
+    /// over which it fades by 1/e, m. Such a source adds to the deposit
+    /// the others give (which are averaged by weight) instead of sharing it.
+    pub(crate) fade: Option<f64>,
 }
+
+/// Weight of the soil that rain splashes from the ground onto the stone's
+/// base, against the sky's 1.
+pub const SPLASH_WEIGHT: f64 = 0.5;
+/// Height over which the ground's splash fades by 1/e, m (splash and
+/// soiling reach some 0.3 m up a wall).
+pub const SPLASH_HEIGHT: f64 = 0.3;
+/// Weight of the airborne deposits a directed rain's wind brings from its
+/// side, against the sky's 1.
+pub const WIND_WEIGHT: f64 = 0.5;
+/// Half-angle of the wind's cone of deposits, radians (30°).
+pub const WIND_SPREAD: f64 = std::f64::consts::FRAC_PI_6;
 
 /// The default rain's cone around the vertical, radians (45°): rain driven
 /// by winds from every side, so that an upright face open to the sky is
@@ -95,11 +114,20 @@ impl Options {
             rain_dir: -up,
             rain_spread: WIND_DRIVEN_SPREAD,
             rays: Self::DEFAULT_RAYS,
-            sources: vec![DepositSource {
-                direction: up,
-                half_angle: std::f64::consts::FRAC_PI_2,
-                weight: 1.0,
-            }],
+            sources: vec![
+                DepositSource {
+                    direction: up,
+                    half_angle: std::f64::consts::FRAC_PI_2,
+                    weight: 1.0,
+                    fade: None,
+                },
+                DepositSource {
+                    direction: -up,
+                    half_angle: std::f64::consts::FRAC_PI_2,
+                    weight: SPLASH_WEIGHT,
+                    fade: Some(SPLASH_HEIGHT),
+                },
+            ],
             max_radius: 0.1 * diag,
             accessibility_weight: 0.8,
             up,
@@ -115,6 +143,12 @@ impl Options {
         }
         self.rain_dir = d.normalize();
         self.rain_spread = DIRECTED_SPREAD;
+        self.sources.push(DepositSource {
+            direction: -self.rain_dir,
+            half_angle: WIND_SPREAD,
+            weight: WIND_WEIGHT,
+            fade: None,
+        });
         Ok(self)
     }
 
@@ -181,17 +215,23 @@ pub fn compute(mesh: &Mesh, options: &Options) -> Result<Maps, ExposureError> {
     let (lo, hi) = mesh.bounds().unwrap_or((DVec3::ZERO, DVec3::ZERO));
     let eps = 1e-6 * (hi - lo).length().max(1e-9);
     let rain = rain::Directional::new(options.rain_dir, options.rain_spread, options.rays);
-    let sources: Vec<(rain::Directional, f64)> = options
+    let sources: Vec<(rain::Directional, f64, Option<f64>)> = options
         .sources
         .iter()
         .map(|s| {
             (
                 rain::Directional::new(-s.direction, s.half_angle, options.rays),
                 s.weight,
+                s.fade,
             )
         })
         .collect();
-    let total_weight: f64 = sources.iter().map(|(_, w)| w).sum::<f64>().max(1e-300);
+    let total_weight: f64 = sources
+        .iter()
+        .filter(|s| s.2.is_none())
+        .map(|s| s.1)
+        .sum::<f64>()
+        .max(1e-300);
     let ground = mesh
         .positions
         .iter()
@@ -205,14 +245,22 @@ pub fn compute(mesh: &Mesh, options: &Options) -> Result<Maps, ExposureError> {
                 return [0.0; 4];
             }
             let wet = rain.exposure(&bvh, p, n, eps);
-            let vis = sources
-                .iter()
-                .map(|(s, w)| w * s.exposure(&bvh, p, n, eps))
-                .sum::<f64>()
-                / total_weight;
+            let height = (p.dot(options.up) - ground).max(0.0);
+            let (mut vis, mut splash) = (0.0, 0.0);
+            for (s, w, fade) in &sources {
+                match fade {
+                    None => vis += w * s.exposure(&bvh, p, n, eps) / total_weight,
+                    Some(h) => {
+                        let f = w * (-height / h).exp();
+                        if f > 1e-4 {
+                            splash += f * s.exposure(&bvh, p, n, eps);
+                        }
+                    }
+                }
+            }
             let a = access::accessibility(&bvh, p, n, options.max_radius, eps);
-            let deposit = vis * (1.0 - options.accessibility_weight * a);
-            let damp = (-(p.dot(options.up) - ground).max(0.0) / options.damp_height).exp();
+            let deposit = vis * (1.0 - options.accessibility_weight * a) + splash;
+            let damp = (-height / options.damp_height).exp();
             let salt = damp.max(deposit * (1.0 - wet));
             [wet, deposit, salt, a].map(|v| v.clamp(0.0, 1.0) as f32)
         })

@@ -220,7 +220,10 @@ mod tests {
         let sim = plate.simulation(Params::new(Environment::Rural), 1);
         let (lat, d0) = (&sim.lattice, &sim.medium.density0);
         let mut s = Shelter::new(lat, d0, d0);
-        assert!(s.factor.iter().all(|&f| f == 1.0), "untouched: 1 to the bit");
+        assert!(
+            s.factor.iter().all(|&f| f == 1.0),
+            "untouched: 1 to the bit"
+        );
         let mut d = d0.clone();
         let gone = carve(lat, &mut d);
         s.lower(lat, &d, &gone);

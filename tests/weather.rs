@@ -475,7 +475,7 @@ fn black_scabs_move_inward_as_the_surface_recedes() {
 /// The paper's Figure 10: on a marble statue (the bunny) in polluted air,
 /// the yellowing from the iron traces of the calcite stays in the less
 /// eroded regions, and the more eroded ones are whiter. Regions are the
-/// thirds of the surface voxels by the share of their stone gone. The iron
+/// thirds of the slab columns (patches of the surface) by their recession. The iron
 /// comes from the sulfated calcite: without sulfation (the same setup, its
 /// gain set to 0) there is none to speak of.
 #[test]
@@ -496,19 +496,24 @@ fn yellowing_stays_where_the_marble_is_less_eroded() {
             .iter()
             .position(|s| s.name == "iron_oxide")
             .unwrap();
-        let zones = sim.state.zones(lat);
         let eroded = sim.eroded();
-        // (share of the stone gone, iron crust kg, face area m²) per surface voxel.
-        let mut voxels: Vec<(f64, f64, f64)> = (0..lat.len())
-            .filter(|&a| zones[a] == Zone::Surface)
-            .map(|a| {
-                let gone = eroded[a] / (sim.medium.density0[a] * lat.volume[a]);
-                (
-                    gone,
-                    sim.state.crust[a * ns + fe],
-                    lat.edge[a][0] * lat.edge[a][1],
-                )
-            })
+        // Per slab column (the slabs follow the surface, so a column is a
+        // patch of it): (recession m, iron crust kg, area m²), over the
+        // columns that held stone.
+        let layer = (lat.tangential as usize).pow(2);
+        let mut columns = vec![(0.0, 0.0, 0.0, 0.0); lat.slabs * layer];
+        for a in 0..lat.len() {
+            let g = lat.grid_index(a);
+            let c = &mut columns[g / lat.per_slab * layer + g % lat.per_slab % layer];
+            c.0 += eroded[a];
+            c.1 += sim.state.crust[a * ns + fe];
+            c.2 = lat.edge[a][0] * lat.edge[a][1];
+            c.3 += sim.medium.density0[a];
+        }
+        let mut voxels: Vec<(f64, f64, f64)> = columns
+            .iter()
+            .filter(|c| c.3 > 0.0 && c.2 > 0.0)
+            .map(|c| (c.0 / c.2, c.1, c.2))
             .collect();
         voxels.sort_by(|x, y| x.0.total_cmp(&y.0));
         let n = voxels.len();
@@ -523,8 +528,8 @@ fn yellowing_stays_where_the_marble_is_less_eroded() {
     };
     let [least, middle, most] = iron_by_erosion("");
     eprintln!(
-        "iron crust by erosion: least eroded (share gone {:.3}) {:.3e} kg/m², middle ({:.3}) {:.3e}, \
-         most ({:.3}) {:.3e}",
+        "iron crust by recession: least eroded ({:.2e} m) {:.3e} kg/m², middle ({:.2e} m) {:.3e}, \
+         most ({:.2e} m) {:.3e}",
         least.0, least.1, middle.0, middle.1, most.0, most.1
     );
     assert!(

@@ -104,6 +104,18 @@ impl Lattice {
         }
     }
 
+    /// The voxel beneath voxel `l` of slab `s` (its −w axis neighbour) as a
+    /// local index of the same slab, if it has one there.
+    #[inline]
+    pub(crate) fn beneath(&self, s: usize, l: usize) -> Option<usize> {
+        match self.axis[s * self.per_slab + l][5] {
+            NONE => None,
+            b => (b as usize)
+                .checked_sub(s * self.per_slab)
+                .filter(|&b| b < self.per_slab),
+        }
+    }
+
     /// Grid position (`slab × per_slab +` [`SlabGrids::linear`]) of lattice
     /// voxel `a`.
     #[inline]

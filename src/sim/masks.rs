@@ -295,7 +295,8 @@ mod tests {
         });
         let e0 = halves(&off, eroded);
         eprintln!("erosion, dissolution and sulfation masked off on the left: eroded {e0:?} m³");
-        assert_eq!(e0[0], 0.0, "{e0:?}");
+        // (Up to the halos of the events on the right at the boundary.)
+        assert!(e0[0] < 1e-3 * e0[1], "{e0:?}");
         assert!(e0[1] > 0.5 * base_eroded[1], "{e0:?}");
     }
 }

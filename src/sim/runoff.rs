@@ -90,6 +90,12 @@ impl Loss {
     /// solid volume: its density drops by that share, and below [`GONE`] of
     /// its initial density it is gone, its pools (solid, dissolved, crust of
     /// the slab, `[voxel × species]`) emptied into `removed`.
+    ///
+    /// A voxel that goes with stone still to lose passes the rest to the
+    /// voxel beneath it in its slab (up to [`super::sulfation::DEPTH`]
+    /// voxels): the calcite a gypsum crust replaced may lie deeper than the
+    /// surface voxel, so that the recession per m² does not depend on how
+    /// thin the voxels are.
     pub(crate) fn recede(
         &mut self,
         lat: &Lattice,
@@ -100,29 +106,44 @@ impl Loss {
         pools: [&mut [f64]; 3],
     ) {
         let ns = med.species_count();
-        let solid_volume = lat.volume[a] * (1.0 - med.porosity[a]).max(1e-9);
-        let drop = (stone / solid_volume).min(den[l]);
-        den[l] -= drop;
-        self.volume += drop * lat.volume[a];
-        if den[l] <= GONE * med.density0[a] {
+        let per = lat.per_slab;
+        let s = a / per;
+        let [sol, dis, cr] = pools;
+        let (mut at, mut left) = (Some(l), stone);
+        for _ in 0..=super::sulfation::DEPTH {
+            let Some(l) = at.filter(|&v| left > 0.0 && den[v] > 0.0) else {
+                return;
+            };
+            let a = s * per + l;
+            let solid_volume = lat.volume[a] * (1.0 - med.porosity[a]).max(1e-9);
+            let drop = (left / solid_volume).min(den[l]);
+            left -= drop * solid_volume;
+            den[l] -= drop;
+            self.volume += drop * lat.volume[a];
+            if den[l] > GONE * med.density0[a] {
+                return;
+            }
             self.volume += den[l] * lat.volume[a];
             den[l] = 0.0;
-            for pool in pools {
+            for pool in [&mut *sol, &mut *dis, &mut *cr] {
                 for (r, v) in self.removed.iter_mut().zip(&mut pool[l * ns..(l + 1) * ns]) {
                     *r += *v;
                     *v = 0.0;
                 }
             }
             self.gone.push(a as u32);
+            at = lat.beneath(s, l);
         }
     }
 
-    /// Adds the slab's loss to the state's totals and its gone voxels to `gone`.
-    pub(crate) fn book(self, state: &mut State, gone: &mut Vec<u32>) {
+    /// Adds the slab's loss to the state's totals and its gone voxels to
+    /// `gone`, in increasing order.
+    pub(crate) fn book(mut self, state: &mut State, gone: &mut Vec<u32>) {
         for (total, r) in state.removed.iter_mut().zip(self.removed) {
             *total += r;
         }
         state.eroded_volume += self.volume;
+        self.gone.sort_unstable();
         gone.extend(self.gone);
     }
 }
@@ -180,7 +201,7 @@ pub fn wash(
             visit.each(s, per, |l| {
                 let a = s * per + l;
                 let w = shelter.wetness(lat, med.wetness[a], a);
-                if zones[a] != Zone::Surface || w.is_nan() || w <= 0.0 {
+                if zones[a] != Zone::Surface || w.is_nan() || w <= 0.0 || den[l] <= 0.0 {
                     return;
                 }
                 let q = flow * w * area_of_mask(lat, masks[a], a);

@@ -13,7 +13,14 @@
 //!
 //! and its calcite reacts, CaCO₃ + SO₂ + ½ O₂ + 2 H₂O → CaSO₄·2H₂O: each kg
 //! of SO₂ turns [`CALCITE_PER_SO2`] kg of the voxel's calcite into
-//! [`GYPSUM_PER_SO2`] kg of gypsum in its crust, as far as the calcite goes.
+//! [`GYPSUM_PER_SO2`] kg of gypsum in its crust, as far as the calcite goes;
+//! where the voxel's calcite is spent, the rest of the SO₂ reaches the
+//! calcite of the voxels beneath it (up to [`DEPTH`] of them). The gypsum
+//! stays in the surface voxel's crust either way (a crust is a layer at the
+//! surface), and where it is washed off or spalls the stone recedes from
+//! the surface inward by the calcite it replaced ([`super::runoff::Loss`]),
+//! so that crust and recession per m² do not depend on how thin the
+//! surface voxels are.
 //! The stone needs both minerals, `calcite` and `gypsum`, in its stone file;
 //! without either nothing happens (granite, quartz sandstone without
 //! cement).
@@ -62,6 +69,9 @@ pub const GYPSUM_PER_SO2: f64 = 172.17 / 64.07;
 /// of gypsum (2320 kg/m³), the thickness at which sheltered black crusts
 /// blister and fall (Camuffo 1995, 0.1 to a few millimetres).
 pub const SPALL_LOAD: f64 = 4.6;
+/// How many voxels beneath a surface voxel whose calcite is spent the SO₂
+/// reaches, through the crust and the pores, to the calcite there.
+pub const DEPTH: usize = 4;
 /// The calcite a kg of gypsum replaced, kg/kg.
 pub const CALCITE_PER_GYPSUM: f64 = CALCITE_PER_SO2 / GYPSUM_PER_SO2;
 
@@ -115,21 +125,38 @@ pub fn sulfate(
             };
             visit.each(s, per, |l| {
                 let a = s * per + l;
-                if zones[a] != Zone::Surface {
+                // (A voxel a crust beneath took with it this step is gone.)
+                if zones[a] != Zone::Surface || den[l] <= 0.0 {
                     return;
                 }
                 let area = area_of_mask(lat, masks[a], a);
                 let so2 = flux * area * med.masks.at(Process::Sulfation, a);
-                let taken = (so2 * CALCITE_PER_SO2).min(sol[l * ns + calcite]);
-                if taken > 0.0 {
-                    sol[l * ns + calcite] -= taken;
-                    cr[l * ns + gypsum] += taken / CALCITE_PER_GYPSUM;
-                    if let Some(fe) = med.iron {
-                        cr[l * ns + fe] += taken * FERROAN_IRON;
+                // The calcite the SO₂ turns, from the surface voxel and, where
+                // its calcite is spent, from the voxels beneath it.
+                let mut want = so2 * CALCITE_PER_SO2;
+                let mut at = Some(l);
+                for _ in 0..=DEPTH {
+                    let Some(v) = at.filter(|_| want > 0.0) else {
+                        break;
+                    };
+                    let taken = want.min(sol[v * ns + calcite]);
+                    if taken > 0.0 {
+                        // The crust grows at the surface, whichever voxel's
+                        // calcite it took.
+                        sol[v * ns + calcite] -= taken;
+                        cr[l * ns + gypsum] += taken / CALCITE_PER_GYPSUM;
+                        if let Some(fe) = med.iron {
+                            cr[l * ns + fe] += taken * FERROAN_IRON;
+                        }
+                        t.reacted += taken;
+                        want -= taken;
                     }
-                    t.reacted += taken;
+                    at = lat.beneath(s, v);
                 }
-                if !erode || cr[l * ns + gypsum] < SPALL_LOAD * area {
+                if !erode {
+                    return;
+                }
+                if cr[l * ns + gypsum] < SPALL_LOAD * area {
                     return;
                 }
                 let replaced = med.replaced_by_gypsum(cr[l * ns + gypsum]);

@@ -1,0 +1,108 @@
+//! How a weathering run's results change with the slab resolution: the
+//! same cage at several resolutions, the same years, and per square metre of
+//! the mesh's surface the recession, the gypsum, carbon and iron crusts.
+//!
+//!     cargo run --release --example sim_resolution -- MESH STONE ENV INTENSITY YEARS SLABS RES...
+//!
+//! MESH `column` is the demo's embedded column. ENV is rural, urban or
+//! industrial. Prints one line per resolution and, last, each quantity's
+//! change from the first resolution to each other.
+
+use std::path::PathBuf;
+use std::time::Instant;
+use stoneweather::pipeline::weather::{prepare, Job};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.len() < 7 {
+        eprintln!("usage: sim_resolution MESH STONE ENV INTENSITY YEARS SLABS RES...");
+        std::process::exit(2);
+    }
+    let (mesh, label) = if args[0] == "column" {
+        let label = PathBuf::from("<embedded demo>/column.obj");
+        let m = stoneweather::io::obj::parse(stoneweather::pipeline::demo::DEMO_OBJ, &label)
+            .expect("the demo column");
+        (m, label)
+    } else {
+        let path = PathBuf::from(&args[0]);
+        (stoneweather::io::read_mesh(&path).expect("mesh"), path)
+    };
+    let env = match args[2].as_str() {
+        "rural" => stoneweather::sim::Environment::Rural,
+        "urban" => stoneweather::sim::Environment::Urban,
+        _ => stoneweather::sim::Environment::Industrial,
+    };
+    let intensity: f64 = args[3].parse().expect("intensity");
+    let years: f64 = args[4].parse().expect("years");
+    let slabs: u32 = args[5].parse().expect("slabs");
+    let area = mesh.surface_area();
+    let mut rows: Vec<(u32, [f64; 4])> = Vec::new();
+    for r in &args[6..] {
+        let res: u32 = r.parse().expect("resolution");
+        let mut job = Job::new(label.clone(), "/tmp/sim_resolution".into());
+        job.stone = args[1].clone();
+        job.environment = env;
+        job.intensity = intensity;
+        job.slabs = slabs;
+        job.resolution = [res, res];
+        let t = Instant::now();
+        let mut p = prepare(&mesh, &label, &job).expect("prepare");
+        let steps = p.sim.steps_for(years);
+        p.sim.run(steps);
+        let sim = &p.sim;
+        let ns = sim.medium.species_count();
+        let crust = |name: &str| -> f64 {
+            sim.medium
+                .species
+                .iter()
+                .position(|s| s.name == name)
+                .map_or(0.0, |i| sim.state.crust.iter().skip(i).step_by(ns).sum())
+        };
+        let eroded: f64 = sim.eroded().iter().sum();
+        if let Some(g) = sim
+            .totals()
+            .iter()
+            .find(|t| t.brought() > 0.0 && sim.medium.species.iter().any(|s| s.name == "gypsum"))
+        {
+            let _ = g;
+        }
+        for t in sim.totals() {
+            if t.brought() > 0.0 {
+                eprintln!(
+                    "  {:?}: brought {:.4e}, washed {:.4e} kg/m²",
+                    t,
+                    t.brought() / area,
+                    t.washed() / area
+                );
+            }
+        }
+        let row = [
+            1e3 * eroded / area,
+            crust("gypsum") / area,
+            crust("carbon") / area,
+            crust("iron_oxide") / area,
+        ];
+        println!(
+            "res {res:>3}: {:>9} voxels, {:6.1} s: recession {:.4e} mm, gypsum {:.4e}, carbon {:.4e}, iron {:.4e} kg/m²",
+            sim.lattice.len(),
+            t.elapsed().as_secs_f64(),
+            row[0],
+            row[1],
+            row[2],
+            row[3]
+        );
+        rows.push((res, row));
+    }
+    let (r0, first) = rows[0];
+    for (res, row) in &rows[1..] {
+        let change: Vec<String> = row
+            .iter()
+            .zip(first)
+            .map(|(v, f)| format!("{:+.1} %", 100.0 * (v / f - 1.0)))
+            .collect();
+        println!(
+            "{r0} -> {res}: recession, gypsum, carbon, iron {}",
+            change.join(", ")
+        );
+    }
+}

@@ -5,7 +5,7 @@
 //!     cargo run --release --example sim_resolution -- MESH STONE ENV INTENSITY YEARS SLABS RES...
 //!
 //! MESH `column` is the demo's embedded column. ENV is rural, urban or
-//! industrial. Prints one line per resolution and, last, each quantity's
+//! industrial; `GAINS=sulfation=0` sets the job's `--gain`. Prints one line per resolution and, last, each quantity's
 //! change from the first resolution to each other.
 
 use std::path::PathBuf;
@@ -45,6 +45,9 @@ fn main() {
         job.intensity = intensity;
         job.slabs = slabs;
         job.resolution = [res, res];
+        if let Ok(g) = std::env::var("GAINS") {
+            job.gains = stoneweather::sim::Gains::parse(&g).expect("GAINS");
+        }
         let t = Instant::now();
         let mut p = prepare(&mesh, &label, &job).expect("prepare");
         let steps = p.sim.steps_for(years);
@@ -59,23 +62,6 @@ fn main() {
                 .map_or(0.0, |i| sim.state.crust.iter().skip(i).step_by(ns).sum())
         };
         let eroded: f64 = sim.eroded().iter().sum();
-        if let Some(g) = sim
-            .totals()
-            .iter()
-            .find(|t| t.brought() > 0.0 && sim.medium.species.iter().any(|s| s.name == "gypsum"))
-        {
-            let _ = g;
-        }
-        for t in sim.totals() {
-            if t.brought() > 0.0 {
-                eprintln!(
-                    "  {:?}: brought {:.4e}, washed {:.4e} kg/m²",
-                    t,
-                    t.brought() / area,
-                    t.washed() / area
-                );
-            }
-        }
         let row = [
             1e3 * eroded / area,
             crust("gypsum") / area,

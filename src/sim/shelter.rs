@@ -12,8 +12,9 @@
 //!   tan θ_d = max(0, max_{s ≤ S} (H_{c + s d} − H_c) / (s |d|_h)),
 //!
 //! |d|_h the lateral distance of one step along d (m), over the columns of
-//! the same slab within the reach S = ⌈[`REACH`] / h⌉ steps (Zakšek et al.
-//! 2011's sky-view factor of a terrain). The wetness map of every voxel of
+//! the same slab within the reach S = ⌈[`REACH`] / h⌉ steps, sampled at
+//! every step near the column and at steps about 1.4 times apart beyond
+//! (Zakšek et al. 2011's sky-view factor of a terrain). The wetness map of every voxel of
 //! the column is scaled by Ψ_c / Ψ⁰_c, the sky-view factor of the current
 //! heights over that of the original ones (clamped to wetness ≤ 1): a pit
 //! that erosion deepens sees less sky and takes less rain; a ridge eroded
@@ -34,6 +35,10 @@ use rayon::prelude::*;
 /// How far a column looks for its horizon, m: pits and flutes of a few
 /// centimetres shelter their floors.
 pub const REACH: f64 = 0.05;
+
+/// The steps along an azimuth at which the horizon is sampled: every one
+/// near the column, then spaced by about half their distance.
+const SAMPLES: [i32; 16] = [1, 2, 3, 4, 6, 8, 11, 15, 20, 27, 36, 48, 64, 86, 115, 154];
 
 /// The eight azimuths, as (Δi, Δj) steps of the slab grid.
 const AZIMUTHS: [(i32, i32); 8] = [
@@ -139,45 +144,54 @@ fn tops(lat: &Lattice, density: &[f64]) -> Vec<u16> {
 fn sky_views(lat: &Lattice, top: &[u16], density: &[f64]) -> Vec<f32> {
     let t = lat.tangential as i32;
     let layer = (t * t) as usize;
-    // Height of column (s, i, j), m, and the edges of its top voxel.
-    let height = |s: usize, i: i32, j: i32| -> Option<(f64, [f64; 3])> {
-        let c = (i * t + j) as usize;
-        let k = top[s * layer + c] as usize;
-        if k == 0 {
-            return None;
-        }
-        let a = lat.index(s, (k - 1) * layer + c);
-        let e = lat.edge[a];
-        Some(((k - 1) as f64 + density[a].clamp(0.0, 1.0)) * e[2]).map(|h| (h, e))
-    };
-    (0..lat.slabs * layer)
+    // Height of every column, m (NaN: no stone), and the lateral edges of
+    // its top voxel.
+    let columns: Vec<(f64, f64, f64)> = (0..lat.slabs * layer)
         .into_par_iter()
         .with_min_len(1024)
         .map(|col| {
-            let (s, c) = (col / layer, (col % layer) as i32);
-            let (i, j) = (c / t, c % t);
-            let Some((h, e)) = height(s, i, j) else {
-                return 1.0;
-            };
-            let reach = (REACH / e[0].min(e[1]).max(1e-9))
-                .ceil()
-                .clamp(1.0, t as f64) as i32;
-            let mut open = 0.0;
-            for (di, dj) in AZIMUTHS {
-                let step = ((di as f64 * e[0]).powi(2) + (dj as f64 * e[1]).powi(2)).sqrt();
-                let mut tan: f64 = 0.0;
-                for n in 1..=reach {
-                    let (i2, j2) = (i + n * di, j + n * dj);
-                    if !(0..t).contains(&i2) || !(0..t).contains(&j2) {
-                        break;
-                    }
-                    if let Some((h2, _)) = height(s, i2, j2) {
-                        tan = tan.max((h2 - h) / (n as f64 * step));
-                    }
-                }
-                open += 1.0 - tan / (1.0 + tan * tan).sqrt();
+            let (s, c) = (col / layer, col % layer);
+            let k = top[col] as usize;
+            if k == 0 {
+                return (f64::NAN, 0.0, 0.0);
             }
-            (open / AZIMUTHS.len() as f64) as f32
+            let a = lat.index(s, (k - 1) * layer + c);
+            let e = lat.edge[a];
+            (
+                ((k - 1) as f64 + density[a].clamp(0.0, 1.0)) * e[2],
+                e[0],
+                e[1],
+            )
+        })
+        .collect();
+    columns
+        .par_chunks(layer)
+        .flat_map_iter(|slab| {
+            (0..layer as i32).map(move |c| {
+                let (h, e0, e1) = slab[c as usize];
+                if h.is_nan() {
+                    return 1.0;
+                }
+                let (i, j) = (c / t, c % t);
+                let reach = (REACH / e0.min(e1).max(1e-9)).ceil().clamp(1.0, t as f64) as i32;
+                let mut open = 0.0;
+                for (di, dj) in AZIMUTHS {
+                    let step = ((di as f64 * e0).powi(2) + (dj as f64 * e1).powi(2)).sqrt();
+                    let mut tan: f64 = 0.0;
+                    for n in SAMPLES.iter().copied().take_while(|&n| n <= reach) {
+                        let (i2, j2) = (i + n * di, j + n * dj);
+                        if !(0..t).contains(&i2) || !(0..t).contains(&j2) {
+                            break;
+                        }
+                        let h2 = slab[(i2 * t + j2) as usize].0;
+                        if !h2.is_nan() {
+                            tan = tan.max((h2 - h) / (n as f64 * step));
+                        }
+                    }
+                    open += 1.0 - tan / (1.0 + tan * tan).sqrt();
+                }
+                (open / AZIMUTHS.len() as f64) as f32
+            })
         })
         .collect()
 }

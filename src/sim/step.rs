@@ -67,7 +67,9 @@ impl Simulation {
             kappa,
             diffusivity: &diffusivity,
         };
+        let shelter_clock = Instant::now();
         sets.shelter.refresh(lat, &st.density);
+        let in_shelter = shelter_clock.elapsed().as_secs_f64();
         surface_pressure(&f, sets, st);
         // Seconds in the sub-steps' moisture and transport pass and in the
         // front, for the step's debug log.
@@ -96,6 +98,7 @@ impl Simulation {
                 .map(|w| w.count_ones() as u64)
                 .sum::<u64>(),
             moist = sets.moist,
+            shelter = in_shelter,
             pass = in_pass,
             front = in_front,
             chemistry = in_chemistry,

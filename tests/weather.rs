@@ -655,3 +655,57 @@ fn a_gain_scales_its_own_process_alone() {
         "{on} {grains_off} {off}"
     );
 }
+
+/// Resolution: the same cage (the demo column's, 60 slabs) at `--resolution`
+/// 8, 16 and 32 gives the same recession and crusts per m² of its surface
+/// within 15 %: limestone in industrial air at intensity 20 for 3 years,
+/// where the gypsum crust, the soot and the iron of the sulfated calcite
+/// form and the runoff and spalling take them. The crust is a layer at the
+/// surface whatever the voxels' thickness: SO₂ reaches the calcite beneath
+/// a spent surface voxel and the stone recedes from the surface inward.
+#[test]
+fn recession_and_crusts_per_square_metre_hold_from_resolution_8_to_32() {
+    let label = Path::new("<embedded demo>/column.obj");
+    let mesh = stoneweather::io::obj::parse(stoneweather::pipeline::demo::DEMO_OBJ, label).unwrap();
+    let area = mesh.surface_area();
+    let per_m2 = |res: u32| -> [f64; 4] {
+        let mut j = job("limestone", Environment::Industrial, 60, res);
+        j.intensity = 20.0;
+        let mut p = prepare(&mesh, label, &j).unwrap();
+        p.sim.run(p.sim.steps_for(3.0));
+        let sim = &p.sim;
+        let ns = sim.medium.species_count();
+        let crust = |name: &str| -> f64 {
+            let i = sim.medium.species.iter().position(|s| s.name == name).unwrap();
+            sim.state.crust.iter().skip(i).step_by(ns).sum::<f64>() / area
+        };
+        [
+            sim.eroded().iter().sum::<f64>() / area,
+            crust("gypsum"),
+            crust("carbon"),
+            crust("iron_oxide"),
+        ]
+    };
+    let runs: Vec<(u32, [f64; 4])> = [8, 16, 32].into_iter().map(|r| (r, per_m2(r))).collect();
+    for (r, v) in &runs {
+        eprintln!(
+            "resolution {r}: recession {:.4e} m, gypsum {:.4e}, carbon {:.4e}, iron {:.4e} kg/m²",
+            v[0], v[1], v[2], v[3]
+        );
+    }
+    let names = ["recession", "gypsum", "carbon", "iron"];
+    for (x, (rx, vx)) in runs.iter().enumerate() {
+        for (ry, vy) in &runs[x + 1..] {
+            for k in 0..4 {
+                assert!(vx[k] > 0.0, "{} at {rx}", names[k]);
+                let change = vy[k] / vx[k] - 1.0;
+                assert!(
+                    change.abs() < 0.15,
+                    "{} from resolution {rx} to {ry}: {:+.1} %",
+                    names[k],
+                    100.0 * change
+                );
+            }
+        }
+    }
+}

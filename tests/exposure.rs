@@ -93,6 +93,20 @@ fn stats(map: &[f32], ids: &[usize]) -> (f32, f32) {
     (lo, hi)
 }
 
+/// Rain falling toward +x at 45°.
+fn slanted_rain(m: &Mesh) -> Options {
+    Options::for_mesh(m)
+        .with_rain_dir(DVec3::new(1.0, -1.0, 0.0))
+        .unwrap()
+}
+
+/// The vertices of the cap's upright face toward +x (`sign` 1) or −x (−1).
+fn cap_face(m: &Mesh, n: &[DVec3], sign: f64) -> Vec<usize> {
+    select(m, n, move |q, n| {
+        n.x * sign > 0.99 && (q.x - 0.7 * sign).abs() < 1e-9 && q.y > 1.02 && q.y < 1.08
+    })
+}
+
 #[test]
 fn rain_from_above_wets_the_top_and_spares_the_underside_and_the_overhang() {
     let m = capped_column();
@@ -157,15 +171,9 @@ fn rain_from_above_wets_the_top_and_spares_the_underside_and_the_overhang() {
         "upright sides {up_lo} to {up_hi}, expected about 0.18"
     );
     // Slanted rain falling toward +x wets the cap's -x face and not its +x face.
-    let slanted = Options::for_mesh(&m)
-        .with_rain_dir(DVec3::new(1.0, -1.0, 0.0))
-        .unwrap();
+    let slanted = slanted_rain(&m);
     let wet = exposure::compute(&m, &slanted).unwrap().wetness;
-    let face = |sign: f64| {
-        select(&m, &n, move |q, n| {
-            n.x * sign > 0.99 && (q.x - 0.7 * sign).abs() < 1e-9 && q.y > 1.02 && q.y < 1.08
-        })
-    };
+    let face = |sign: f64| cap_face(&m, &n, sign);
     assert!(stats(&wet, &face(-1.0)).0 > 0.5, "windward face is wet");
     assert_eq!(stats(&wet, &face(1.0)).1, 0.0, "leeward face is dry");
     assert!(Options::for_mesh(&m).with_rain_dir(DVec3::ZERO).is_err());
@@ -330,14 +338,9 @@ fn the_ground_splashes_the_base_and_the_wind_soils_its_side() {
         "the base's side is soiled more: {low} {high}"
     );
     // Rain falling toward +x: the wind that drives it comes from -x.
-    let slanted = Options::for_mesh(&m)
-        .with_rain_dir(DVec3::new(1.0, -1.0, 0.0))
-        .unwrap();
-    let dep = exposure::compute(&m, &slanted).unwrap().deposit;
+    let dep = exposure::compute(&m, &slanted_rain(&m)).unwrap().deposit;
     let face = |sign: f64| {
-        let ids = select(&m, &n, move |q, n| {
-            n.x * sign > 0.99 && (q.x - 0.7 * sign).abs() < 1e-9 && q.y > 1.02 && q.y < 1.08
-        });
+        let ids = cap_face(&m, &n, sign);
         ids.iter().map(|&i| dep[i]).sum::<f32>() / ids.len() as f32
     };
     let (windward, leeward) = (face(-1.0), face(1.0));

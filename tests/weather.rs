@@ -676,7 +676,12 @@ fn recession_and_crusts_per_square_metre_hold_from_resolution_8_to_32() {
         let sim = &p.sim;
         let ns = sim.medium.species_count();
         let crust = |name: &str| -> f64 {
-            let i = sim.medium.species.iter().position(|s| s.name == name).unwrap();
+            let i = sim
+                .medium
+                .species
+                .iter()
+                .position(|s| s.name == name)
+                .unwrap();
             sim.state.crust.iter().skip(i).step_by(ns).sum::<f64>() / area
         };
         [

@@ -656,7 +656,7 @@ fn a_gain_scales_its_own_process_alone() {
     );
 }
 
-/// Resolution: the same cage (the demo column's, 60 slabs) at `--resolution`
+/// Resolution: the same cage (the demo column's, 30 slabs) at `--resolution`
 /// 8, 16 and 32 gives the same recession and crusts per m² of its surface
 /// within 15 %: limestone in industrial air at intensity 20 for 3 years,
 /// where the gypsum crust, the soot and the iron of the sulfated calcite
@@ -669,7 +669,7 @@ fn recession_and_crusts_per_square_metre_hold_from_resolution_8_to_32() {
     let mesh = stoneweather::io::obj::parse(stoneweather::pipeline::demo::DEMO_OBJ, label).unwrap();
     let area = mesh.surface_area();
     let per_m2 = |res: u32| -> [f64; 4] {
-        let mut j = job("limestone", Environment::Industrial, 60, res);
+        let mut j = job("limestone", Environment::Industrial, 30, res);
         j.intensity = 20.0;
         let mut p = prepare(&mesh, label, &j).unwrap();
         p.sim.run(p.sim.steps_for(3.0));

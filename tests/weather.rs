@@ -163,16 +163,20 @@ fn a_granite_cube_rounds_off_at_its_edges() {
     );
 }
 
+/// Index of species `name` in `sim`'s medium.
+fn species(sim: &stoneweather::sim::Simulation, name: &str) -> usize {
+    sim.medium
+        .species
+        .iter()
+        .position(|s| s.name == name)
+        .unwrap()
+}
+
 /// Per-area amount (kg/m²) of species `name` in surface crust and solid
 /// over the surface voxels where `pick` holds.
 fn surface_amount(p: &Prepared, name: &str, crust_only: bool, pick: impl Fn(usize) -> bool) -> f64 {
     let sim = &p.sim;
-    let i = sim
-        .medium
-        .species
-        .iter()
-        .position(|s| s.name == name)
-        .unwrap();
+    let i = species(sim, name);
     let ns = sim.medium.species_count();
     let zones = sim.state.zones(&sim.lattice);
     let (mut m, mut area) = (0.0, 0.0);
@@ -676,12 +680,7 @@ fn recession_and_crusts_per_square_metre_hold_from_resolution_8_to_32() {
         let sim = &p.sim;
         let ns = sim.medium.species_count();
         let crust = |name: &str| -> f64 {
-            let i = sim
-                .medium
-                .species
-                .iter()
-                .position(|s| s.name == name)
-                .unwrap();
+            let i = species(sim, name);
             sim.state.crust.iter().skip(i).step_by(ns).sum::<f64>() / area
         };
         [

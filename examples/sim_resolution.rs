@@ -51,6 +51,10 @@ fn main() {
         let t = Instant::now();
         let mut p = prepare(&mesh, &label, &job).expect("prepare");
         let steps = p.sim.steps_for(years);
+        if std::env::var("SUBSTEPS").is_ok() {
+            let (n, dt, kappa, d) = p.sim.substeps();
+            eprintln!("res {res}: substeps {n} of {dt:.3e} s, kappa {:.3e} -> {kappa:.3e}, D {d:?}", p.sim.kappa);
+        }
         p.sim.run(steps);
         let sim = &p.sim;
         let ns = sim.medium.species_count();

@@ -6,7 +6,7 @@
 //! * Time average of water: ⟨p⟩ relaxes toward p with a time constant of one
 //!   year, in every stone voxel.
 //! * Decay weight Ω_a = (⟨p⟩_a / (rain × mean season)) × (φ_a / φ̄) ×
-//!   (1 + ½ salt_a) × ([`SOUND`] + L_a / [`LOSS_SCALE`]): water (1 on a face
+//!   (1 + ½ salt_a) × ([`SOUND`] + L_a / [`LOSS_SCALE`] + C_a / [`CLAY_SCALE`]): water (1 on a face
 //!   the rain reaches fully), porosity (porous beds weather faster), salts
 //!   (crystallization pressure: the crust's salt and gypsum per area
 //!   against 0.1 kg/m², or the pores filled with crystallized salt,
@@ -15,7 +15,9 @@
 //!   taken out of it (1 − grains / (V s (1 − φ)), the calcite a gypsum
 //!   crust replaced counted as grains still there), which leaves the grains
 //!   loose (marble's sugaring); sound stone weathers only by the water
-//!   (frost, wetting and drying) at [`SOUND`].
+//!   (frost, wetting and drying) at [`SOUND`]; C_a the share of the grains
+//!   that weathered feldspar and mica turned to clay, which swells when wet
+//!   ([`super::clay`]).
 //! * Decay index: d relaxes toward Ω with the time constant
 //!   [`DECAY_TIME`], so d is the time-averaged decay weight of the voxel,
 //!   and it is what sets the events.
@@ -40,6 +42,7 @@
 //!   erosion); where the density reaches 0 the stone is gone and its
 //!   neighbours become surface: the surface moves inward.
 
+use super::clay::CLAY_SCALE;
 use super::context::StepContext;
 use super::environment::{Params, YEAR};
 use super::lattice::{Lattice, NONE};
@@ -100,14 +103,16 @@ fn weight_from(
     let replaced = med
         .gypsum
         .map_or(0.0, |g| med.replaced_by_gypsum(state.crust[a * ns + g]));
-    let grains = med.grain_volume(&state.solid[a * ns..(a + 1) * ns]) + replaced;
+    let pools = &state.solid[a * ns..(a + 1) * ns];
+    let grains = med.grain_volume(pools) + replaced;
     let expected = stone * (1.0 - med.porosity[a]);
     let lost = if expected > 0.0 {
         (1.0 - grains / expected).clamp(0.0, 1.0)
     } else {
         0.0
     };
-    water * pores * (1.0 + 0.5 * salt) * (SOUND + lost / LOSS_SCALE)
+    let clay = med.clay_share(pools, expected, a);
+    water * pores * (1.0 + 0.5 * salt) * (SOUND + lost / LOSS_SCALE + clay / CLAY_SCALE)
 }
 
 /// Updates the averages and the decay index of the voxels of `ever` (those
@@ -299,4 +304,52 @@ pub fn erode(
         gone.extend(g);
     }
     gone
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::testutil::Plate;
+    use crate::sim::{Environment, Params};
+
+    /// The decay weight of a wet granite voxel rises by twice as much when
+    /// a share of its grains goes from a feldspar (loosened and turned to
+    /// clay) as when the same share goes from quartz (loosened only).
+    #[test]
+    fn weathered_feldspar_weakens_granite_through_its_clay() {
+        let plate = Plate::new("granite", (1, 10, 12), 0.0315, (|_| 1.0, |_| 0.0, |_| 0.0));
+        let params = Params::new(Environment::Rural);
+        let mut sim = plate.simulation(params, 1);
+        let reference = water_reference(&params);
+        let (lat, med) = (&sim.lattice, &sim.medium);
+        let ns = med.species_count();
+        let find = |n: &str| med.species.iter().position(|s| s.name == n).unwrap();
+        let (quartz, feldspar) = (find("quartz"), find("k_feldspar"));
+        // A full voxel of each grain type, wet at the reference level.
+        let full = |i: usize| {
+            (0..lat.len())
+                .find(|&a| sim.state.density[a] == 1.0 && sim.state.solid[a * ns + i] > 0.0)
+                .unwrap()
+        };
+        let (q, f) = (full(quartz), full(feldspar));
+        assert!(med.clay_share0[med.phase[f] as usize] > 0.0);
+        assert_eq!(med.clay_share0[med.phase[q] as usize], 0.0);
+        let share = 5e-4;
+        let mut rise = [0.0; 2];
+        for (r, (a, i)) in rise.iter_mut().zip([(q, quartz), (f, feldspar)]) {
+            sim.state.mean_water[a] = reference;
+            let before = weight_from(&sim.lattice, &sim.medium, reference, &sim.state, a, 0);
+            let grains = sim.lattice.volume[a] * (1.0 - sim.medium.porosity[a]);
+            sim.state.solid[a * ns + i] -= share * grains * sim.medium.species[i].density;
+            let after = weight_from(&sim.lattice, &sim.medium, reference, &sim.state, a, 0);
+            *r = after - before;
+        }
+        eprintln!("decay weight rise: quartz {:.4}, feldspar {:.4}", rise[0], rise[1]);
+        let pores = |a: usize| sim.medium.porosity[a] / sim.medium.storage;
+        let loosened = share / LOSS_SCALE;
+        assert!((rise[0] / pores(q) - loosened).abs() < 1e-6 * loosened);
+        let clay = share / CLAY_SCALE;
+        assert!((rise[1] / pores(f) - (loosened + clay)).abs() < 1e-6 * (loosened + clay));
+    }
 }

@@ -20,6 +20,7 @@
 //! * `shelter`: the rain that erosion's pits keep off, from the slab
 //!   columns' heights;
 //! * [`masks`]: per-voxel masks that scale one process each;
+//! * `clay`: clay from weathered feldspar and mica, in the decay weight;
 //! * `erosion`: decay index and erosion events;
 //! * [`checkpoint`]: saving and resuming the state;
 //! * `active`: the voxels a step visits (the wet skin and its front).
@@ -38,6 +39,7 @@
 
 pub(crate) mod active;
 pub mod checkpoint;
+pub(crate) mod clay;
 pub mod context;
 pub(crate) mod crust;
 pub(crate) mod dissolution;
@@ -135,7 +137,7 @@ pub struct Simulation {
     /// max_a Σ_b G_ab φ_ab / V_a, 1/m².
     pub(crate) max_rate: f64,
     /// κ of the moisture equation before capping, m²/s.
-    pub(crate) kappa: f64,
+    pub kappa: f64,
     /// Buffers a step reuses (no state: a step overwrites them first).
     scratch: Scratch,
 }

@@ -88,6 +88,11 @@ pub struct Medium {
     /// Index of the mineral that carries mobile iron
     /// ([`super::iron::IRON_MINERALS`]), where the stone has one.
     pub(crate) iron: Option<usize>,
+    /// Indices of the minerals that weather to clay
+    /// ([`super::clay::CLAY_FORMING`]).
+    pub(crate) clay_forming: Vec<usize>,
+    /// Per quarry phase: the volume share of its solid in those minerals.
+    pub(crate) clay_share0: Vec<f64>,
 }
 
 /// The evolving fields.
@@ -273,6 +278,14 @@ impl Medium {
         let iron = species[..minerals]
             .iter()
             .position(|s| super::iron::IRON_MINERALS.contains(&s.name.as_str()));
+        let clay_forming: Vec<usize> = (0..minerals)
+            .filter(|&i| super::clay::forms_clay(&species[i].name))
+            .collect();
+        let clay_share0 = stone
+            .phases
+            .iter()
+            .map(|ph| clay_forming.iter().map(|&i| ph.fractions[i]).sum())
+            .collect();
         let link_phi = link_porosities(lat, &porosity);
         Medium {
             species,
@@ -291,6 +304,8 @@ impl Medium {
             calcite,
             gypsum,
             iron,
+            clay_forming,
+            clay_share0,
         }
     }
 
@@ -314,6 +329,21 @@ impl Medium {
         self.calcite.map_or(0.0, |c| {
             gypsum * super::sulfation::CALCITE_PER_GYPSUM / self.species[c].density
         })
+    }
+
+    /// The share of voxel `a`'s grain volume turned to clay
+    /// ([`super::clay::share`]), from its solid `pools` (`[species]`, kg)
+    /// and its fresh grain volume `expected` (m³) at its density.
+    pub(crate) fn clay_share(&self, pools: &[f64], expected: f64, a: usize) -> f64 {
+        if self.clay_forming.is_empty() {
+            return 0.0;
+        }
+        let present: f64 = self
+            .clay_forming
+            .iter()
+            .map(|&i| pools[i] / self.species[i].density)
+            .sum();
+        super::clay::share(present, expected, self.clay_share0[self.phase[a] as usize])
     }
 
     /// The volume of a voxel's mineral grains, m³, from its pools of one

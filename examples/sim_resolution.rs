@@ -5,7 +5,9 @@
 //!     cargo run --release --example sim_resolution -- MESH STONE ENV INTENSITY YEARS SLABS RES...
 //!
 //! MESH `column` is the demo's embedded column. ENV is rural, urban or
-//! industrial; `GAINS=sulfation=0` sets the job's `--gain`. Prints one line per resolution and, last, each quantity's
+//! industrial; `GAINS=sulfation=0` sets the job's `--gain`,
+//! `STEPPING=implicit` the implicit sub-steps, `SUBSTEPS=1` prints the
+//! sub-steps and the κ and D they take. Prints one line per resolution and, last, each quantity's
 //! change from the first resolution to each other.
 
 use std::path::PathBuf;
@@ -50,6 +52,9 @@ fn main() {
         }
         let t = Instant::now();
         let mut p = prepare(&mesh, &label, &job).expect("prepare");
+        if std::env::var("STEPPING").as_deref() == Ok("implicit") {
+            p.sim.set_stepping(stoneweather::sim::Stepping::Implicit);
+        }
         let steps = p.sim.steps_for(years);
         if std::env::var("SUBSTEPS").is_ok() {
             let (n, dt, kappa, d) = p.sim.substeps();

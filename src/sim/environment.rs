@@ -102,6 +102,18 @@ pub struct Climate {
     pub(crate) cycles_per_year: u32,
 }
 
+/// How the sub-steps of moisture and transport are taken.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Stepping {
+    /// Forward Euler within the stability bound, κ and D capped to what
+    /// `max_substeps` sub-steps resolve ([`super::moisture`]).
+    Explicit,
+    /// Backward Euler on κ at its physical value, the load upwind and
+    /// implicit ([`super::implicit`]); D capped as the explicit step's.
+    Implicit,
+}
+
 /// Every constant of the simulation. [`Params::new`] gives the defaults.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Params {
@@ -142,6 +154,8 @@ pub struct Params {
     pub erosion: bool,
     /// Pressure below which moist voxels dry out in dry seasons (default 0.01).
     pub(crate) dry_threshold: f64,
+    /// The sub-steps' scheme (default explicit).
+    pub(crate) stepping: Stepping,
 }
 
 impl Params {
@@ -163,6 +177,7 @@ impl Params {
             event_halo: 0.05,
             erosion: true,
             dry_threshold: 0.01,
+            stepping: Stepping::Explicit,
         }
     }
 

@@ -48,6 +48,7 @@ pub(crate) mod erosion;
 pub(crate) mod fields;
 pub(crate) mod front;
 pub(crate) mod gains;
+pub mod implicit;
 pub(crate) mod iron;
 pub(crate) mod lattice;
 pub mod masks;
@@ -61,7 +62,7 @@ mod step;
 pub(crate) mod sulfation;
 pub mod transport;
 
-pub use environment::{Environment, Params, ParamsError, YEAR};
+pub use environment::{Environment, Params, ParamsError, Stepping, YEAR};
 pub use gains::{GainError, Gains};
 pub use lattice::Lattice;
 pub use masks::{Masks, Process};
@@ -151,6 +152,9 @@ struct Scratch {
     next: Vec<f64>,
     conc: Vec<f64>,
     omega: Vec<f64>,
+    /// One entry per voxel, [`lattice::NONE`] between calls
+    /// ([`implicit::substep`]).
+    local: Vec<u32>,
 }
 
 impl Simulation {
@@ -235,14 +239,19 @@ impl Simulation {
             .map(|s| s.diffusivity)
             .fold(0.0, f64::max);
         let need = (self.max_rate * (self.kappa + dmax) * active / 0.9).ceil();
-        let n = if need.is_finite() {
+        let implicit = self.params.stepping == Stepping::Implicit;
+        let n = if need.is_finite() && !implicit {
             need.clamp(1.0, self.params.max_substeps as f64) as u32
         } else {
             self.params.max_substeps
         };
         let dt = active / n as f64;
         let budget = 0.45 / (self.max_rate * dt).max(f64::MIN_POSITIVE);
-        let kappa = self.kappa.min(budget);
+        let kappa = if implicit {
+            self.kappa
+        } else {
+            self.kappa.min(budget)
+        };
         let diffusivity = self
             .medium
             .species
@@ -250,6 +259,11 @@ impl Simulation {
             .map(|s| s.diffusivity.min(budget))
             .collect();
         (n, dt, kappa, diffusivity)
+    }
+
+    /// Sets how the sub-steps are taken.
+    pub fn set_stepping(&mut self, stepping: Stepping) {
+        self.params.stepping = stepping;
     }
 
     /// Sets the gains that the steps read (erosion, salt, soot, sulfation)

@@ -5,10 +5,12 @@
 
 use super::active::{self, Active};
 use super::context::StepContext;
-use super::lattice::Lattice;
+use super::environment::Stepping;
+use super::lattice::{Lattice, NONE};
 use super::state::{self, Medium, State, Zone};
 use super::{
-    crust, dissolution, erosion, front, runoff, sulfation, transport, Params, Scratch, Simulation,
+    crust, dissolution, erosion, front, implicit, runoff, sulfation, transport, Params, Scratch,
+    Simulation,
 };
 use rayon::prelude::*;
 use std::time::Instant;
@@ -54,6 +56,7 @@ impl Simulation {
             next,
             conc,
             omega,
+            local,
         } = scratch;
         let Some(sets) = sets.as_mut() else {
             return;
@@ -74,12 +77,18 @@ impl Simulation {
         // Seconds in the sub-steps' moisture and transport pass and in the
         // front, for the step's debug log.
         let (mut in_pass, mut in_front) = (0.0, 0.0);
+        let mut uptake = Vec::new();
         for _ in 0..n {
             let pass = Instant::now();
-            let dry = moisture_pass(&f, sets, st, conc, next);
+            uptake.clear();
+            let dry = moisture_pass(&f, sets, st, conc, next, local, &mut uptake);
             in_pass += pass.elapsed().as_secs_f64();
             let front_clock = Instant::now();
-            front_pass(&f, sets, st, dry);
+            if params.stepping == Stepping::Implicit {
+                fill_pass(&f, sets, st, &uptake);
+            } else {
+                front_pass(&f, sets, st, dry);
+            }
             in_front += front_clock.elapsed().as_secs_f64();
         }
         let chemistry_clock = Instant::now();
@@ -151,6 +160,8 @@ fn moisture_pass(
     st: &mut State,
     conc: &mut Vec<f64>,
     next: &mut Vec<f64>,
+    local: &mut Vec<u32>,
+    uptake: &mut Vec<(u32, f64)>,
 ) -> bool {
     let Fixed {
         lat,
@@ -183,8 +194,39 @@ fn moisture_pass(
     // sub-step reads is 0: no water or solute moves (only the front,
     // by gravity), so the pass would change nothing.
     let still = dry && sets.moist == 0;
+    let implicit = f.params.stepping == Stepping::Implicit;
     let w = if still {
         state::WaterBalance::default()
+    } else if implicit {
+        if local.len() != lat.len() {
+            *local = vec![NONE; lat.len()];
+        }
+        let (w, stats, taken) = implicit::substep(
+            StepContext {
+                lat,
+                med,
+                zones: &sets.zones,
+                visit,
+            },
+            transport::Substep {
+                dt: sub,
+                kappa,
+                diffusivity,
+                mobile: &sets.mobile,
+            },
+            &mut st.pressure,
+            local,
+            &mut st.dissolved,
+            &mut st.solid,
+        );
+        tracing::trace!(
+            unknowns = stats.unknowns,
+            iterations = stats.iterations,
+            residual = stats.residual,
+            "implicit sub-step"
+        );
+        *uptake = taken;
+        w
     } else {
         transport::coupled_substep(
             StepContext {
@@ -206,7 +248,7 @@ fn moisture_pass(
             &mut st.solid,
         )
     };
-    if !still {
+    if !still && !implicit {
         let fresh = &next[..];
         st.pressure
             .par_chunks_mut(per)
@@ -217,6 +259,24 @@ fn moisture_pass(
     st.water.evaporation += w.evaporation;
     st.water.front_uptake += w.front_uptake;
     dry
+}
+
+/// The front after an implicit sub-step: the dry voxels fill with the
+/// water they took ([`implicit::fill`]).
+fn fill_pass(f: &Fixed, sets: &mut Active, st: &mut State, uptake: &[(u32, f64)]) {
+    if uptake.is_empty() {
+        return;
+    }
+    let moved = implicit::fill(
+        StepContext::every_voxel(f.lat, f.med, &sets.zones),
+        uptake,
+        st,
+    );
+    let changes: Vec<active::Change> = moved
+        .into_iter()
+        .map(|a| (a, Zone::Dry, Zone::Moist))
+        .collect();
+    sets.apply(f.lat, &changes);
 }
 
 /// The front's advance over one sub-step (`dry`: in a dry season, the

@@ -58,7 +58,10 @@ fn main() {
         let steps = p.sim.steps_for(years);
         if std::env::var("SUBSTEPS").is_ok() {
             let (n, dt, kappa, d) = p.sim.substeps();
-            eprintln!("res {res}: substeps {n} of {dt:.3e} s, kappa {:.3e} -> {kappa:.3e}, D {d:?}", p.sim.kappa);
+            eprintln!(
+                "res {res}: substeps {n} of {dt:.3e} s, kappa {:.3e} -> {kappa:.3e}, D {d:?}",
+                p.sim.kappa
+            );
         }
         p.sim.run(steps);
         let sim = &p.sim;

@@ -306,7 +306,6 @@ pub fn erode(
     gone
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -345,7 +344,10 @@ mod tests {
             let after = weight_from(&sim.lattice, &sim.medium, reference, &sim.state, a, 0);
             *r = after - before;
         }
-        eprintln!("decay weight rise: quartz {:.4}, feldspar {:.4}", rise[0], rise[1]);
+        eprintln!(
+            "decay weight rise: quartz {:.4}, feldspar {:.4}",
+            rise[0], rise[1]
+        );
         let pores = |a: usize| sim.medium.porosity[a] / sim.medium.storage;
         let loosened = share / LOSS_SCALE;
         assert!((rise[0] / pores(q) - loosened).abs() < 1e-6 * loosened);

@@ -75,6 +75,9 @@ struct System {
     c: Vec<f64>,
 }
 
+/// A row of [`System`] as built: diagonal, right-hand side, links.
+type Row = (f64, f64, Vec<(u32, f64)>);
+
 /// Σ x_i y_i in chunks of [`CHUNK`], the chunks' sums added in order.
 fn dot(x: &[f64], y: &[f64]) -> f64 {
     let parts: Vec<f64> = x
@@ -101,7 +104,7 @@ impl System {
         for (i, &a) in voxels.iter().enumerate() {
             local[a as usize] = i as u32;
         }
-        let rows: Vec<(f64, f64, Vec<(u32, f64)>)> = voxels
+        let rows: Vec<Row> = voxels
             .par_iter()
             .map(|&a| {
                 let a = a as usize;
@@ -175,12 +178,8 @@ impl System {
                 break;
             }
             let alpha = rz / dq;
-            x.par_iter_mut()
-                .zip(&d)
-                .for_each(|(x, &d)| *x += alpha * d);
-            r.par_iter_mut()
-                .zip(&q)
-                .for_each(|(r, &q)| *r -= alpha * q);
+            x.par_iter_mut().zip(&d).for_each(|(x, &d)| *x += alpha * d);
+            r.par_iter_mut().zip(&q).for_each(|(r, &q)| *r -= alpha * q);
             z.par_iter_mut()
                 .zip(r.par_iter().zip(&self.diag))
                 .for_each(|(z, (&r, &d))| *z = r / d);
@@ -211,29 +210,13 @@ pub fn substep(
     dissolved: &mut [f64],
     solid: &mut [f64],
 ) -> (WaterBalance, SolveStats, Vec<(u32, f64)>) {
-    let (lat, med, zones, visit) = cx.parts();
-    let Substep {
-        dt,
-        kappa,
-        diffusivity,
-        mobile,
-    } = sub;
-    let sys = System::build(cx, kappa * dt, p, local);
+    let sys = System::build(cx, sub.kappa * sub.dt, p, local);
     let mut x: Vec<f64> = sys.voxels.iter().map(|&a| p[a as usize]).collect();
     let stats = sys.solve(&mut x);
-    let s_coef = med.storage;
-    // Wet voxels (in increasing order) and their solved pressure: x for
-    // the moist ones, the rain's for the surface.
-    let per = lat.per_slab;
-    let mut wet: Vec<u32> = Vec::new();
-    for s in 0..lat.slabs {
-        visit.each(s, per, |l| {
-            let a = s * per + l;
-            if matches!(zones[a], Zone::Moist | Zone::Surface) {
-                wet.push(a as u32);
-            }
-        });
-    }
+    let wet = wet_voxels(cx);
+    // The solved pressure of the wet voxels: x for the moist ones, the
+    // rain's for the surface.
+    let zones = cx.zones;
     let wet_x: Vec<f64> = wet
         .iter()
         .map(|&a| match zones[a as usize] {
@@ -244,126 +227,16 @@ pub fn substep(
     for (i, &a) in wet.iter().enumerate() {
         local[a as usize] = i as u32;
     }
-    // The solved pressure of any voxel a link reaches (dry: 0).
-    let solved = |b: usize| -> f64 {
-        match zones[b] {
-            Zone::Moist | Zone::Surface => wet_x[local[b] as usize],
-            _ => p[b],
-        }
+    let diffused = diffusion(cx, sub, p, &wet, local, dissolved);
+    let sweep = Sweep {
+        cx,
+        sub,
+        wet: &wet,
+        wet_x: &wet_x,
+        local,
+        diffused: &diffused,
     };
-    let ns = med.species_count();
-    let nm = mobile.len();
-    // Concentrations at the start, and explicit diffusion through the film.
-    let water0 = |a: usize| s_coef * lat.volume[a] * p[a].max(0.0);
-    let dis: &[f64] = dissolved;
-    let conc: Vec<f64> = wet
-        .par_iter()
-        .flat_map_iter(|&a| {
-            let a = a as usize;
-            let w = water0(a);
-            mobile
-                .iter()
-                .map(move |&i| if w > 0.0 { dis[a * ns + i] / w } else { 0.0 })
-        })
-        .collect();
-    let dm: Vec<f64> = mobile.iter().map(|&i| diffusivity[i]).collect();
-    let diffused: Vec<Vec<f64>> = wet
-        .par_iter()
-        .enumerate()
-        .map(|(i, &a)| {
-            let a = a as usize;
-            let mut out = vec![0.0; nm];
-            for k in lat.links(a) {
-                let b = lat.link_to[k] as usize;
-                if !matches!(zones[b], Zone::Moist | Zone::Surface) {
-                    continue;
-                }
-                let film = dt * lat.link_g[k] * med.link_phi[k] * s_coef * p[a].min(p[b]).max(0.0);
-                if film == 0.0 {
-                    continue;
-                }
-                let j = local[b] as usize;
-                for (m, o) in out.iter_mut().enumerate() {
-                    *o += film * dm[m] * (conc[i * nm + m] - conc[j * nm + m]);
-                }
-            }
-            out
-        })
-        .collect();
-    // The sweep's order and each wet voxel's new water.
-    let mut order: Vec<(f64, u32)> = wet.iter().map(|&a| (solved(a as usize), a)).collect();
-    order.sort_unstable_by(|u, v| v.0.total_cmp(&u.0).then(u.1.cmp(&v.1)));
-    let mut balance = WaterBalance::default();
-    let mut inflow = vec![0.0; wet.len() * nm];
-    let mut new_p: Vec<(u32, f64)> = Vec::with_capacity(sys.voxels.len());
-    let mut out_links: Vec<(usize, f64)> = Vec::new();
-    let mut uptake: Vec<(u32, f64)> = Vec::new();
-    for &(pa, a) in &order {
-        let a = a as usize;
-        let za = zones[a];
-        let i = local[a] as usize;
-        // Water through every link of a (out positive), booked once per
-        // link: by the moist side, or by a surface voxel toward dry stone.
-        out_links.clear();
-        let (mut q_out, mut sum) = (0.0, 0.0);
-        for k in lat.links(a) {
-            let b = lat.link_to[k] as usize;
-            let zb = zones[b];
-            if zb == Zone::Air || (za == Zone::Surface && zb == Zone::Surface) {
-                continue;
-            }
-            let c = kappa * dt * lat.link_g[k] * med.link_phi[k];
-            let q = s_coef * c * (pa - solved(b));
-            if za == Zone::Moist {
-                sum += q;
-                match zb {
-                    Zone::Surface if q < 0.0 => balance.inflow -= q,
-                    Zone::Surface => balance.evaporation += q,
-                    Zone::Dry => balance.front_uptake += q,
-                    _ => {}
-                }
-            } else if zb == Zone::Dry {
-                balance.inflow += q;
-                balance.front_uptake += q;
-            }
-            if q > 0.0 {
-                q_out += q;
-                out_links.push((b, q));
-                if zb == Zone::Dry {
-                    uptake.push((b as u32, q));
-                }
-            }
-        }
-        let w_new = if za == Zone::Moist {
-            let v = s_coef * lat.volume[a];
-            let pn = p[a] - sum / v;
-            new_p.push((a as u32, pn));
-            v * pn.max(0.0)
-        } else {
-            water0(a)
-        };
-        if nm == 0 {
-            continue;
-        }
-        let pool = &mut dissolved[a * ns..(a + 1) * ns];
-        let held = w_new + q_out;
-        for (m, &sp) in mobile.iter().enumerate() {
-            let total = pool[sp] - diffused[i][m] + inflow[i * nm + m];
-            if held <= 0.0 || total <= 0.0 {
-                pool[sp] = total;
-                continue;
-            }
-            for &(b, q) in &out_links {
-                let f = total * q / held;
-                if zones[b] == Zone::Dry {
-                    solid[b * ns + sp] += f;
-                } else {
-                    inflow[local[b] as usize * nm + m] += f;
-                }
-            }
-            pool[sp] = total * w_new / held;
-        }
-    }
+    let (balance, new_p, mut uptake) = sweep.run(p, dissolved, solid);
     for (a, pn) in new_p {
         p[a as usize] = pn;
     }
@@ -382,6 +255,208 @@ pub fn substep(
     (balance, stats, merged)
 }
 
+/// The wet (moist and surface) voxels of `cx.visit`, in increasing order.
+fn wet_voxels(cx: StepContext) -> Vec<u32> {
+    let (lat, _, zones, visit) = cx.parts();
+    let per = lat.per_slab;
+    let mut wet = Vec::new();
+    for s in 0..lat.slabs {
+        visit.each(s, per, |l| {
+            let a = s * per + l;
+            if matches!(zones[a], Zone::Moist | Zone::Surface) {
+                wet.push(a as u32);
+            }
+        });
+    }
+    wet
+}
+
+/// The water volume of wet voxel a at pressure p_a, m³.
+#[inline]
+fn water_at(cx: StepContext, p: &[f64], a: usize) -> f64 {
+    cx.med.storage * cx.lat.volume[a] * p[a].max(0.0)
+}
+
+/// What diffusion through the water film takes out of each wet voxel in
+/// the sub-step (`[wet × mobile]`, kg), explicit from the concentrations at
+/// its start: F_ab = dt G_ab φ_ab s min(p_a, p_b) D_i (C_a − C_b), as in the
+/// explicit step. `local` holds the wet voxels' indices in `wet`.
+fn diffusion(
+    cx: StepContext,
+    sub: Substep,
+    p: &[f64],
+    wet: &[u32],
+    local: &[u32],
+    dissolved: &[f64],
+) -> Vec<f64> {
+    let (lat, med, zones, _) = cx.parts();
+    let ns = med.species_count();
+    let mobile = sub.mobile;
+    let nm = mobile.len();
+    let conc: Vec<f64> = wet
+        .par_iter()
+        .flat_map_iter(|&a| {
+            let a = a as usize;
+            let w = water_at(cx, p, a);
+            mobile.iter().map(move |&i| {
+                if w > 0.0 {
+                    dissolved[a * ns + i] / w
+                } else {
+                    0.0
+                }
+            })
+        })
+        .collect();
+    let dm: Vec<f64> = mobile.iter().map(|&i| sub.diffusivity[i]).collect();
+    let mut out = vec![0.0; wet.len() * nm];
+    if nm == 0 {
+        return out;
+    }
+    out.par_chunks_mut(nm)
+        .zip(wet.par_iter())
+        .enumerate()
+        .for_each(|(i, (out, &a))| {
+            let a = a as usize;
+            for k in lat.links(a) {
+                let b = lat.link_to[k] as usize;
+                if !matches!(zones[b], Zone::Moist | Zone::Surface) {
+                    continue;
+                }
+                let film = sub.dt
+                    * lat.link_g[k]
+                    * med.link_phi[k]
+                    * med.storage
+                    * p[a].min(p[b]).max(0.0);
+                if film == 0.0 {
+                    continue;
+                }
+                let j = local[b] as usize;
+                for (m, o) in out.iter_mut().enumerate() {
+                    *o += film * dm[m] * (conc[i * nm + m] - conc[j * nm + m]);
+                }
+            }
+        });
+    out
+}
+
+/// The sweep over the wet voxels in order of decreasing solved pressure.
+struct Sweep<'a> {
+    cx: StepContext<'a>,
+    sub: Substep<'a>,
+    wet: &'a [u32],
+    /// The wet voxels' solved pressure.
+    wet_x: &'a [f64],
+    /// Every wet voxel's index in `wet`.
+    local: &'a [u32],
+    /// [`diffusion`]'s result.
+    diffused: &'a [f64],
+}
+
+/// The water balance, the moist voxels' new pressure, and the water each
+/// dry voxel took (m³, in the sweep's order).
+type Swept = (WaterBalance, Vec<(u32, f64)>, Vec<(u32, f64)>);
+
+impl Sweep<'_> {
+    /// The solved pressure of any voxel a link reaches (dry: 0).
+    #[inline]
+    fn solved(&self, p: &[f64], b: usize) -> f64 {
+        match self.cx.zones[b] {
+            Zone::Moist | Zone::Surface => self.wet_x[self.local[b] as usize],
+            _ => p[b],
+        }
+    }
+
+    /// Water through the links, each moist voxel's new pressure, and the
+    /// loads upwind: each voxel's load, with what flowed in, leaves with
+    /// its water at the new concentration.
+    fn run(&self, p: &[f64], dissolved: &mut [f64], solid: &mut [f64]) -> Swept {
+        let (lat, med, zones, _) = self.cx.parts();
+        let (dt, kappa, mobile) = (self.sub.dt, self.sub.kappa, self.sub.mobile);
+        let (ns, nm) = (med.species_count(), mobile.len());
+        let s_coef = med.storage;
+        let mut order: Vec<(f64, u32)> = self
+            .wet
+            .iter()
+            .zip(self.wet_x)
+            .map(|(&a, &x)| (x, a))
+            .collect();
+        order.sort_unstable_by(|u, v| v.0.total_cmp(&u.0).then(u.1.cmp(&v.1)));
+        let mut balance = WaterBalance::default();
+        let mut inflow = vec![0.0; self.wet.len() * nm];
+        let mut new_p = Vec::new();
+        let mut out_links: Vec<(usize, f64)> = Vec::new();
+        let mut uptake = Vec::new();
+        for &(pa, a) in &order {
+            let a = a as usize;
+            let za = zones[a];
+            let i = self.local[a] as usize;
+            // Water through every link of a (out positive), booked once per
+            // link: by the moist side, or by a surface voxel toward dry stone.
+            out_links.clear();
+            let (mut q_out, mut sum) = (0.0, 0.0);
+            for k in lat.links(a) {
+                let b = lat.link_to[k] as usize;
+                let zb = zones[b];
+                if zb == Zone::Air || (za == Zone::Surface && zb == Zone::Surface) {
+                    continue;
+                }
+                let q = s_coef
+                    * kappa
+                    * dt
+                    * lat.link_g[k]
+                    * med.link_phi[k]
+                    * (pa - self.solved(p, b));
+                if za == Zone::Moist {
+                    sum += q;
+                    match zb {
+                        Zone::Surface if q < 0.0 => balance.inflow -= q,
+                        Zone::Surface => balance.evaporation += q,
+                        Zone::Dry => balance.front_uptake += q,
+                        _ => {}
+                    }
+                } else if zb == Zone::Dry {
+                    balance.inflow += q;
+                    balance.front_uptake += q;
+                }
+                if q > 0.0 {
+                    q_out += q;
+                    out_links.push((b, q));
+                    if zb == Zone::Dry {
+                        uptake.push((b as u32, q));
+                    }
+                }
+            }
+            let w_new = if za == Zone::Moist {
+                let v = s_coef * lat.volume[a];
+                let pn = p[a] - sum / v;
+                new_p.push((a as u32, pn));
+                v * pn.max(0.0)
+            } else {
+                water_at(self.cx, p, a)
+            };
+            let pool = &mut dissolved[a * ns..(a + 1) * ns];
+            let held = w_new + q_out;
+            for (m, &sp) in mobile.iter().enumerate() {
+                let total = pool[sp] - self.diffused[i * nm + m] + inflow[i * nm + m];
+                if held <= 0.0 || total <= 0.0 {
+                    pool[sp] = total;
+                    continue;
+                }
+                for &(b, q) in &out_links {
+                    let f = total * q / held;
+                    if zones[b] == Zone::Dry {
+                        solid[b * ns + sp] += f;
+                    } else {
+                        inflow[self.local[b] as usize * nm + m] += f;
+                    }
+                }
+                pool[sp] = total * w_new / held;
+            }
+        }
+        (balance, new_p, uptake)
+    }
+}
+
 /// The front after an implicit sub-step, by volume (Green and Ampt 1911:
 /// the wetted depth is the water taken in over the porosity): each dry
 /// voxel b fills its pores, φ_b ρ_b V_b, with the water `uptake` gave it
@@ -394,11 +469,7 @@ pub fn substep(
 /// Darcy fluxes as the moisture, however many voxels it crosses in a
 /// sub-step. Gravity's part of Darcy's law is left out here. Returns the
 /// voxels that turned moist, in increasing order.
-pub fn fill(
-    cx: StepContext,
-    uptake: &[(u32, f64)],
-    state: &mut super::state::State,
-) -> Vec<u32> {
+pub fn fill(cx: StepContext, uptake: &[(u32, f64)], state: &mut super::state::State) -> Vec<u32> {
     let (lat, med, zones, _) = cx.parts();
     let mut queue: std::collections::BTreeMap<u32, f64> = uptake.iter().copied().collect();
     let mut moved: std::collections::BTreeSet<u32> = std::collections::BTreeSet::new();

@@ -15,6 +15,12 @@ use std::time::Instant;
 use stoneweather::pipeline::weather::{prepare, Job};
 
 fn main() {
+    if let Ok(filter) = std::env::var("RUST_LOG") {
+        tracing_subscriber::fmt()
+            .with_env_filter(tracing_subscriber::EnvFilter::new(filter))
+            .with_writer(std::io::stderr)
+            .init();
+    }
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.len() < 7 {
         eprintln!("usage: sim_resolution MESH STONE ENV INTENSITY YEARS SLABS RES...");
@@ -56,6 +62,19 @@ fn main() {
             p.sim.set_stepping(stoneweather::sim::Stepping::Implicit);
         }
         let steps = p.sim.steps_for(years);
+        if std::env::var("TOP_IRON").is_ok() {
+            let sim = &p.sim;
+            let ns = sim.medium.species_count();
+            if let Some(i) = sim
+                .medium
+                .species
+                .iter()
+                .position(|s| s.name == "iron_oxide")
+            {
+                let solid: f64 = sim.state.solid.iter().skip(i).step_by(ns).sum();
+                eprintln!("res {res}: iron oxide in the stone at the start {solid:.4e} kg");
+            }
+        }
         if std::env::var("SUBSTEPS").is_ok() {
             let (n, dt, kappa, d) = p.sim.substeps();
             eprintln!(
@@ -74,6 +93,38 @@ fn main() {
                 .map_or(0.0, |i| sim.state.crust.iter().skip(i).step_by(ns).sum())
         };
         let eroded: f64 = sim.eroded().iter().sum();
+        if std::env::var("TOP_IRON").is_ok() {
+            if let Some(i) = sim
+                .medium
+                .species
+                .iter()
+                .position(|s| s.name == "iron_oxide")
+            {
+                let mut v: Vec<(f64, usize)> = (0..sim.lattice.len())
+                    .map(|a| (sim.state.crust[a * ns + i], a))
+                    .collect();
+                v.sort_by(|x, y| y.0.total_cmp(&x.0));
+                let total: f64 = v.iter().map(|x| x.0).sum();
+                for (m, a) in &v[..8] {
+                    eprintln!(
+                        "iron crust {m:.3e} kg ({:.1} %) at voxel {a}, volume {:.2e} m³",
+                        100.0 * m / total,
+                        sim.lattice.volume[*a]
+                    );
+                }
+            }
+        }
+        let worst = sim
+            .mass_balance()
+            .into_iter()
+            .fold(
+                (String::new(), 0.0f64),
+                |w, (n, e)| if e > w.1 { (n, e) } else { w },
+            );
+        eprintln!(
+            "res {res}: worst mass balance {:.1e} ({})",
+            worst.1, worst.0
+        );
         let row = [
             1e3 * eroded / area,
             crust("gypsum") / area,

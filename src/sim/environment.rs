@@ -107,10 +107,10 @@ pub struct Climate {
 #[serde(rename_all = "lowercase")]
 pub enum Stepping {
     /// Forward Euler within the stability bound, κ and D capped to what
-    /// `max_substeps` sub-steps resolve ([`super::moisture`]).
+    /// `max_substeps` sub-steps resolve (`sim::moisture`).
     Explicit,
     /// Backward Euler on κ at its physical value, the load upwind and
-    /// implicit ([`super::implicit`]); D capped as the explicit step's.
+    /// implicit (`sim::implicit`); D capped as the explicit step's.
     Implicit,
 }
 

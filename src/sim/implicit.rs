@@ -47,7 +47,7 @@ use super::transport::Substep;
 use rayon::prelude::*;
 
 /// Relative residual at which conjugate gradients stop.
-pub const TOLERANCE: f64 = 1e-10;
+pub const TOLERANCE: f64 = 1e-7;
 /// Most conjugate-gradient iterations a sub-step takes.
 pub const MAX_ITERATIONS: usize = 2000;
 /// Entries per chunk of the solver's sums.

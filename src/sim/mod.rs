@@ -48,7 +48,7 @@ pub(crate) mod erosion;
 pub(crate) mod fields;
 pub(crate) mod front;
 pub(crate) mod gains;
-pub mod implicit;
+pub(crate) mod implicit;
 pub(crate) mod iron;
 pub(crate) mod lattice;
 pub mod masks;

@@ -463,9 +463,11 @@ impl Sweep<'_> {
 /// (m³, by voxel), its progress `front` the share filled. A voxel that
 /// fills turns moist at p = 0, and what it took beyond its pores goes on to
 /// its dry neighbours in proportion to G φ of the links, and so on until
-/// the water is placed; water that reaches no dry stone stays as the
-/// pressure of the voxel it is in (taken off the front's uptake in the
-/// water balance). The front's speed is thus the water's, from the same
+/// the water is placed. Water that reaches no dry stone (a saturated cage)
+/// found no room: it did not go in, and is taken off both the inflow and
+/// the front's uptake of the water balance (it runs off), rather than
+/// raising the pressure of the last voxel it reached above the rain's.
+/// The front's speed is thus the water's, from the same
 /// Darcy fluxes as the moisture, however many voxels it crosses in a
 /// sub-step. Gravity's part of Darcy's law is left out here. Returns the
 /// voxels that turned moist, in increasing order.
@@ -473,15 +475,14 @@ pub fn fill(cx: StepContext, uptake: &[(u32, f64)], state: &mut super::state::St
     let (lat, med, zones, _) = cx.parts();
     let mut queue: std::collections::BTreeMap<u32, f64> = uptake.iter().copied().collect();
     let mut moved: std::collections::BTreeSet<u32> = std::collections::BTreeSet::new();
-    let hold = |b: usize, w: f64, state: &mut super::state::State| {
-        let v = med.storage * lat.volume[b];
-        state.pressure[b] += w / v.max(f64::MIN_POSITIVE);
+    let reject = |w: f64, state: &mut super::state::State| {
+        state.water.inflow -= w;
         state.water.front_uptake -= w;
     };
     while let Some((b, w)) = queue.pop_first() {
         let bu = b as usize;
         if moved.contains(&b) {
-            hold(bu, w, state);
+            reject(w, state);
             continue;
         }
         let pores = med.porosity[bu].max(1e-4) * lat.volume[bu] * state.density[bu].max(0.0);
@@ -507,7 +508,7 @@ pub fn fill(cx: StepContext, uptake: &[(u32, f64)], state: &mut super::state::St
             .collect();
         let total: f64 = beyond.iter().map(|t| t.1).sum();
         if total <= 0.0 {
-            hold(bu, excess, state);
+            reject(excess, state);
             continue;
         }
         for (t, g) in beyond {

@@ -195,6 +195,18 @@ fn moisture_pass(
     // by gravity), so the pass would change nothing.
     let still = dry && sets.moist == 0;
     let implicit = f.params.stepping == Stepping::Implicit;
+    let cx = StepContext {
+        lat,
+        med,
+        zones: &sets.zones,
+        visit,
+    };
+    let rates = transport::Substep {
+        dt: sub,
+        kappa,
+        diffusivity,
+        mobile: &sets.mobile,
+    };
     let w = if still {
         state::WaterBalance::default()
     } else if implicit {
@@ -202,18 +214,8 @@ fn moisture_pass(
             *local = vec![NONE; lat.len()];
         }
         let (w, stats, taken) = implicit::substep(
-            StepContext {
-                lat,
-                med,
-                zones: &sets.zones,
-                visit,
-            },
-            transport::Substep {
-                dt: sub,
-                kappa,
-                diffusivity,
-                mobile: &sets.mobile,
-            },
+            cx,
+            rates,
             &mut st.pressure,
             local,
             &mut st.dissolved,
@@ -229,18 +231,8 @@ fn moisture_pass(
         w
     } else {
         transport::coupled_substep(
-            StepContext {
-                lat,
-                med,
-                zones: &sets.zones,
-                visit,
-            },
-            transport::Substep {
-                dt: sub,
-                kappa,
-                diffusivity,
-                mobile: &sets.mobile,
-            },
+            cx,
+            rates,
             &st.pressure,
             conc,
             next,

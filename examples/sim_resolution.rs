@@ -7,7 +7,8 @@
 //! MESH `column` is the demo's embedded column. ENV is rural, urban or
 //! industrial; `GAINS=sulfation=0` sets the job's `--gain`,
 //! `STEPPING=implicit` the implicit sub-steps, `SUBSTEPS=1` prints the
-//! sub-steps and the κ and D they take. Prints one line per resolution and, last, each quantity's
+//! sub-steps and the κ and D they take, `TOP_IRON=1` the iron oxide in the
+//! stone at the start and the voxels with the most iron crust at the end. Prints one line per resolution and, last, each quantity's
 //! change from the first resolution to each other.
 
 use std::path::PathBuf;
@@ -79,7 +80,7 @@ fn main() {
             let (n, dt, kappa, d) = p.sim.substeps();
             eprintln!(
                 "res {res}: substeps {n} of {dt:.3e} s, kappa {:.3e} -> {kappa:.3e}, D {d:?}",
-                p.sim.kappa
+                p.sim.physical_kappa()
             );
         }
         p.sim.run(steps);

@@ -43,7 +43,7 @@
 use super::context::StepContext;
 use super::lattice::NONE;
 use super::state::{WaterBalance, Zone};
-use super::transport::Substep;
+use super::transport::{book_water, Substep};
 use rayon::prelude::*;
 
 /// Relative residual at which conjugate gradients stop.
@@ -90,17 +90,8 @@ fn dot(x: &[f64], y: &[f64]) -> f64 {
 
 impl System {
     fn build(cx: StepContext, kc: f64, p: &[f64], local: &mut [u32]) -> System {
-        let (lat, med, zones, visit) = cx.parts();
-        let per = lat.per_slab;
-        let mut voxels = Vec::new();
-        for s in 0..lat.slabs {
-            visit.each(s, per, |l| {
-                let a = s * per + l;
-                if zones[a] == Zone::Moist {
-                    voxels.push(a as u32);
-                }
-            });
-        }
+        let (lat, med, zones, _) = cx.parts();
+        let voxels = visited(cx, |z| z == Zone::Moist);
         for (i, &a) in voxels.iter().enumerate() {
             local[a as usize] = i as u32;
         }
@@ -213,7 +204,7 @@ pub fn substep(
     let sys = System::build(cx, sub.kappa * sub.dt, p, local);
     let mut x: Vec<f64> = sys.voxels.iter().map(|&a| p[a as usize]).collect();
     let stats = sys.solve(&mut x);
-    let wet = wet_voxels(cx);
+    let wet = visited(cx, |z| matches!(z, Zone::Moist | Zone::Surface));
     // The solved pressure of the wet voxels: x for the moist ones, the
     // rain's for the surface.
     let zones = cx.zones;
@@ -255,20 +246,20 @@ pub fn substep(
     (balance, stats, merged)
 }
 
-/// The wet (moist and surface) voxels of `cx.visit`, in increasing order.
-fn wet_voxels(cx: StepContext) -> Vec<u32> {
+/// The voxels of `cx.visit` whose zone `keep` holds, in increasing order.
+fn visited(cx: StepContext, keep: impl Fn(Zone) -> bool) -> Vec<u32> {
     let (lat, _, zones, visit) = cx.parts();
     let per = lat.per_slab;
-    let mut wet = Vec::new();
+    let mut out = Vec::new();
     for s in 0..lat.slabs {
         visit.each(s, per, |l| {
             let a = s * per + l;
-            if matches!(zones[a], Zone::Moist | Zone::Surface) {
-                wet.push(a as u32);
+            if keep(zones[a]) {
+                out.push(a as u32);
             }
         });
     }
-    wet
+    out
 }
 
 /// The water volume of wet voxel a at pressure p_a, m³.
@@ -408,16 +399,8 @@ impl Sweep<'_> {
                     * (pa - self.solved(p, b));
                 if za == Zone::Moist {
                     sum += q;
-                    match zb {
-                        Zone::Surface if q < 0.0 => balance.inflow -= q,
-                        Zone::Surface => balance.evaporation += q,
-                        Zone::Dry => balance.front_uptake += q,
-                        _ => {}
-                    }
-                } else if zb == Zone::Dry {
-                    balance.inflow += q;
-                    balance.front_uptake += q;
                 }
+                book_water(&mut balance, za, zb, q);
                 if q > 0.0 {
                     q_out += q;
                     out_links.push((b, q));

@@ -138,7 +138,7 @@ pub struct Simulation {
     /// max_a Σ_b G_ab φ_ab / V_a, 1/m².
     pub(crate) max_rate: f64,
     /// κ of the moisture equation before capping, m²/s.
-    pub kappa: f64,
+    pub(crate) kappa: f64,
     /// Buffers a step reuses (no state: a step overwrites them first).
     scratch: Scratch,
 }
@@ -259,6 +259,12 @@ impl Simulation {
             .map(|s| s.diffusivity.min(budget))
             .collect();
         (n, dt, kappa, diffusivity)
+    }
+
+    /// κ of the moisture equation before any cap, m²/s (the explicit
+    /// step's capped value comes from [`Simulation::substeps`]).
+    pub fn physical_kappa(&self) -> f64 {
+        self.kappa
     }
 
     /// Sets how the sub-steps are taken.

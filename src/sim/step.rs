@@ -264,11 +264,7 @@ fn fill_pass(f: &Fixed, sets: &mut Active, st: &mut State, uptake: &[(u32, f64)]
         uptake,
         st,
     );
-    let changes: Vec<active::Change> = moved
-        .into_iter()
-        .map(|a| (a, Zone::Dry, Zone::Moist))
-        .collect();
-    sets.apply(f.lat, &changes);
+    turn_moist(f.lat, sets, moved);
 }
 
 /// The front's advance over one sub-step (`dry`: in a dry season, the
@@ -303,6 +299,11 @@ fn front_pass(f: &Fixed, sets: &mut Active, st: &mut State, dry: bool) {
         st,
         sub,
     );
+    turn_moist(lat, sets, moved);
+}
+
+/// Turns the dry voxels `moved` (the front reached them) moist.
+fn turn_moist(lat: &Lattice, sets: &mut Active, moved: Vec<u32>) {
     let changes: Vec<active::Change> = moved
         .into_iter()
         .map(|a| (a, Zone::Dry, Zone::Moist))

@@ -294,7 +294,7 @@ fn prefetch_links(cx: StepContext, c: usize) {
 /// its neighbour of zone `zb` into the boundary tallies: rain taken in and
 /// evaporation at the surface, uptake by the front.
 #[inline(always)]
-fn book_water(w: &mut WaterBalance, za: Zone, zb: Zone, q: f64) {
+pub(crate) fn book_water(w: &mut WaterBalance, za: Zone, zb: Zone, q: f64) {
     match za {
         Zone::Moist => match zb {
             Zone::Surface if q < 0.0 => w.inflow -= q,

@@ -6,6 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-test-tools.sh
+# A build from nothing (a fresh clone, CI) gains nothing from incremental
+# compilation's caches and pays for writing them: leave them out there.
+[ -d "${CARGO_TARGET_DIR:-target}" ] || export CARGO_INCREMENTAL=0
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
 status=0

@@ -226,29 +226,29 @@ fn cage_of_the_chess_rook() {
     assert!(sealed > 0.2, "sealed {sealed}");
 }
 /// `--relax-columns` is obeyed exactly: 0 gives an unrelaxed cage, which
-/// covers less of spot and the rook than the default (measured 0.98489 and
-/// 0.99174 unrelaxed, on the shells they keep then; the default keeps 20
-/// rounds on spot, 1.00000, and 10 on the rook, 1.00000), and the rounds
-/// the default kept give its cage byte for byte (the same shell is then
-/// the best), with no slab inverted and none overlapping.
+/// covers less of spot than the default (measured 0.98489 unrelaxed, on the
+/// shell it keeps then; the default keeps 20 rounds, 1.00000), and the
+/// rounds the default kept give its cage byte for byte (the same shell is
+/// then the best), with no slab inverted and none overlapping. (The rook
+/// behaves alike, 0.99174 unrelaxed against 1.00000 with the 10 rounds its
+/// default keeps, which `cage_of_the_chess_rook` checks.)
 #[test]
 fn relax_columns_is_obeyed_and_the_default_keeps_the_best() {
-    for (mesh, kept) in [("spot.obj", 20), ("chess-rook.usdc", 10)] {
-        let (none, _d0) = cage_with(mesh, 0.96, Some(0));
-        let (auto, d1) = cage_with(mesh, 0.985, None);
-        let (same, d2) = cage_with(mesh, 0.985, Some(kept));
-        let cov = |m: &serde_json::Value| m["surface_coverage"].as_f64().unwrap();
-        assert!(
-            cov(&none) < cov(&auto),
-            "{mesh}: {} {}",
-            cov(&none),
-            cov(&auto)
-        );
-        assert_eq!(auto["relax_columns"].as_u64(), Some(kept as u64), "{mesh}");
-        assert_eq!(cov(&auto), cov(&same), "{mesh}");
-        let read = |d: &tempfile::TempDir| std::fs::read(d.path().join("cage.usda")).unwrap();
-        assert!(read(&d1) == read(&d2), "{mesh}: the cages differ");
-    }
+    let (mesh, kept) = ("spot.obj", 20);
+    let (none, _d0) = cage_with(mesh, 0.96, Some(0));
+    let (auto, d1) = cage_with(mesh, 0.985, None);
+    let (same, d2) = cage_with(mesh, 0.985, Some(kept));
+    let cov = |m: &serde_json::Value| m["surface_coverage"].as_f64().unwrap();
+    assert!(
+        cov(&none) < cov(&auto),
+        "{mesh}: {} {}",
+        cov(&none),
+        cov(&auto)
+    );
+    assert_eq!(auto["relax_columns"].as_u64(), Some(kept as u64), "{mesh}");
+    assert_eq!(cov(&auto), cov(&same), "{mesh}");
+    let read = |d: &tempfile::TempDir| std::fs::read(d.path().join("cage.usda")).unwrap();
+    assert!(read(&d1) == read(&d2), "{mesh}: the cages differ");
 }
 
 /// A fine cage (10,000 slabs asked for) of `mesh` covers at least
@@ -537,15 +537,16 @@ fn bad_input_fails_with_one_message_and_no_output() {
     assert!(!out.exists());
 }
 
-/// `--coverage 0.9999` on the bunny: the cage of 300 slabs leaves its ears
-/// uncovered (0.98947), so the count grows until the whole surface facing
-/// air is covered to the 1e-4 (measured: 313, 1,252 and 4,540
-/// slabs, 0.99996 in 105 s);
+/// `--coverage 0.9999` on fandisk from 40 slabs: that cage leaves its
+/// creases uncovered (0.99214), so the count grows until the whole surface
+/// facing air is covered to the 1e-4 (measured: 36, 162 and 628
+/// slabs, 1.00000, in 30 s of a release build; the bunny from 300 slabs
+/// takes 313, 1,252 and 4,540 slabs, 0.99996, in 91 s);
 /// the cage written is the first try that reaches it, with no slab inverted
 /// or overlapping, and no warning.
 #[test]
-fn a_coverage_goal_grows_the_bunnys_cage_until_it_covers_everything() {
-    let mesh = shared_mesh("stanford-bunny.obj");
+fn a_coverage_goal_grows_the_cage_until_it_covers_everything() {
+    let mesh = shared_mesh("fandisk.obj");
     let dir = tempfile::tempdir().unwrap();
     let usda = dir.path().join("cage.usda");
     let out = stoneweather(&[
@@ -553,6 +554,8 @@ fn a_coverage_goal_grows_the_bunnys_cage_until_it_covers_everything() {
         &mesh,
         &"-o",
         &usda,
+        &"--slabs",
+        &"40",
         &"--coverage",
         &"0.9999",
         &"--resolution",
@@ -560,7 +563,7 @@ fn a_coverage_goal_grows_the_bunnys_cage_until_it_covers_everything() {
         &"--json",
     ]);
     let m = json(&out);
-    eprintln!("bunny, --coverage 0.9999: {m}");
+    eprintln!("fandisk, --slabs 40 --coverage 0.9999: {m}");
     matches_the_schema(dir.path(), &m);
     let tries = m["coverage_tries"].as_array().expect("coverage_tries");
     let at = |i: usize, k: &str| tries[i][k].as_f64().unwrap();

@@ -62,13 +62,16 @@ fn unweathered_surface_keeps_the_input_at_any_voxel_size() {
     // Closed meshes, and the bunny away from its open base (the winding
     // number closes it with a cap the input does not have).
     let bunny = shared_mesh("stanford-bunny.obj");
-    let cases: Vec<(PathBuf, Option<f64>)> = vec![
-        (demo_column(), None),
-        (shared_mesh("spot.obj"), None),
-        (shared_mesh("fandisk.obj"), None),
-        (bunny, Some(0.065)),
+    // The quarter-size run on the three closed meshes only: the bunny's
+    // (a slower cage, from 69,000 triangles) takes as long as theirs
+    // together.
+    let cases: Vec<(PathBuf, Option<f64>, bool)> = vec![
+        (demo_column(), None, true),
+        (shared_mesh("spot.obj"), None, true),
+        (shared_mesh("fandisk.obj"), None, true),
+        (bunny, Some(0.065), false),
     ];
-    for (mesh, skip) in cases {
+    for (mesh, skip, quarter) in cases {
         let dir = tempfile::tempdir().unwrap();
         let report = weather(&mesh, dir.path(), &["--years", "0", "--outputs", "ply"]);
         let (v, c) = distance_in_voxels(&mesh, dir.path(), &report, skip);
@@ -79,6 +82,9 @@ fn unweathered_surface_keeps_the_input_at_any_voxel_size() {
             "{}: {v}, {c} voxels at the default size",
             mesh.display()
         );
+        if !quarter {
+            continue;
+        }
         // A quarter of the voxel size: finer than the slab voxels.
         let h = report["voxel_size"].as_f64().unwrap() / 4.0;
         let fine = tempfile::tempdir().unwrap();

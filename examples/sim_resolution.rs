@@ -6,7 +6,8 @@
 //!
 //! MESH `column` is the demo's embedded column. ENV is rural, urban or
 //! industrial; `GAINS=sulfation=0` sets the job's `--gain`,
-//! `STEPPING=implicit` the implicit sub-steps, `SUBSTEPS=1` prints the
+//! `STEPPING=implicit` the implicit sub-steps, `MAX_SUBSTEPS=n` the most
+//! sub-steps a step takes (the implicit ones take n), `SUBSTEPS=1` prints the
 //! sub-steps and the κ and D they take, `TOP_IRON=1` the iron oxide in the
 //! stone at the start and the voxels with the most iron crust at the end. Prints one line per resolution and, last, each quantity's
 //! change from the first resolution to each other.
@@ -61,6 +62,10 @@ fn main() {
         let mut p = prepare(&mesh, &label, &job).expect("prepare");
         if std::env::var("STEPPING").as_deref() == Ok("implicit") {
             p.sim.set_stepping(stoneweather::sim::Stepping::Implicit);
+        }
+        if let Ok(n) = std::env::var("MAX_SUBSTEPS") {
+            let n = n.parse().expect("MAX_SUBSTEPS");
+            p.sim.set_max_substeps(n).expect("MAX_SUBSTEPS");
         }
         let steps = p.sim.steps_for(years);
         if std::env::var("TOP_IRON").is_ok() {

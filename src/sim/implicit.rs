@@ -32,8 +32,8 @@
 //! exactly, every load stays positive at any Courant number, and each
 //! transfer is booked on both sides. Loads that reach a dry voxel stay in
 //! its solid, as in the explicit step. Diffusion through the water film
-//! stays explicit (its D_i are capped as the explicit step's are), from the
-//! concentrations at the start of the sub-step.
+//! follows, implicit too and at the species' physical D_i, on the water
+//! the sub-step leaves ([`super::film`]).
 //!
 //! Departures: the surface voxels are reservoirs at the rain's pressure, so
 //! no water is exchanged between two of them (the rain's film along the
@@ -62,6 +62,11 @@ pub struct SolveStats {
     pub iterations: usize,
     /// Final residual over the right-hand side's norm.
     pub residual: f64,
+    /// Seconds building and solving the system, and the rest of the sub-step.
+    pub seconds: [f64; 2],
+    /// Conjugate-gradient iterations of the film's diffusion
+    /// ([`super::film`]).
+    pub film_iterations: usize,
 }
 
 /// The moist voxels' system: rows in increasing voxel order, each with its
@@ -161,6 +166,8 @@ impl System {
             unknowns: n,
             iterations: 0,
             residual: dot(&r, &r).sqrt() / norm_b,
+            seconds: [0.0; 2],
+            film_iterations: 0,
         };
         while stats.residual > TOLERANCE && stats.iterations < MAX_ITERATIONS {
             self.apply(&d, &mut q);
@@ -201,9 +208,11 @@ pub fn substep(
     dissolved: &mut [f64],
     solid: &mut [f64],
 ) -> (WaterBalance, SolveStats, Vec<(u32, f64)>) {
+    let clock = std::time::Instant::now();
     let sys = System::build(cx, sub.kappa * sub.dt, p, local);
     let mut x: Vec<f64> = sys.voxels.iter().map(|&a| p[a as usize]).collect();
-    let stats = sys.solve(&mut x);
+    let mut stats = sys.solve(&mut x);
+    stats.seconds[0] = clock.elapsed().as_secs_f64();
     let wet = visited(cx, |z| matches!(z, Zone::Moist | Zone::Surface));
     // The solved pressure of the wet voxels: x for the moist ones, the
     // rain's for the surface.
@@ -218,19 +227,18 @@ pub fn substep(
     for (i, &a) in wet.iter().enumerate() {
         local[a as usize] = i as u32;
     }
-    let diffused = diffusion(cx, sub, p, &wet, local, dissolved);
     let sweep = Sweep {
         cx,
         sub,
         wet: &wet,
         wet_x: &wet_x,
         local,
-        diffused: &diffused,
     };
     let (balance, new_p, mut uptake) = sweep.run(p, dissolved, solid);
     for (a, pn) in new_p {
         p[a as usize] = pn;
     }
+    stats.film_iterations = super::film::diffuse(cx, sub, p, &wet, local, dissolved);
     for &a in &wet {
         local[a as usize] = NONE;
     }
@@ -243,6 +251,7 @@ pub fn substep(
             _ => merged.push((b, q)),
         }
     }
+    stats.seconds[1] = clock.elapsed().as_secs_f64() - stats.seconds[0];
     (balance, stats, merged)
 }
 
@@ -268,68 +277,6 @@ fn water_at(cx: StepContext, p: &[f64], a: usize) -> f64 {
     cx.med.storage * cx.lat.volume[a] * p[a].max(0.0)
 }
 
-/// What diffusion through the water film takes out of each wet voxel in
-/// the sub-step (`[wet × mobile]`, kg), explicit from the concentrations at
-/// its start: F_ab = dt G_ab φ_ab s min(p_a, p_b) D_i (C_a − C_b), as in the
-/// explicit step. `local` holds the wet voxels' indices in `wet`.
-fn diffusion(
-    cx: StepContext,
-    sub: Substep,
-    p: &[f64],
-    wet: &[u32],
-    local: &[u32],
-    dissolved: &[f64],
-) -> Vec<f64> {
-    let (lat, med, zones, _) = cx.parts();
-    let ns = med.species_count();
-    let mobile = sub.mobile;
-    let nm = mobile.len();
-    let conc: Vec<f64> = wet
-        .par_iter()
-        .flat_map_iter(|&a| {
-            let a = a as usize;
-            let w = water_at(cx, p, a);
-            mobile.iter().map(move |&i| {
-                if w > 0.0 {
-                    dissolved[a * ns + i] / w
-                } else {
-                    0.0
-                }
-            })
-        })
-        .collect();
-    let dm: Vec<f64> = mobile.iter().map(|&i| sub.diffusivity[i]).collect();
-    let mut out = vec![0.0; wet.len() * nm];
-    if nm == 0 {
-        return out;
-    }
-    out.par_chunks_mut(nm)
-        .zip(wet.par_iter())
-        .enumerate()
-        .for_each(|(i, (out, &a))| {
-            let a = a as usize;
-            for k in lat.links(a) {
-                let b = lat.link_to[k] as usize;
-                if !matches!(zones[b], Zone::Moist | Zone::Surface) {
-                    continue;
-                }
-                let film = sub.dt
-                    * lat.link_g[k]
-                    * med.link_phi[k]
-                    * med.storage
-                    * p[a].min(p[b]).max(0.0);
-                if film == 0.0 {
-                    continue;
-                }
-                let j = local[b] as usize;
-                for (m, o) in out.iter_mut().enumerate() {
-                    *o += film * dm[m] * (conc[i * nm + m] - conc[j * nm + m]);
-                }
-            }
-        });
-    out
-}
-
 /// The sweep over the wet voxels in order of decreasing solved pressure.
 struct Sweep<'a> {
     cx: StepContext<'a>,
@@ -339,8 +286,6 @@ struct Sweep<'a> {
     wet_x: &'a [f64],
     /// Every wet voxel's index in `wet`.
     local: &'a [u32],
-    /// [`diffusion`]'s result.
-    diffused: &'a [f64],
 }
 
 /// The water balance, the moist voxels' new pressure, and the water each
@@ -420,7 +365,7 @@ impl Sweep<'_> {
             let pool = &mut dissolved[a * ns..(a + 1) * ns];
             let held = w_new + q_out;
             for (m, &sp) in mobile.iter().enumerate() {
-                let total = pool[sp] - self.diffused[i * nm + m] + inflow[i * nm + m];
+                let total = pool[sp] + inflow[i * nm + m];
                 if held <= 0.0 || total <= 0.0 {
                     pool[sp] = total;
                     continue;
@@ -573,6 +518,23 @@ mod tests {
         sim.run(4);
         let w = sim.state.water;
         [w.inflow - w.evaporation, w.front_uptake]
+    }
+
+    #[test]
+    fn the_implicit_sub_steps_take_kappa_and_d_uncapped() {
+        // On 48 layers of 0.8 mm the explicit step's bound caps both;
+        // the implicit one takes the medium's values, max_substeps of them.
+        let plate = plate("limestone", 6, 48);
+        let mut sim = plate.simulation(params(Stepping::Explicit), 1);
+        let (_, _, kappa, d) = sim.substeps();
+        let physical: Vec<f64> = sim.medium.species.iter().map(|s| s.diffusivity).collect();
+        assert!(kappa < 1e-2 * sim.physical_kappa());
+        assert!(d.iter().zip(&physical).any(|(d, p)| *d < 0.1 * p), "{d:?}");
+        sim.set_stepping(Stepping::Implicit);
+        sim.set_max_substeps(2).unwrap();
+        let (n, _, kappa, d) = sim.substeps();
+        assert_eq!((n, kappa, d), (2, sim.physical_kappa(), physical));
+        assert!(sim.set_max_substeps(0).is_err() && sim.set_max_substeps(65).is_err());
     }
 
     #[test]

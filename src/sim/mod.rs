@@ -48,6 +48,7 @@ pub(crate) mod erosion;
 pub(crate) mod fields;
 pub(crate) mod front;
 pub(crate) mod gains;
+pub(crate) mod film;
 pub(crate) mod implicit;
 pub(crate) mod iron;
 pub(crate) mod lattice;
@@ -256,7 +257,13 @@ impl Simulation {
             .medium
             .species
             .iter()
-            .map(|s| s.diffusivity.min(budget))
+            .map(|s| {
+                if implicit {
+                    s.diffusivity
+                } else {
+                    s.diffusivity.min(budget)
+                }
+            })
             .collect();
         (n, dt, kappa, diffusivity)
     }
@@ -270,6 +277,18 @@ impl Simulation {
     /// Sets how the sub-steps are taken.
     pub fn set_stepping(&mut self, stepping: Stepping) {
         self.params.stepping = stepping;
+    }
+
+    /// Sets the most sub-steps a step takes (1 to 64; the implicit
+    /// sub-steps always take this many). The state is left as it was.
+    pub fn set_max_substeps(&mut self, n: u32) -> Result<(), ParamsError> {
+        let params = Params {
+            max_substeps: n,
+            ..self.params
+        };
+        params.check()?;
+        self.params = params;
+        Ok(())
     }
 
     /// Sets the gains that the steps read (erosion, salt, soot, sulfation)

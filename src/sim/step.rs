@@ -225,6 +225,9 @@ fn moisture_pass(
             unknowns = stats.unknowns,
             iterations = stats.iterations,
             residual = stats.residual,
+            solve = stats.seconds[0],
+            rest = stats.seconds[1],
+            film_iterations = stats.film_iterations,
             "implicit sub-step"
         );
         *uptake = taken;

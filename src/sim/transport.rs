@@ -33,7 +33,8 @@ pub struct Substep<'a> {
     /// The moisture equation's diffusivity scale κ (capped to the sub-step's
     /// stability bound, [`super::Simulation::substeps`]).
     pub kappa: f64,
-    /// D_i per species, m²/s (capped likewise).
+    /// D_i per species, m²/s (capped likewise for the explicit sub-step;
+    /// physical for the implicit one).
     pub diffusivity: &'a [f64],
     /// The species transported (those that can hold dissolved mass).
     pub mobile: &'a [usize],

@@ -30,8 +30,9 @@ use rayon::prelude::*;
 pub const TOLERANCE: f64 = 1e-8;
 /// Most iterations a solve takes.
 pub const MAX_ITERATIONS: usize = 1000;
-/// Rows per chunk of the solver's sums.
-const CHUNK: usize = 1024;
+/// Rows per chunk of the solvers' sums (this one's and
+/// [`super::implicit`]'s).
+const CHUNK: usize = 4096;
 /// Fewest rows a thread takes in the solver's loops.
 const ROWS: usize = 512;
 
@@ -102,22 +103,25 @@ impl Film {
     /// with no water are the identity.
     fn apply(&self, d: &[f64], x: &[f64], y: &mut [f64]) {
         let nm = d.len();
-        y.par_chunks_mut(nm).enumerate().with_min_len(ROWS).for_each(|(a, y)| {
-            let xa = &x[a * nm..(a + 1) * nm];
-            if self.water[a] <= 0.0 {
-                y.copy_from_slice(xa);
-                return;
-            }
-            y.fill(0.0);
-            for (b, k) in self.links(a) {
-                for (y, &xb) in y.iter_mut().zip(&x[b * nm..(b + 1) * nm]) {
-                    *y -= k * xb;
+        y.par_chunks_mut(nm)
+            .enumerate()
+            .with_min_len(ROWS)
+            .for_each(|(a, y)| {
+                let xa = &x[a * nm..(a + 1) * nm];
+                if self.water[a] <= 0.0 {
+                    y.copy_from_slice(xa);
+                    return;
                 }
-            }
-            for ((y, &xa), &dm) in y.iter_mut().zip(xa).zip(d) {
-                *y = (self.water[a] + dm * self.ksum[a]) * xa + dm * *y;
-            }
-        });
+                y.fill(0.0);
+                for (b, k) in self.links(a) {
+                    for (y, &xb) in y.iter_mut().zip(&x[b * nm..(b + 1) * nm]) {
+                        *y -= k * xb;
+                    }
+                }
+                for ((y, &xa), &dm) in y.iter_mut().zip(xa).zip(d) {
+                    *y = (self.water[a] + dm * self.ksum[a]) * xa + dm * *y;
+                }
+            });
     }
 
     fn diagonal(&self, d: &[f64]) -> Vec<f64> {
@@ -137,7 +141,7 @@ impl Film {
 
 /// Σ x_i y_i per species (`[row × species]`), in chunks of [`CHUNK`] rows
 /// added in order.
-fn dots(nm: usize, x: &[f64], y: &[f64]) -> Vec<f64> {
+pub(super) fn dots(nm: usize, x: &[f64], y: &[f64]) -> Vec<f64> {
     let parts: Vec<Vec<f64>> = x
         .par_chunks(CHUNK * nm)
         .zip(y.par_chunks(CHUNK * nm))
@@ -187,7 +191,13 @@ fn solve(film: &Film, d: &[f64], rhs: &[f64], x: &mut [f64]) -> usize {
         film.apply(d, &dir, &mut q);
         let dq = dots(nm, &dir, &q);
         let alpha: Vec<f64> = (0..nm)
-            .map(|m| if active[m] && dq[m] > 0.0 { rz[m] / dq[m] } else { 0.0 })
+            .map(|m| {
+                if active[m] && dq[m] > 0.0 {
+                    rz[m] / dq[m]
+                } else {
+                    0.0
+                }
+            })
             .collect();
         x.par_chunks_mut(nm)
             .zip(r.par_chunks_mut(nm))
@@ -318,7 +328,13 @@ mod tests {
         rhs[1] = 2.0;
         rhs[5 * 2 + 1] = 0.5;
         let mut x: Vec<f64> = (0..rhs.len())
-            .map(|i| if w[i / 2] > 0.0 { rhs[i] / w[i / 2] } else { 0.0 })
+            .map(|i| {
+                if w[i / 2] > 0.0 {
+                    rhs[i] / w[i / 2]
+                } else {
+                    0.0
+                }
+            })
             .collect();
         solve(&film, &d, &rhs, &mut x);
         let mut y = vec![0.0; x.len()];

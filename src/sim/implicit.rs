@@ -50,8 +50,6 @@ use rayon::prelude::*;
 pub const TOLERANCE: f64 = 1e-7;
 /// Most conjugate-gradient iterations a sub-step takes.
 pub const MAX_ITERATIONS: usize = 2000;
-/// Entries per chunk of the solver's sums.
-const CHUNK: usize = 4096;
 
 /// What a solve did, for the step's debug log and the benchmarks.
 #[derive(Clone, Copy, Debug, Default)]
@@ -83,14 +81,9 @@ struct System {
 /// A row of [`System`] as built: diagonal, right-hand side, links.
 type Row = (f64, f64, Vec<(u32, f64)>);
 
-/// Σ x_i y_i in chunks of [`CHUNK`], the chunks' sums added in order.
+/// Σ x_i y_i, in [`super::film::dots`]' fixed chunks.
 fn dot(x: &[f64], y: &[f64]) -> f64 {
-    let parts: Vec<f64> = x
-        .par_chunks(CHUNK)
-        .zip(y.par_chunks(CHUNK))
-        .map(|(a, b)| a.iter().zip(b).map(|(u, v)| u * v).sum())
-        .collect();
-    parts.iter().sum()
+    super::film::dots(1, x, y)[0]
 }
 
 impl System {

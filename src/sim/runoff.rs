@@ -26,16 +26,26 @@
 //!   evaporating pore water left is counted so too: a slight excess in
 //!   the stones that hold gypsum), and the iron oxide the crust held
 //!   ([`super::iron`]) goes with it, in the same share;
-//! * **dissolves the exposed grains**: each mineral i gives the film
-//!   Q × m_i × (1 − e^{−k_i t_c}) × share_i × gain (the dissolution's
-//!   gain and its mask), its saturation m_i
+//! * **dissolves the exposed grains**: each mineral i, of share s_i of the
+//!   voxel's grain volume, gives the film the volume
+//!   Q × s_i × max(v_i, v_f) × gain (the dissolution's gain and its mask),
+//!   v_i = m_i (1 − e^{−k_i t_c}) / ρ_i its pace: its saturation m_i
 //!   (raised by acid deposition, [`super::state::Medium::new`]) reached as
 //!   far as its rate k_i allows in the film's contact time t_c =
-//!   [`FILM_CONTACT`], in proportion to its share of the grain volume; the
-//!   stone volume dissolved lowers the voxel's density by
+//!   [`FILM_CONTACT`]. v_f is the pace of the stone's framework, the fastest
+//!   that grains holding at least [`FRAMEWORK`] of the grain volume reach:
+//!   grains slower than the framework around them (limestone's quartz and
+//!   clay, a marble vein's graphite) are undercut and washed off with it,
+//!   in their share, as the insoluble residue of a dissolving limestone is
+//!   (Ford and Williams 2007, *Karst Hydrogeology and Geomorphology*: a
+//!   limestone surface lowers by the carbonate dissolved over its share of
+//!   the rock); faster grains in a slower framework (sandstone's calcite
+//!   cement) dissolve at their own pace. So a surface voxel keeps its
+//!   composition as it recedes and never stalls on a residue it cannot
+//!   dissolve. The stone volume washed lowers the voxel's density by
 //!   ΔV / (V (1 − φ)). Calcite saturates in seconds, dolomite in part,
-//!   quartz and feldspars not at all: marble recedes where it is washed,
-//!   granite and sandstone barely.
+//!   quartz and feldspars not at all: marble and limestone recede where
+//!   they are washed, granite and sandstone barely.
 //!
 //! Everything the runoff carries is counted as washed off, so each species
 //! still balances. The recession this gives is set by the flux through the
@@ -62,6 +72,9 @@ use rayon::prelude::*;
 pub const RUNOFF: f64 = 0.87;
 /// Contact time of the film of runoff with the grains it passes, s.
 pub const FILM_CONTACT: f64 = 600.0;
+/// The share of a voxel's grain volume that makes the framework holding the
+/// other grains (the grains of at least half its volume).
+pub const FRAMEWORK: f64 = 0.5;
 /// Below this fraction of its initial density a voxel the film dissolves
 /// (or sulfation turns to crust) is gone: its insoluble residue and crust
 /// fall off with it.
@@ -93,9 +106,11 @@ impl Loss {
     ///
     /// A voxel that goes with stone still to lose passes the rest to the
     /// voxel beneath it in its slab (up to [`super::sulfation::DEPTH`]
-    /// voxels): the calcite a gypsum crust replaced may lie deeper than the
-    /// surface voxel, so that the recession per m² does not depend on how
-    /// thin the voxels are.
+    /// voxels), which loses that share of its density and of its pools: the
+    /// calcite a gypsum crust replaced may lie deeper than the surface
+    /// voxel, and a step's washing may take more than the surface voxel
+    /// holds, so that the recession per m² does not depend on how thin the
+    /// voxels are.
     pub(crate) fn recede(
         &mut self,
         lat: &Lattice,
@@ -110,7 +125,7 @@ impl Loss {
         let s = a / per;
         let [sol, dis, cr] = pools;
         let (mut at, mut left) = (Some(l), stone);
-        for _ in 0..=super::sulfation::DEPTH {
+        for depth in 0..=super::sulfation::DEPTH {
             let Some(l) = at.filter(|&v| left > 0.0 && den[v] > 0.0) else {
                 return;
             };
@@ -118,6 +133,18 @@ impl Loss {
             let solid_volume = lat.volume[a] * (1.0 - med.porosity[a]).max(1e-9);
             let drop = (left / solid_volume).min(den[l]);
             left -= drop * solid_volume;
+            if depth > 0 {
+                // Beneath the voxel the loss began in, the stone goes with
+                // all it holds, in the share of the density lost.
+                let share = drop / den[l];
+                for pool in [&mut *sol, &mut *dis, &mut *cr] {
+                    for (r, v) in self.removed.iter_mut().zip(&mut pool[l * ns..(l + 1) * ns]) {
+                        let out = *v * share;
+                        *r += out;
+                        *v -= out;
+                    }
+                }
+            }
             den[l] -= drop;
             self.volume += drop * lat.volume[a];
             if den[l] > GONE * med.density0[a] {
@@ -146,6 +173,61 @@ impl Loss {
         self.gone.sort_unstable();
         gone.extend(self.gone);
     }
+}
+
+/// The film's dissolution of one surface voxel's grains, `pools` its solid
+/// minerals (kg), `film` the runoff over it times the dissolution's gain and
+/// mask (m³): takes each mineral's share (the module's doc) from `pools`
+/// into `washed` and returns the stone volume dissolved or undercut, m³,
+/// which is more than the pools held where a step's washing reaches beneath
+/// the voxel.
+fn wash_grains(
+    med: &Medium,
+    speed: &[f64],
+    film: f64,
+    pools: &mut [f64],
+    washed: &mut [f64],
+) -> f64 {
+    let grains = med.grain_volume(pools);
+    if grains.is_nan() || grains <= 0.0 || film.is_nan() || film <= 0.0 {
+        return 0.0;
+    }
+    let frame = framework_speed(med, speed, pools, grains);
+    let mut volume = 0.0;
+    for (i, held) in pools.iter_mut().enumerate() {
+        let sp = &med.species[i];
+        let share = *held / sp.density / grains;
+        let want = film * share * speed[i].max(frame) * sp.density;
+        let out = want.min(*held);
+        if out > 0.0 {
+            *held -= out;
+            washed[i] += out;
+        }
+        volume += want.max(0.0) / sp.density;
+    }
+    volume
+}
+
+/// The pace of a voxel's framework in the film, v_f (m³ of grains per m³ of
+/// runoff): the fastest pace that grains holding at least [`FRAMEWORK`] of
+/// the voxel's grain volume reach (each mineral's pace `speed[i]`, its share
+/// of the grain volume `pools[i] / ρ_i / grains`).
+fn framework_speed(med: &Medium, speed: &[f64], pools: &[f64], grains: f64) -> f64 {
+    let share = |i: usize| pools[i] / med.species[i].density / grains;
+    let mut frame = 0.0f64;
+    for (j, &v) in speed.iter().enumerate().take(pools.len()) {
+        if pools[j] <= 0.0 || v <= frame {
+            continue;
+        }
+        let faster: f64 = (0..pools.len())
+            .filter(|&i| pools[i] > 0.0 && speed[i] >= v)
+            .map(share)
+            .sum();
+        if faster >= FRAMEWORK {
+            frame = v;
+        }
+    }
+    frame
 }
 
 /// What one slab's voxels gave the runoff.
@@ -185,6 +267,15 @@ pub fn wash(
         .map(|s| 1.0 - (-s.rate.max(0.0) * FILM_CONTACT).exp())
         .collect();
     let reach = &reach;
+    // Each mineral's pace in the film, v_i = m_i × reach_i / ρ_i (m³ of
+    // grains per m³ of runoff).
+    let speed: Vec<f64> = med
+        .species
+        .iter()
+        .zip(reach)
+        .map(|(s, r)| s.saturation.max(0.0) * r / s.density.max(1e-12))
+        .collect();
+    let speed = &speed[..];
     let p = &state.pressure;
     let tallies: Vec<Tally> = state
         .density
@@ -241,28 +332,15 @@ pub fn wash(
                 if !params.erosion {
                     return;
                 }
-                let grains = med.grain_volume(&sol[l * ns..(l + 1) * ns]);
-                if grains.is_nan() || grains <= 0.0 {
-                    return;
-                }
-                let mut dissolved_volume = replaced;
                 let mask = med.masks.at(Process::Dissolution, a);
-                for (i, (sp, reach)) in med.species.iter().zip(reach).enumerate().take(nm) {
-                    let at = l * ns + i;
-                    let share = sol[at] / sp.density / grains;
-                    let out =
-                        (q * sp.saturation.max(0.0) * reach * share * gain * mask).min(sol[at]);
-                    if out > 0.0 {
-                        sol[at] -= out;
-                        t.washed[i] += out;
-                        dissolved_volume += out / sp.density;
-                    }
-                }
+                let pools = &mut sol[l * ns..l * ns + nm];
+                let washed_volume =
+                    replaced + wash_grains(med, speed, q * gain * mask, pools, &mut t.washed);
                 t.loss.recede(
                     lat,
                     med,
                     (a, l),
-                    dissolved_volume,
+                    washed_volume,
                     den,
                     [&mut *sol, &mut *dis, &mut *cr],
                 );
@@ -278,4 +356,89 @@ pub fn wash(
         t.loss.book(state, &mut gone);
     }
     gone
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::sim::testutil::Plate;
+    use crate::sim::{Environment, Gains, Params};
+
+    /// What the film alone does to a limestone plate (one slab of 6 × 6
+    /// columns, its top at z = 3.15 cm of 4, wetness 1) in two years at
+    /// intensity 40, industrial, `layers` voxel layers, the dissolution's
+    /// gain `dissolution`, no granular erosion, no sulfation: the recession
+    /// (m), the insoluble grains' (quartz, clay) share of the surface
+    /// voxels' grain volume at the start and at the end, and the quartz
+    /// against the calcite the runoff carried off.
+    fn washed(layers: u32, dissolution: f64) -> (f64, [f64; 2], f64) {
+        let plate = Plate::new(
+            "limestone",
+            (1, 6, layers),
+            0.0305,
+            (|_| 1.0, |_| 0.0, |_| 0.0),
+        );
+        let mut params = Params::new(Environment::Industrial);
+        params.intensity = 40.0;
+        params.gains = Gains {
+            erosion: 0.0,
+            sulfation: 0.0,
+            dissolution,
+            ..Gains::default()
+        };
+        let mut sim = plate.simulation(params, 7);
+        let find = |n: &str| sim.medium.species.iter().position(|s| s.name == n).unwrap();
+        let (calcite, quartz, clay) = (find("calcite"), find("quartz"), find("clay"));
+        let insoluble = |sim: &crate::sim::Simulation| {
+            let (lat, med, st) = (&sim.lattice, &sim.medium, &sim.state);
+            let ns = med.species_count();
+            let (mut bad, mut all) = (0.0, 0.0);
+            for a in 0..lat.len() {
+                if st.density[a] <= 0.0
+                    || super::super::state::exposed_faces(lat, &st.density, a) == 0
+                {
+                    continue;
+                }
+                let pools = &st.solid[a * ns..(a + 1) * ns];
+                all += med.grain_volume(pools);
+                bad += pools[quartz] / med.species[quartz].density
+                    + pools[clay] / med.species[clay].density;
+            }
+            bad / all.max(1e-30)
+        };
+        let start = insoluble(&sim);
+        let steps = sim.steps_for(2.0);
+        sim.run(steps);
+        let recession = sim.eroded().iter().sum::<f64>() / 0.04;
+        let ratio = sim.state.washed[quartz] / sim.state.washed[calcite].max(1e-30);
+        (recession, [start, insoluble(&sim)], ratio)
+    }
+
+    /// The film washes the insoluble grains off with the calcite framework
+    /// that held them: the surface keeps its composition, the recession is
+    /// the same at 12 and 24 layers, and without the dissolution nothing
+    /// recedes.
+    #[test]
+    fn the_residue_leaves_with_its_framework_at_any_layer_thickness() {
+        let (coarse, share, ratio) = washed(12, 1.0);
+        let (fine, fine_share, _) = washed(24, 1.0);
+        let (none, _, _) = washed(12, 0.0);
+        eprintln!(
+            "recession {:.3} mm (12 layers), {:.3} mm (24), {none:.1e} without dissolution; \
+             insoluble share {:.4} -> {:.4} (12), {:.4} -> {:.4} (24); quartz/calcite washed {ratio:.4}",
+            coarse * 1e3,
+            fine * 1e3,
+            share[0],
+            share[1],
+            fine_share[0],
+            fine_share[1]
+        );
+        assert!(coarse > 3.4e-3, "more than a 12-layer voxel: {coarse}");
+        assert!((fine - coarse).abs() < 0.02 * coarse, "{coarse} vs {fine}");
+        assert_eq!(none, 0.0);
+        for s in [share, fine_share] {
+            assert!(s[1] < 1.5 * s[0], "the residue piles up: {s:?}");
+        }
+        // The micrite's 2 % quartz against its 93 % calcite, by mass.
+        assert!(ratio > 0.01 && ratio < 0.04, "{ratio}");
+    }
 }

@@ -40,12 +40,16 @@
 //!   (Ford and Williams 2007, *Karst Hydrogeology and Geomorphology*: a
 //!   limestone surface lowers by the carbonate dissolved over its share of
 //!   the rock); faster grains in a slower framework (sandstone's calcite
-//!   cement) dissolve at their own pace. So a surface voxel keeps its
+//!   cement) dissolve at their own pace and out of the framework, which
+//!   stays standing, loosened: its density stays and the grains it lost
+//!   raise its decay weight ([`super::erosion`]), so a leached sandstone
+//!   face recedes by granular erosion. So a surface voxel keeps its
 //!   composition as it recedes and never stalls on a residue it cannot
-//!   dissolve. The stone volume washed lowers the voxel's density by
-//!   ΔV / (V (1 − φ)). Calcite saturates in seconds, dolomite in part,
-//!   quartz and feldspars not at all: marble and limestone recede where
-//!   they are washed, granite and sandstone barely.
+//!   dissolve. The framework's volume washed, with what it held, lowers the
+//!   voxel's density by ΔV / (V (1 − φ)). Calcite saturates in seconds,
+//!   dolomite in part, quartz and feldspars not at all: marble and
+//!   limestone recede where they are washed, a calcite-cemented sandstone
+//!   loosens there, granite barely changes.
 //!
 //! Everything the runoff carries is counted as washed off, so each species
 //! still balances. The recession this gives is set by the flux through the
@@ -203,7 +207,12 @@ fn wash_grains(
             *held -= out;
             washed[i] += out;
         }
-        volume += want.max(0.0) / sp.density;
+        // Grains faster than the framework dissolve out of it and leave it
+        // standing, loosened (the decay's lost share); the framework and
+        // what it holds go as stone.
+        if speed[i] <= frame {
+            volume += want.max(0.0) / sp.density;
+        }
     }
     volume
 }

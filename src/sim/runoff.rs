@@ -298,6 +298,7 @@ pub fn wash(
                 washed: vec![0.0; ns],
                 loss: Loss::new(ns),
             };
+            let mut recede: Vec<(usize, usize, usize, f64)> = Vec::new();
             visit.each(s, per, |l| {
                 let a = s * per + l;
                 let w = shelter.wetness(lat, med.wetness[a], a);
@@ -345,15 +346,22 @@ pub fn wash(
                 let pools = &mut sol[l * ns..l * ns + nm];
                 let washed_volume =
                     replaced + wash_grains(med, speed, q * gain * mask, pools, &mut t.washed);
+                recede.push((lat.grid_index(a), a, l, washed_volume));
+            });
+            // The density falls after every voxel is washed, in the grid's
+            // order: what a voxel passes to the one beneath it does not
+            // depend on which the lattice stores first.
+            recede.sort_unstable_by_key(|r| r.0);
+            for (_, a, l, volume) in recede {
                 t.loss.recede(
                     lat,
                     med,
                     (a, l),
-                    washed_volume,
+                    volume,
                     den,
                     [&mut *sol, &mut *dis, &mut *cr],
                 );
-            });
+            }
             t
         })
         .collect();

@@ -123,11 +123,21 @@ pub fn sulfate(
                 reacted: 0.0,
                 loss: Loss::new(ns),
             };
+            // In the grid's order, whatever order the lattice stores the
+            // voxels in: a voxel's SO₂ may take the calcite of the voxels
+            // beneath it, which may be surface voxels themselves.
+            let mut surface: Vec<(usize, usize)> = Vec::new();
             visit.each(s, per, |l| {
+                if zones[s * per + l] == Zone::Surface {
+                    surface.push((lat.grid_index(s * per + l), l));
+                }
+            });
+            surface.sort_unstable();
+            for (_, l) in surface {
                 let a = s * per + l;
                 // (A voxel a crust beneath took with it this step is gone.)
-                if zones[a] != Zone::Surface || den[l] <= 0.0 {
-                    return;
+                if den[l] <= 0.0 {
+                    continue;
                 }
                 let area = area_of_mask(lat, masks[a], a);
                 let so2 = flux * area * med.masks.at(Process::Sulfation, a);
@@ -153,11 +163,8 @@ pub fn sulfate(
                     }
                     at = lat.beneath(s, v);
                 }
-                if !erode {
-                    return;
-                }
-                if cr[l * ns + gypsum] < SPALL_LOAD * area {
-                    return;
+                if !erode || cr[l * ns + gypsum] < SPALL_LOAD * area {
+                    continue;
                 }
                 let replaced = med.replaced_by_gypsum(cr[l * ns + gypsum]);
                 for (r, c) in t.loss.removed.iter_mut().zip(&mut cr[l * ns..(l + 1) * ns]) {
@@ -172,7 +179,7 @@ pub fn sulfate(
                     den,
                     [&mut *sol, &mut *dis, &mut *cr],
                 );
-            });
+            }
             t
         })
         .collect();

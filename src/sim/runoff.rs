@@ -103,24 +103,26 @@ impl Loss {
         }
     }
 
-    /// Voxel `a` (`l` in its slab, density `den[l]`) loses `stone` m³ of its
-    /// solid volume: its density drops by that share, and below [`GONE`] of
-    /// its initial density it is gone, its pools (solid, dissolved, crust of
-    /// the slab, `[voxel × species]`) emptied into `removed`.
+    /// Voxel `a` (`l` in its slab, density `den[l]`) loses `replaced + washed`
+    /// m³ of its solid volume (`stone = [replaced, washed]`): its density
+    /// drops by that share, and below [`GONE`] of its initial density it is
+    /// gone, its pools (solid, dissolved, crust of the slab,
+    /// `[voxel × species]`) emptied into `removed`.
     ///
     /// A voxel that goes with stone still to lose passes the rest to the
     /// voxel beneath it in its slab (up to [`super::sulfation::DEPTH`]
-    /// voxels), which loses that share of its density and of its pools: the
-    /// calcite a gypsum crust replaced may lie deeper than the surface
-    /// voxel, and a step's washing may take more than the surface voxel
-    /// holds, so that the recession per m² does not depend on how thin the
-    /// voxels are.
+    /// voxels), so that the recession per m² does not depend on how thin
+    /// the voxels are. `replaced` is calcite a gypsum crust took, from this
+    /// voxel or from those beneath it, whose grains have already left their
+    /// pools: beneath, only the density follows. `washed` is stone a step's
+    /// washing takes beyond what the voxel holds: beneath, it goes with its
+    /// pools, in the share of the density lost.
     pub(crate) fn recede(
         &mut self,
         lat: &Lattice,
         med: &Medium,
         (a, l): (usize, usize),
-        stone: f64,
+        stone: [f64; 2],
         den: &mut [f64],
         pools: [&mut [f64]; 3],
     ) {
@@ -128,7 +130,12 @@ impl Loss {
         let per = lat.per_slab;
         let s = a / per;
         let [sol, dis, cr] = pools;
-        let (mut at, mut left) = (Some(l), stone);
+        let total = stone[0] + stone[1];
+        if total.is_nan() || total <= 0.0 {
+            return;
+        }
+        let with_pools = stone[1].max(0.0) / total;
+        let (mut at, mut left) = (Some(l), total);
         for depth in 0..=super::sulfation::DEPTH {
             let Some(l) = at.filter(|&v| left > 0.0 && den[v] > 0.0) else {
                 return;
@@ -137,10 +144,10 @@ impl Loss {
             let solid_volume = lat.volume[a] * (1.0 - med.porosity[a]).max(1e-9);
             let drop = (left / solid_volume).min(den[l]);
             left -= drop * solid_volume;
-            if depth > 0 {
-                // Beneath the voxel the loss began in, the stone goes with
-                // all it holds, in the share of the density lost.
-                let share = drop / den[l];
+            if depth > 0 && with_pools > 0.0 {
+                // Beneath the voxel the loss began in, washed stone goes
+                // with all it holds, in the share of the density lost.
+                let share = drop / den[l] * with_pools;
                 for pool in [&mut *sol, &mut *dis, &mut *cr] {
                     for (r, v) in self.removed.iter_mut().zip(&mut pool[l * ns..(l + 1) * ns]) {
                         let out = *v * share;
@@ -298,7 +305,7 @@ pub fn wash(
                 washed: vec![0.0; ns],
                 loss: Loss::new(ns),
             };
-            let mut recede: Vec<(usize, usize, usize, f64)> = Vec::new();
+            let mut recede: Vec<(usize, usize, usize, [f64; 2])> = Vec::new();
             visit.each(s, per, |l| {
                 let a = s * per + l;
                 let w = shelter.wetness(lat, med.wetness[a], a);
@@ -344,9 +351,10 @@ pub fn wash(
                 }
                 let mask = med.masks.at(Process::Dissolution, a);
                 let pools = &mut sol[l * ns..l * ns + nm];
-                let washed_volume =
-                    replaced + wash_grains(med, speed, q * gain * mask, pools, &mut t.washed);
-                recede.push((lat.grid_index(a), a, l, washed_volume));
+                let washed = wash_grains(med, speed, q * gain * mask, pools, &mut t.washed);
+                if replaced + washed > 0.0 {
+                    recede.push((lat.grid_index(a), a, l, [replaced, washed]));
+                }
             });
             // The density falls after every voxel is washed, in the grid's
             // order: what a voxel passes to the one beneath it does not
@@ -381,7 +389,7 @@ mod tests {
     use crate::sim::{Environment, Gains, Params};
 
     /// What the film alone does to a limestone plate (one slab of 6 × 6
-    /// columns, its top at z = 3.15 cm of 4, wetness 1) in two years at
+    /// columns, its top at z = 3.05 cm of 4, wetness 1) in two years at
     /// intensity 40, industrial, `layers` voxel layers, the dissolution's
     /// gain `dissolution`, no granular erosion, no sulfation: the recession
     /// (m), the insoluble grains' (quartz, clay) share of the surface

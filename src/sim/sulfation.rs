@@ -175,7 +175,7 @@ pub fn sulfate(
                     lat,
                     med,
                     (a, l),
-                    replaced,
+                    [replaced, 0.0],
                     den,
                     [&mut *sol, &mut *dis, &mut *cr],
                 );

@@ -287,10 +287,9 @@ fn bunny_weather_folder_renders_its_grids_for_openimageio() {
     // Same shape, same view: the coverage is the same.
     assert!((avg(&s, "A") - avg(&fresh, "A")).abs() < 1e-6);
     // (At 20 years of intensity 50 the gypsum crusts spall again and again
-    // and take their soot with them, and the washed faces shed the veins'
-    // graphite with the calcite around it: the beauty darkens by some 4 %,
-    // the albedo by 9 %, the indirect light, which crosses more of the
-    // medium, by 13 %.)
+    // and take their soot with them, while washed faces shed the insoluble
+    // grains their calcite held: the beauty darkens by some 4 %, the albedo
+    // by 9 %, the indirect light, which crosses more of the medium, by 13 %.)
     for (c, ratio) in [("albedo.G", 0.95), ("indirect.G", 0.9), ("G", 0.97)] {
         eprintln!(
             "{c}: {} weathered against {} fresh",

@@ -276,20 +276,15 @@ pub fn wash(
     let per = lat.per_slab;
     let flow = RUNOFF * params.intensity * season / params.season_mean().max(1e-12) * dt / YEAR;
     let gain = params.gains.dissolution;
-    // The share of saturation each species reaches in the film.
-    let reach: Vec<f64> = med
-        .species
-        .iter()
-        .map(|s| 1.0 - (-s.rate.max(0.0) * FILM_CONTACT).exp())
-        .collect();
-    let reach = &reach;
-    // Each mineral's pace in the film, v_i = m_i × reach_i / ρ_i (m³ of
-    // grains per m³ of runoff).
+    // Each mineral's pace in the film, v_i = m_i (1 − e^{−k_i t_c}) / ρ_i (m³
+    // of grains per m³ of runoff).
     let speed: Vec<f64> = med
         .species
         .iter()
-        .zip(reach)
-        .map(|(s, r)| s.saturation.max(0.0) * r / s.density.max(1e-12))
+        .map(|s| {
+            let reach = 1.0 - (-s.rate.max(0.0) * FILM_CONTACT).exp();
+            s.saturation.max(0.0) * reach / s.density.max(1e-12)
+        })
         .collect();
     let speed = &speed[..];
     let p = &state.pressure;

@@ -256,6 +256,21 @@ fn outputs_and_log_filters_are_refused_before_any_work() {
             &["--slabs", "300", "--resolution", "32", "--max-memory", "1"][..],
             "more than the 1.0 GiB --max-memory",
         ),
+        // 1.2 million voxels: 1.1 GiB under the explicit step, 1.8 GiB with
+        // the implicit solvers' vectors.
+        (
+            &[
+                "--slabs",
+                "300",
+                "--resolution",
+                "16",
+                "--max-memory",
+                "1.5",
+                "--stepping",
+                "implicit",
+            ][..],
+            "need about 1.8 GiB of memory with --stepping implicit, more than the 1.5 GiB --max-memory",
+        ),
         (&["--max-memory", "0"][..], "--max-memory"),
     ] {
         let start = std::time::Instant::now();

@@ -299,7 +299,7 @@ fn bad_input_gets_one_clear_message() {
     let dir = tempfile::tempdir().unwrap();
     let mesh = mesh_file(dir.path());
     let out = dir.path().join("out");
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 9] = [
         (&["--years=-1", "--resolution", "4"], "--years"),
         (&["--intensity=-1", "--resolution", "4"], "--intensity"),
         (
@@ -313,6 +313,8 @@ fn bad_input_gets_one_clear_message() {
         (&["--resolution", "1"], "--resolution"),
         (&["--gain", "rust=2"], "\"rust\" is not a process"),
         (&["--gain", "erosion=-1"], "--gain erosion=-1"),
+        (&["--substeps", "0"], "--substeps"),
+        (&["--stepping", "leapfrog"], "--stepping"),
     ];
     let bare = |mesh: &Path, args: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_stoneweather"))
@@ -338,6 +340,85 @@ fn bad_input_gets_one_clear_message() {
     assert_eq!(missing.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.obj"));
     assert!(!out.join("report.json").exists() && !out.join("weathered.vdb").exists());
+}
+
+/// `--stepping implicit` takes the water's κ at its physical value where
+/// the explicit step caps it to what its sub-steps resolve: a sandstone
+/// box at `--resolution 8` soaks deeper, and raising the explicit step's
+/// cap (64 sub-steps instead of 4) moves it part of the way, so the
+/// difference is the cap's. The moisture grid is read by OpenVDB.
+#[test]
+fn implicit_stepping_lets_the_water_soak_as_deep_as_its_physical_diffusivity() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = mesh_file(dir.path());
+    let soak = |name: &str, extra: &[&str]| -> (serde_json::Value, f64, u64) {
+        let out = dir.path().join(name);
+        ok(&Command::new(env!("CARGO_BIN_EXE_stoneweather"))
+            .arg("weather")
+            .arg(&mesh)
+            .arg("-o")
+            .arg(&out)
+            .args(["--slabs", "24", "--resolution", "8", "--stone", "sandstone"])
+            .args(["--environment", "industrial", "--intensity", "200"])
+            .args([
+                "--rain-dir",
+                "0,-0.5,-0.866",
+                "--years",
+                "1",
+                "--outputs",
+                "vdb",
+            ])
+            .args(extra)
+            .output()
+            .unwrap());
+        let report: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+        let text = run_python(
+            &debian_python(),
+            &script("vdb_grid_sum.py"),
+            &[&out.join("weathered.vdb"), &"moisture", &"0.01"],
+        );
+        let grid: serde_json::Value = serde_json::from_str(&text).unwrap();
+        (
+            report,
+            grid["sum"].as_f64().unwrap(),
+            grid["above"].as_u64().unwrap(),
+        )
+    };
+    let (explicit, water_explicit, wet_explicit) = soak("explicit", &[]);
+    let (finer, water_finer, _) = soak("explicit64", &["--substeps", "64"]);
+    let (implicit, water_implicit, wet_implicit) = soak("implicit", &["--stepping", "implicit"]);
+    eprintln!(
+        "moisture summed: explicit {water_explicit:.1}, 64 explicit sub-steps {water_finer:.1}, \
+         implicit {water_implicit:.1}; voxels above 0.01: {wet_explicit} and {wet_implicit}"
+    );
+    for (r, stepping, substeps) in [
+        (&explicit, "explicit", 4),
+        (&finer, "explicit", 64),
+        (&implicit, "implicit", 2),
+    ] {
+        assert_eq!(r["stepping"], stepping);
+        assert_eq!(r["substeps"], substeps);
+        for (name, err) in r["mass_balance"].as_object().unwrap() {
+            assert!(err.as_f64().unwrap() < 1e-9, "{stepping}: {name}: {err}");
+        }
+    }
+    assert!(
+        wet_implicit as f64 > 1.8 * wet_explicit as f64,
+        "wet voxels: implicit {wet_implicit}, explicit {wet_explicit}"
+    );
+    assert!(
+        water_explicit < water_finer && water_finer < water_implicit,
+        "moisture: {water_explicit} (4 sub-steps) < {water_finer} (64) < {water_implicit} (implicit)"
+    );
+    run_python(
+        &tools_python(),
+        &script("validate_json.py"),
+        &[
+            &repo().join("schemas/weather-report.schema.json"),
+            &dir.path().join("implicit/report.json"),
+        ],
+    );
 }
 
 #[test]

@@ -51,6 +51,18 @@ pub struct WeatherArgs {
     /// (erosion, dissolution, iron, salt, soot, sulfation; 0 to 1000, 0 off).
     #[arg(long)]
     gain: Option<String>,
+    /// How the sub-steps of moisture and transport are taken. explicit:
+    /// forward Euler, the water's κ and the solutes' D capped to what the
+    /// sub-steps resolve, so water-carried results (iron, crusts without
+    /// SO₂) change with --resolution. implicit: backward Euler at their
+    /// physical values, those results held from --resolution 16 to 32, at
+    /// some seven times the simulation's time.
+    #[arg(long, value_enum, default_value_t = stoneweather::sim::Stepping::Explicit)]
+    stepping: stoneweather::sim::Stepping,
+    /// Sub-steps of moisture and transport per step, 1 to 64 (explicit: at
+    /// most, default 4; implicit: exactly, default 2).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=stoneweather::pipeline::weather::MAX_SUBSTEPS as i64))]
+    substeps: Option<u32>,
     /// Take wetness, deposit and salt from the mesh's vertex attributes or
     /// primvars where it has them (each in [0, 1]), and the masks
     /// mask_erosion, mask_dissolution, mask_iron, mask_salt, mask_soot and
@@ -133,6 +145,8 @@ impl WeatherArgs {
             normal_resolution,
             intensity,
             gain,
+            stepping,
+            substeps,
             use_mesh_maps,
             checkpoint,
             checkpoint_every,
@@ -186,6 +200,8 @@ impl WeatherArgs {
             }
             None => stoneweather::sim::Gains::default(),
         };
+        job.stepping = stepping;
+        job.substeps = substeps;
         job.use_mesh_maps = use_mesh_maps;
         job.checkpoint = checkpoint;
         job.checkpoint_every = checkpoint_every;

@@ -15,6 +15,22 @@
 /// rounded up.
 pub const WEATHER_BYTES_PER_VOXEL: u64 = 1000;
 
+/// What the implicit sub-steps add per slab voxel: their two systems
+/// (the moist voxels' pressures, the wet voxels' loads of every mobile
+/// species, each with its links and five solver vectors) hold some 550
+/// bytes per wet voxel at their peak (docs/benchmarks.md, "`--stepping
+/// implicit` from the command line"); counted for every voxel, since a
+/// porous stone can soak its whole cage, and rounded up.
+pub const IMPLICIT_BYTES_PER_VOXEL: u64 = 600;
+
+/// Peak resident bytes per slab voxel under `stepping`.
+pub fn weather_bytes_per_voxel(stepping: crate::sim::Stepping) -> u64 {
+    match stepping {
+        crate::sim::Stepping::Explicit => WEATHER_BYTES_PER_VOXEL,
+        crate::sim::Stepping::Implicit => WEATHER_BYTES_PER_VOXEL + IMPLICIT_BYTES_PER_VOXEL,
+    }
+}
+
 const GIB: f64 = 1024.0 * 1024.0 * 1024.0;
 
 /// The machine's physical memory in bytes, where `/proc/meminfo` says.
@@ -34,9 +50,10 @@ pub fn limit(max_gib: Option<f64>) -> u64 {
     }
 }
 
-/// The most slab voxels a weathering job may hold within `limit` bytes.
-pub fn weather_voxels(limit: u64) -> u64 {
-    limit / WEATHER_BYTES_PER_VOXEL
+/// The most slab voxels a weathering job under `stepping` may hold within
+/// `limit` bytes.
+pub fn weather_voxels(limit: u64, stepping: crate::sim::Stepping) -> u64 {
+    limit / weather_bytes_per_voxel(stepping)
 }
 
 /// Bytes as GiB for messages, to one decimal.
@@ -55,9 +72,14 @@ mod tests {
         assert!(m > 64 << 20, "{m}");
         assert_eq!(limit(None), m);
         assert_eq!(limit(Some(2.0)), 2 << 30);
+        use crate::sim::Stepping;
         assert_eq!(
-            weather_voxels(8 << 30),
+            weather_voxels(8 << 30, Stepping::Explicit),
             (8u64 << 30) / WEATHER_BYTES_PER_VOXEL
+        );
+        assert!(
+            weather_voxels(8 << 30, Stepping::Implicit)
+                < weather_voxels(8 << 30, Stepping::Explicit)
         );
         assert_eq!(gib(3 << 29), "1.5 GiB");
     }

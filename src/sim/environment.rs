@@ -102,16 +102,43 @@ pub struct Climate {
     pub(crate) cycles_per_year: u32,
 }
 
-/// How the sub-steps of moisture and transport are taken.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+/// How the sub-steps of moisture and transport are taken (also the values
+/// of `weather --stepping`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Stepping {
     /// Forward Euler within the stability bound, κ and D capped to what
-    /// `max_substeps` sub-steps resolve (`sim::moisture`).
+    /// at most `max_substeps` sub-steps resolve (`sim::moisture`). The
+    /// caps scale with the voxel size squared, so results carried by the
+    /// water (iron, crusts without SO₂) change with the resolution.
     Explicit,
-    /// Backward Euler on κ at its physical value, the load upwind and
-    /// implicit (`sim::implicit`); D capped as the explicit step's.
+    /// Backward Euler on κ and the film's D_i at their physical values,
+    /// the load upwind and implicit (`sim::implicit`, `sim::film`), in
+    /// exactly `max_substeps` sub-steps: some seven times the explicit
+    /// step's cost, the water-carried results held from resolution 16 to
+    /// 32 (`docs/benchmarks.md`).
     Implicit,
+}
+
+impl Stepping {
+    /// The sub-steps a step takes by default: at most 4 explicit ones,
+    /// exactly 2 implicit ones (backward Euler's error in time is then
+    /// some 13 % of the gypsum crust over the converged value,
+    /// `docs/benchmarks.md`).
+    pub fn default_substeps(self) -> u32 {
+        match self {
+            Stepping::Explicit => 4,
+            Stepping::Implicit => 2,
+        }
+    }
+
+    /// The name `--stepping` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stepping::Explicit => "explicit",
+            Stepping::Implicit => "implicit",
+        }
+    }
 }
 
 /// Every constant of the simulation. [`Params::new`] gives the defaults.
@@ -129,7 +156,8 @@ pub struct Params {
     /// Fraction of each step during which water moves (default 0.05).
     pub(crate) active_fraction: f64,
     /// Most explicit sub-steps per step (default 4); faster processes are
-    /// capped at the rate these resolve (see [`super::moisture`]).
+    /// capped at the rate these resolve (see [`super::moisture`]). The
+    /// implicit stepping takes exactly this many.
     pub(crate) max_substeps: u32,
     /// Reference capillary pressure p_ref, Pa (default 1e4, about 1 m of
     /// water head): p = 1 is p_ref.

@@ -43,7 +43,7 @@ use crate::pipeline::limits::{self, VoxelCount};
 use crate::pipeline::outputs::{Output, OutputError};
 use crate::pipeline::quarry::QuarryJobError;
 use crate::sim::Gains;
-use crate::sim::{Environment, SimError};
+use crate::sim::{Environment, SimError, Stepping};
 use crate::slab::cage::CageError;
 use glam::DVec3;
 use std::path::{Path, PathBuf};
@@ -55,6 +55,8 @@ pub const MAX_VOXELS: u64 = 50_000_000;
 pub const MAX_YEARS: f64 = 100_000.0;
 /// Most epochs a run may write (each is a full set of world grids).
 pub const MAX_EPOCHS: u32 = 1000;
+/// Most sub-steps a step may take (`--substeps`).
+pub const MAX_SUBSTEPS: u32 = 64;
 
 /// The defaults of a job, used by [`Job::new`] and by the command line.
 pub mod defaults {
@@ -101,6 +103,11 @@ pub struct Job {
     pub intensity: f64,
     /// Per-process gains on top of the intensity.
     pub gains: Gains,
+    /// How the sub-steps of moisture and transport are taken.
+    pub stepping: Stepping,
+    /// Sub-steps a step takes (explicit: at most; implicit: exactly), 1 to
+    /// [`MAX_SUBSTEPS`]; `None`: [`Stepping::default_substeps`].
+    pub substeps: Option<u32>,
     /// Rays per vertex for the exposure maps.
     pub rays: usize,
     /// Take wetness, deposit and salt from the mesh's vertex attributes
@@ -149,6 +156,8 @@ impl Job {
             resolution: [defaults::RESOLUTION; 2],
             intensity: defaults::INTENSITY,
             gains: Gains::default(),
+            stepping: Stepping::Explicit,
+            substeps: None,
             use_mesh_maps: false,
             rays: defaults::RAYS,
             checkpoint: false,
@@ -260,12 +269,14 @@ pub enum OptionError {
     #[error(transparent)]
     TooManyVoxels(VoxelCount),
     /// The run's estimated peak memory is over the limit.
-    #[error("--slabs {slabs} at --resolution {resolution}: {} voxels need about {needed} of memory, more than the {limit} {of}", Count(*voxels))]
+    #[error("--slabs {slabs} at --resolution {resolution}: {} voxels need about {needed} of memory{under}, more than the {limit} {of}", Count(*voxels))]
     TooMuchMemory {
         slabs: u32,
         resolution: u32,
         voxels: u64,
         needed: String,
+        /// `""`, or the stepping that needs more than the default's memory.
+        under: &'static str,
         limit: String,
         of: &'static str,
     },
@@ -384,6 +395,11 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
     if let Err(e) = job.gains.check() {
         return Err(OptionError::Gain(e).into());
     }
+    if let Some(n) = job.substeps {
+        if !(1..=MAX_SUBSTEPS).contains(&n) {
+            return range("--substeps", n.to_string(), format!("1 to {MAX_SUBSTEPS}"));
+        }
+    }
     if !(1..=4096).contains(&job.rays) {
         return range("rays", job.rays.to_string(), "1 to 4096".into());
     }
@@ -403,15 +419,21 @@ fn check(job: &Job) -> Result<(), WeatherJobError> {
 /// its limit ([`crate::pipeline::memory`]).
 pub(super) fn check_memory(job: &Job, voxels: u64) -> Result<(), OptionError> {
     let limit = crate::pipeline::memory::limit(job.max_memory);
-    if voxels <= crate::pipeline::memory::weather_voxels(limit) {
+    if voxels <= crate::pipeline::memory::weather_voxels(limit, job.stepping) {
         return Ok(());
     }
-    let bytes = voxels.saturating_mul(crate::pipeline::memory::WEATHER_BYTES_PER_VOXEL);
+    let bytes = voxels.saturating_mul(crate::pipeline::memory::weather_bytes_per_voxel(
+        job.stepping,
+    ));
     Err(OptionError::TooMuchMemory {
         slabs: job.slabs,
         resolution: job.resolution[0],
         voxels,
         needed: crate::pipeline::memory::gib(bytes),
+        under: match job.stepping {
+            Stepping::Explicit => "",
+            Stepping::Implicit => " with --stepping implicit",
+        },
         limit: crate::pipeline::memory::gib(limit),
         of: if job.max_memory.is_some() {
             "--max-memory"

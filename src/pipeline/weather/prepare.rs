@@ -46,6 +46,10 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     let mut params = Params::new(job.environment);
     params.intensity = job.intensity;
     params.gains = job.gains;
+    params.stepping = job.stepping;
+    params.max_substeps = job
+        .substeps
+        .unwrap_or_else(|| job.stepping.default_substeps());
     let mut stages = BTreeMap::new();
     let mut clock = Instant::now();
     let mut lap = |name: &'static str, stages: &mut BTreeMap<&'static str, f64>| {
@@ -73,9 +77,10 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     let (cage, coverage_tries) = match job.coverage {
         Some(goal) => {
             let per_slab = (rt as u64).pow(2) * rn as u64;
-            let fits = crate::pipeline::memory::weather_voxels(crate::pipeline::memory::limit(
-                job.max_memory,
-            ));
+            let fits = crate::pipeline::memory::weather_voxels(
+                crate::pipeline::memory::limit(job.max_memory),
+                job.stepping,
+            );
             let cap = crate::pipeline::slabs::covering_cap(
                 DEFAULT_MAX_SLABS,
                 MAX_VOXELS.min(fits),

@@ -39,6 +39,10 @@ pub struct Report {
     pub coverage_tries: Vec<Try>,
     pub voxels: u64,
     pub resolution: [u32; 3],
+    /// How the sub-steps were taken (`explicit`, `implicit`), and how many
+    /// a step took at most (explicit) or exactly (implicit).
+    pub stepping: crate::sim::Stepping,
+    pub substeps: u32,
     pub stage_seconds: BTreeMap<&'static str, f64>,
     pub mass_balance: BTreeMap<String, f64>,
     pub eroded_volume: f64,

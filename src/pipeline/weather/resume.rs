@@ -33,6 +33,11 @@ fn options(job: &Job) -> Vec<(&'static str, Option<String>)> {
         ("--intensity", Some(exact(job.intensity))),
         ("--gain", (!gains.is_empty()).then(|| gains.join(","))),
         (
+            "--stepping",
+            (job.stepping != crate::sim::Stepping::Explicit).then(|| job.stepping.name().into()),
+        ),
+        ("--substeps", job.substeps.map(|n| n.to_string())),
+        (
             "--rain-dir",
             job.rain_dir.map(|d| d.to_array().map(exact).join(",")),
         ),
@@ -201,17 +206,25 @@ mod tests {
         j.rain_dir = Some(glam::DVec3::new(1.0, 0.0, -0.5));
         j.gains.erosion = 3.0;
         j.use_mesh_maps = true;
+        j.stepping = crate::sim::Stepping::Implicit;
+        j.substeps = Some(3);
         let text = job_text(&j);
         for want in [
             "--intensity 1",
             "--rain-dir 1,0,-0.5",
             "--gain erosion=3",
+            "--stepping implicit",
+            "--substeps 3",
             "--seed 1",
             "--use-mesh-maps",
         ] {
             assert!(text.lines().any(|l| l == want), "{want} in {text}");
         }
         assert!(!text.contains("--coverage"), "{text}");
+        assert!(
+            !job_text(&job()).contains("--stepping"),
+            "the default is not written"
+        );
         assert!(differences(&text, &j).is_empty());
     }
 

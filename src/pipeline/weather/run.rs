@@ -96,6 +96,10 @@ pub fn run_prepared(
         coverage_tries,
         voxels: sim.lattice.len() as u64,
         resolution: [rt, rt, rn],
+        stepping: job.stepping,
+        substeps: job
+            .substeps
+            .unwrap_or_else(|| job.stepping.default_substeps()),
         stage_seconds: stages,
         mass_balance: sim.mass_balance().into_iter().collect(),
         eroded_volume: sim.state.eroded_volume,

@@ -56,7 +56,7 @@ pub struct WeatherArgs {
     /// sub-steps resolve, so water-carried results (iron, crusts without
     /// SO₂) change with --resolution. implicit: backward Euler at their
     /// physical values, those results held from --resolution 16 to 32, at
-    /// some seven times the simulation's time.
+    /// some twenty times the simulation's time.
     #[arg(long, value_enum, default_value_t = stoneweather::sim::Stepping::Explicit)]
     stepping: stoneweather::sim::Stepping,
     /// Sub-steps of moisture and transport per step, 1 to 64 (explicit: at

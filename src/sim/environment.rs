@@ -114,9 +114,9 @@ pub enum Stepping {
     Explicit,
     /// Backward Euler on κ and the film's D_i at their physical values,
     /// the load upwind and implicit (`sim::implicit`, `sim::film`), in
-    /// exactly `max_substeps` sub-steps: some seven times the explicit
-    /// step's cost, the water-carried results held from resolution 16 to
-    /// 32 (`docs/benchmarks.md`).
+    /// exactly `max_substeps` sub-steps: the water-carried results held
+    /// from resolution 16 to 32, at some twenty times the explicit
+    /// simulation's time (`docs/benchmarks.md`).
     Implicit,
 }
 

@@ -256,7 +256,7 @@ fn outputs_and_log_filters_are_refused_before_any_work() {
             &["--slabs", "300", "--resolution", "32", "--max-memory", "1"][..],
             "more than the 1.0 GiB --max-memory",
         ),
-        // 1.2 million voxels: 1.1 GiB under the explicit step, 1.8 GiB with
+        // 1.2 million voxels: 1.3 GiB under the explicit step, 1.9 GiB with
         // the implicit solvers' vectors.
         (
             &[
@@ -269,7 +269,7 @@ fn outputs_and_log_filters_are_refused_before_any_work() {
                 "--stepping",
                 "implicit",
             ][..],
-            "need about 1.8 GiB of memory with --stepping implicit, more than the 1.5 GiB --max-memory",
+            "need about 1.9 GiB of memory with --stepping implicit, more than the 1.5 GiB --max-memory",
         ),
         (&["--max-memory", "0"][..], "--max-memory"),
     ] {

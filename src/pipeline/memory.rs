@@ -10,10 +10,10 @@
 /// Peak resident bytes of a weathering run per slab voxel: the simulation's
 /// state, lattice links and species, the density field and the world grids
 /// resampled at the end. The sphinx-sized century (10.13 million voxels,
-/// 32³ slabs, every output) peaks at 9.69 GB (docs/benchmarks.md, "The
-/// sphinx-sized century with rain that washes"), 956 bytes a voxel;
-/// rounded up.
-pub const WEATHER_BYTES_PER_VOXEL: u64 = 1000;
+/// 32³ slabs, every output) peaks at 10,177,276 KiB (docs/benchmarks.md,
+/// "The sphinx-sized century against the tree the weather issue was filed
+/// on"), 1,029 bytes a voxel; rounded up.
+pub const WEATHER_BYTES_PER_VOXEL: u64 = 1100;
 
 /// What the implicit sub-steps add per slab voxel: their two systems
 /// (the moist voxels' pressures, the wet voxels' loads of every mobile

@@ -1,0 +1,78 @@
+//! How far a weathering run's erosion reaches through its cage's depth: per
+//! layer of the slabs (k = 0 the innermost, on the cage's inner shell), the
+//! stone voxels left below half their density, and the columns eroded
+//! through to the inner shell, where the weathered surface meets the fresh
+//! stone beyond the cage.
+//!
+//!     cargo run --release --example cage_depth -- MESH SLABS RES INTENSITY YEARS
+//!
+//! Marble in industrial air, the job's other defaults.
+
+use std::path::PathBuf;
+use stoneweather::pipeline::weather::{prepare, Job};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.len() != 5 {
+        eprintln!("usage: cage_depth MESH SLABS RES INTENSITY YEARS");
+        std::process::exit(2);
+    }
+    let path = PathBuf::from(&args[0]);
+    let mesh = stoneweather::io::read_mesh(&path).expect("mesh");
+    let res: u32 = args[2].parse().expect("resolution");
+    let mut job = Job::new(path.clone(), "/tmp/cage_depth".into());
+    job.slabs = args[1].parse().expect("slabs");
+    job.resolution = [res, res];
+    job.environment = stoneweather::sim::Environment::Industrial;
+    job.intensity = args[3].parse().expect("intensity");
+    let years: f64 = args[4].parse().expect("years");
+    let mut p = prepare(&mesh, &path, &job).expect("prepare");
+    let steps = p.sim.steps_for(years);
+    p.sim.run(steps);
+    let (g, lat) = (&p.grids, &p.sim.lattice);
+    let eroded = p.sim.eroded();
+    let n = res as i32;
+    // Density over the fresh stone's, NaN for voxels that held none.
+    let ratio = |s: usize, ijk: [i32; 3]| -> f64 {
+        let a = lat.index(s, g.linear(ijk));
+        let d0 = p.sim.medium.density0[a];
+        if d0 <= 0.0 {
+            return f64::NAN;
+        }
+        1.0 - eroded[a] / (d0 * lat.volume[a])
+    };
+    let mut layers = vec![[0u64; 2]; n as usize];
+    let (mut columns, mut through) = (0u64, 0u64);
+    for s in 0..g.slabs.len() {
+        for j in 0..n {
+            for i in 0..n {
+                let mut innermost = None;
+                for k in 0..n {
+                    let r = ratio(s, [i, j, k]);
+                    if r.is_nan() {
+                        continue;
+                    }
+                    layers[k as usize][0] += 1;
+                    layers[k as usize][1] += (r < 0.5) as u64;
+                    innermost.get_or_insert(r);
+                }
+                if let Some(r) = innermost {
+                    columns += 1;
+                    through += (r < 0.5) as u64;
+                }
+            }
+        }
+    }
+    for (k, [stone, gone]) in layers.iter().enumerate() {
+        println!(
+            "layer {k}: {stone} stone voxels, {gone} below half their density ({:.1} %)",
+            100.0 * *gone as f64 / (*stone).max(1) as f64
+        );
+    }
+    let area = mesh.surface_area();
+    println!(
+        "{columns} columns with stone; {through} ({:.1} %) eroded through to the inner shell; mean recession {:.3} mm",
+        100.0 * through as f64 / columns.max(1) as f64,
+        1e3 * eroded.iter().sum::<f64>() / area
+    );
+}

@@ -2,14 +2,17 @@
 //! layer of the slabs (k = 0 the innermost, on the cage's inner shell), the
 //! stone voxels left below half their density, and the columns eroded
 //! through to the inner shell, where the weathered surface meets the fresh
-//! stone beyond the cage.
+//! stone beyond the cage; and how many stone voxel centres lie inside a
+//! second slab as well (where two slabs would weather the same stone).
 //!
 //!     cargo run --release --example cage_depth -- MESH SLABS RES INTENSITY YEARS
 //!
 //! Marble in industrial air, the job's other defaults.
 
+use glam::DVec3;
 use std::path::PathBuf;
 use stoneweather::pipeline::weather::{prepare, Job};
+use stoneweather::slab::index::{SlabIndex, INSIDE_EPS};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -69,6 +72,31 @@ fn main() {
             100.0 * *gone as f64 / (*stone).max(1) as f64
         );
     }
+    let index = SlabIndex::new(&g.slabs);
+    let (mut centres, mut shared) = (0u64, 0u64);
+    for (s, slab) in g.slabs.iter().enumerate() {
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    if ratio(s, [i, j, k]).is_nan() {
+                        continue;
+                    }
+                    centres += 1;
+                    let uvw = (DVec3::new(i as f64, j as f64, k as f64) + 0.5) / n as f64;
+                    let p = slab.point(uvw);
+                    let elsewhere = index.candidates(p).any(|c| {
+                        let other = &g.slabs[c as usize];
+                        let inv = other.inverse(p);
+                        c as usize != s
+                            && inv.residual <= 1e-5 * other.size()
+                            && inv.inside(INSIDE_EPS)
+                    });
+                    shared += elsewhere as u64;
+                }
+            }
+        }
+    }
+    println!("{centres} stone voxel centres, {shared} of them inside a second slab too");
     let area = mesh.surface_area();
     println!(
         "{columns} columns with stone; {through} ({:.1} %) eroded through to the inner shell; mean recession {:.3} mm",

@@ -18,6 +18,17 @@ fn mesh_file(dir: &Path) -> PathBuf {
 }
 
 fn weather(mesh: &Path, out: &Path, threads: &str, extra: &[&str]) -> std::process::Output {
+    weather_at("4", mesh, out, threads, extra)
+}
+
+/// [`weather`] at `--resolution res`.
+fn weather_at(
+    res: &str,
+    mesh: &Path,
+    out: &Path,
+    threads: &str,
+    extra: &[&str],
+) -> std::process::Output {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_stoneweather"));
     cmd.env("RAYON_NUM_THREADS", threads)
         .arg("weather")
@@ -28,7 +39,7 @@ fn weather(mesh: &Path, out: &Path, threads: &str, extra: &[&str]) -> std::proce
             "--slabs",
             "24",
             "--resolution",
-            "4",
+            res,
             "--environment",
             "industrial",
             "--intensity",
@@ -353,24 +364,9 @@ fn implicit_stepping_lets_the_water_soak_as_deep_as_its_physical_diffusivity() {
     let mesh = mesh_file(dir.path());
     let soak = |name: &str, extra: &[&str]| -> (serde_json::Value, f64, u64) {
         let out = dir.path().join(name);
-        ok(&Command::new(env!("CARGO_BIN_EXE_stoneweather"))
-            .arg("weather")
-            .arg(&mesh)
-            .arg("-o")
-            .arg(&out)
-            .args(["--slabs", "24", "--resolution", "8", "--stone", "sandstone"])
-            .args(["--environment", "industrial", "--intensity", "200"])
-            .args([
-                "--rain-dir",
-                "0,-0.5,-0.866",
-                "--years",
-                "1",
-                "--outputs",
-                "vdb",
-            ])
-            .args(extra)
-            .output()
-            .unwrap());
+        let mut args = vec!["--stone", "sandstone", "--years", "1", "--outputs", "vdb"];
+        args.extend_from_slice(extra);
+        ok(&weather_at("8", &mesh, &out, "2", &args));
         let report: serde_json::Value =
             serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
         let text = run_python(

@@ -57,7 +57,7 @@ pub struct WeatherArgs {
     /// SO₂) change with --resolution. implicit: backward Euler at their
     /// physical values, those results held from --resolution 16 to 32, at
     /// some twenty times the simulation's time.
-    #[arg(long, value_enum, default_value_t = stoneweather::sim::Stepping::Explicit)]
+    #[arg(long, value_enum, default_value_t = weather_defaults::STEPPING)]
     stepping: stoneweather::sim::Stepping,
     /// Sub-steps of moisture and transport per step, 1 to 64 (explicit: at
     /// most, default 4; implicit: exactly, default 2).

@@ -60,7 +60,7 @@ pub const MAX_SUBSTEPS: u32 = 64;
 
 /// The defaults of a job, used by [`Job::new`] and by the command line.
 pub mod defaults {
-    use crate::sim::Environment;
+    use crate::sim::{Environment, Stepping};
     pub const STONE: &str = "marble";
     pub const ENVIRONMENT: Environment = Environment::Urban;
     pub const YEARS: f64 = 100.0;
@@ -69,6 +69,8 @@ pub mod defaults {
     /// Voxels per slab along u and v (and along w unless given).
     pub const RESOLUTION: u32 = 16;
     pub const INTENSITY: f64 = 1.0;
+    /// How the sub-steps are taken (their count: [`Stepping::default_substeps`]).
+    pub const STEPPING: Stepping = Stepping::Explicit;
     /// Rays per vertex of the exposure maps.
     pub const RAYS: usize = 32;
     /// The files written beside report.json, as `--outputs` lists them.
@@ -156,7 +158,7 @@ impl Job {
             resolution: [defaults::RESOLUTION; 2],
             intensity: defaults::INTENSITY,
             gains: Gains::default(),
-            stepping: Stepping::Explicit,
+            stepping: defaults::STEPPING,
             substeps: None,
             use_mesh_maps: false,
             rays: defaults::RAYS,
@@ -171,6 +173,13 @@ impl Job {
             usdz: false,
             max_memory: None,
         }
+    }
+
+    /// The sub-steps a step takes: [`Job::substeps`], or the stepping's
+    /// default.
+    pub fn substeps_taken(&self) -> u32 {
+        self.substeps
+            .unwrap_or_else(|| self.stepping.default_substeps())
     }
 }
 

@@ -47,9 +47,7 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     params.intensity = job.intensity;
     params.gains = job.gains;
     params.stepping = job.stepping;
-    params.max_substeps = job
-        .substeps
-        .unwrap_or_else(|| job.stepping.default_substeps());
+    params.max_substeps = job.substeps_taken();
     let mut stages = BTreeMap::new();
     let mut clock = Instant::now();
     let mut lap = |name: &'static str, stages: &mut BTreeMap<&'static str, f64>| {

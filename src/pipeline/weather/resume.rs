@@ -34,7 +34,7 @@ fn options(job: &Job) -> Vec<(&'static str, Option<String>)> {
         ("--gain", (!gains.is_empty()).then(|| gains.join(","))),
         (
             "--stepping",
-            (job.stepping != crate::sim::Stepping::Explicit).then(|| job.stepping.name().into()),
+            (job.stepping != super::defaults::STEPPING).then(|| job.stepping.name().into()),
         ),
         ("--substeps", job.substeps.map(|n| n.to_string())),
         (

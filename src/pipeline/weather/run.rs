@@ -97,9 +97,7 @@ pub fn run_prepared(
         voxels: sim.lattice.len() as u64,
         resolution: [rt, rt, rn],
         stepping: job.stepping,
-        substeps: job
-            .substeps
-            .unwrap_or_else(|| job.stepping.default_substeps()),
+        substeps: job.substeps_taken(),
         stage_seconds: stages,
         mass_balance: sim.mass_balance().into_iter().collect(),
         eroded_volume: sim.state.eroded_volume,

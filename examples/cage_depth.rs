@@ -5,9 +5,10 @@
 //! stone beyond the cage; and how many stone voxel centres lie inside a
 //! second slab as well (where two slabs would weather the same stone).
 //!
-//!     cargo run --release --example cage_depth -- MESH SLABS RES INTENSITY YEARS
+//!     cargo run --release --example cage_depth -- MESH SLABS RES INTENSITY YEARS [DEPTH]
 //!
-//! Marble in industrial air, the job's other defaults.
+//! Marble in industrial air, the job's other defaults; `GAINS=erosion=0`
+//! sets the job's `--gain`, DEPTH its `--depth`.
 
 use glam::DVec3;
 use std::path::PathBuf;
@@ -16,8 +17,8 @@ use stoneweather::slab::index::{SlabIndex, INSIDE_EPS};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.len() != 5 {
-        eprintln!("usage: cage_depth MESH SLABS RES INTENSITY YEARS");
+    if !(5..=6).contains(&args.len()) {
+        eprintln!("usage: cage_depth MESH SLABS RES INTENSITY YEARS [DEPTH]");
         std::process::exit(2);
     }
     let path = PathBuf::from(&args[0]);
@@ -29,6 +30,12 @@ fn main() {
     job.environment = stoneweather::sim::Environment::Industrial;
     job.intensity = args[3].parse().expect("intensity");
     let years: f64 = args[4].parse().expect("years");
+    if let Ok(g) = std::env::var("GAINS") {
+        job.gains = stoneweather::sim::Gains::parse(&g).expect("GAINS");
+    }
+    if let Some(d) = args.get(5) {
+        job.depth = stoneweather::pipeline::slabs::parse_length(d).expect("depth");
+    }
     let mut p = prepare(&mesh, &path, &job).expect("prepare");
     let steps = p.sim.steps_for(years);
     p.sim.run(steps);
@@ -97,6 +104,41 @@ fn main() {
         }
     }
     println!("{centres} stone voxel centres, {shared} of them inside a second slab too");
+    let t = p.sim.eroded_through();
+    println!(
+        "inner voxel in stone: {} columns, {} ({:.1} %) below half their density",
+        t.columns,
+        t.through.len(),
+        100.0 * t.share()
+    );
+    // The depth below the mesh of the inner voxel of each column eroded
+    // through, against the cage's nominal depth: a column whose inner end
+    // lies shallower than the depth crosses a feature thinner than it.
+    let bvh = stoneweather::mesh::Bvh::new(&mesh);
+    let (lo, hi) = mesh.bounds().expect("bounds");
+    let nominal = job.depth.meters((hi - lo).length());
+    let mut shallow = [0u64; 4];
+    let t = lat.tangential as usize;
+    for s in 0..lat.slabs {
+        for ij in 0..t * t {
+            let a = lat.index(s, ij);
+            let d0 = p.sim.medium.density0[a];
+            if d0 > 0.0 && eroded[a] > 0.5 * d0 * lat.volume[a] {
+                let d = bvh.closest(lat.center[a]).map_or(0.0, |h| h.distance);
+                let bin = ((d / nominal) * 4.0).floor().clamp(0.0, 3.0) as usize;
+                shallow[bin] += 1;
+            }
+        }
+    }
+    println!(
+        "inner voxels eroded through, by depth below the mesh over the cage's {:.1} mm: \
+         under 1/4 {}, 1/4-1/2 {}, 1/2-3/4 {}, over 3/4 {}",
+        1e3 * nominal,
+        shallow[0],
+        shallow[1],
+        shallow[2],
+        shallow[3]
+    );
     let area = mesh.surface_area();
     println!(
         "{columns} columns with stone; {through} ({:.1} %) eroded through to the inner shell; mean recession {:.3} mm",

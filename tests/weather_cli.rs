@@ -310,7 +310,7 @@ fn bad_input_gets_one_clear_message() {
     let dir = tempfile::tempdir().unwrap();
     let mesh = mesh_file(dir.path());
     let out = dir.path().join("out");
-    let cases: [(&[&str], &str); 9] = [
+    let cases: [(&[&str], &str); 11] = [
         (&["--years=-1", "--resolution", "4"], "--years"),
         (&["--intensity=-1", "--resolution", "4"], "--intensity"),
         (
@@ -326,6 +326,11 @@ fn bad_input_gets_one_clear_message() {
         (&["--gain", "erosion=-1"], "--gain erosion=-1"),
         (&["--substeps", "0"], "--substeps"),
         (&["--stepping", "leapfrog"], "--stepping"),
+        (&["--depth", "0"], "--depth 0: expected a positive length"),
+        (
+            &["--depth", "60%"],
+            "--depth 60% of the diagonal: at most 50%",
+        ),
     ];
     let bare = |mesh: &Path, args: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_stoneweather"))
@@ -415,6 +420,78 @@ fn implicit_stepping_lets_the_water_soak_as_deep_as_its_physical_diffusivity() {
             &dir.path().join("implicit/report.json"),
         ],
     );
+}
+
+/// The cage's depth bounds the erosion: on the box at 50 times the
+/// industrial rates for a year, the default cage (3 % of the diagonal,
+/// 11 mm) is eroded through to its inner shell in some columns, the run
+/// says so and names `--depth`, and the deeper cage of `--depth 10%` keeps
+/// the erosion inside and lets the stone recede further. With the washing
+/// and granular erosion off nothing reaches the shell, so the count is the
+/// recession's.
+#[test]
+fn a_cage_too_shallow_for_its_erosion_is_named_and_a_deeper_one_holds_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = mesh_file(dir.path());
+    let run = |name: &str, extra: &[&str]| -> (serde_json::Value, String) {
+        let out = dir.path().join(name);
+        let mut args = vec!["--intensity", "50", "--years", "1", "--outputs", "vdb"];
+        args.extend_from_slice(extra);
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_stoneweather"));
+        cmd.env("RAYON_NUM_THREADS", "2")
+            .arg("weather")
+            .arg(&mesh)
+            .arg("-o")
+            .arg(&out)
+            .args([
+                "--slabs",
+                "24",
+                "--resolution",
+                "4",
+                "--environment",
+                "industrial",
+            ])
+            .args(["--rain-dir", "0,-0.5,-0.866"])
+            .args(&args);
+        let o = cmd.output().unwrap();
+        ok(&o);
+        let report: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+        (report, String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let share = |r: &serde_json::Value| r["eroded_through"].as_f64().unwrap();
+    let recession = |r: &serde_json::Value| r["mean_recession_mm"].as_f64().unwrap();
+    let (shallow, said) = run("shallow", &[]);
+    let (deep, deep_said) = run("deep", &["--depth", "10%"]);
+    let (still, still_said) = run("still", &["--gain", "dissolution=0,erosion=0"]);
+    eprintln!(
+        "eroded through: default depth {:.4} ({:.3} mm), 10% {:.4} ({:.3} mm), washing off {:.4} ({:.3} mm)",
+        share(&shallow),
+        recession(&shallow),
+        share(&deep),
+        recession(&deep),
+        share(&still),
+        recession(&still)
+    );
+    let diagonal = (0.2f64 * 0.2 + 0.3 * 0.3 + 0.1 * 0.1).sqrt();
+    for (r, fraction) in [(&shallow, 0.03), (&deep, 0.10)] {
+        let depth = r["cage_depth"].as_f64().unwrap();
+        assert!((depth - fraction * diagonal).abs() < 1e-9, "{depth}");
+    }
+    assert!(share(&shallow) > 0.01, "{}", share(&shallow));
+    for r in [&shallow, &deep, &still] {
+        let thin = r["eroded_through_shallow"].as_f64().unwrap();
+        assert!((0.0..=share(r)).contains(&thin), "{thin}");
+    }
+    assert!(
+        said.contains("reached the cage's inner shell") && said.contains("--depth"),
+        "{said}"
+    );
+    assert!(share(&deep) < 0.2 * share(&shallow), "{}", share(&deep));
+    assert!(!deep_said.contains("inner shell"), "{deep_said}");
+    assert!(recession(&deep) > recession(&shallow));
+    assert_eq!(share(&still), 0.0);
+    assert!(!still_said.contains("inner shell"), "{still_said}");
 }
 
 #[test]

@@ -38,6 +38,11 @@ pub struct WeatherArgs {
     /// million voxels; the report lists every try as coverage_tries.
     #[arg(long)]
     coverage: Option<f64>,
+    /// The cage's inner depth below the surface, the deepest the erosion
+    /// reaches: meters, or a percentage of the bounding-box diagonal (3%).
+    /// The report's eroded_through is the share of columns eroded to it.
+    #[arg(long, default_value_t = weather_defaults::DEPTH, value_parser = stoneweather::pipeline::slabs::parse_length)]
+    depth: stoneweather::slab::cage::Length,
     /// Voxels per slab along the surface (u and v), 2 to 256.
     #[arg(long, default_value_t = weather_defaults::RESOLUTION, value_parser = limits::parse_resolution)]
     resolution: u32,
@@ -141,6 +146,7 @@ impl WeatherArgs {
             seed,
             slabs,
             coverage,
+            depth,
             resolution,
             normal_resolution,
             intensity,
@@ -192,6 +198,7 @@ impl WeatherArgs {
         job.seed = seed;
         job.slabs = slabs;
         job.coverage = coverage;
+        job.depth = depth;
         job.resolution = [resolution, normal_resolution.unwrap_or(resolution)];
         job.intensity = intensity;
         job.gains = match gain {

@@ -125,6 +125,23 @@ impl Totals {
     }
 }
 
+/// Stone columns, and the inner voxels of those eroded through to the
+/// cage's inner shell ([`Simulation::eroded_through`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ErodedThrough {
+    pub columns: u64,
+    /// Lattice indices of the eroded-through columns' inner voxels, in
+    /// increasing order.
+    pub through: Vec<u32>,
+}
+
+impl ErodedThrough {
+    /// The share of the stone columns eroded through, 0 to 1 (0 with none).
+    pub fn share(&self) -> f64 {
+        self.through.len() as f64 / self.columns.max(1) as f64
+    }
+}
+
 /// A running simulation.
 #[derive(Clone, Debug)]
 pub struct Simulation {
@@ -328,6 +345,57 @@ impl Simulation {
         self.run_with(steps, true);
     }
 
+    /// Runs `steps` steps in spans of `span` (at least 1), calling `between`
+    /// with the simulation as it stands after each span (and before the
+    /// first) to log progress or write a checkpoint; stops at the first
+    /// error it returns. The same state, to the bit, as [`Simulation::run`]
+    /// of each span in turn, with the visit sets built once: `between`
+    /// cannot change the state, so the sets the steps kept up to date are
+    /// those a new build would make (only the species transport moves are
+    /// found again, as a build finds them).
+    pub fn run_spans<E>(
+        &mut self,
+        steps: u64,
+        span: u64,
+        mut between: impl FnMut(&Simulation) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let result = self.spans(steps, span.max(1), &mut between);
+        self.scratch.active = None;
+        result
+    }
+
+    fn spans<E>(
+        &mut self,
+        steps: u64,
+        span: u64,
+        between: &mut impl FnMut(&Simulation) -> Result<(), E>,
+    ) -> Result<(), E> {
+        between(self)?;
+        let mut done = 0;
+        while done < steps {
+            let n = span.min(steps - done);
+            match self.scratch.active.as_mut() {
+                None => {
+                    self.scratch.active = Some(active::Active::build(
+                        &self.lattice,
+                        &self.medium,
+                        &mut self.state,
+                        false,
+                    ))
+                }
+                Some(sets) => {
+                    sets.mobile = active::mobile_species(&self.medium, &self.state.dissolved)
+                }
+            }
+            for _ in 0..n {
+                self.advance();
+            }
+            done += n;
+            between(self)?;
+        }
+        Ok(())
+    }
+
     fn run_with(&mut self, steps: u64, sweep: bool) {
         if steps == 0 {
             return;
@@ -441,6 +509,36 @@ impl Simulation {
         (0..self.lattice.len())
             .map(|a| (self.medium.density0[a] - self.state.density[a]) * self.lattice.volume[a])
             .collect()
+    }
+
+    /// How far the erosion reached through the cage's depth: the stone
+    /// columns (a slab's voxels along w at one (i, j) whose innermost voxel,
+    /// on the cage's inner shell, held stone) and those eroded through to
+    /// that shell, whose innermost voxel is left with less than half its
+    /// density. There the weathered surface meets the fresh stone below the
+    /// cage, which no process reaches, so it takes the cage's shape; a
+    /// deeper cage (`stoneweather weather --depth`) keeps the erosion
+    /// inside. Columns whose inner end lies in air (a feature thinner than
+    /// the cage's depth) are not counted: eroding them through is the
+    /// stone's own.
+    pub fn eroded_through(&self) -> ErodedThrough {
+        let lat = &self.lattice;
+        let t = lat.tangential as usize;
+        let mut counts = ErodedThrough::default();
+        for s in 0..lat.slabs {
+            for ij in 0..t * t {
+                let a = lat.index(s, ij);
+                let fresh = self.medium.density0[a];
+                if fresh > 0.0 {
+                    counts.columns += 1;
+                    if self.state.density[a] < 0.5 * fresh {
+                        counts.through.push(a as u32);
+                    }
+                }
+            }
+        }
+        counts.through.sort_unstable();
+        counts
     }
 
     /// Water held by the moist voxels, m³.

@@ -503,3 +503,63 @@ fn wet_voxels_book_the_loads_the_dry_voxels_used_to_compute() {
         "loads in dry voxels: {here} in-slab, {across} across slabs"
     );
 }
+
+/// A column counts as eroded through when the voxel on the cage's inner
+/// shell has lost half its density, whatever happened above it; fresh
+/// stone counts none.
+#[test]
+fn eroded_through_counts_the_columns_whose_inner_voxel_lost_half_its_density() {
+    let plate = wet_plate("marble");
+    let mut sim = plate.simulation(Params::new(Environment::Rural), 1);
+    let fresh = sim.eroded_through();
+    // 2 × 2 slabs of 6 × 6 columns, every inner voxel in stone.
+    assert_eq!(
+        fresh,
+        ErodedThrough {
+            columns: 144,
+            through: Vec::new()
+        }
+    );
+    let lat = &sim.lattice;
+    let (inner, above) = (lat.index(1, 7), lat.index(1, 7 + 36));
+    let fresh_density = sim.medium.density0[inner];
+    sim.state.density[above] = 0.0;
+    sim.state.density[inner] = 0.51 * fresh_density;
+    assert!(sim.eroded_through().through.is_empty());
+    sim.state.density[inner] = 0.49 * fresh_density;
+    let t = sim.eroded_through();
+    assert_eq!((t.columns, &t.through[..]), (144, &[inner as u32][..]));
+    assert!((t.share() - 1.0 / 144.0).abs() < 1e-15);
+}
+
+/// A run in spans keeps its visit sets from span to span and ends, to the
+/// bit, where runs of each span (each building its sets) do; `between` sees
+/// every span's end, and its error stops the run there.
+#[test]
+fn a_run_in_spans_ends_where_runs_of_each_span_do() {
+    let plate = wet_plate("marble");
+    let mut params = Params::new(Environment::Industrial);
+    params.intensity = 50.0;
+    let mut each = plate.simulation(params, 1);
+    for n in [5, 5, 2] {
+        each.run(n);
+    }
+    let mut spans = plate.simulation(params, 1);
+    let mut seen = Vec::new();
+    spans
+        .run_spans(12, 5, |s| {
+            seen.push(s.state.step);
+            Ok::<(), ()>(())
+        })
+        .unwrap();
+    assert_eq!(seen, [0, 5, 10, 12]);
+    assert!(spans.eroded().iter().sum::<f64>() > 0.0);
+    assert!(each.checkpoint() == spans.checkpoint());
+    let mut stopped = plate.simulation(params, 1);
+    let r = stopped.run_spans(12, 5, |s| match s.state.step {
+        0 => Ok(()),
+        n => Err(n),
+    });
+    assert_eq!(r, Err(5));
+    assert_eq!(stopped.state.step, 5);
+}

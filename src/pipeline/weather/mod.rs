@@ -12,8 +12,13 @@
 //!   per mineral and external species: solid + dissolved + crust + removed
 //!   by erosion, against the initial total plus what the environment brought
 //!   and washed off), `eroded_volume` (m³), `surface_area` (m², the area of
-//!   the mesh), `mean_recession_mm` (eroded volume over that area) and the
-//!   `outputs`; with `gains` other than 1, the `gains`, and with
+//!   the mesh), `mean_recession_mm` (eroded volume over that area),
+//!   `cage_depth` (m, the cage's inner depth, `depth`), `eroded_through`
+//!   (the share of stone columns eroded through to the cage's inner shell,
+//!   [`crate::sim::Simulation::eroded_through`]; over
+//!   1 % the run warns), `eroded_through_shallow` (the
+//!   share eroded through where the cage narrowed around a thinner part)
+//!   and the `outputs`; with `gains` other than 1, the `gains`, and with
 //!   `use_mesh_maps` on a mesh that carries maps, where each map came from
 //!   as `maps` (schema: `schemas/weather-report.schema.json`);
 //! * the weathered asset ([`crate::pipeline::outputs`], chosen by `outputs`):
@@ -65,6 +70,7 @@ pub mod defaults {
     pub const ENVIRONMENT: Environment = Environment::Urban;
     pub const YEARS: f64 = 100.0;
     pub const SEED: u64 = 1;
+    pub use crate::slab::cage::DEFAULT_DEPTH as DEPTH;
     pub use crate::slab::cage::DEFAULT_SLABS as SLABS;
     /// Voxels per slab along u and v (and along w unless given).
     pub const RESOLUTION: u32 = 16;
@@ -102,6 +108,10 @@ pub struct Job {
     pub coverage: Option<f64>,
     /// Voxels per slab along u and v, and along w.
     pub resolution: [u32; 2],
+    /// The cage's inner depth below the surface
+    /// ([`CageOptions::depth`](crate::slab::cage::CageOptions::depth)): the
+    /// deepest the erosion can reach.
+    pub depth: crate::slab::cage::Length,
     pub intensity: f64,
     /// Per-process gains on top of the intensity.
     pub gains: Gains,
@@ -156,6 +166,7 @@ impl Job {
             slabs: defaults::SLABS,
             coverage: None,
             resolution: [defaults::RESOLUTION; 2],
+            depth: defaults::DEPTH,
             intensity: defaults::INTENSITY,
             gains: Gains::default(),
             stepping: defaults::STEPPING,

@@ -54,6 +54,17 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
         stages.insert(name, clock.elapsed().as_secs_f64());
         clock = Instant::now();
     };
+    let options = CageOptions {
+        target: Target::Count(job.slabs),
+        depth: job.depth,
+        ..Default::default()
+    };
+    let cage_error = |source| WeatherJobError::Cage {
+        path: label.to_path_buf(),
+        source,
+    };
+    // A depth the mesh refuses fails before the exposure rays are cast.
+    cage::check_options(mesh, &options).map_err(cage_error)?;
     let (maps, map_sources) = maps_for(mesh, job.rain_dir, job.rays, job.use_mesh_maps, label)?;
     let mut with_maps = mesh.clone();
     for (name, values) in maps.named() {
@@ -63,14 +74,6 @@ pub fn prepare(mesh: &Mesh, label: &Path, job: &Job) -> Result<Prepared, Weather
     }
     lap("exposure", &mut stages);
     crate::pipeline::interrupt::check()?;
-    let options = CageOptions {
-        target: Target::Count(job.slabs),
-        ..Default::default()
-    };
-    let cage_error = |source| WeatherJobError::Cage {
-        path: label.to_path_buf(),
-        source,
-    };
     let [rt, rn] = job.resolution;
     let (cage, coverage_tries) = match job.coverage {
         Some(goal) => {

@@ -48,6 +48,15 @@ pub struct Report {
     pub eroded_volume: f64,
     pub surface_area: f64,
     pub mean_recession_mm: f64,
+    /// The cage's inner depth below the surface, m.
+    pub cage_depth: f64,
+    /// The share of the stone columns eroded through to the cage's inner
+    /// shell (`crate::sim::Simulation::eroded_through`), 0 to 1.
+    pub eroded_through: f64,
+    /// The share of the stone columns eroded through where the inner shell
+    /// lies less than half `cage_depth` below the surface (the cage
+    /// narrowed around a thinner part), 0 to `eroded_through`.
+    pub eroded_through_shallow: f64,
     /// Voxel edge of the world grids and the surface, m.
     pub voxel_size: f64,
     /// Vertices and triangles of the weathered surface.

@@ -44,6 +44,13 @@ fn options(job: &Job) -> Vec<(&'static str, Option<String>)> {
         ("--seed", Some(job.seed.to_string())),
         ("--slabs", Some(job.slabs.to_string())),
         ("--coverage", job.coverage.map(exact)),
+        (
+            "--depth",
+            (job.depth != super::defaults::DEPTH).then(|| match job.depth {
+                crate::slab::cage::Length::Meters(m) => exact(m),
+                crate::slab::cage::Length::Fraction(f) => format!("{}%", exact(100.0 * f)),
+            }),
+        ),
         ("--resolution", Some(job.resolution[0].to_string())),
         ("--normal-resolution", Some(job.resolution[1].to_string())),
         ("--use-mesh-maps", job.use_mesh_maps.then(String::new)),
@@ -208,6 +215,7 @@ mod tests {
         j.use_mesh_maps = true;
         j.stepping = crate::sim::Stepping::Implicit;
         j.substeps = Some(3);
+        j.depth = crate::slab::cage::Length::Fraction(0.06);
         let text = job_text(&j);
         for want in [
             "--intensity 1",
@@ -215,16 +223,19 @@ mod tests {
             "--gain erosion=3",
             "--stepping implicit",
             "--substeps 3",
+            "--depth 6%",
             "--seed 1",
             "--use-mesh-maps",
         ] {
             assert!(text.lines().any(|l| l == want), "{want} in {text}");
         }
         assert!(!text.contains("--coverage"), "{text}");
-        assert!(
-            !job_text(&job()).contains("--stepping"),
-            "the default is not written"
-        );
+        for default in ["--stepping", "--depth"] {
+            assert!(
+                !job_text(&job()).contains(default),
+                "the default {default} is not written"
+            );
+        }
         assert!(differences(&text, &j).is_empty());
     }
 

@@ -75,6 +75,9 @@ pub fn run_prepared(
     }
     let area = mesh.surface_area();
     let [rt, rn] = job.resolution;
+    let diagonal = mesh.bounds().map_or(0.0, |(lo, hi)| (hi - lo).length());
+    let cage_depth = job.depth.meters(diagonal);
+    let [through, shallow] = eroded_through(label, mesh, &sim, cage_depth, job);
     let report = Report {
         input: label.to_path_buf(),
         stone,
@@ -103,6 +106,9 @@ pub fn run_prepared(
         eroded_volume: sim.state.eroded_volume,
         surface_area: area,
         mean_recession_mm: 1e3 * sim.state.eroded_volume / area.max(f64::MIN_POSITIVE),
+        cage_depth,
+        eroded_through: through,
+        eroded_through_shallow: shallow,
         voxel_size: assets.world.voxel_size,
         surface_vertices: assets.surface.positions.len(),
         surface_triangles: assets.surface.triangles.len(),
@@ -135,6 +141,50 @@ pub fn run_prepared(
     Ok(report)
 }
 
+/// The share of stone columns eroded through to the cage's inner shell
+/// above which a run warns: there the weathered surface takes the cage's
+/// shape.
+pub const THROUGH_WARNING: f64 = 0.01;
+
+/// How far the erosion reached through the cage of `depth` m around
+/// `mesh`: the share of the stone columns eroded through to its inner
+/// shell, and the share (of all the stone columns) eroded through where
+/// that shell lies less than half `depth` below the surface, where the cage
+/// narrows around a part thinner than it (an ear, a crease) and a deeper
+/// `--depth` does not reach. Warns, naming `label`, above
+/// [`THROUGH_WARNING`].
+fn eroded_through(label: &Path, mesh: &Mesh, sim: &Simulation, depth: f64, job: &Job) -> [f64; 2] {
+    let through = sim.eroded_through();
+    if through.through.is_empty() {
+        return [0.0; 2];
+    }
+    let bvh = crate::mesh::Bvh::new(mesh);
+    let shallow = through
+        .through
+        .iter()
+        .filter(|&&a| {
+            bvh.closest(sim.lattice.center[a as usize])
+                .is_some_and(|h| h.distance < 0.5 * depth)
+        })
+        .count();
+    let share = through.share();
+    let shallow_share = shallow as f64 / through.columns.max(1) as f64;
+    if share > THROUGH_WARNING {
+        tracing::warn!(
+            "{}: the erosion reached the cage's inner shell in {:.1} % of the stone columns \
+             ({} of {}), where the weathered surface takes the cage's shape: a deeper --depth \
+             than {} keeps it inside where the cage is that deep; in {shallow} of them the \
+             shell lies less than half as deep, the cage narrowed around a thinner part",
+            label.display(),
+            100.0 * share,
+            through.through.len(),
+            through.columns,
+            job.depth
+        );
+    }
+    [share, shallow_share]
+}
+
 /// Runs `sim` on to step `to` (of the job's `total`) in spans of at most a
 /// simulated year: after each it writes the periodic checkpoint when one is
 /// due (`--checkpoint-every`), logs the progress at info level at least
@@ -146,29 +196,32 @@ fn advance(sim: &mut Simulation, to: u64, total: u64, job: &Job) -> Result<(), W
     let every = job.checkpoint_every.map(|y| sim.steps_for(y).max(1));
     let span = every.map_or(year, |e| e.min(year));
     let mut logged = Instant::now();
-    while sim.state.step < to {
-        crate::pipeline::interrupt::check().or_else(|e| {
-            if job.checkpoint || job.checkpoint_every.is_some() {
+    let from = sim.state.step;
+    sim.run_spans(to.saturating_sub(from), span, |sim| {
+        let step = sim.state.step;
+        if step > from {
+            if every.is_some_and(|e| step.is_multiple_of(e) && step < total) {
                 write_checkpoint(job, sim)?;
             }
-            Err(WeatherJobError::from(e))
-        })?;
-        let next = (sim.state.step + span).min(to);
-        sim.run(next - sim.state.step);
-        if every.is_some_and(|e| sim.state.step.is_multiple_of(e) && sim.state.step < total) {
-            write_checkpoint(job, sim)?;
+            if logged.elapsed().as_secs_f64() >= PROGRESS_SECONDS {
+                logged = Instant::now();
+                tracing::info!(
+                    "simulated {:.1} of {} years (step {step} of {total})",
+                    job.years * step as f64 / total.max(1) as f64,
+                    crate::num::Num(job.years),
+                );
+            }
         }
-        if logged.elapsed().as_secs_f64() >= PROGRESS_SECONDS {
-            logged = Instant::now();
-            tracing::info!(
-                "simulated {:.1} of {} years (step {} of {total})",
-                job.years * sim.state.step as f64 / total.max(1) as f64,
-                crate::num::Num(job.years),
-                sim.state.step
-            );
+        if step < to {
+            crate::pipeline::interrupt::check().or_else(|e| {
+                if job.checkpoint || job.checkpoint_every.is_some() {
+                    write_checkpoint(job, sim)?;
+                }
+                Err(WeatherJobError::from(e))
+            })?;
         }
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// The most seconds between two progress lines of a run.

@@ -29,26 +29,25 @@ fn weather_at(
     threads: &str,
     extra: &[&str],
 ) -> std::process::Output {
+    let mut cmd = weather_command(res, mesh, out, threads, "200");
+    cmd.args(extra);
+    cmd.output().unwrap()
+}
+
+/// `stoneweather weather` on the 24-slab cage of `mesh` at `--resolution
+/// res` on `threads` threads, industrial at `--intensity intensity`, rain
+/// from 30° off the vertical.
+fn weather_command(res: &str, mesh: &Path, out: &Path, threads: &str, intensity: &str) -> Command {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_stoneweather"));
     cmd.env("RAYON_NUM_THREADS", threads)
         .arg("weather")
         .arg(mesh)
         .arg("-o")
         .arg(out)
-        .args([
-            "--slabs",
-            "24",
-            "--resolution",
-            res,
-            "--environment",
-            "industrial",
-            "--intensity",
-            "200",
-            "--rain-dir",
-            "0,-0.5,-0.866",
-        ])
-        .args(extra);
-    cmd.output().unwrap()
+        .args(["--slabs", "24", "--resolution", res])
+        .args(["--environment", "industrial", "--intensity", intensity])
+        .args(["--rain-dir", "0,-0.5,-0.866"]);
+    cmd
 }
 
 fn ok(out: &std::process::Output) {
@@ -248,22 +247,8 @@ fn sigterm_keeps_a_checkpoint_that_resumes_to_the_same_bytes() {
     let (whole, part) = (dir.path().join("whole"), dir.path().join("part"));
     let years = ["--years", "600", "--outputs", "vdb"];
     ok(&weather(&mesh, &whole, "2", &years));
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_stoneweather"));
-    cmd.env("RAYON_NUM_THREADS", "2")
-        .arg("weather")
-        .arg(&mesh)
-        .arg("-o")
-        .arg(&part)
-        .args([
-            "--slabs",
-            "24",
-            "--resolution",
-            "4",
-            "--environment",
-            "industrial",
-        ])
-        .args(["--intensity", "200", "--rain-dir", "0,-0.5,-0.866"])
-        .args(years)
+    let mut cmd = weather_command("4", &mesh, &part, "2", "200");
+    cmd.args(years)
         .args(["--checkpoint-every", "1"])
         .stderr(std::process::Stdio::piped());
     let mut child = cmd.spawn().unwrap();
@@ -435,25 +420,11 @@ fn a_cage_too_shallow_for_its_erosion_is_named_and_a_deeper_one_holds_it() {
     let mesh = mesh_file(dir.path());
     let run = |name: &str, extra: &[&str]| -> (serde_json::Value, String) {
         let out = dir.path().join(name);
-        let mut args = vec!["--intensity", "50", "--years", "1", "--outputs", "vdb"];
-        args.extend_from_slice(extra);
-        let mut cmd = Command::new(env!("CARGO_BIN_EXE_stoneweather"));
-        cmd.env("RAYON_NUM_THREADS", "2")
-            .arg("weather")
-            .arg(&mesh)
-            .arg("-o")
-            .arg(&out)
-            .args([
-                "--slabs",
-                "24",
-                "--resolution",
-                "4",
-                "--environment",
-                "industrial",
-            ])
-            .args(["--rain-dir", "0,-0.5,-0.866"])
-            .args(&args);
-        let o = cmd.output().unwrap();
+        let o = weather_command("4", &mesh, &out, "2", "50")
+            .args(["--years", "1", "--outputs", "vdb"])
+            .args(extra)
+            .output()
+            .unwrap();
         ok(&o);
         let report: serde_json::Value =
             serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();

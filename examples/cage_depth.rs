@@ -52,11 +52,9 @@ fn main() {
         1.0 - eroded[a] / (d0 * lat.volume[a])
     };
     let mut layers = vec![[0u64; 2]; n as usize];
-    let (mut columns, mut through) = (0u64, 0u64);
     for s in 0..g.slabs.len() {
         for j in 0..n {
             for i in 0..n {
-                let mut innermost = None;
                 for k in 0..n {
                     let r = ratio(s, [i, j, k]);
                     if r.is_nan() {
@@ -64,11 +62,6 @@ fn main() {
                     }
                     layers[k as usize][0] += 1;
                     layers[k as usize][1] += (r < 0.5) as u64;
-                    innermost.get_or_insert(r);
-                }
-                if let Some(r) = innermost {
-                    columns += 1;
-                    through += (r < 0.5) as u64;
                 }
             }
         }
@@ -106,7 +99,7 @@ fn main() {
     println!("{centres} stone voxel centres, {shared} of them inside a second slab too");
     let t = p.sim.eroded_through();
     println!(
-        "inner voxel in stone: {} columns, {} ({:.1} %) below half their density",
+        "{} columns whose inner voxel held stone; {} ({:.1} %) eroded through to the inner shell",
         t.columns,
         t.through.len(),
         100.0 * t.share()
@@ -118,17 +111,11 @@ fn main() {
     let (lo, hi) = mesh.bounds().expect("bounds");
     let nominal = job.depth.meters((hi - lo).length());
     let mut shallow = [0u64; 4];
-    let t = lat.tangential as usize;
-    for s in 0..lat.slabs {
-        for ij in 0..t * t {
-            let a = lat.index(s, ij);
-            let d0 = p.sim.medium.density0[a];
-            if d0 > 0.0 && eroded[a] > 0.5 * d0 * lat.volume[a] {
-                let d = bvh.closest(lat.center[a]).map_or(0.0, |h| h.distance);
-                let bin = ((d / nominal) * 4.0).floor().clamp(0.0, 3.0) as usize;
-                shallow[bin] += 1;
-            }
-        }
+    for &a in &t.through {
+        let d = bvh
+            .closest(lat.center[a as usize])
+            .map_or(0.0, |h| h.distance);
+        shallow[((d / nominal) * 4.0).floor().clamp(0.0, 3.0) as usize] += 1;
     }
     println!(
         "inner voxels eroded through, by depth below the mesh over the cage's {:.1} mm: \
@@ -141,8 +128,7 @@ fn main() {
     );
     let area = mesh.surface_area();
     println!(
-        "{columns} columns with stone; {through} ({:.1} %) eroded through to the inner shell; mean recession {:.3} mm",
-        100.0 * through as f64 / columns.max(1) as f64,
+        "mean recession {:.3} mm",
         1e3 * eroded.iter().sum::<f64>() / area
     );
 }

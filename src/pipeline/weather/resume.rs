@@ -46,10 +46,7 @@ fn options(job: &Job) -> Vec<(&'static str, Option<String>)> {
         ("--coverage", job.coverage.map(exact)),
         (
             "--depth",
-            (job.depth != super::defaults::DEPTH).then(|| match job.depth {
-                crate::slab::cage::Length::Meters(m) => exact(m),
-                crate::slab::cage::Length::Fraction(f) => format!("{}%", exact(100.0 * f)),
-            }),
+            (job.depth != super::defaults::DEPTH).then(|| job.depth.to_string()),
         ),
         ("--resolution", Some(job.resolution[0].to_string())),
         ("--normal-resolution", Some(job.resolution[1].to_string())),
